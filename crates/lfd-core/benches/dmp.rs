@@ -1,0 +1,45 @@
+//! `dmp_adapt` and `dmp_adapt_with_derivatives`: one adaptation of a 200-point 2-D letter,
+//! GP solve plus rollout. Peer: `../shared/anchors/python/bench_dmp.py` (numpy_dmp_gp/adapt).
+
+use criterion::{Criterion, criterion_group, criterion_main};
+use lfd_core::letters::letter_demos;
+use lfd_core::{GpDmp, Theta};
+use nalgebra::dvector;
+use std::hint::black_box;
+
+fn bench(c: &mut Criterion) {
+    let demo = letter_demos('G', 1, 0).expect("letters").remove(0);
+    let dmp = GpDmp::fit(&demo).expect("fit");
+    // the peer's constants: k_h = 2000, lambda = 1e-4
+    let theta = Theta::new(2000.0, 1e-4);
+    let (s, g) = (dvector![9.5, 7.0], dvector![6.0, 3.5]);
+    c.bench_function("dmp_adapt", |b| {
+        b.iter(|| dmp.adapt(black_box(theta), &s, &g).expect("adapt"))
+    });
+    c.bench_function("dmp_adapt_with_derivatives", |b| {
+        b.iter(|| {
+            dmp.adapt_with_derivatives(black_box(theta), &s, &g)
+                .expect("adapt")
+        })
+    });
+    c.bench_function("dmp_adapt_theta_6_1", |b| {
+        b.iter(|| dmp.adapt(black_box(Theta::DEFAULT), &s, &g).expect("adapt"))
+    });
+    let m = dmp.phase().len();
+    let a = faer::Mat::<f64>::from_fn(m, m, |i, j| {
+        if i == j {
+            2.0
+        } else {
+            1.0 / (1.0 + (i as f64 - j as f64).abs())
+        }
+    });
+    c.bench_function("faer_llt_199", |b| {
+        b.iter(|| black_box(&a).llt(faer::Side::Lower).expect("spd"))
+    });
+    c.bench_function("dmp_fit", |b| {
+        b.iter(|| GpDmp::fit(black_box(&demo)).expect("fit"))
+    });
+}
+
+criterion_group!(benches, bench);
+criterion_main!(benches);

@@ -1,0 +1,318 @@
+//! Dynamic movement primitive whose forcing term is Gaussian-process regression.
+//!
+//! ```text
+//! tau·s_dot      = -alpha·s
+//! tau²·xi_ddot   = Kp (g - xi) - tau·Kv·xi_dot + s (g - xi_0) ⊙ f(s)
+//! f_i(s*)        = k*(K + lambda I)^-1 U_i,      k(s, s') = exp(-k_h (s - s')²)
+//! ```
+//!
+//! Discretisation (one scheme for learning and rollout, so that with `lambda -> 0` the demo is
+//! reproduced exactly): the demo's `N` samples are `dt` apart; the phase is the Euler-discretised
+//! canonical system `s_n = (1 - alpha·dt/tau)^n`; the rollout is semi-implicit Euler from rest,
+//! `v_{n+1} = v_n + dt·a_n`, `x_{n+1} = x_n + dt·v_{n+1}`. The training targets `f(s_n)`,
+//! `n = 0 … N-2`, solve that same update for the demo (backward-difference velocities from rest,
+//! central second differences for accelerations). The adapted trajectory's velocities are central
+//! differences of its positions, as for any demonstration.
+//!
+//! Derivatives with respect to `Theta` are exact: the GP part differentiates the linear solve
+//! ([`crate::gp`]), and the rollout is run in forward-mode dual numbers (`DualSVec64<2>`) seeded
+//! with `df/dk_h` and `df/dlambda`.
+
+use faer::Mat;
+use nalgebra::{DMatrix, DVector, SVector};
+use num_dual::{Derivative, DualNum, DualSVec64};
+use serde::{Deserialize, Serialize};
+
+use crate::error::{LfdError, Result, ensure_finite};
+use crate::gp;
+use crate::theta::{Theta, ThetaBounds};
+use crate::trajectory::{Trajectory, central_differences};
+
+/// Fixed DMP constants. `tau` is the demonstration's duration.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct DmpParams {
+    /// Spring constant `Kp` (default 100).
+    pub kp: f64,
+    /// Damping `Kv` (default `2·sqrt(Kp)` = 20, critically damped).
+    pub kv: f64,
+    /// Phase decay `alpha` (default 4: the phase falls to about 2 % by the end).
+    pub alpha: f64,
+}
+
+impl Default for DmpParams {
+    fn default() -> Self {
+        DmpParams::critically_damped(100.0, 4.0)
+    }
+}
+
+impl DmpParams {
+    /// `Kv = 2·sqrt(Kp)`.
+    pub fn critically_damped(kp: f64, alpha: f64) -> Self {
+        DmpParams {
+            kp,
+            kv: 2.0 * kp.sqrt(),
+            alpha,
+        }
+    }
+}
+
+/// A DMP with GP forcing term learned from one demonstration.
+#[derive(Clone, Debug)]
+pub struct GpDmp {
+    params: DmpParams,
+    bounds: ThetaBounds,
+    times: Vec<f64>,
+    dt: f64,
+    tau: f64,
+    /// `s_n`, `n = 0 … N-2`.
+    phase: Vec<f64>,
+    /// Training targets `f(s_n)`, `(N-1) x O`.
+    targets: Mat<f64>,
+    demo: Trajectory,
+}
+
+/// Derivative of a trajectory's positions and velocities (`O x N` each) along one parameter.
+#[derive(Clone, Debug, PartialEq)]
+pub struct TrajectoryTangent {
+    /// `d positions / d parameter`.
+    pub positions: DMatrix<f64>,
+    /// `d velocities / d parameter`.
+    pub velocities: DMatrix<f64>,
+}
+
+/// `dmu*/dk_h` and `dmu*/dlambda` at every point.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ThetaDerivatives {
+    /// Along `k_h`.
+    pub k_h: TrajectoryTangent,
+    /// Along `lambda`.
+    pub lambda: TrajectoryTangent,
+}
+
+impl GpDmp {
+    /// Learns the forcing-term targets from `demo` with default constants and bounds.
+    pub fn fit(demo: &Trajectory) -> Result<Self> {
+        GpDmp::fit_with(demo, DmpParams::default(), ThetaBounds::DEFAULT)
+    }
+
+    /// Learns the forcing-term targets from `demo`. A demo whose times are not uniform is first
+    /// resampled to the same number of uniform samples.
+    pub fn fit_with(demo: &Trajectory, params: DmpParams, bounds: ThetaBounds) -> Result<Self> {
+        let n = demo.len();
+        if n < 3 {
+            return Err(LfdError::Invalid(format!(
+                "a DMP needs a demonstration of at least 3 points, got {n}"
+            )));
+        }
+        for (name, v) in [
+            ("Kp", params.kp),
+            ("Kv", params.kv),
+            ("alpha", params.alpha),
+        ] {
+            if !v.is_finite() || v <= 0.0 {
+                return Err(LfdError::Invalid(format!(
+                    "DMP constant {name} = {v} must be > 0"
+                )));
+            }
+        }
+        let demo = if is_uniform(demo.times()) {
+            demo.clone()
+        } else {
+            demo.resample(n)?
+        };
+        let tau = demo.duration();
+        let dt = tau / (n - 1) as f64;
+        let decay = 1.0 - params.alpha * dt / tau;
+        if decay <= 0.0 {
+            return Err(LfdError::Invalid(format!(
+                "alpha·dt/tau = {} >= 1: the discrete phase would not decay monotonically; \
+                 use more samples or a smaller alpha",
+                params.alpha * dt / tau
+            )));
+        }
+        let phase: Vec<f64> = (0..n - 1).map(|k| decay.powi(k as i32)).collect();
+        let x = demo.positions();
+        let o = demo.dim();
+        let x0 = demo.start();
+        let g = demo.end();
+        for d in 0..o {
+            let gap = (g[d] - x0[d]).abs();
+            let scale = x.row(d).max() - x.row(d).min();
+            if gap <= 1e-6 * scale.max(f64::MIN_POSITIVE) || gap == 0.0 {
+                return Err(LfdError::DegenerateDemo { dim: d, gap });
+            }
+        }
+        let targets = Mat::<f64>::from_fn(n - 1, o, |k, d| {
+            let v = |j: usize| {
+                if j == 0 {
+                    0.0
+                } else {
+                    (x[(d, j)] - x[(d, j - 1)]) / dt
+                }
+            };
+            let a = (v(k + 1) - v(k)) / dt;
+            (tau * tau * a - params.kp * (g[d] - x[(d, k)]) + tau * params.kv * v(k))
+                / (phase[k] * (g[d] - x0[d]))
+        });
+        ensure_finite(
+            "DMP forcing targets",
+            (0..o).flat_map(|d| targets.col_as_slice(d).iter()),
+        )?;
+        Ok(GpDmp {
+            params,
+            bounds,
+            times: demo.times().to_vec(),
+            dt,
+            tau,
+            phase,
+            targets,
+            demo,
+        })
+    }
+
+    /// The demonstration the DMP was learned from (uniformly resampled if it was not).
+    pub fn demo(&self) -> &Trajectory {
+        &self.demo
+    }
+
+    /// The fixed constants.
+    pub fn params(&self) -> DmpParams {
+        self.params
+    }
+
+    /// The bounds `Theta` is checked against.
+    pub fn bounds(&self) -> ThetaBounds {
+        self.bounds
+    }
+
+    /// Phase values `s_n` at which the forcing term is learned and used.
+    pub fn phase(&self) -> &[f64] {
+        &self.phase
+    }
+
+    /// The forcing term predicted by the GP at every phase sample, `O x (N-1)`.
+    pub fn forcing(&self, theta: Theta) -> Result<DMatrix<f64>> {
+        theta.check(&self.bounds)?;
+        let p = gp::predict_at_inputs(&self.phase, &self.targets, theta, false)?;
+        Ok(to_nalgebra_transposed(&p.mean))
+    }
+
+    /// Adapts the demo to a new `start` and `goal`.
+    pub fn adapt(
+        &self,
+        theta: Theta,
+        start: &DVector<f64>,
+        goal: &DVector<f64>,
+    ) -> Result<Trajectory> {
+        self.check_endpoints(start, goal)?;
+        theta.check(&self.bounds)?;
+        let p = gp::predict_at_inputs(&self.phase, &self.targets, theta, false)?;
+        let f = |k: usize, d: usize| p.mean[(k, d)];
+        let positions = self.rollout(start, goal, f);
+        self.finish(positions)
+    }
+
+    /// Adapts and returns the exact derivatives of every point with respect to `k_h` and `lambda`.
+    pub fn adapt_with_derivatives(
+        &self,
+        theta: Theta,
+        start: &DVector<f64>,
+        goal: &DVector<f64>,
+    ) -> Result<(Trajectory, ThetaDerivatives)> {
+        self.check_endpoints(start, goal)?;
+        theta.check(&self.bounds)?;
+        let p = gp::predict_at_inputs(&self.phase, &self.targets, theta, true)?;
+        let [dk, dl] = p.derivatives.as_ref().expect("derivatives were requested");
+        let f = |k: usize, d: usize| {
+            DualSVec64::<2>::new(
+                p.mean[(k, d)],
+                Derivative::some(SVector::from([dk[(k, d)], dl[(k, d)]])),
+            )
+        };
+        let dual = self.rollout(start, goal, f);
+        let o = dual.nrows();
+        let n = dual.ncols();
+        let part = |i: Option<usize>| {
+            DMatrix::from_fn(o, n, |d, k| {
+                let x = &dual[(d, k)];
+                match i {
+                    None => x.re,
+                    Some(i) => x.eps.0.map_or(0.0, |e| e[i]),
+                }
+            })
+        };
+        let tangent = |i| {
+            let positions = part(Some(i));
+            let velocities = central_differences(&self.times, &positions);
+            TrajectoryTangent {
+                positions,
+                velocities,
+            }
+        };
+        let derivatives = ThetaDerivatives {
+            k_h: tangent(0),
+            lambda: tangent(1),
+        };
+        Ok((self.finish(part(None))?, derivatives))
+    }
+
+    fn check_endpoints(&self, start: &DVector<f64>, goal: &DVector<f64>) -> Result<()> {
+        let o = self.demo.dim();
+        if start.len() != o {
+            return Err(LfdError::dimension("DMP start", o, start.len()));
+        }
+        if goal.len() != o {
+            return Err(LfdError::dimension("DMP goal", o, goal.len()));
+        }
+        ensure_finite("DMP start", start.iter())?;
+        ensure_finite("DMP goal", goal.iter())
+    }
+
+    fn finish(&self, positions: DMatrix<f64>) -> Result<Trajectory> {
+        ensure_finite("DMP rollout", positions.iter())?;
+        Trajectory::from_positions(self.times.clone(), positions)
+    }
+
+    /// Semi-implicit Euler rollout from rest; `f(k, d)` is the forcing term at phase sample `k`.
+    fn rollout<T: DualNum<Primitive = f64> + Copy>(
+        &self,
+        start: &DVector<f64>,
+        goal: &DVector<f64>,
+        f: impl Fn(usize, usize) -> T,
+    ) -> DMatrix<T> {
+        let o = start.len();
+        let n = self.times.len();
+        let DmpParams { kp, kv, .. } = self.params;
+        let (tau, dt) = (self.tau, self.dt);
+        let mut out = DMatrix::from_element(o, n, T::from(0.0));
+        for d in 0..o {
+            let (x0, g) = (start[d], goal[d]);
+            let mut x = T::from(x0);
+            let mut v = T::from(0.0);
+            out[(d, 0)] = x;
+            for k in 0..n - 1 {
+                let a = ((-x + g) * kp - v * (tau * kv) + f(k, d) * (self.phase[k] * (g - x0)))
+                    * (1.0 / (tau * tau));
+                v += a * dt;
+                x += v * dt;
+                out[(d, k + 1)] = x;
+            }
+        }
+        out
+    }
+}
+
+fn is_uniform(times: &[f64]) -> bool {
+    let n = times.len();
+    if n < 3 {
+        return true;
+    }
+    let dt = (times[n - 1] - times[0]) / (n - 1) as f64;
+    times
+        .windows(2)
+        .all(|w| ((w[1] - w[0]) - dt).abs() <= 1e-9 * dt.abs())
+}
+
+fn to_nalgebra_transposed(m: &Mat<f64>) -> DMatrix<f64> {
+    DMatrix::from_fn(m.ncols(), m.nrows(), |d, k| m[(k, d)])
+}

@@ -1,0 +1,23 @@
+//! lfd-core: the mathematics of autolfd's learning from demonstrations.
+//!
+//! Trajectories and demonstrations ([`trajectory`], [`io`], [`letters`]), movement primitives
+//! ([`dmp`]: DMP with a GP forcing term; [`gmm`], [`gmr`], [`kmp`]), the constraints they adapt to
+//! ([`constraints`]), their hyperparameters ([`theta`]) and the classic metrics ([`metrics`]).
+//! Pure maths: the only I/O is reading and writing demonstrations ([`io`]).
+
+pub mod constraints;
+pub mod dmp;
+pub mod error;
+pub mod gp;
+pub mod io;
+pub mod letters;
+pub mod linalg;
+pub mod metrics;
+pub mod theta;
+pub mod trajectory;
+
+pub use constraints::{ConstraintErrors, Constraints, ViaPoint, Waypoint};
+pub use dmp::{DmpParams, GpDmp, ThetaDerivatives, TrajectoryTangent};
+pub use error::{LfdError, Result};
+pub use theta::{Theta, ThetaBounds};
+pub use trajectory::Trajectory;

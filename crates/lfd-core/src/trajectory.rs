@@ -1,0 +1,348 @@
+//! [`Trajectory`]: sample times with positions and velocities in any dimension `O >= 1`.
+
+use nalgebra::{DMatrix, DVector};
+use serde::{Deserialize, Serialize};
+
+use crate::error::{LfdError, Result, ensure_finite};
+
+/// A trajectory of `N` points in `O` dimensions: times, positions and velocities.
+///
+/// Positions and velocities are `O x N` matrices, one column a point, so that
+/// `mu_n = [xi_n ; xi_dot_n]` is `point(n)`. Times strictly increase.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Trajectory {
+    times: Vec<f64>,
+    positions: DMatrix<f64>,
+    velocities: DMatrix<f64>,
+}
+
+impl Trajectory {
+    /// Builds a trajectory from times, positions and velocities (`O x N` each), checking shapes,
+    /// finiteness and strictly increasing times.
+    pub fn new(times: Vec<f64>, positions: DMatrix<f64>, velocities: DMatrix<f64>) -> Result<Self> {
+        let n = times.len();
+        if n == 0 {
+            return Err(LfdError::Invalid(
+                "a trajectory needs at least one point".into(),
+            ));
+        }
+        if positions.nrows() == 0 {
+            return Err(LfdError::Invalid(
+                "a trajectory needs dimension O >= 1".into(),
+            ));
+        }
+        if positions.ncols() != n {
+            return Err(LfdError::dimension(
+                "positions (columns = points)",
+                n,
+                positions.ncols(),
+            ));
+        }
+        if velocities.shape() != positions.shape() {
+            return Err(LfdError::dimension(
+                "velocities (rows = dimensions)",
+                positions.nrows(),
+                velocities.nrows(),
+            )
+            .or_columns(velocities.ncols(), n));
+        }
+        ensure_finite("times", &times)?;
+        ensure_finite("positions", positions.iter())?;
+        ensure_finite("velocities", velocities.iter())?;
+        if let Some(i) = times.windows(2).position(|w| w[1] <= w[0]) {
+            return Err(LfdError::Invalid(format!(
+                "times must strictly increase, but t[{}] = {} and t[{}] = {}",
+                i,
+                times[i],
+                i + 1,
+                times[i + 1]
+            )));
+        }
+        Ok(Trajectory {
+            times,
+            positions,
+            velocities,
+        })
+    }
+
+    /// Builds a trajectory from positions alone; velocities come from central differences
+    /// (one-sided at the two ends). Needs at least two points.
+    pub fn from_positions(times: Vec<f64>, positions: DMatrix<f64>) -> Result<Self> {
+        if times.len() < 2 {
+            return Err(LfdError::Invalid(
+                "velocities by central differences need at least 2 points".into(),
+            ));
+        }
+        if positions.ncols() != times.len() {
+            return Err(LfdError::dimension(
+                "positions (columns = points)",
+                times.len(),
+                positions.ncols(),
+            ));
+        }
+        ensure_finite("times", &times)?;
+        let velocities = central_differences(&times, &positions);
+        Trajectory::new(times, positions, velocities)
+    }
+
+    /// `n` equally spaced times from `t0` to `t1` inclusive.
+    pub fn uniform_times(t0: f64, t1: f64, n: usize) -> Vec<f64> {
+        if n == 1 {
+            return vec![t0];
+        }
+        (0..n)
+            .map(|i| t0 + (t1 - t0) * i as f64 / (n - 1) as f64)
+            .collect()
+    }
+
+    /// Number of points `N`.
+    pub fn len(&self) -> usize {
+        self.times.len()
+    }
+
+    /// Always false: a trajectory has at least one point.
+    pub fn is_empty(&self) -> bool {
+        self.times.is_empty()
+    }
+
+    /// Dimension `O` of a position.
+    pub fn dim(&self) -> usize {
+        self.positions.nrows()
+    }
+
+    /// Sample times.
+    pub fn times(&self) -> &[f64] {
+        &self.times
+    }
+
+    /// Positions, `O x N`.
+    pub fn positions(&self) -> &DMatrix<f64> {
+        &self.positions
+    }
+
+    /// Velocities, `O x N`.
+    pub fn velocities(&self) -> &DMatrix<f64> {
+        &self.velocities
+    }
+
+    /// First time.
+    pub fn start_time(&self) -> f64 {
+        self.times[0]
+    }
+
+    /// Last time.
+    pub fn end_time(&self) -> f64 {
+        self.times[self.len() - 1]
+    }
+
+    /// `end_time - start_time`.
+    pub fn duration(&self) -> f64 {
+        self.end_time() - self.start_time()
+    }
+
+    /// Position of point `n`.
+    pub fn position(&self, n: usize) -> DVector<f64> {
+        self.positions.column(n).into_owned()
+    }
+
+    /// Velocity of point `n`.
+    pub fn velocity(&self, n: usize) -> DVector<f64> {
+        self.velocities.column(n).into_owned()
+    }
+
+    /// First position.
+    pub fn start(&self) -> DVector<f64> {
+        self.position(0)
+    }
+
+    /// Last position.
+    pub fn end(&self) -> DVector<f64> {
+        self.position(self.len() - 1)
+    }
+
+    /// `mu_n = [xi_n ; xi_dot_n]`, 2·O numbers.
+    pub fn point(&self, n: usize) -> DVector<f64> {
+        let o = self.dim();
+        DVector::from_fn(2 * o, |i, _| {
+            if i < o {
+                self.positions[(i, n)]
+            } else {
+                self.velocities[(i - o, n)]
+            }
+        })
+    }
+
+    /// All points stacked as a `2·O x N` matrix (positions on top of velocities).
+    pub fn stacked(&self) -> DMatrix<f64> {
+        let (o, n) = self.positions.shape();
+        DMatrix::from_fn(2 * o, n, |i, j| {
+            if i < o {
+                self.positions[(i, j)]
+            } else {
+                self.velocities[(i - o, j)]
+            }
+        })
+    }
+
+    /// Position and velocity at time `t` by linear interpolation (clamped at the ends).
+    pub fn sample(&self, t: f64) -> (DVector<f64>, DVector<f64>) {
+        let (i, w) = self.bracket(t);
+        let j = (i + 1).min(self.len() - 1);
+        let lerp = |m: &DMatrix<f64>| m.column(i) * (1.0 - w) + m.column(j) * w;
+        (lerp(&self.positions), lerp(&self.velocities))
+    }
+
+    /// Index `i` and weight `w` such that `t` lies at `(1 - w) t_i + w t_{i+1}`.
+    fn bracket(&self, t: f64) -> (usize, f64) {
+        let n = self.len();
+        if n == 1 || t <= self.times[0] {
+            return (0, 0.0);
+        }
+        if t >= self.times[n - 1] {
+            return (n - 1, 0.0);
+        }
+        let i = self.times.partition_point(|&ti| ti <= t) - 1;
+        let w = (t - self.times[i]) / (self.times[i + 1] - self.times[i]);
+        (i, w)
+    }
+
+    /// The same path at `n` equally spaced times over the same interval, positions and
+    /// velocities linearly interpolated.
+    pub fn resample(&self, n: usize) -> Result<Trajectory> {
+        if n < 2 {
+            return Err(LfdError::Invalid(format!(
+                "resampling needs at least 2 points, got {n}"
+            )));
+        }
+        if self.len() < 2 {
+            return Err(LfdError::Invalid(
+                "cannot resample a single-point trajectory".into(),
+            ));
+        }
+        let times = Trajectory::uniform_times(self.start_time(), self.end_time(), n);
+        let o = self.dim();
+        let mut positions = DMatrix::zeros(o, n);
+        let mut velocities = DMatrix::zeros(o, n);
+        for (k, &t) in times.iter().enumerate() {
+            let (p, v) = self.sample(t);
+            positions.set_column(k, &p);
+            velocities.set_column(k, &v);
+        }
+        Trajectory::new(times, positions, velocities)
+    }
+
+    /// A copy whose times are shifted and scaled so that they run from `t0` to `t1`; velocities
+    /// are rescaled accordingly.
+    pub fn retimed(&self, t0: f64, t1: f64) -> Result<Trajectory> {
+        let d = self.duration();
+        if t1.is_nan() || t0.is_nan() || t1 <= t0 || d <= 0.0 {
+            return Err(LfdError::Invalid(format!(
+                "cannot retime to [{t0}, {t1}] a trajectory of duration {d}"
+            )));
+        }
+        let scale = (t1 - t0) / d;
+        let t_start = self.start_time();
+        let times = self
+            .times
+            .iter()
+            .map(|t| t0 + (t - t_start) * scale)
+            .collect();
+        Trajectory::new(times, self.positions.clone(), &self.velocities / scale)
+    }
+
+    /// Replaces velocities by central differences of the positions.
+    pub fn with_differenced_velocities(&self) -> Result<Trajectory> {
+        Trajectory::from_positions(self.times.clone(), self.positions.clone())
+    }
+
+    /// Largest extent of the positions over all dimensions (the "size" of a letter).
+    pub fn extent(&self) -> f64 {
+        self.positions
+            .row_iter()
+            .map(|r| r.max() - r.min())
+            .fold(0.0, f64::max)
+    }
+}
+
+/// Central differences of `values` (`O x N`) with respect to `times`, one-sided at the ends.
+pub fn central_differences(times: &[f64], values: &DMatrix<f64>) -> DMatrix<f64> {
+    let n = times.len();
+    let mut out = DMatrix::zeros(values.nrows(), n);
+    if n < 2 {
+        return out;
+    }
+    for k in 0..n {
+        let (a, b) = match k {
+            0 => (0, 1),
+            k if k == n - 1 => (n - 2, n - 1),
+            k => (k - 1, k + 1),
+        };
+        let dt = times[b] - times[a];
+        for d in 0..values.nrows() {
+            out[(d, k)] = (values[(d, b)] - values[(d, a)]) / dt;
+        }
+    }
+    out
+}
+
+trait OrColumns {
+    fn or_columns(self, got: usize, expected: usize) -> Self;
+}
+
+impl OrColumns for LfdError {
+    /// Reports a column mismatch instead when the rows agree.
+    fn or_columns(self, got: usize, expected: usize) -> Self {
+        match self {
+            LfdError::Dimension {
+                expected: e,
+                got: g,
+                ..
+            } if e == g => LfdError::dimension("velocities (columns = points)", expected, got),
+            other => other,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn line(n: usize) -> Trajectory {
+        let t = Trajectory::uniform_times(0.0, 1.0, n);
+        let p = DMatrix::from_fn(2, n, |d, k| (d as f64 + 1.0) * t[k]);
+        Trajectory::from_positions(t, p).unwrap()
+    }
+
+    #[test]
+    fn central_differences_are_exact_on_a_line() {
+        let tr = line(11);
+        for k in 0..11 {
+            assert!((tr.velocities()[(0, k)] - 1.0).abs() < 1e-12);
+            assert!((tr.velocities()[(1, k)] - 2.0).abs() < 1e-12);
+        }
+    }
+
+    #[test]
+    fn resample_keeps_endpoints() {
+        let tr = line(11).resample(7).unwrap();
+        assert_eq!(tr.len(), 7);
+        assert!((tr.end()[1] - 2.0).abs() < 1e-12);
+        assert!((tr.times()[3] - 0.5).abs() < 1e-12);
+    }
+
+    #[test]
+    fn rejects_bad_shapes_and_values() {
+        let t = vec![0.0, 1.0, 2.0];
+        assert!(Trajectory::new(t.clone(), DMatrix::zeros(2, 3), DMatrix::zeros(2, 2)).is_err());
+        assert!(Trajectory::new(t.clone(), DMatrix::zeros(2, 3), DMatrix::zeros(3, 3)).is_err());
+        let mut p = DMatrix::zeros(1, 3);
+        p[(0, 1)] = f64::NAN;
+        assert!(matches!(
+            Trajectory::from_positions(t, p),
+            Err(LfdError::NonFinite { .. })
+        ));
+        assert!(
+            Trajectory::new(vec![0.0, 0.0], DMatrix::zeros(1, 2), DMatrix::zeros(1, 2)).is_err()
+        );
+    }
+}

@@ -1,0 +1,123 @@
+//! Where a command's demonstrations come from: a file (`--demos`) or the built-in letters.
+
+use std::path::PathBuf;
+
+use anyhow::{Context, Result, bail};
+use clap::Args;
+use lfd_core::Trajectory;
+use lfd_core::io;
+use lfd_core::letters::{Handwriting, available_letters};
+
+/// Demonstration source flags shared by every command that adapts.
+#[derive(Args, Clone, Debug)]
+pub struct DemoSource {
+    /// Built-in handwriting letter (A, G, …) used when no --demos file is given.
+    #[arg(long, default_value = "A")]
+    pub letter: char,
+    /// Demonstrations from a file: .mat (PbDlib letters layout), .csv or .npy.
+    #[arg(long)]
+    pub demos: Option<PathBuf>,
+    /// Which demonstration the DMP uses (0-based).
+    #[arg(long, default_value_t = 0)]
+    pub demo_index: usize,
+    /// How many demonstrations KMP's GMM uses.
+    #[arg(long, default_value_t = 5)]
+    pub n_demos: usize,
+    /// Seed of the built-in handwriting generator.
+    #[arg(long, default_value_t = 0)]
+    pub demo_seed: u64,
+}
+
+impl DemoSource {
+    /// All demonstrations: the file's, or 10 built-in ones of the letter.
+    pub fn load_all(&self) -> Result<Vec<Trajectory>> {
+        match &self.demos {
+            Some(path) => io::load_demos(path).map_err(Into::into),
+            None => Handwriting::default()
+                .demos(self.letter, 10, self.demo_seed)
+                .map_err(Into::into),
+        }
+    }
+
+    /// The one demonstration a DMP learns from.
+    pub fn single(&self) -> Result<Trajectory> {
+        let mut all = self.load_all()?;
+        if self.demo_index >= all.len() {
+            bail!(
+                "--demo-index {} but {} holds {} demonstrations",
+                self.demo_index,
+                self.describe(),
+                all.len()
+            );
+        }
+        Ok(all.swap_remove(self.demo_index))
+    }
+
+    /// The first `--n-demos` demonstrations.
+    pub fn several(&self) -> Result<Vec<Trajectory>> {
+        let all = self.load_all()?;
+        if self.n_demos == 0 {
+            bail!("--n-demos must be at least 1");
+        }
+        if all.len() < self.n_demos {
+            bail!(
+                "--n-demos {} but {} holds only {} demonstrations",
+                self.n_demos,
+                self.describe(),
+                all.len()
+            );
+        }
+        Ok(all.into_iter().take(self.n_demos).collect())
+    }
+
+    /// A human-readable name of the source.
+    pub fn describe(&self) -> String {
+        match &self.demos {
+            Some(p) => p.display().to_string(),
+            None => format!("built-in letter {}", self.letter),
+        }
+    }
+}
+
+/// Flags of `cargo xtask letters`.
+#[derive(Args, Debug)]
+pub struct LettersArgs {
+    /// Letters to write (default: all available).
+    #[arg(long)]
+    pub letters: Option<String>,
+    /// Demonstrations per letter.
+    #[arg(long, default_value_t = 10)]
+    pub count: usize,
+    /// Generator seed.
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+    /// Output folder; one `<L>.<format>` file per letter.
+    #[arg(long, default_value = "out/letters")]
+    pub out: PathBuf,
+    /// csv, npy or mat.
+    #[arg(long, default_value = "mat")]
+    pub format: String,
+}
+
+/// Writes the built-in demonstrations, one file per letter.
+pub fn write_letters(args: &LettersArgs) -> Result<()> {
+    let letters: Vec<char> = match &args.letters {
+        Some(s) => s.chars().filter(|c| c.is_alphabetic()).collect(),
+        None => available_letters(),
+    };
+    std::fs::create_dir_all(&args.out)
+        .with_context(|| format!("creating {}", args.out.display()))?;
+    for c in letters {
+        let demos = Handwriting::default().demos(c, args.count, args.seed)?;
+        let path = args.out.join(format!("{c}.{}", args.format));
+        let bytes = match args.format.as_str() {
+            "csv" => io::csv::to_string(&demos).into_bytes(),
+            "npy" => io::npy::to_bytes(&demos)?,
+            "mat" => io::mat::to_bytes(&demos),
+            other => bail!("--format {other}: use csv, npy or mat"),
+        };
+        io::write_atomic(&path, &bytes)?;
+        println!("wrote {}", path.display());
+    }
+    Ok(())
+}
