@@ -4,11 +4,16 @@ use std::path::PathBuf;
 
 use anyhow::{Result, bail};
 use clap::{Args, ValueEnum};
+use lfd_core::gmm::GmmConfig;
+use lfd_core::gmr::{self, DEFAULT_REFERENCE_POINTS};
+use lfd_core::kmp::{Kmp, KmpConfig};
 use lfd_core::{Constraints, GpDmp, Theta, Trajectory, ViaPoint, Waypoint, io, metrics};
+use nalgebra::DVector;
 use serde_json::{Value, json};
 
 use crate::args::{parse_point, parse_via};
 use crate::demos::DemoSource;
+use crate::plot::{self, Curve};
 
 /// Movement primitive.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
@@ -17,6 +22,36 @@ pub enum Model {
     Dmp,
     /// KMP on a GMM/GMR reference (several demonstrations; start, via and end).
     Kmp,
+}
+
+impl Model {
+    /// Lower-case name.
+    pub fn name(self) -> &'static str {
+        match self {
+            Model::Dmp => "dmp",
+            Model::Kmp => "kmp",
+        }
+    }
+}
+
+/// The desired positions' first two coordinates, for figures.
+pub fn desired_xy(c: &Constraints) -> Vec<(f64, f64)> {
+    let xy = |w: &Waypoint| {
+        (
+            w.position[0],
+            if w.position.len() > 1 {
+                w.position[1]
+            } else {
+                0.0
+            },
+        )
+    };
+    c.start
+        .iter()
+        .chain(c.via.iter().map(|v| &v.point))
+        .chain(c.end.iter())
+        .map(xy)
+        .collect()
 }
 
 /// Flags of `cargo xtask adapt`.
@@ -37,10 +72,10 @@ pub struct AdaptArgs {
     #[arg(long, allow_hyphen_values = true)]
     pub via: Vec<String>,
     /// Kernel width k_h.
-    #[arg(long, default_value_t = Theta::DEFAULT.k_h)]
+    #[arg(long, allow_hyphen_values = true, default_value_t = Theta::DEFAULT.k_h)]
     pub kh: f64,
     /// Regularisation lambda.
-    #[arg(long, default_value_t = Theta::DEFAULT.lambda)]
+    #[arg(long, allow_hyphen_values = true, default_value_t = Theta::DEFAULT.lambda)]
     pub lambda: f64,
     /// Print one JSON object instead of text.
     #[arg(long)]
@@ -48,23 +83,30 @@ pub struct AdaptArgs {
     /// Write the adapted trajectory as CSV (t, positions, velocities).
     #[arg(long)]
     pub out: Option<PathBuf>,
+    /// Draw demonstrations, adapted trajectory and desired points (.png or .svg).
+    #[arg(long)]
+    pub plot: Option<PathBuf>,
 }
 
-/// Builds the constraints from the flags; `demo_*` fill what is not given.
+/// Builds the constraints from the flags. With `fill_endpoints` (DMP), the demonstration's own
+/// start and end stand in for those not given; otherwise (KMP) they stay unconstrained and the
+/// reference's own points remain.
 pub fn constraints_from(
     start: &Option<String>,
     end: &Option<String>,
     via: &[String],
     demo: &Trajectory,
+    fill_endpoints: bool,
 ) -> Result<Constraints> {
-    let start = match start {
-        Some(s) => parse_point(s)?,
-        None => demo.start(),
+    let endpoint = |given: &Option<String>, own: DVector<f64>| -> Result<Option<Waypoint>> {
+        Ok(match given {
+            Some(s) => Some(Waypoint::position(parse_point(s)?)),
+            None if fill_endpoints => Some(Waypoint::position(own)),
+            None => None,
+        })
     };
-    let end = match end {
-        Some(s) => parse_point(s)?,
-        None => demo.end(),
-    };
+    let start = endpoint(start, demo.start())?;
+    let end = endpoint(end, demo.end())?;
     let via = via
         .iter()
         .map(|v| {
@@ -79,11 +121,7 @@ pub fn constraints_from(
             })
         })
         .collect::<Result<Vec<_>>>()?;
-    let c = Constraints {
-        start: Some(Waypoint::position(start)),
-        via,
-        end: Some(Waypoint::position(end)),
-    };
+    let c = Constraints { start, via, end };
     c.validate(demo.dim(), demo.start_time(), demo.end_time())?;
     Ok(c)
 }
@@ -91,10 +129,10 @@ pub fn constraints_from(
 /// Runs `cargo xtask adapt`.
 pub fn run(args: &AdaptArgs) -> Result<()> {
     let theta = Theta::new(args.kh, args.lambda);
-    let (adapted, constraints, costs) = match args.model {
+    let (adapted, constraints, costs, shown) = match args.model {
         Model::Dmp => {
             let demo = args.source.single()?;
-            let c = constraints_from(&args.start, &args.end, &args.via, &demo)?;
+            let c = constraints_from(&args.start, &args.end, &args.via, &demo, true)?;
             if !c.via.is_empty() {
                 bail!(
                     "--via is not supported by --model dmp (a DMP adapts start and end only); use --model kmp"
@@ -110,16 +148,71 @@ pub fn run(args: &AdaptArgs) -> Result<()> {
                 "mse": metrics::mse(&out, dmp.demo())?,
                 "frechet": metrics::frechet(&out, dmp.demo())?,
             });
-            (out, c, costs)
+            (out, c, costs, vec![dmp.demo().clone()])
         }
-        Model::Kmp => bail!("--model kmp is not available yet"),
+        Model::Kmp => {
+            let demos = args.source.several()?;
+            let reference =
+                gmr::reference_from_demos(&demos, &GmmConfig::default(), DEFAULT_REFERENCE_POINTS)?;
+            let c = constraints_from(&args.start, &args.end, &args.via, &reference.mean, false)?;
+            let kmp = Kmp::new(&reference, &c, KmpConfig::default())?;
+            for w in kmp.warnings() {
+                eprintln!("warning: {w}");
+            }
+            let out = kmp.predict(theta)?;
+            let precisions = metrics::precisions(&reference.covariances)?;
+            let costs = json!({
+                "mse": metrics::mse(&out, &reference.mean)?,
+                "mle": metrics::mle(&out, &reference.mean, &precisions)?,
+                "frechet": metrics::frechet(&out, &reference.mean)?,
+            });
+            let mut shown = demos;
+            shown.push(reference.mean.clone());
+            (out, c, costs, shown)
+        }
     };
     let errors = constraints.errors(&adapted);
+    if let Some(path) = &args.plot {
+        let mut curves: Vec<Curve> = shown
+            .iter()
+            .enumerate()
+            .map(|(i, t)| Curve {
+                label: if i == 0 {
+                    "demonstration".into()
+                } else {
+                    String::new()
+                },
+                trajectory: t,
+                color: plot::DEMO,
+                width: 2,
+            })
+            .collect();
+        if args.model == Model::Kmp
+            && let Some(last) = curves.last_mut()
+        {
+            last.label = "GMR reference".into();
+            last.color = plot::BASELINE;
+        }
+        curves.push(Curve {
+            label: "adapted".into(),
+            trajectory: &adapted,
+            color: plot::ADAPTED,
+            width: 3,
+        });
+        let title = format!(
+            "{} {}, k_h = {}, lambda = {}",
+            args.model.name(),
+            args.source.describe(),
+            theta.k_h,
+            theta.lambda
+        );
+        plot::xy(path, &title, &curves, &desired_xy(&constraints))?;
+    }
     if let Some(path) = &args.out {
         io::csv::write(path, std::slice::from_ref(&adapted))?;
     }
     let report = json!({
-        "model": format!("{:?}", args.model).to_lowercase(),
+        "model": args.model.name(),
         "source": args.source.describe(),
         "dim": adapted.dim(),
         "n_points": adapted.len(),

@@ -3,6 +3,7 @@
 mod adapt;
 mod args;
 mod demos;
+mod plot;
 
 use clap::{Parser, Subcommand};
 

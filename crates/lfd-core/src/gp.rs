@@ -19,7 +19,7 @@ pub fn kernel(k_h: f64, a: f64, b: f64) -> f64 {
 
 /// Kernel values below `exp(-700) ≈ 1e-304` are stored as exact zeros: they are far below any
 /// rounding of the diagonal, and subnormal arithmetic on them would be slow.
-const UNDERFLOW_EXPONENT: f64 = 700.0;
+pub(crate) const UNDERFLOW_EXPONENT: f64 = 700.0;
 
 /// Lower triangle (diagonal included) of the Gram matrix `K_ij = exp(-k_h (s_i - s_j)²)`; the
 /// strict upper triangle is left zero.

@@ -10,7 +10,7 @@
 //! 4. a smooth monotone time warp (timing variability),
 //! 5. an affine change (per-axis amplitude, small rotation and shear) and a smooth
 //!    low-frequency spatial warp,
-//! 6. a slight tremor (a few sinusoids at 6–10 Hz, up to ~0.4 mm, fading at the ends),
+//! 6. a slight tremor (a few sinusoids at 6–10 Hz, up to ~0.15 mm, fading at the ends),
 //!
 //! sampled at 200 points over 2 s; velocities are central differences, as in the public data.
 
@@ -318,7 +318,7 @@ impl Handwriting {
                     (
                         rng.random_range(6.0..10.0),
                         rng.random_range(0.0..std::f64::consts::TAU),
-                        v * rng.random_range(0.0..0.04),
+                        v * rng.random_range(0.0..0.015),
                     )
                 };
                 [axis(), axis()]

@@ -5,11 +5,17 @@
 //! ([`constraints`]), their hyperparameters ([`theta`]) and the classic metrics ([`metrics`]).
 //! Pure maths: the only I/O is reading and writing demonstrations ([`io`]).
 
+// Numerical code indexes several arrays with one loop variable; ranges read clearer there.
+#![allow(clippy::needless_range_loop)]
+
 pub mod constraints;
 pub mod dmp;
 pub mod error;
+pub mod gmm;
+pub mod gmr;
 pub mod gp;
 pub mod io;
+pub mod kmp;
 pub mod letters;
 pub mod linalg;
 pub mod metrics;

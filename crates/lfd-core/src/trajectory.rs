@@ -46,18 +46,9 @@ impl Trajectory {
             )
             .or_columns(velocities.ncols(), n));
         }
-        ensure_finite("times", &times)?;
+        check_times(&times)?;
         ensure_finite("positions", positions.iter())?;
         ensure_finite("velocities", velocities.iter())?;
-        if let Some(i) = times.windows(2).position(|w| w[1] <= w[0]) {
-            return Err(LfdError::Invalid(format!(
-                "times must strictly increase, but t[{}] = {} and t[{}] = {}",
-                i,
-                times[i],
-                i + 1,
-                times[i + 1]
-            )));
-        }
         Ok(Trajectory {
             times,
             positions,
@@ -80,7 +71,7 @@ impl Trajectory {
                 positions.ncols(),
             ));
         }
-        ensure_finite("times", &times)?;
+        check_times(&times)?;
         let velocities = central_differences(&times, &positions);
         Trajectory::new(times, positions, velocities)
     }
@@ -262,6 +253,21 @@ impl Trajectory {
             .map(|r| r.max() - r.min())
             .fold(0.0, f64::max)
     }
+}
+
+/// Times must be finite and strictly increasing.
+fn check_times(times: &[f64]) -> Result<()> {
+    ensure_finite("times", times)?;
+    if let Some(i) = times.windows(2).position(|w| w[1] <= w[0]) {
+        return Err(LfdError::Invalid(format!(
+            "times must strictly increase, but t[{}] = {} and t[{}] = {}",
+            i,
+            times[i],
+            i + 1,
+            times[i + 1]
+        )));
+    }
+    Ok(())
 }
 
 /// Central differences of `values` (`O x N`) with respect to `times`, one-sided at the ends.

@@ -37,8 +37,9 @@ fn fd_check(theta: Theta) {
     let (s, g) = (dvector![9.0, 7.0], dvector![3.0, -2.0]);
     let (_, d) = dmp.adapt_with_derivatives(theta, &s, &g).unwrap();
     for (which, exact) in [("k_h", &d.k_h), ("lambda", &d.lambda)] {
-        // central differences in log space with a relative step
-        let h = 1e-5;
+        // five-point central differences with a relative step: truncation O(h⁴), so h can be
+        // large enough that rounding in the GP solve does not dominate
+        let h = 1e-3;
         let at = |sign: f64| {
             let t = if which == "k_h" {
                 Theta::new(theta.k_h * (1.0 + sign * h), theta.lambda)
@@ -52,9 +53,11 @@ fn fd_check(theta: Theta) {
         } else {
             theta.lambda * h
         };
-        let (p, m) = (at(1.0), at(-1.0));
-        let fd_p = (p.positions() - m.positions()) / (2.0 * step);
-        let fd_v = (p.velocities() - m.velocities()) / (2.0 * step);
+        let (p2, p1, m1, m2) = (at(2.0), at(1.0), at(-1.0), at(-2.0));
+        let fd_p = (m2.positions() - p2.positions() + (p1.positions() - m1.positions()) * 8.0)
+            / (12.0 * step);
+        let fd_v = (m2.velocities() - p2.velocities() + (p1.velocities() - m1.velocities()) * 8.0)
+            / (12.0 * step);
         for (fd, ex) in [(&fd_p, &exact.positions), (&fd_v, &exact.velocities)] {
             let scale = ex.abs().max();
             assert!(scale > 0.0, "{which}: derivative vanishes everywhere");

@@ -1,0 +1,59 @@
+//! `kmp_predict` (N = 200 points of `[x, y, vx, vy]`: an 800 x 800 system, 3 constraints, as the
+//! peer), `kmp_predict_n400` (1600 x 1600) and `gmm_gmr`
+//! (5 demos x 200 points, 8 components, GMR on 400 times). Peer:
+//! `../shared/anchors/python/bench_gmr_kmp.py`.
+
+use criterion::{Criterion, criterion_group, criterion_main};
+use lfd_core::gmm::{Gmm, GmmConfig};
+use lfd_core::gmr;
+use lfd_core::kmp::{Kmp, KmpConfig};
+use lfd_core::letters::letter_demos;
+use lfd_core::{Constraints, Theta, Trajectory, ViaPoint, Waypoint};
+use nalgebra::dvector;
+use std::hint::black_box;
+
+fn bench(c: &mut Criterion) {
+    let demos = letter_demos('G', 5, 0).expect("letters");
+    let grid = Trajectory::uniform_times(0.005, 2.0, 400);
+    c.bench_function("gmm_gmr", |b| {
+        b.iter(|| {
+            let gmm = Gmm::fit_demos(black_box(&demos), &GmmConfig::default()).expect("gmm");
+            gmr::regress(&gmm, &grid).expect("gmr")
+        })
+    });
+    let gmm = Gmm::fit_demos(&demos, &GmmConfig::default()).expect("gmm");
+    let reference = gmr::regress(&gmm, &grid).expect("gmr");
+    let constraints = Constraints {
+        start: Some(Waypoint::position(dvector![8.0, 10.0])),
+        via: vec![ViaPoint {
+            t: 1.2,
+            point: Waypoint::position(dvector![8.0, -4.0]),
+        }],
+        end: Some(Waypoint::position(dvector![-3.0, 1.0])),
+    };
+    let theta = Theta::new(200.0, 1.0);
+    let kmp = Kmp::new(&reference, &constraints, KmpConfig::default()).expect("kmp");
+    c.bench_function("kmp_predict_n400", |b| {
+        b.iter(|| kmp.predict(black_box(theta)).expect("predict"))
+    });
+    // the peer's size: N = 200 (an 800 x 800 system, O = 2)
+    let grid200 = Trajectory::uniform_times(0.005, 2.0, 200);
+    let reference200 = gmr::regress(&gmm, &grid200).expect("gmr");
+    let kmp = Kmp::new(&reference200, &constraints, KmpConfig::default()).expect("kmp");
+    c.bench_function("kmp_predict", |b| {
+        b.iter(|| kmp.predict(black_box(theta)).expect("predict"))
+    });
+    c.bench_function("kmp_predict_with_derivatives", |b| {
+        b.iter(|| {
+            kmp.predict_with_derivatives(black_box(theta))
+                .expect("predict")
+        })
+    });
+}
+
+criterion_group! {
+    name = benches;
+    config = Criterion::default().sample_size(30);
+    targets = bench
+}
+criterion_main!(benches);

@@ -1,0 +1,386 @@
+//! Gaussian mixture model fitted by expectation-maximisation.
+//!
+//! Time-based initialisation (the data are split into `K` equal time bins, the usual choice for
+//! trajectories) or seeded random responsibilities; a diagonal regulariser added to every
+//! covariance; EM stops when the mean log-likelihood improves by less than `tolerance`.
+
+use nalgebra::{DMatrix, DVector};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use serde::{Deserialize, Serialize};
+
+use crate::error::{LfdError, Result, ensure_finite};
+use crate::trajectory::Trajectory;
+
+/// How EM starts.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub enum GmmInit {
+    /// Split by the first coordinate (time) into equal bins.
+    TimeBased,
+    /// Random responsibilities from a seed.
+    Random {
+        /// Seed.
+        seed: u64,
+    },
+}
+
+/// Builder-style EM settings.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct GmmConfig {
+    /// Number of components (default 8).
+    pub components: usize,
+    /// Added to every covariance's diagonal (default 1e-6).
+    pub regularisation: f64,
+    /// Stop when the mean log-likelihood per point changes by less than this (default 1e-4).
+    pub tolerance: f64,
+    /// Upper bound on EM iterations (default 300).
+    pub max_iterations: usize,
+    /// Initialisation (default time-based).
+    pub init: GmmInit,
+}
+
+impl Default for GmmConfig {
+    fn default() -> Self {
+        GmmConfig {
+            components: 8,
+            regularisation: 1e-6,
+            tolerance: 1e-4,
+            max_iterations: 300,
+            init: GmmInit::TimeBased,
+        }
+    }
+}
+
+impl GmmConfig {
+    /// Sets the number of components.
+    pub fn components(mut self, k: usize) -> Self {
+        self.components = k;
+        self
+    }
+
+    /// Sets the diagonal regulariser.
+    pub fn regularisation(mut self, r: f64) -> Self {
+        self.regularisation = r;
+        self
+    }
+
+    /// Sets the initialisation.
+    pub fn init(mut self, init: GmmInit) -> Self {
+        self.init = init;
+        self
+    }
+}
+
+/// A fitted mixture over `D`-dimensional points.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Gmm {
+    /// Mixing weights, summing to 1.
+    pub weights: Vec<f64>,
+    /// Component means.
+    pub means: Vec<DVector<f64>>,
+    /// Component covariances.
+    pub covariances: Vec<DMatrix<f64>>,
+    /// EM iterations run.
+    pub iterations: usize,
+    /// Final mean log-likelihood per point.
+    pub log_likelihood: f64,
+    /// Whether the tolerance was met before `max_iterations`.
+    pub converged: bool,
+}
+
+/// `[t, x_1..x_O, v_1..v_O]` of every sample of every demonstration, row-major (`P x D`).
+pub fn stack_demos(demos: &[Trajectory]) -> Result<(Vec<f64>, usize)> {
+    let first = demos
+        .first()
+        .ok_or_else(|| LfdError::Invalid("a GMM needs at least one demonstration".into()))?;
+    let o = first.dim();
+    let d = 1 + 2 * o;
+    let mut data = Vec::new();
+    for (i, demo) in demos.iter().enumerate() {
+        if demo.dim() != o {
+            return Err(LfdError::dimension(
+                format!("dimension of demonstration {i}"),
+                o,
+                demo.dim(),
+            ));
+        }
+        for k in 0..demo.len() {
+            data.push(demo.times()[k]);
+            data.extend(demo.positions().column(k).iter());
+            data.extend(demo.velocities().column(k).iter());
+        }
+    }
+    Ok((data, d))
+}
+
+struct Component {
+    /// Lower Cholesky factor, row-major `D x D`.
+    chol: Vec<f64>,
+    /// `1 / L_ii`.
+    inv_diag: Vec<f64>,
+    log_norm: f64,
+}
+
+fn factor(cov: &DMatrix<f64>, log_weight: f64, k: usize) -> Result<Component> {
+    let d = cov.nrows();
+    let ch = cov
+        .clone()
+        .cholesky()
+        .ok_or_else(|| LfdError::NotPositiveDefinite {
+            what: format!("GMM component {k} covariance"),
+            hint: " (raise the regularisation or use fewer components)".into(),
+        })?;
+    let l = ch.l();
+    let log_det: f64 = 2.0 * (0..d).map(|i| l[(i, i)].ln()).sum::<f64>();
+    let chol = (0..d)
+        .flat_map(|i| (0..d).map(move |j| (i, j)))
+        .map(|(i, j)| l[(i, j)])
+        .collect();
+    Ok(Component {
+        inv_diag: (0..d).map(|i| 1.0 / l[(i, i)]).collect(),
+        chol,
+        log_norm: log_weight - 0.5 * (d as f64 * (2.0 * std::f64::consts::PI).ln() + log_det),
+    })
+}
+
+impl Component {
+    /// `log w_k + log N(x | mu_k, Sigma_k)`.
+    fn log_density(&self, x: &[f64], mean: &[f64], z: &mut [f64]) -> f64 {
+        let d = x.len();
+        let mut q = 0.0;
+        for i in 0..d {
+            let mut s = x[i] - mean[i];
+            let row = &self.chol[i * d..i * d + i];
+            for (j, l) in row.iter().enumerate() {
+                s -= l * z[j];
+            }
+            z[i] = s * self.inv_diag[i];
+            q += z[i] * z[i];
+        }
+        self.log_norm - 0.5 * q
+    }
+}
+
+impl Gmm {
+    /// Fits a mixture to `P` points of dimension `d`, given row-major.
+    pub fn fit(data: &[f64], d: usize, config: &GmmConfig) -> Result<Gmm> {
+        let kc = config.components;
+        if d == 0 || !data.len().is_multiple_of(d) {
+            return Err(LfdError::Invalid(format!(
+                "GMM data of {} values is not a multiple of D = {d}",
+                data.len()
+            )));
+        }
+        let p = data.len() / d;
+        if kc == 0 {
+            return Err(LfdError::Invalid(
+                "a GMM needs at least one component".into(),
+            ));
+        }
+        if p < kc * 2 {
+            return Err(LfdError::Invalid(format!(
+                "{p} points are too few for {kc} GMM components"
+            )));
+        }
+        if config.regularisation.is_nan() || config.regularisation < 0.0 {
+            return Err(LfdError::Invalid("GMM regularisation must be >= 0".into()));
+        }
+        ensure_finite("GMM data", data)?;
+        let mut resp = vec![0.0; p * kc];
+        match config.init {
+            GmmInit::TimeBased => {
+                let (lo, hi) = (0..p).fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), i| {
+                    (lo.min(data[i * d]), hi.max(data[i * d]))
+                });
+                let width = (hi - lo).max(f64::MIN_POSITIVE);
+                for i in 0..p {
+                    let b = (((data[i * d] - lo) / width) * kc as f64).floor() as usize;
+                    resp[i * kc + b.min(kc - 1)] = 1.0;
+                }
+            }
+            GmmInit::Random { seed } => {
+                let mut rng = ChaCha8Rng::seed_from_u64(seed);
+                for i in 0..p {
+                    let row = &mut resp[i * kc..(i + 1) * kc];
+                    row.iter_mut().for_each(|r| *r = rng.random_range(0.0..1.0));
+                    let s: f64 = row.iter().sum();
+                    row.iter_mut().for_each(|r| *r /= s);
+                }
+            }
+        }
+        let mut gmm = Gmm {
+            weights: vec![0.0; kc],
+            means: vec![DVector::zeros(d); kc],
+            covariances: vec![DMatrix::zeros(d, d); kc],
+            iterations: 0,
+            log_likelihood: f64::NEG_INFINITY,
+            converged: false,
+        };
+        let mut z = vec![0.0; d];
+        let mut logp = vec![0.0; kc];
+        loop {
+            gmm.m_step(data, d, &resp, config.regularisation);
+            if gmm.iterations >= config.max_iterations {
+                break;
+            }
+            // E-step
+            let comps = gmm.components()?;
+            let mut total = 0.0;
+            for i in 0..p {
+                let x = &data[i * d..(i + 1) * d];
+                for (k, c) in comps.iter().enumerate() {
+                    logp[k] = c.log_density(x, gmm.means[k].as_slice(), &mut z);
+                }
+                let m = logp.iter().cloned().fold(f64::NEG_INFINITY, f64::max);
+                let row = &mut resp[i * kc..(i + 1) * kc];
+                let mut s = 0.0;
+                for (r, l) in row.iter_mut().zip(&logp) {
+                    *r = (l - m).exp();
+                    s += *r;
+                }
+                row.iter_mut().for_each(|r| *r /= s);
+                total += m + s.ln();
+            }
+            gmm.iterations += 1;
+            let ll = total / p as f64;
+            if !ll.is_finite() {
+                return Err(LfdError::Invalid(
+                    "GMM log-likelihood became non-finite; raise the regularisation".into(),
+                ));
+            }
+            let improvement = ll - gmm.log_likelihood;
+            gmm.log_likelihood = ll;
+            if improvement.abs() < config.tolerance {
+                gmm.m_step(data, d, &resp, config.regularisation);
+                gmm.converged = true;
+                break;
+            }
+        }
+        Ok(gmm)
+    }
+
+    /// Fits a mixture to `[t, position, velocity]` of the demonstrations.
+    pub fn fit_demos(demos: &[Trajectory], config: &GmmConfig) -> Result<Gmm> {
+        let (data, d) = stack_demos(demos)?;
+        Gmm::fit(&data, d, config)
+    }
+
+    fn components(&self) -> Result<Vec<Component>> {
+        (0..self.weights.len())
+            .map(|k| {
+                factor(
+                    &self.covariances[k],
+                    self.weights[k].max(f64::MIN_POSITIVE).ln(),
+                    k,
+                )
+            })
+            .collect()
+    }
+
+    /// Weights, means and covariances from responsibilities in one pass over the data:
+    /// `Sigma_k = Σ r x xᵀ / N_k - mu_k mu_kᵀ + reg·I` (the data here are O(10–100) with O(1)
+    /// spreads, far from the cancellation this form can suffer).
+    fn m_step(&mut self, data: &[f64], d: usize, resp: &[f64], reg: f64) {
+        let kc = self.weights.len();
+        let p = data.len() / d;
+        let tri = d * (d + 1) / 2;
+        let mut nk = vec![0.0; kc];
+        let mut sx = vec![0.0; kc * d];
+        let mut sxx = vec![0.0; kc * tri];
+        let mut outer = vec![0.0; tri];
+        for i in 0..p {
+            let x = &data[i * d..(i + 1) * d];
+            let mut idx = 0;
+            for a in 0..d {
+                for b in 0..=a {
+                    outer[idx] = x[a] * x[b];
+                    idx += 1;
+                }
+            }
+            for k in 0..kc {
+                let r = resp[i * kc + k];
+                if r == 0.0 {
+                    continue;
+                }
+                nk[k] += r;
+                for (s, v) in sx[k * d..(k + 1) * d].iter_mut().zip(x) {
+                    *s += r * v;
+                }
+                for (s, v) in sxx[k * tri..(k + 1) * tri].iter_mut().zip(&outer) {
+                    *s += r * v;
+                }
+            }
+        }
+        for k in 0..kc {
+            let n = nk[k].max(1e-300);
+            let mean: Vec<f64> = sx[k * d..(k + 1) * d].iter().map(|s| s / n).collect();
+            let c = &mut self.covariances[k];
+            let mut idx = 0;
+            for a in 0..d {
+                for b in 0..=a {
+                    let v = sxx[k * tri + idx] / n - mean[a] * mean[b];
+                    c[(a, b)] = v;
+                    c[(b, a)] = v;
+                    idx += 1;
+                }
+                c[(a, a)] += reg;
+            }
+            self.means[k] = DVector::from_vec(mean);
+            self.weights[k] = nk[k] / p as f64;
+        }
+    }
+
+    /// Dimension `D`.
+    pub fn dim(&self) -> usize {
+        self.means.first().map_or(0, |m| m.len())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn recovers_two_separated_clusters() {
+        let mut rng = ChaCha8Rng::seed_from_u64(3);
+        let mut data = Vec::new();
+        for i in 0..400 {
+            let (t, c) = if i < 200 { (0.0, -5.0) } else { (1.0, 5.0) };
+            data.push(t + rng.random_range(-0.1..0.1));
+            data.push(c + rng.random_range(-1.0..1.0));
+        }
+        let g = Gmm::fit(&data, 2, &GmmConfig::default().components(2)).unwrap();
+        assert!(g.converged);
+        let mut m: Vec<f64> = g.means.iter().map(|m| m[1]).collect();
+        m.sort_by(f64::total_cmp);
+        assert!(
+            (m[0] + 5.0).abs() < 0.2 && (m[1] - 5.0).abs() < 0.2,
+            "{m:?}"
+        );
+        assert!((g.weights.iter().sum::<f64>() - 1.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn seeded_random_init_is_reproducible() {
+        let data: Vec<f64> = (0..300).map(|i| ((i * 7919) % 101) as f64 / 10.0).collect();
+        let cfg = GmmConfig::default()
+            .components(3)
+            .init(GmmInit::Random { seed: 9 });
+        assert_eq!(
+            Gmm::fit(&data, 3, &cfg).unwrap(),
+            Gmm::fit(&data, 3, &cfg).unwrap()
+        );
+    }
+
+    #[test]
+    fn bad_input_is_an_error() {
+        assert!(Gmm::fit(&[1.0, 2.0, 3.0], 2, &GmmConfig::default()).is_err());
+        assert!(Gmm::fit(&[0.0; 10], 1, &GmmConfig::default()).is_err());
+        let mut d = vec![0.5; 100];
+        d[7] = f64::NAN;
+        assert!(matches!(
+            Gmm::fit(&d, 2, &GmmConfig::default().components(2)),
+            Err(LfdError::NonFinite { .. })
+        ));
+    }
+}

@@ -1,0 +1,490 @@
+//! Kernelised movement primitive on a GMM/GMR reference.
+//!
+//! `mu(t*) = k*(K + lambda·Sigma_hat)^-1 mu_hat` over points `[position; velocity]`. The kernel
+//! is extended to velocities with the block
+//! `[[k_tt, k_td], [k_dt, k_dd]] ⊗ I_O` of the squared-exponential `k(a, b) = exp(-k_h (a - b)²)`:
+//! by default its exact derivatives (`k_td = ∂k/∂b`, `k_dt = ∂k/∂a`, `k_dd = ∂²k/∂a∂b`); the
+//! reference code's forward differences with `delta = 0.001` are available as
+//! [`DerivativeKernel::FiniteDifference`].
+//!
+//! Desired points are inserted into the reference: one whose time is within half a grid step of a
+//! reference point replaces it (time, mean and covariance), otherwise it is appended. The start is
+//! at the first grid time and the end at the last.
+//!
+//! Exact `Theta` derivatives of the mean differentiate the solve:
+//! `dw = -A^-1 (dA) w` with `dA/dlambda = Sigma_hat`, `dA/dk_h = dK/dk_h`, then
+//! `dmu = dk* w + k* dw`.
+
+use faer::Mat;
+use nalgebra::{DMatrix, DVector};
+use serde::{Deserialize, Serialize};
+
+use crate::constraints::{Constraints, Waypoint};
+use crate::dmp::{ThetaDerivatives, TrajectoryTangent};
+use crate::error::{LfdError, Result};
+use crate::gmr::Reference;
+use crate::linalg::SpdFactor;
+use crate::theta::{Theta, ThetaBounds};
+use crate::trajectory::Trajectory;
+
+/// How the kernel is extended to velocities.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub enum DerivativeKernel {
+    /// Exact derivatives of the squared-exponential kernel (default).
+    Analytic,
+    /// Forward differences with step `delta`, as the reference KMP code (`delta = 0.001`).
+    FiniteDifference {
+        /// Step in seconds.
+        delta: f64,
+    },
+}
+
+/// KMP settings.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct KmpConfig {
+    /// Velocity extension of the kernel.
+    pub kernel: DerivativeKernel,
+    /// Bounds `Theta` is checked against.
+    pub bounds: ThetaBounds,
+}
+
+impl Default for KmpConfig {
+    fn default() -> Self {
+        KmpConfig {
+            kernel: DerivativeKernel::Analytic,
+            bounds: ThetaBounds::DEFAULT,
+        }
+    }
+}
+
+impl KmpConfig {
+    /// Sets the kernel's velocity extension.
+    pub fn kernel(mut self, kernel: DerivativeKernel) -> Self {
+        self.kernel = kernel;
+        self
+    }
+}
+
+/// `[k_tt, k_td, k_dt, k_dd]` at lag `d = a - b` and their derivatives with respect to `k_h`.
+fn block(kind: DerivativeKernel, k_h: f64, d: f64) -> ([f64; 4], [f64; 4]) {
+    let se = |x: f64| {
+        let e = k_h * x * x;
+        if e > crate::gp::UNDERFLOW_EXPONENT {
+            return (0.0, 0.0);
+        }
+        let k = (-e).exp();
+        (k, -x * x * k)
+    };
+    match kind {
+        DerivativeKernel::Analytic => {
+            let (k, dk) = se(d);
+            let a = 2.0 * k_h * d;
+            let dd = 2.0 * k_h - 4.0 * k_h * k_h * d * d;
+            (
+                [k, a * k, -a * k, dd * k],
+                [
+                    dk,
+                    2.0 * d * k * (1.0 - k_h * d * d),
+                    -2.0 * d * k * (1.0 - k_h * d * d),
+                    k * (2.0 - 10.0 * k_h * d * d + 4.0 * k_h * k_h * d.powi(4)),
+                ],
+            )
+        }
+        DerivativeKernel::FiniteDifference { delta } => {
+            // k(a, b + δ) has lag d - δ; k(a + δ, b) has lag d + δ; k(a + δ, b + δ) has lag d.
+            let (k, dk) = se(d);
+            let (kb, dkb) = se(d - delta);
+            let (ka, dka) = se(d + delta);
+            (
+                [
+                    k,
+                    (kb - k) / delta,
+                    (ka - k) / delta,
+                    (k - kb - ka + k) / (delta * delta),
+                ],
+                [
+                    dk,
+                    (dkb - dk) / delta,
+                    (dka - dk) / delta,
+                    (2.0 * dk - dkb - dka) / (delta * delta),
+                ],
+            )
+        }
+    }
+}
+
+/// A KMP ready to predict: the reference with the desired points inserted.
+#[derive(Clone, Debug)]
+pub struct Kmp {
+    config: KmpConfig,
+    o: usize,
+    /// Prediction grid: the reference's times.
+    grid: Vec<f64>,
+    grid_step: f64,
+    /// Training set: times, means (`2·O` each), covariances.
+    times: Vec<f64>,
+    means: Vec<DVector<f64>>,
+    covariances: Vec<DMatrix<f64>>,
+    /// Grid index of each training point whose time is still the grid time (for the Toeplitz
+    /// kernel table), `None` for moved or appended points.
+    grid_index: Vec<Option<usize>>,
+    warnings: Vec<String>,
+}
+
+fn check_spd(c: &DMatrix<f64>, what: &str) -> Result<()> {
+    let asym = (c - c.transpose()).abs().max();
+    if asym > 1e-9 * c.abs().max().max(1.0) {
+        return Err(LfdError::NotPositiveDefinite {
+            what: what.to_string(),
+            hint: format!(" (it is not symmetric: largest |C - Cᵀ| = {asym:.3e})"),
+        });
+    }
+    if c.clone().cholesky().is_none() {
+        return Err(LfdError::NotPositiveDefinite {
+            what: what.to_string(),
+            hint: " (give positive variances; a pinned quantity uses 1e-6, a free one 1e3)".into(),
+        });
+    }
+    Ok(())
+}
+
+impl Kmp {
+    /// Inserts `constraints` into `reference`. A user-given covariance that is not SPD is
+    /// rejected; a reference covariance that is not SPD is regularised with a growing diagonal
+    /// jitter and reported in [`Kmp::warnings`].
+    pub fn new(reference: &Reference, constraints: &Constraints, config: KmpConfig) -> Result<Kmp> {
+        let mean = &reference.mean;
+        let (o, n) = (mean.dim(), mean.len());
+        if n < 2 {
+            return Err(LfdError::Invalid(
+                "a KMP reference needs at least 2 points".into(),
+            ));
+        }
+        if reference.covariances.len() != n {
+            return Err(LfdError::dimension(
+                "reference covariances",
+                n,
+                reference.covariances.len(),
+            ));
+        }
+        if let DerivativeKernel::FiniteDifference { delta } = config.kernel
+            && (delta.is_nan() || delta <= 0.0)
+        {
+            return Err(LfdError::Invalid(format!(
+                "finite-difference delta {delta} must be > 0"
+            )));
+        }
+        constraints.validate(o, mean.start_time(), mean.end_time())?;
+        let grid = mean.times().to_vec();
+        let mut warnings = Vec::new();
+        let idx: Vec<usize> = (0..n).collect();
+        let grid_step = (grid[n - 1] - grid[0]) / (n - 1) as f64;
+        let mut times = Vec::with_capacity(idx.len() + constraints.via.len() + 2);
+        let mut means = Vec::with_capacity(times.capacity());
+        let mut covariances = Vec::with_capacity(times.capacity());
+        let mut grid_index = Vec::with_capacity(times.capacity());
+        for &i in &idx {
+            let mut c = reference.covariances[i].clone();
+            if c.shape() != (2 * o, 2 * o) {
+                return Err(LfdError::dimension(
+                    format!("reference covariance {i} (2·O x 2·O)"),
+                    2 * o,
+                    c.nrows(),
+                ));
+            }
+            c = (&c + c.transpose()) * 0.5;
+            let mut jitter = 1e-9 * (c.trace() / (2 * o) as f64).abs().max(1e-12);
+            let mut tries = 0;
+            while c.clone().cholesky().is_none() {
+                if tries == 12 || !jitter.is_finite() {
+                    return Err(LfdError::NotPositiveDefinite {
+                        what: format!("reference covariance at t = {}", grid[i]),
+                        hint: " even after diagonal regularisation".into(),
+                    });
+                }
+                for k in 0..2 * o {
+                    c[(k, k)] += jitter;
+                }
+                jitter *= 10.0;
+                tries += 1;
+            }
+            if tries > 0 {
+                warnings.push(format!(
+                    "reference covariance at t = {:.4} was not positive definite; added {:.1e} to its diagonal",
+                    grid[i],
+                    jitter / 10.0
+                ));
+            }
+            times.push(grid[i]);
+            means.push(mean.point(i));
+            covariances.push(c);
+            grid_index.push(Some(i));
+        }
+        let mut desired: Vec<(f64, &Waypoint, String)> = Vec::new();
+        if let Some(s) = &constraints.start {
+            desired.push((grid[0], s, "start".into()));
+        }
+        for (i, v) in constraints.via.iter().enumerate() {
+            desired.push((v.t, &v.point, format!("via-point {i}")));
+        }
+        if let Some(e) = &constraints.end {
+            desired.push((grid[n - 1], e, "end".into()));
+        }
+        for (t, point, what) in desired {
+            let cov = point.covariance_or_default();
+            check_spd(&cov, &format!("{what} covariance"))?;
+            let (_, ref_vel) = mean.sample(t);
+            let mu = point.mean(&ref_vel);
+            let nearest = (0..idx.len())
+                .min_by(|&a, &b| (times[a] - t).abs().total_cmp(&(times[b] - t).abs()))
+                .expect("non-empty");
+            if (times[nearest] - t).abs() < 0.5 * grid_step {
+                if times[nearest] != t {
+                    grid_index[nearest] = None;
+                }
+                times[nearest] = t;
+                means[nearest] = mu;
+                covariances[nearest] = cov;
+            } else {
+                times.push(t);
+                means.push(mu);
+                covariances.push(cov);
+                grid_index.push(None);
+            }
+        }
+        Ok(Kmp {
+            config,
+            o,
+            grid,
+            grid_step: (mean.end_time() - mean.start_time()) / (n - 1) as f64,
+            times,
+            means,
+            covariances,
+            grid_index,
+            warnings,
+        })
+    }
+
+    /// Messages about regularised covariances.
+    pub fn warnings(&self) -> &[String] {
+        &self.warnings
+    }
+
+    /// Number of training points (reference points kept plus appended desired points).
+    pub fn training_len(&self) -> usize {
+        self.times.len()
+    }
+
+    /// Times at which [`Kmp::predict`] evaluates the mean.
+    pub fn grid(&self) -> &[f64] {
+        &self.grid
+    }
+
+    /// Spacing of the prediction grid.
+    pub fn grid_step(&self) -> f64 {
+        self.grid_step
+    }
+
+    /// Kernel blocks at every lag of a uniform grid (`table[l]` is lag `(l - (n-1))·step`), so
+    /// that grid-to-grid blocks cost a lookup instead of exponentials; `None` for other grids.
+    fn lag_table(&self, k_h: f64) -> Option<Vec<([f64; 4], [f64; 4])>> {
+        let n = self.grid.len();
+        let uniform = self
+            .grid
+            .windows(2)
+            .all(|w| ((w[1] - w[0]) - self.grid_step).abs() <= 1e-9 * self.grid_step);
+        uniform.then(|| {
+            (0..2 * n - 1)
+                .map(|l| {
+                    block(
+                        self.config.kernel,
+                        k_h,
+                        (l as f64 - (n - 1) as f64) * self.grid_step,
+                    )
+                })
+                .collect()
+        })
+    }
+
+    /// Kernel blocks between training points `i` and `j`.
+    fn blocks<'a>(
+        &'a self,
+        k_h: f64,
+        table: &'a Option<Vec<([f64; 4], [f64; 4])>>,
+    ) -> impl Fn(usize, usize) -> ([f64; 4], [f64; 4]) + 'a {
+        let n = self.grid.len();
+        move |i: usize, j: usize| match (table, self.grid_index[i], self.grid_index[j]) {
+            (Some(table), Some(a), Some(b)) => table[a + n - 1 - b],
+            _ => block(self.config.kernel, k_h, self.times[i] - self.times[j]),
+        }
+    }
+
+    /// Predicts the mean trajectory on the reference grid.
+    pub fn predict(&self, theta: Theta) -> Result<Trajectory> {
+        Ok(self.solve(theta, false)?.0)
+    }
+
+    /// Predicts the mean and its exact derivatives with respect to `k_h` and `lambda`.
+    pub fn predict_with_derivatives(&self, theta: Theta) -> Result<(Trajectory, ThetaDerivatives)> {
+        let (t, d) = self.solve(theta, true)?;
+        Ok((t, d.expect("derivatives were requested")))
+    }
+
+    fn solve(
+        &self,
+        theta: Theta,
+        with_derivatives: bool,
+    ) -> Result<(Trajectory, Option<ThetaDerivatives>)> {
+        theta.check(&self.config.bounds)?;
+        let o = self.o;
+        let w2 = 2 * o;
+        let m = self.times.len();
+        let size = m * w2;
+        let table = self.lag_table(theta.k_h);
+        let blocks = self.blocks(theta.k_h, &table);
+        let mut a = Mat::<f64>::zeros(size, size);
+        let mut dk = if with_derivatives {
+            Mat::<f64>::zeros(size, size)
+        } else {
+            Mat::<f64>::zeros(0, 0)
+        };
+        for j in 0..m {
+            for i in j..m {
+                let (v, dv) = blocks(i, j);
+                for e in 0..o {
+                    let (r, c) = (i * w2 + e, j * w2 + e);
+                    a[(r, c)] = v[0];
+                    a[(r, c + o)] = v[1];
+                    a[(r + o, c)] = v[2];
+                    a[(r + o, c + o)] = v[3];
+                    if with_derivatives {
+                        dk[(r, c)] = dv[0];
+                        dk[(r, c + o)] = dv[1];
+                        dk[(r + o, c)] = dv[2];
+                        dk[(r + o, c + o)] = dv[3];
+                        // mirror: block(j, i) is the transpose of block(i, j)
+                        dk[(c, r)] = dv[0];
+                        dk[(c + o, r)] = dv[1];
+                        dk[(c, r + o)] = dv[2];
+                        dk[(c + o, r + o)] = dv[3];
+                    }
+                }
+            }
+            for p in 0..w2 {
+                for q in 0..=p {
+                    a[(j * w2 + p, j * w2 + q)] += theta.lambda * self.covariances[j][(p, q)];
+                }
+            }
+        }
+        let factor = SpdFactor::new(&a, "KMP system K + lambda·Sigma_hat")?;
+
+        let mu = Mat::<f64>::from_fn(size, 1, |r, _| self.means[r / w2][r % w2]);
+        let w = factor.solve(&mu);
+        let grid_blocks = |g: usize, j: usize| -> ([f64; 4], [f64; 4]) {
+            match (&table, self.grid_index[j]) {
+                (Some(table), Some(b)) => table[g + self.grid.len() - 1 - b],
+                _ => block(self.config.kernel, theta.k_h, self.grid[g] - self.times[j]),
+            }
+        };
+        // k* w (and dk* w) on the grid
+        let n = self.grid.len();
+        let apply = |vec: &Mat<f64>, derivative: bool| -> DMatrix<f64> {
+            let mut out = DMatrix::zeros(w2, n);
+            for g in 0..n {
+                for j in 0..m {
+                    let (v, dv) = grid_blocks(g, j);
+                    let b = if derivative { dv } else { v };
+                    for e in 0..o {
+                        let (wp, wv) = (vec[(j * w2 + e, 0)], vec[(j * w2 + o + e, 0)]);
+                        out[(e, g)] += b[0] * wp + b[1] * wv;
+                        out[(o + e, g)] += b[2] * wp + b[3] * wv;
+                    }
+                }
+            }
+            out
+        };
+
+        let mean = apply(&w, false);
+
+        let traj = split(&self.grid, &mean, o)?;
+        if !with_derivatives {
+            return Ok((traj, None));
+        }
+        // dA/dk_h = dK, dA/dlambda = Sigma (block diagonal)
+        let mut dw_k = &dk * &w;
+        factor.solve_in_place(&mut dw_k);
+        let mut dw_l = Mat::<f64>::from_fn(size, 1, |r, _| {
+            let (j, p) = (r / w2, r % w2);
+            (0..w2)
+                .map(|q| self.covariances[j][(p, q)] * w[(j * w2 + q, 0)])
+                .sum()
+        });
+        factor.solve_in_place(&mut dw_l);
+        let d_k = apply(&w, true) - apply(&dw_k, false);
+        let d_l = -apply(&dw_l, false);
+        let tangent = |d: DMatrix<f64>| TrajectoryTangent {
+            positions: d.rows(0, o).into_owned(),
+            velocities: d.rows(o, o).into_owned(),
+        };
+        Ok((
+            traj,
+            Some(ThetaDerivatives {
+                k_h: tangent(d_k),
+                lambda: tangent(d_l),
+            }),
+        ))
+    }
+
+    /// KMP's predictive covariance at time `t`:
+    /// `(N / lambda) (k(t, t) - k*(K + lambda·Sigma_hat)^-1 k*ᵀ)`, `2·O x 2·O`.
+    pub fn predict_covariance(&self, theta: Theta, t: f64) -> Result<DMatrix<f64>> {
+        theta.check(&self.config.bounds)?;
+        let (o, w2, m) = (self.o, 2 * self.o, self.times.len());
+        let size = m * w2;
+        let table = self.lag_table(theta.k_h);
+        let blocks = self.blocks(theta.k_h, &table);
+        let a = Mat::<f64>::from_fn(size, size, |r, c| {
+            let (i, j) = (r / w2, c / w2);
+            let (p, q) = (r % w2, c % w2);
+            let mut v = if p % o == q % o {
+                let (b, _) = blocks(i, j);
+                b[2 * (p / o) + q / o]
+            } else {
+                0.0
+            };
+            if i == j {
+                v += theta.lambda * self.covariances[i][(p, q)];
+            }
+            v
+        });
+        let factor = SpdFactor::new(&a, "KMP system K + lambda·Sigma_hat")?;
+        let kstar = Mat::<f64>::from_fn(size, w2, |r, c| {
+            let (j, p) = (r / w2, r % w2);
+            if p % o != c % o {
+                return 0.0;
+            }
+            let (b, _) = block(self.config.kernel, theta.k_h, self.times[j] - t);
+            b[2 * (p / o) + c / o]
+        });
+        let sol = factor.solve(&kstar);
+        let (b0, _) = block(self.config.kernel, theta.k_h, 0.0);
+        let scale = self.grid.len() as f64 / theta.lambda;
+        Ok(DMatrix::from_fn(w2, w2, |p, q| {
+            let prior = if p % o == q % o {
+                b0[2 * (p / o) + q / o]
+            } else {
+                0.0
+            };
+            let quad: f64 = (0..size).map(|r| kstar[(r, p)] * sol[(r, q)]).sum();
+            scale * (prior - quad)
+        }))
+    }
+}
+
+fn split(times: &[f64], stacked: &DMatrix<f64>, o: usize) -> Result<Trajectory> {
+    Trajectory::new(
+        times.to_vec(),
+        stacked.rows(0, o).into_owned(),
+        stacked.rows(o, o).into_owned(),
+    )
+}

@@ -1,0 +1,181 @@
+//! Trajectory figures (PNG or SVG by extension) with plotters.
+//!
+//! Text uses a DejaVu/Liberation sans font found on the system at run time (none is shipped);
+//! without one the figure is drawn without text.
+
+use std::path::Path;
+use std::sync::OnceLock;
+
+use anyhow::{Context, Result, bail};
+use lfd_core::Trajectory;
+use plotters::prelude::*;
+
+/// One curve of a figure.
+pub struct Curve<'a> {
+    /// Legend label.
+    pub label: String,
+    /// The trajectory (its first two position dimensions are drawn).
+    pub trajectory: &'a Trajectory,
+    /// Colour.
+    pub color: RGBColor,
+    /// Line width in pixels.
+    pub width: u32,
+}
+
+/// Palette: demonstrations grey, then distinct colours.
+pub const DEMO: RGBColor = RGBColor(170, 170, 170);
+/// Colour of the main adapted trajectory.
+pub const ADAPTED: RGBColor = RGBColor(214, 39, 40);
+/// Colour of a second adapted trajectory (e.g. a baseline).
+pub const BASELINE: RGBColor = RGBColor(31, 119, 180);
+/// Colour of desired points.
+pub const DESIRED: RGBColor = RGBColor(20, 20, 20);
+
+fn font_available() -> bool {
+    static FONT: OnceLock<bool> = OnceLock::new();
+    *FONT.get_or_init(|| {
+        let candidates = [
+            "/usr/share/fonts/truetype/dejavu/DejaVuSans.ttf",
+            "/usr/share/fonts/truetype/liberation/LiberationSans-Regular.ttf",
+            "/usr/share/fonts/TTF/DejaVuSans.ttf",
+            "/usr/share/fonts/dejavu/DejaVuSans.ttf",
+        ];
+        for c in candidates {
+            if let Ok(bytes) = std::fs::read(c) {
+                let leaked: &'static [u8] = Box::leak(bytes.into_boxed_slice());
+                if plotters::style::register_font("sans-serif", FontStyle::Normal, leaked).is_ok() {
+                    return true;
+                }
+            }
+        }
+        false
+    })
+}
+
+/// Draws `curves` and `points` (desired positions) in the x-y plane into `path`.
+pub fn xy(path: &Path, title: &str, curves: &[Curve], points: &[(f64, f64)]) -> Result<()> {
+    let ext = path
+        .extension()
+        .and_then(|e| e.to_str())
+        .unwrap_or("")
+        .to_ascii_lowercase();
+    if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
+        std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
+    }
+    // draw to a temporary name, then rename: no half-written figure is left behind
+    let tmp = path.with_extension(format!("tmp.{ext}"));
+    match ext.as_str() {
+        "png" => draw(
+            BitMapBackend::new(&tmp, (900, 800)).into_drawing_area(),
+            title,
+            curves,
+            points,
+        )?,
+        "svg" => draw(
+            SVGBackend::new(&tmp, (900, 800)).into_drawing_area(),
+            title,
+            curves,
+            points,
+        )?,
+        _ => bail!("{}: figures are written as .png or .svg", path.display()),
+    }
+    std::fs::rename(&tmp, path).with_context(|| format!("writing {}", path.display()))?;
+    Ok(())
+}
+
+fn draw<DB: DrawingBackend>(
+    root: DrawingArea<DB, plotters::coord::Shift>,
+    title: &str,
+    curves: &[Curve],
+    points: &[(f64, f64)],
+) -> Result<()>
+where
+    DB::ErrorType: 'static,
+{
+    let text = font_available();
+    root.fill(&WHITE).map_err(|e| anyhow::anyhow!("{e:?}"))?;
+    let (mut x0, mut x1, mut y0, mut y1) = (
+        f64::INFINITY,
+        f64::NEG_INFINITY,
+        f64::INFINITY,
+        f64::NEG_INFINITY,
+    );
+    let mut extend = |x: f64, y: f64| {
+        x0 = x0.min(x);
+        x1 = x1.max(x);
+        y0 = y0.min(y);
+        y1 = y1.max(y);
+    };
+    for c in curves {
+        let p = c.trajectory.positions();
+        for k in 0..p.ncols() {
+            extend(p[(0, k)], if p.nrows() > 1 { p[(1, k)] } else { 0.0 });
+        }
+    }
+    for &(x, y) in points {
+        extend(x, y);
+    }
+    // equal aspect: the same span on both axes
+    let span = (x1 - x0).max(y1 - y0).max(1e-9) * 1.1;
+    let (cx, cy) = ((x0 + x1) / 2.0, (y0 + y1) / 2.0);
+    let mut builder = ChartBuilder::on(&root);
+    builder.margin(15);
+    if text {
+        builder
+            .caption(title, ("sans-serif", 22))
+            .x_label_area_size(35)
+            .y_label_area_size(45);
+    }
+    let mut chart = builder
+        .build_cartesian_2d(
+            cx - span / 2.0..cx + span / 2.0,
+            cy - span / 2.0..cy + span / 2.0,
+        )
+        .map_err(|e| anyhow::anyhow!("{e:?}"))?;
+    let mut mesh = chart.configure_mesh();
+    mesh.light_line_style(RGBColor(235, 235, 235));
+    if !text {
+        mesh.disable_x_axis().disable_y_axis();
+    }
+    mesh.draw().map_err(|e| anyhow::anyhow!("{e:?}"))?;
+    for c in curves {
+        let p = c.trajectory.positions();
+        let series =
+            (0..p.ncols()).map(|k| (p[(0, k)], if p.nrows() > 1 { p[(1, k)] } else { 0.0 }));
+        let style = c.color.stroke_width(c.width);
+        let drawn = chart
+            .draw_series(LineSeries::new(series, style))
+            .map_err(|e| anyhow::anyhow!("{e:?}"))?;
+        if text && !c.label.is_empty() {
+            let color = c.color;
+            drawn.label(c.label.clone()).legend(move |(x, y)| {
+                PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(3))
+            });
+        }
+    }
+    if !points.is_empty() {
+        let drawn = chart
+            .draw_series(
+                points
+                    .iter()
+                    .map(|&(x, y)| Circle::new((x, y), 6, DESIRED.filled())),
+            )
+            .map_err(|e| anyhow::anyhow!("{e:?}"))?;
+        if text {
+            drawn
+                .label("desired points")
+                .legend(|(x, y)| Circle::new((x + 10, y), 5, DESIRED.filled()));
+        }
+    }
+    if text {
+        chart
+            .configure_series_labels()
+            .background_style(WHITE.mix(0.85))
+            .border_style(BLACK)
+            .position(SeriesLabelPosition::UpperRight)
+            .draw()
+            .map_err(|e| anyhow::anyhow!("{e:?}"))?;
+    }
+    root.present().map_err(|e| anyhow::anyhow!("{e:?}"))?;
+    Ok(())
+}
