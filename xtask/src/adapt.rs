@@ -86,6 +86,32 @@ pub struct AdaptArgs {
     /// Draw demonstrations, adapted trajectory and desired points (.png or .svg).
     #[arg(long)]
     pub plot: Option<PathBuf>,
+    /// Encoder weights for `costs.learned` (default: the shipped letters weights).
+    #[arg(long)]
+    pub weights: Option<PathBuf>,
+}
+
+/// The learned cost of `adapted` against `reference`, or `None` (with a warning) when no
+/// weights for this dimension exist.
+pub fn learned_cost(
+    weights: Option<&std::path::Path>,
+    reference: &Trajectory,
+    adapted: &Trajectory,
+) -> Result<Option<f64>> {
+    let default = crate::models::letters_weights();
+    let path = weights.unwrap_or(&default);
+    if weights.is_none() && (!path.exists() || reference.dim() != 2) {
+        eprintln!(
+            "note: no learned metric for {}-D trajectories at {}; costs.learned is null",
+            reference.dim(),
+            path.display()
+        );
+        return Ok(None);
+    }
+    let (encoder, _) = crate::models::load_encoder(Some(path), reference.dim())?;
+    Ok(Some(
+        siamese::LearnedMetric::new(&encoder, reference)?.cost(adapted)?,
+    ))
 }
 
 /// Builds the constraints from the flags. With `fill_endpoints` (DMP), the demonstration's own
@@ -147,6 +173,7 @@ pub fn run(args: &AdaptArgs) -> Result<()> {
             let costs = json!({
                 "mse": metrics::mse(&out, dmp.demo())?,
                 "frechet": metrics::frechet(&out, dmp.demo())?,
+                "learned": learned_cost(args.weights.as_deref(), dmp.demo(), &out)?,
             });
             (out, c, costs, vec![dmp.demo().clone()])
         }
@@ -165,6 +192,7 @@ pub fn run(args: &AdaptArgs) -> Result<()> {
                 "mse": metrics::mse(&out, &reference.mean)?,
                 "mle": metrics::mle(&out, &reference.mean, &precisions)?,
                 "frechet": metrics::frechet(&out, &reference.mean)?,
+                "learned": learned_cost(args.weights.as_deref(), &reference.mean, &out)?,
             });
             let mut shown = demos;
             shown.push(reference.mean.clone());

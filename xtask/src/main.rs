@@ -3,7 +3,11 @@
 mod adapt;
 mod args;
 mod demos;
+mod experiments;
+mod models;
 mod plot;
+mod stats;
+mod train;
 
 use clap::{Parser, Subcommand};
 
@@ -19,6 +23,10 @@ struct Cli {
 enum Command {
     /// Adapt a demonstration to new start, via and end points and print the result.
     Adapt(adapt::AdaptArgs),
+    /// Run an experiment of the paper (E1: `metric`) and write a report with figures.
+    Experiments(experiments::ExperimentArgs),
+    /// Train a trajectory encoder (the learned metric) with the triplet loss.
+    Train(train::TrainArgs),
     /// Write the project's own handwriting demonstrations to a file (CSV, NPY or MAT).
     Letters(demos::LettersArgs),
 }
@@ -28,6 +36,8 @@ fn main() {
     let result = match cli.command {
         Command::Adapt(a) => adapt::run(&a),
         Command::Letters(a) => demos::write_letters(&a),
+        Command::Train(a) => train::run(&a),
+        Command::Experiments(a) => experiments::run(&a),
     };
     if let Err(e) = result {
         eprintln!("error: {e:#}");

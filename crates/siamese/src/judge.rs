@@ -1,0 +1,91 @@
+//! The evaluation judge: how good an adaptation is, for *evaluating* metrics and tuners only.
+//! It never makes a training label and is never a tuning objective.
+//!
+//! `J = shape + constraints + roughness`:
+//! - `shape`: RMS distance between the adapted and the demo positions after the best
+//!   similarity alignment (rotation, uniform scale, translation; Procrustes), relative to the
+//!   demo's RMS radius, both resampled to 100 points;
+//! - `constraints`: the largest desired-point error relative to the demo's RMS radius;
+//! - `roughness`: `0.1 · ln(max(1, jerk ratio / 3))`, the largest jerk of the aligned adaptation
+//!   over the demo's — abrupt jumps are distortions a shape distance alone misses.
+
+use lfd_core::{Constraints, Trajectory};
+use nalgebra::DMatrix;
+use serde::{Deserialize, Serialize};
+
+use crate::error::Result;
+use crate::frame::DemoFrame;
+
+/// The judge's parts.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Judgement {
+    /// Procrustes shape residual / demo radius.
+    pub shape: f64,
+    /// Largest constraint error / demo radius.
+    pub constraints: f64,
+    /// Jerk ratio of the aligned adaptation to the demo.
+    pub jerk_ratio: f64,
+    /// `shape + constraints + roughness`: lower is better.
+    pub total: f64,
+}
+
+const POINTS: usize = 100;
+
+/// Positions of `a` aligned onto `b` (both `O x N`) by the best similarity transform.
+pub fn procrustes_align(a: &DMatrix<f64>, b: &DMatrix<f64>) -> DMatrix<f64> {
+    let n = a.ncols() as f64;
+    let ca = a.column_sum() / n;
+    let cb = b.column_sum() / n;
+    let a0 = DMatrix::from_fn(a.nrows(), a.ncols(), |i, j| a[(i, j)] - ca[i]);
+    let b0 = DMatrix::from_fn(b.nrows(), b.ncols(), |i, j| b[(i, j)] - cb[i]);
+    let m = &b0 * a0.transpose();
+    let svd = m.svd(true, true);
+    let (u, vt) = (svd.u.expect("u"), svd.v_t.expect("v"));
+    let mut d = DMatrix::identity(a.nrows(), a.nrows());
+    if (&u * &vt).determinant() < 0.0 {
+        let last = a.nrows() - 1;
+        d[(last, last)] = -1.0;
+    }
+    let r = &u * &d * &vt;
+    let trace: f64 = (0..a.nrows())
+        .map(|i| svd.singular_values[i] * d[(i, i)])
+        .sum();
+    let s = trace / a0.norm_squared().max(1e-300);
+    let mut out = &r * a0 * s;
+    for mut c in out.column_iter_mut() {
+        c += &cb;
+    }
+    out
+}
+
+/// Largest third difference: an abrupt jump anywhere shows, however short.
+fn max_jerk(p: &DMatrix<f64>) -> f64 {
+    let n = p.ncols();
+    (3..n)
+        .map(|k| {
+            (p.column(k) - p.column(k - 1) * 3.0 + p.column(k - 2) * 3.0 - p.column(k - 3)).norm()
+        })
+        .fold(0.0, f64::max)
+}
+
+/// Judges `adapted` against `demo` under `constraints`.
+pub fn judge(
+    demo: &Trajectory,
+    adapted: &Trajectory,
+    constraints: &Constraints,
+) -> Result<Judgement> {
+    let frame = DemoFrame::of(demo)?;
+    let d = demo.resample(POINTS)?;
+    let a = adapted.resample(POINTS)?;
+    let aligned = procrustes_align(a.positions(), d.positions());
+    let shape = ((&aligned - d.positions()).norm_squared() / POINTS as f64).sqrt() / frame.scale;
+    let constraints_err = constraints.errors(adapted).max() / frame.scale;
+    let jerk_ratio = max_jerk(&aligned) / max_jerk(d.positions()).max(1e-300);
+    let roughness = 0.1 * (jerk_ratio / 3.0).max(1.0).ln();
+    Ok(Judgement {
+        shape,
+        constraints: constraints_err,
+        jerk_ratio,
+        total: shape + constraints_err + roughness,
+    })
+}

@@ -1,0 +1,433 @@
+//! Triplets `<demo, positive, negative>` for the letter-writing task, labelled by how each
+//! sample was *generated* (see the crate README for the full list). No score of any kind is
+//! used to decide a label.
+
+use std::collections::{BTreeMap, HashMap};
+
+use lfd_core::Trajectory;
+use lfd_core::letters::Handwriting;
+use nalgebra::{DMatrix, DVector};
+use rand::seq::IndexedRandom;
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use serde::{Deserialize, Serialize};
+use sha2::{Digest, Sha256};
+
+use crate::error::{Result, SiameseError};
+use crate::frame::DemoFrame;
+use crate::shape;
+
+/// How a split's triplets are drawn.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct TripletConfig {
+    /// Letters whose demonstrations are used.
+    pub letters: Vec<char>,
+    /// Number of triplets.
+    pub count: usize,
+    /// Points a trajectory is resampled to for the encoder.
+    pub n_points: usize,
+    /// Demonstrations generated per letter.
+    pub demos_per_letter: usize,
+    /// Seed of the handwriting generator.
+    pub demo_seed: u64,
+    /// Start and end displacements, as fractions `(min, max)` of the letter's size.
+    pub offset: (f64, f64),
+    /// Probability that a triplet also has a via-point.
+    pub via_probability: f64,
+    /// Fraction of graded triplets (the same distortion, milder as positive, stronger as negative).
+    pub graded_fraction: f64,
+    /// Rotate each whole triplet by a random angle (the encoder then ignores orientation).
+    pub rotate: bool,
+    /// Seed of this split.
+    pub seed: u64,
+}
+
+impl TripletConfig {
+    /// The defaults for letters: 100 points, 10 demos a letter, offsets up to 25 % of the size,
+    /// half the triplets with a via-point, a quarter graded, rotated.
+    pub fn letters(letters: &[char], count: usize, seed: u64) -> Self {
+        TripletConfig {
+            letters: letters.to_vec(),
+            count,
+            n_points: 100,
+            demos_per_letter: 10,
+            demo_seed: 1000,
+            offset: (0.0, 0.25),
+            via_probability: 0.5,
+            graded_fraction: 0.25,
+            rotate: true,
+            seed,
+        }
+    }
+}
+
+/// One triplet, each member encoded in the demo's frame (`2·O x N`, row-major).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Triplet {
+    /// The demonstration.
+    pub anchor: Vec<f32>,
+    /// A shape-preserving adaptation.
+    pub positive: Vec<f32>,
+    /// A distorted adaptation to the same constraints.
+    pub negative: Vec<f32>,
+    /// How the positive was made.
+    pub positive_kind: &'static str,
+    /// How the negative was made.
+    pub negative_kind: &'static str,
+    /// The letter.
+    pub letter: char,
+}
+
+/// A split of triplets.
+#[derive(Clone, Debug)]
+pub struct TripletSet {
+    /// The triplets.
+    pub triplets: Vec<Triplet>,
+    /// Points per trajectory.
+    pub n_points: usize,
+    /// Position dimension.
+    pub dim: usize,
+}
+
+impl TripletSet {
+    /// SHA-256 of every number in the set, hex: identifies the training data in weights' metadata.
+    pub fn hash(&self) -> String {
+        let mut h = Sha256::new();
+        for t in &self.triplets {
+            for v in t.anchor.iter().chain(&t.positive).chain(&t.negative) {
+                h.update(v.to_le_bytes());
+            }
+        }
+        format!("{:x}", h.finalize())
+    }
+
+    /// Number of triplets of each negative kind.
+    pub fn negative_kinds(&self) -> Vec<(String, usize)> {
+        let mut m: HashMap<&str, usize> = HashMap::new();
+        for t in &self.triplets {
+            *m.entry(t.negative_kind).or_default() += 1;
+        }
+        let mut v: Vec<(String, usize)> = m.into_iter().map(|(k, c)| (k.to_string(), c)).collect();
+        v.sort();
+        v
+    }
+}
+
+/// The constraints of one generated adaptation.
+struct Setting {
+    s0: DVector<f64>,
+    e0: DVector<f64>,
+    s1: DVector<f64>,
+    e1: DVector<f64>,
+    via: Option<(f64, DVector<f64>)>,
+    size: f64,
+}
+
+fn random_offset(rng: &mut ChaCha8Rng, o: usize, lo: f64, hi: f64) -> DVector<f64> {
+    let dir = DVector::from_fn(o, |_, _| rng.random_range(-1.0..1.0));
+    let dir = if dir.norm() < 1e-6 {
+        DVector::from_element(o, 1.0)
+    } else {
+        dir
+    };
+    dir.normalize() * rng.random_range(lo..hi.max(lo + 1e-9))
+}
+
+impl Setting {
+    fn draw(anchor: &DMatrix<f64>, config: &TripletConfig, rng: &mut ChaCha8Rng) -> Setting {
+        let (o, n) = anchor.shape();
+        let s0 = anchor.column(0).into_owned();
+        let e0 = anchor.column(n - 1).into_owned();
+        let size = anchor
+            .row_iter()
+            .map(|r| r.max() - r.min())
+            .fold(0.0, f64::max);
+        let (lo, hi) = (config.offset.0 * size, config.offset.1 * size);
+        let s1 = &s0 + random_offset(rng, o, lo, hi);
+        let e1 = &e0 + random_offset(rng, o, lo, hi);
+        let via = rng.random_bool(config.via_probability).then(|| {
+            let u = rng.random_range(0.3..0.7);
+            let mapped = shape::endpoint_map(anchor, (&s0, &e0), (&s1, &e1));
+            let p = shape::at(&mapped, u) + random_offset(rng, o, 0.0, 0.12 * size);
+            (u, p)
+        });
+        Setting {
+            s0,
+            e0,
+            s1,
+            e1,
+            via,
+            size,
+        }
+    }
+
+    /// `path` mapped onto the new endpoints and through the via-point with a wide warp.
+    fn map(&self, path: &DMatrix<f64>, rng: &mut ChaCha8Rng) -> DMatrix<f64> {
+        let n = path.ncols();
+        let (ps, pe) = (path.column(0).into_owned(), path.column(n - 1).into_owned());
+        let m = shape::endpoint_map(path, (&ps, &pe), (&self.s1, &self.e1));
+        self.through_via(&m, rng.random_range(0.12..0.2))
+    }
+
+    fn through_via(&self, path: &DMatrix<f64>, sigma: f64) -> DMatrix<f64> {
+        match &self.via {
+            Some((u, p)) => shape::meet_via(path, *u, p, sigma),
+            None => path.clone(),
+        }
+    }
+}
+
+const DISTORTIONS: [&str; 7] = [
+    "flattened",
+    "oversmoothed",
+    "loop",
+    "kink",
+    "jitter",
+    "stretched",
+    "squashed",
+];
+
+/// Applies distortion `kind` at `severity` in `[0, 1]` to an adaptation `base`, then re-meets
+/// the via-point widely so that constraints stay met and only the shape differs.
+fn distort(
+    kind: &str,
+    severity: f64,
+    base: &DMatrix<f64>,
+    s: &Setting,
+    rng: &mut ChaCha8Rng,
+) -> DMatrix<f64> {
+    let o = base.nrows();
+    let sev = severity.clamp(0.0, 1.0);
+    let out = match kind {
+        "flattened" => shape::flatten(base, 0.9 * sev),
+        "oversmoothed" => shape::oversmooth(base, 0.15 * sev),
+        "loop" => shape::add_loop(
+            base,
+            rng.random_range(0.2..0.8),
+            rng.random_range(0.08..0.2),
+            0.3 * sev * s.size,
+        ),
+        "kink" => {
+            let d = random_offset(rng, o, 0.4 * sev * s.size, 0.4 * sev * s.size + 1e-9);
+            shape::bump(
+                base,
+                rng.random_range(0.15..0.85),
+                rng.random_range(0.01..0.03),
+                &d,
+            )
+        }
+        "jitter" => shape::jitter(base, 0.05 * sev * s.size, rng),
+        "stretched" => shape::stretch_across(base, 1.0 + 1.6 * sev),
+        "squashed" => shape::stretch_across(base, 1.0 / (1.0 + 2.0 * sev)),
+        other => unreachable!("unknown distortion {other}"),
+    };
+    s.through_via(&out, 0.15)
+}
+
+struct Pools {
+    demos: BTreeMap<char, Vec<Trajectory>>,
+}
+
+impl Pools {
+    fn new(config: &TripletConfig, extra: &[char]) -> Result<Pools> {
+        let mut demos = BTreeMap::new();
+        for &c in config.letters.iter().chain(extra) {
+            let d = Handwriting::default().demos(
+                c,
+                config.demos_per_letter.max(2),
+                config.demo_seed,
+            )?;
+            demos.insert(c, d);
+        }
+        Ok(Pools { demos })
+    }
+}
+
+/// Generates a split. `other_letters` provides the "another letter" negatives (usually all
+/// letters, so that held-out splits still see familiar impostors).
+pub fn generate(config: &TripletConfig, other_letters: &[char]) -> Result<TripletSet> {
+    if config.letters.is_empty() || config.n_points < 8 {
+        return Err(SiameseError::Invalid(
+            "triplets need letters and at least 8 points".into(),
+        ));
+    }
+    let pools = Pools::new(config, other_letters)?;
+    let mut rng = ChaCha8Rng::seed_from_u64(config.seed);
+    let mut triplets = Vec::with_capacity(config.count);
+    let mut dim = 0;
+    while triplets.len() < config.count {
+        let letter = *config.letters.choose(&mut rng).expect("non-empty");
+        let demos = &pools.demos[&letter];
+        let i = rng.random_range(0..demos.len());
+        let mut j = rng.random_range(0..demos.len() - 1);
+        if j >= i {
+            j += 1;
+        }
+        let times = demos[i].times().to_vec();
+        let angle = if config.rotate {
+            rng.random_range(-std::f64::consts::PI..std::f64::consts::PI)
+        } else {
+            0.0
+        };
+        let centre = demos[i].positions().column_sum() / demos[i].len() as f64;
+        let prep = |t: &Trajectory| -> DMatrix<f64> {
+            let r = t
+                .resample(times.len())
+                .map(|r| r.positions().clone())
+                .unwrap_or_else(|_| t.positions().clone());
+            shape::rotate(&r, &centre, angle)
+        };
+        let anchor = prep(&demos[i]);
+        let setting = Setting::draw(&anchor, config, &mut rng);
+        let base = setting.map(&anchor, &mut rng);
+
+        let graded = rng.random_bool(config.graded_fraction);
+        let (pos, pos_kind, neg, neg_kind): (
+            DMatrix<f64>,
+            &'static str,
+            DMatrix<f64>,
+            &'static str,
+        ) = if graded {
+            let kind = *DISTORTIONS.choose(&mut rng).expect("non-empty");
+            let a = rng.random_range(0.0..0.45);
+            let b = rng.random_range((a + 0.35)..1.0);
+            let mut r2 = rng.clone();
+            let p = distort(kind, a, &base, &setting, &mut rng);
+            // the same random placement at both severities
+            let n = distort(kind, b, &base, &setting, &mut r2);
+            (p, "graded_milder", n, graded_kind(kind))
+        } else {
+            let (p, pk) = match rng.random_range(0..3) {
+                0 => (
+                    shape::time_warp(&base, rng.random_range(-0.15..0.15)),
+                    "mapped_demo",
+                ),
+                1 => (setting.map(&prep(&demos[j]), &mut rng), "other_demo"),
+                _ => {
+                    let w = shape::low_frequency_warp(&base, 0.03 * setting.size, &mut rng);
+                    (setting.through_via(&w, 0.15), "low_frequency_warp")
+                }
+            };
+            let (n, nk) = negative(&base, &anchor, &setting, letter, &pools, &prep, &mut rng);
+            (p, pk, n, nk)
+        };
+        let demo_traj = Trajectory::from_positions(times.clone(), anchor.clone())?;
+        let frame = DemoFrame::of(&demo_traj)?;
+        let enc = |p: DMatrix<f64>| -> Result<Vec<f32>> {
+            let t = Trajectory::from_positions(times.clone(), p)?;
+            frame.encode(&t, config.n_points)
+        };
+        dim = anchor.nrows();
+        triplets.push(Triplet {
+            anchor: frame.encode(&demo_traj, config.n_points)?,
+            positive: enc(pos)?,
+            negative: enc(neg)?,
+            positive_kind: pos_kind,
+            negative_kind: neg_kind,
+            letter,
+        });
+    }
+    Ok(TripletSet {
+        triplets,
+        n_points: config.n_points,
+        dim,
+    })
+}
+
+fn graded_kind(kind: &str) -> &'static str {
+    match kind {
+        "flattened" => "graded_flattened",
+        "oversmoothed" => "graded_oversmoothed",
+        "loop" => "graded_loop",
+        "kink" => "graded_kink",
+        "jitter" => "graded_jitter",
+        "stretched" => "graded_stretched",
+        _ => "graded_squashed",
+    }
+}
+
+#[allow(clippy::too_many_arguments)]
+fn negative(
+    base: &DMatrix<f64>,
+    anchor: &DMatrix<f64>,
+    s: &Setting,
+    letter: char,
+    pools: &Pools,
+    prep: &dyn Fn(&Trajectory) -> DMatrix<f64>,
+    rng: &mut ChaCha8Rng,
+) -> (DMatrix<f64>, &'static str) {
+    loop {
+        match rng.random_range(0..11) {
+            0 | 1 => {
+                let others: Vec<char> = pools
+                    .demos
+                    .keys()
+                    .copied()
+                    .filter(|&c| c != letter)
+                    .collect();
+                if let Some(&c) = others.choose(rng) {
+                    let d = &pools.demos[&c];
+                    let pick = &d[rng.random_range(0..d.len())];
+                    return (s.map(&prep(pick), rng), "other_letter");
+                }
+            }
+            2 => {
+                // the demo moved rigidly to one new endpoint, the other met by an abrupt jump
+                // (KMP with a narrow kernel fails like this)
+                let frac = rng.random_range(0.01..0.12);
+                if rng.random_bool(0.5) {
+                    let translated_end = &s.e0 + (&s.s1 - &s.s0);
+                    if (&translated_end - &s.e1).norm() < 0.08 * s.size {
+                        continue;
+                    }
+                    let reached =
+                        shape::endpoint_map(anchor, (&s.s0, &s.e0), (&s.s1, &translated_end));
+                    let reached = s.through_via(&reached, 0.15);
+                    return (shape::snap_to_end(&reached, &s.e1, frac), "abrupt_end");
+                }
+                let translated_start = &s.s0 + (&s.e1 - &s.e0);
+                if (&translated_start - &s.s1).norm() < 0.08 * s.size {
+                    continue;
+                }
+                let reached =
+                    shape::endpoint_map(anchor, (&s.s0, &s.e0), (&translated_start, &s.e1));
+                let reached = s.through_via(&reached, 0.15);
+                return (
+                    shape::snap_from_start(&reached, &s.s1, frac),
+                    "abrupt_start",
+                );
+            }
+            3 if s.via.is_some() => {
+                // the via-point met by a narrow warp: a kink at the via
+                let n = anchor.ncols();
+                let (ps, pe) = (
+                    anchor.column(0).into_owned(),
+                    anchor.column(n - 1).into_owned(),
+                );
+                let m = shape::endpoint_map(anchor, (&ps, &pe), (&s.s1, &s.e1));
+                let (u, p) = s.via.as_ref().expect("checked");
+                if (shape::at(&m, *u) - p).norm() < 0.08 * s.size {
+                    continue;
+                }
+                return (
+                    shape::meet_via(&m, *u, p, rng.random_range(0.01..0.03)),
+                    "narrow_via",
+                );
+            }
+            k => {
+                let kind = DISTORTIONS[(k - 3) % DISTORTIONS.len()];
+                let sev = rng.random_range(0.35..1.0);
+                let name = match kind {
+                    "flattened" => "flattened",
+                    "oversmoothed" => "oversmoothed",
+                    "loop" => "loop",
+                    "kink" => "kink",
+                    "jitter" => "jitter",
+                    "stretched" => "stretched",
+                    _ => "squashed",
+                };
+                return (distort(kind, sev, base, s, rng), name);
+            }
+        }
+    }
+}

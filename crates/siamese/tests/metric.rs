@@ -1,0 +1,136 @@
+//! The learned metric: invariance to a common similarity transform, gradient against finite
+//! differences, weights round trip and metadata checks.
+
+use lfd_core::letters::letter_demos;
+use lfd_core::{GpDmp, Theta, Trajectory};
+use nalgebra::{DMatrix, dvector};
+use siamese::encoder::{EncoderMetadata, FORMAT, Normalisation};
+use siamese::{Encoder, EncoderConfig, LearnedMetric, SiameseError};
+
+fn transformed(t: &Trajectory, scale: f64, shift: [f64; 2]) -> Trajectory {
+    let p = DMatrix::from_fn(2, t.len(), |d, k| t.positions()[(d, k)] * scale + shift[d]);
+    Trajectory::new(t.times().to_vec(), p, t.velocities() * scale).unwrap()
+}
+
+fn adapted() -> (Trajectory, Trajectory) {
+    let demo = letter_demos('G', 1, 3).unwrap().remove(0);
+    let dmp = GpDmp::fit(&demo).unwrap();
+    let out = dmp
+        .adapt(
+            Theta::new(300.0, 0.01),
+            &dvector![9.0, 7.0],
+            &dvector![3.0, -2.0],
+        )
+        .unwrap();
+    (demo, out)
+}
+
+#[test]
+fn cost_is_invariant_to_a_common_translation_and_scale() {
+    let enc = Encoder::new(EncoderConfig::letters(), 5).unwrap();
+    let (demo, out) = adapted();
+    let l = LearnedMetric::new(&enc, &demo).unwrap().cost(&out).unwrap();
+    let (d2, o2) = (
+        transformed(&demo, 0.01, [3.0, -40.0]),
+        transformed(&out, 0.01, [3.0, -40.0]),
+    );
+    let l2 = LearnedMetric::new(&enc, &d2).unwrap().cost(&o2).unwrap();
+    assert!((l - l2).abs() < 1e-4 * l.max(1.0), "{l} vs {l2}");
+    assert!(
+        LearnedMetric::new(&enc, &demo)
+            .unwrap()
+            .cost(&demo)
+            .unwrap()
+            < 1e-3
+    );
+}
+
+#[test]
+fn gradient_matches_finite_differences() {
+    let enc = Encoder::new(EncoderConfig::letters(), 5).unwrap();
+    let (demo, out) = adapted();
+    let m = LearnedMetric::new(&enc, &demo).unwrap();
+    let (l, gp, gv) = m.cost_and_gradient(&out).unwrap();
+    assert!((l - m.cost(&out).unwrap()).abs() < 1e-4);
+    // directional derivative along a smooth perturbation of positions and velocities
+    let n = out.len();
+    let dp = DMatrix::from_fn(2, n, |d, k| ((k as f64 / 20.0) + d as f64).sin());
+    let dv = DMatrix::from_fn(2, n, |d, k| ((k as f64 / 15.0) - d as f64).cos());
+    let exact = gp.dot(&dp) + gv.dot(&dv);
+    let h = 1e-2; // f32 network: a step large enough for single-precision rounding
+    let at = |s: f64| {
+        let t = Trajectory::new(
+            out.times().to_vec(),
+            out.positions() + &dp * (s * h),
+            out.velocities() + &dv * (s * h),
+        )
+        .unwrap();
+        m.cost(&t).unwrap()
+    };
+    let fd = (at(1.0) - at(-1.0)) / (2.0 * h);
+    assert!(
+        (fd - exact).abs() <= 2e-2 * exact.abs().max(1e-3),
+        "fd {fd} vs autograd {exact}"
+    );
+}
+
+#[test]
+fn weights_round_trip_and_mismatches_are_rejected() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("enc.safetensors");
+    let enc = Encoder::new(EncoderConfig::letters(), 9).unwrap();
+    let meta = EncoderMetadata {
+        format: FORMAT.into(),
+        config: EncoderConfig::letters(),
+        normalisation: Normalisation::current(),
+        seed: 9,
+        data_hash: "test".into(),
+        validation_accuracy: 0.0,
+        extrapolation_accuracy: 0.0,
+        train_letters: "BC".into(),
+        heldout_letters: "AG".into(),
+        triplets: 0,
+        epochs: 0,
+    };
+    enc.save(&path, &meta).unwrap();
+    let (back, m2) = Encoder::load(&path, 2).unwrap();
+    assert_eq!(m2, meta);
+    let (demo, out) = adapted();
+    let a = LearnedMetric::new(&enc, &demo).unwrap().cost(&out).unwrap();
+    let b = LearnedMetric::new(&back, &demo)
+        .unwrap()
+        .cost(&out)
+        .unwrap();
+    assert_eq!(a, b);
+    // same seed, same weights
+    let again = Encoder::new(EncoderConfig::letters(), 9).unwrap();
+    assert_eq!(
+        LearnedMetric::new(&again, &demo)
+            .unwrap()
+            .cost(&out)
+            .unwrap(),
+        a
+    );
+
+    let msg = Encoder::load(&path, 3).err().unwrap().to_string();
+    assert!(msg.contains("2-D") && msg.contains("3-D"), "{msg}");
+    let mut bad = meta.clone();
+    bad.config.embedding = 8;
+    std::fs::write(
+        siamese::encoder::metadata_path(&path),
+        serde_json::to_string(&bad).unwrap(),
+    )
+    .unwrap();
+    assert!(matches!(
+        Encoder::load(&path, 2),
+        Err(SiameseError::Metadata { .. })
+    ));
+    std::fs::write(siamese::encoder::metadata_path(&path), "{").unwrap();
+    assert!(
+        Encoder::load(&path, 2)
+            .err()
+            .unwrap()
+            .to_string()
+            .contains("not valid encoder metadata")
+    );
+}

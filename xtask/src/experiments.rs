@@ -1,0 +1,325 @@
+//! `cargo xtask experiments metric`: experiment E1, does the learned metric rank adaptations like
+//! the evaluation judge where MSE/MLE and Fréchet do not?
+
+use std::fmt::Write as _;
+use std::path::PathBuf;
+
+use anyhow::{Result, bail};
+use clap::Args;
+use lfd_core::gmm::GmmConfig;
+use lfd_core::gmr::{self, DEFAULT_REFERENCE_POINTS};
+use lfd_core::kmp::{Kmp, KmpConfig};
+use lfd_core::letters::letter_demos;
+use lfd_core::{Constraints, GpDmp, Theta, Trajectory, ViaPoint, Waypoint, metrics};
+use nalgebra::{DMatrix, DVector};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use serde::Serialize;
+use serde_json::json;
+use siamese::LearnedMetric;
+use siamese::judge::judge;
+
+use crate::models::load_encoder;
+use crate::plot::{self, Curve};
+use crate::stats::{argmin, ranks, spearman};
+
+/// Flags of `cargo xtask experiments`.
+#[derive(Args, Debug)]
+pub struct ExperimentArgs {
+    /// `metric` (E1).
+    pub which: String,
+    /// Output folder for the report, JSON and figures.
+    #[arg(long, default_value = "out/experiments")]
+    pub out: PathBuf,
+    /// Number of constraint draws per letter.
+    #[arg(long, default_value_t = 3)]
+    pub seeds: u64,
+    /// Encoder weights (default: the shipped letters weights).
+    #[arg(long)]
+    pub weights: Option<PathBuf>,
+}
+
+/// A model adapted to fixed constraints, as a function of Theta.
+pub struct Case {
+    /// Name, e.g. `A-dmp-seed0`.
+    pub name: String,
+    /// The demo (DMP) or reference mean (KMP) the metrics compare with.
+    pub reference: Trajectory,
+    /// Demonstrations to draw.
+    pub demos: Vec<Trajectory>,
+    /// The constraints.
+    pub constraints: Constraints,
+    /// KMP reference precisions, for MLE.
+    pub precisions: Option<Vec<DMatrix<f64>>>,
+    /// The adapter.
+    pub adapt: Box<dyn Fn(Theta) -> lfd_core::Result<Trajectory>>,
+}
+
+fn offset(rng: &mut ChaCha8Rng, size: f64, lo: f64, hi: f64) -> DVector<f64> {
+    let a = rng.random_range(0.0..std::f64::consts::TAU);
+    let r = rng.random_range(lo..hi) * size;
+    DVector::from_vec(vec![r * a.cos(), r * a.sin()])
+}
+
+/// DMP on a letter with a new start and end drawn from `seed` (moved 10–25 % of the size).
+pub fn dmp_case(letter: char, seed: u64) -> Result<Case> {
+    let demos = letter_demos(letter, 10, 0)?;
+    let demo = demos[seed as usize % demos.len()].clone();
+    let mut rng = ChaCha8Rng::seed_from_u64(100 + seed);
+    let size = demo.extent();
+    let start = demo.start() + offset(&mut rng, size, 0.1, 0.25);
+    let end = demo.end() + offset(&mut rng, size, 0.1, 0.25);
+    let dmp = GpDmp::fit(&demo)?;
+    let (s, e) = (start.clone(), end.clone());
+    Ok(Case {
+        name: format!("{letter}-dmp-seed{seed}"),
+        reference: demo.clone(),
+        demos: vec![demo],
+        constraints: Constraints::start_end(start, end),
+        precisions: None,
+        adapt: Box::new(move |theta| dmp.adapt(theta, &s, &e)),
+    })
+}
+
+/// KMP on five demos of a letter with a new start, a via-point and a new end from `seed`.
+pub fn kmp_case(letter: char, seed: u64) -> Result<Case> {
+    let all = letter_demos(letter, 10, 0)?;
+    let k = seed as usize % 6;
+    let demos: Vec<Trajectory> = all[k..k + 5].to_vec();
+    let reference =
+        gmr::reference_from_demos(&demos, &GmmConfig::default(), DEFAULT_REFERENCE_POINTS)?;
+    let mut rng = ChaCha8Rng::seed_from_u64(200 + seed);
+    let mean = &reference.mean;
+    let size = mean.extent();
+    let t_via = mean.start_time() + rng.random_range(0.35..0.65) * mean.duration();
+    let via_pos = mean.sample(t_via).0 + offset(&mut rng, size, 0.05, 0.15);
+    let constraints = Constraints {
+        start: Some(Waypoint::position(
+            mean.start() + offset(&mut rng, size, 0.1, 0.25),
+        )),
+        via: vec![ViaPoint {
+            t: t_via,
+            point: Waypoint::position(via_pos),
+        }],
+        end: Some(Waypoint::position(
+            mean.end() + offset(&mut rng, size, 0.1, 0.25),
+        )),
+    };
+    let kmp = Kmp::new(&reference, &constraints, KmpConfig::default())?;
+    Ok(Case {
+        name: format!("{letter}-kmp-seed{seed}"),
+        reference: reference.mean.clone(),
+        precisions: Some(metrics::precisions(&reference.covariances)?),
+        demos,
+        constraints,
+        adapt: Box::new(move |theta| kmp.predict(theta)),
+    })
+}
+
+/// The sweep grids: 5 x 5 values of Theta.
+pub fn sweep_grid(kmp: bool) -> Vec<Theta> {
+    let ks: [f64; 5] = if kmp {
+        [1.0, 10.0, 100.0, 1e3, 1e4]
+    } else {
+        [10.0, 100.0, 1e3, 1e4, 1e5]
+    };
+    let ls: [f64; 5] = if kmp {
+        [1e-4, 1e-2, 1.0, 10.0, 100.0]
+    } else {
+        [1e-6, 1e-4, 1e-2, 1.0, 100.0]
+    };
+    ks.iter()
+        .flat_map(|&k| ls.iter().map(move |&l| Theta::new(k, l)))
+        .collect()
+}
+
+#[derive(Serialize)]
+struct SweepPoint {
+    theta: Theta,
+    learned: f64,
+    mse: f64,
+    mle: Option<f64>,
+    frechet: f64,
+    judge: f64,
+}
+
+#[derive(Serialize)]
+struct SweepSummary {
+    case: String,
+    spearman: serde_json::Value,
+    argmin_judge_rank: serde_json::Value,
+    points: Vec<SweepPoint>,
+    pair: Option<(usize, usize)>,
+}
+
+/// Runs `cargo xtask experiments`.
+pub fn run(args: &ExperimentArgs) -> Result<()> {
+    if args.which != "metric" {
+        bail!("unknown experiment `{}`: use `metric` (E1)", args.which);
+    }
+    std::fs::create_dir_all(&args.out)?;
+    let (encoder, meta) = load_encoder(args.weights.as_deref(), 2)?;
+    let mut summaries = Vec::new();
+    for seed in 0..args.seeds {
+        for case in [dmp_case('A', seed)?, kmp_case('G', seed)?] {
+            let learned = LearnedMetric::new(&encoder, &case.reference)?;
+            let mut pts = Vec::new();
+            let mut trajs = Vec::new();
+            for theta in sweep_grid(case.precisions.is_some()) {
+                let t = (case.adapt)(theta)?;
+                pts.push(SweepPoint {
+                    theta,
+                    learned: learned.cost(&t)?,
+                    mse: metrics::mse(&t, &case.reference)?,
+                    mle: case
+                        .precisions
+                        .as_ref()
+                        .map(|p| metrics::mle(&t, &case.reference, p))
+                        .transpose()?,
+                    frechet: metrics::frechet(&t, &case.reference)?,
+                    judge: judge(&case.reference, &t, &case.constraints)?.total,
+                });
+                trajs.push(t);
+            }
+            let col = |f: &dyn Fn(&SweepPoint) -> f64| pts.iter().map(f).collect::<Vec<f64>>();
+            let j = col(&|p| p.judge);
+            let judge_rank = ranks(&j);
+            let mut corr = serde_json::Map::new();
+            let mut rank = serde_json::Map::new();
+            let mut metrics_list: Vec<(&str, Vec<f64>)> = vec![
+                ("learned", col(&|p| p.learned)),
+                ("mse", col(&|p| p.mse)),
+                ("frechet", col(&|p| p.frechet)),
+            ];
+            if case.precisions.is_some() {
+                metrics_list.push(("mle", col(&|p| p.mle.unwrap_or(f64::NAN))));
+            }
+            for (name, v) in &metrics_list {
+                corr.insert(name.to_string(), json!(spearman(v, &j)));
+                rank.insert(name.to_string(), json!(judge_rank[argmin(v)]));
+            }
+            // a pair where the classic metric prefers the worse adaptation and the learned one the better
+            let classic = if case.precisions.is_some() {
+                col(&|p| p.mle.unwrap_or(f64::NAN))
+            } else {
+                col(&|p| p.mse)
+            };
+            let lc = col(&|p| p.learned);
+            let mut pair = None;
+            let mut best_gap = 0.0;
+            for a in 0..pts.len() {
+                for b in 0..pts.len() {
+                    if j[a] < j[b]
+                        && classic[a] > classic[b]
+                        && lc[a] < lc[b]
+                        && j[b] - j[a] > best_gap
+                    {
+                        best_gap = j[b] - j[a];
+                        pair = Some((a, b));
+                    }
+                }
+            }
+            if let Some((good, bad)) = pair {
+                let mut curves: Vec<Curve> = case
+                    .demos
+                    .iter()
+                    .map(|d| Curve {
+                        label: String::new(),
+                        trajectory: d,
+                        color: plot::DEMO,
+                        width: 2,
+                    })
+                    .collect();
+                if let Some(c) = curves.first_mut() {
+                    c.label = "demonstration".into();
+                }
+                let name_of = |i: usize| {
+                    format!(
+                        "k_h={:.0e}, lambda={:.0e}",
+                        pts[i].theta.k_h, pts[i].theta.lambda
+                    )
+                };
+                curves.push(Curve {
+                    label: format!("judge & learned prefer ({})", name_of(good)),
+                    trajectory: &trajs[good],
+                    color: plot::ADAPTED,
+                    width: 3,
+                });
+                curves.push(Curve {
+                    label: format!(
+                        "{} prefers ({})",
+                        if case.precisions.is_some() {
+                            "MLE"
+                        } else {
+                            "MSE"
+                        },
+                        name_of(bad)
+                    ),
+                    trajectory: &trajs[bad],
+                    color: plot::BASELINE,
+                    width: 3,
+                });
+                plot::xy(
+                    &args.out.join(format!("e1-{}-pair.png", case.name)),
+                    &format!("E1 {}", case.name),
+                    &curves,
+                    &crate::adapt::desired_xy(&case.constraints),
+                )?;
+            }
+            summaries.push(SweepSummary {
+                case: case.name.clone(),
+                spearman: corr.into(),
+                argmin_judge_rank: rank.into(),
+                points: pts,
+                pair,
+            });
+        }
+    }
+    let json_path = args.out.join("e1-metric.json");
+    lfd_core::io::write_atomic(
+        &json_path,
+        serde_json::to_string_pretty(&json!({"weights": meta, "cases": summaries}))?.as_bytes(),
+    )?;
+    let mut md = String::new();
+    let _ = writeln!(
+        md,
+        "# E1 — metric validity\n\nEncoder: validation accuracy {:.3} on held-out letters {}, trained on {} triplets (seed {}).\n",
+        meta.validation_accuracy, meta.heldout_letters, meta.triplets, meta.seed
+    );
+    let _ = writeln!(
+        md,
+        "Spearman correlation with the evaluation judge over a 25-point Theta sweep (higher is better), and the judge's rank (1 = best of 25) of each metric's minimum.\n"
+    );
+    let _ = writeln!(
+        md,
+        "| case | learned | MSE | MLE | Fréchet | rank of min: learned | MSE | MLE | Fréchet |\n|---|---|---|---|---|---|---|---|---|"
+    );
+    for s in &summaries {
+        let g = |v: &serde_json::Value, k: &str| {
+            v.get(k)
+                .and_then(|x| x.as_f64())
+                .map(|x| format!("{x:.2}"))
+                .unwrap_or("–".into())
+        };
+        let _ = writeln!(
+            md,
+            "| {} | {} | {} | {} | {} | {} | {} | {} | {} |",
+            s.case,
+            g(&s.spearman, "learned"),
+            g(&s.spearman, "mse"),
+            g(&s.spearman, "mle"),
+            g(&s.spearman, "frechet"),
+            g(&s.argmin_judge_rank, "learned"),
+            g(&s.argmin_judge_rank, "mse"),
+            g(&s.argmin_judge_rank, "mle"),
+            g(&s.argmin_judge_rank, "frechet")
+        );
+    }
+    let _ = writeln!(
+        md,
+        "\nFigures `e1-<case>-pair.png` show, where one exists, the pair with the largest judge gap on which MSE (DMP) or MLE (KMP) prefers the worse adaptation and the learned metric the better one."
+    );
+    lfd_core::io::write_atomic(&args.out.join("e1-metric.md"), md.as_bytes())?;
+    print!("{md}");
+    Ok(())
+}

@@ -1,0 +1,174 @@
+//! `cargo xtask train letters`: triplets, training, validation and extrapolation accuracy,
+//! weights with metadata.
+
+use std::path::PathBuf;
+use std::time::Instant;
+
+use anyhow::{Result, bail};
+use clap::Args;
+use indicatif::{ProgressBar, ProgressStyle};
+use serde_json::json;
+use siamese::encoder::{EncoderMetadata, FORMAT, Normalisation};
+use siamese::train::{self, Progress, TrainConfig};
+use siamese::triplets::{self, TripletConfig};
+use siamese::{Encoder, EncoderConfig, HELDOUT_LETTERS, train_letters};
+
+/// Default location of the shipped letter encoder.
+pub const LETTERS_WEIGHTS: &str = "assets/models/letters.safetensors";
+
+/// Flags of `cargo xtask train`.
+#[derive(Args, Debug)]
+pub struct TrainArgs {
+    /// The task: `letters`.
+    pub task: String,
+    /// Seed of triplets, initialisation and shuffling.
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+    /// Where to write the weights (a `.json` metadata file goes beside them).
+    #[arg(long, default_value = LETTERS_WEIGHTS)]
+    pub out: PathBuf,
+    /// Training triplets.
+    #[arg(long, default_value_t = 24000)]
+    pub triplets: usize,
+    /// Upper bound on epochs (early stopping usually ends sooner).
+    #[arg(long, default_value_t = 20)]
+    pub epochs: usize,
+    /// Print the report as JSON.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// Runs `cargo xtask train`.
+pub fn run(args: &TrainArgs) -> Result<()> {
+    if args.task != "letters" {
+        bail!(
+            "unknown task `{}`: only `letters` can be trained so far",
+            args.task
+        );
+    }
+    let started = Instant::now();
+    let letters = train_letters();
+    let all = lfd_core::letters::available_letters();
+    let mut train_cfg = TripletConfig::letters(&letters, args.triplets, args.seed);
+    train_cfg.seed = args.seed;
+    let mut val_cfg = TripletConfig::letters(&HELDOUT_LETTERS, 3000, args.seed + 1);
+    val_cfg.seed = args.seed.wrapping_add(1);
+    // extrapolation: start and end moved 30–60 % of the letter's size, beyond training's 0–25 %
+    let mut extra_cfg = TripletConfig::letters(&letters, 3000, args.seed.wrapping_add(2));
+    extra_cfg.offset = (0.3, 0.6);
+    eprintln!(
+        "generating {} training, {} validation (held-out letters {:?}) and {} extrapolation triplets …",
+        train_cfg.count, val_cfg.count, HELDOUT_LETTERS, extra_cfg.count
+    );
+    let train_set = triplets::generate(&train_cfg, &letters)?;
+    let val_set = triplets::generate(&val_cfg, &all)?;
+    let extra_set = triplets::generate(&extra_cfg, &letters)?;
+    let generated = started.elapsed().as_secs_f64();
+
+    let encoder = Encoder::new(EncoderConfig::letters(), args.seed)?;
+    let config = TrainConfig {
+        epochs: args.epochs,
+        seed: args.seed,
+        ..Default::default()
+    };
+    let bar = ProgressBar::new(0);
+    bar.set_style(
+        ProgressStyle::with_template("epoch {prefix} [{bar:30}] {pos}/{len} steps {msg}")
+            .expect("template")
+            .progress_chars("=> "),
+    );
+    let mut epoch = 1;
+    bar.set_prefix("1");
+    let (reports, best) =
+        train::train(&encoder, &train_set, &val_set, &config, &mut |p| match p {
+            Progress::Step(s, n) => {
+                bar.set_length(n as u64);
+                bar.set_position(s as u64);
+            }
+            Progress::Epoch(r) => {
+                let line = format!(
+                    "epoch {:>2}: loss {:.4}, train accuracy {:.3}, held-out-letter accuracy {:.3}",
+                    r.epoch, r.train_loss, r.train_accuracy, r.validation_accuracy
+                );
+                if bar.is_hidden() {
+                    eprintln!("{line}");
+                } else {
+                    bar.println(line);
+                }
+                epoch = r.epoch + 1;
+                bar.set_prefix(epoch.to_string());
+                bar.set_position(0);
+            }
+        })?;
+    bar.finish_and_clear();
+    let extrapolation = train::accuracy(&encoder, &extra_set.triplets)?;
+    let per_kind = per_kind_accuracy(&encoder, &val_set)?;
+    let meta = EncoderMetadata {
+        format: FORMAT.into(),
+        config: encoder.config.clone(),
+        normalisation: Normalisation::current(),
+        seed: args.seed,
+        data_hash: train_set.hash(),
+        validation_accuracy: best,
+        extrapolation_accuracy: extrapolation,
+        train_letters: letters.iter().collect(),
+        heldout_letters: HELDOUT_LETTERS.iter().collect(),
+        triplets: train_set.triplets.len(),
+        epochs: reports.len(),
+    };
+    encoder.save(&args.out, &meta)?;
+    let report = json!({
+        "weights": args.out.display().to_string(),
+        "seed": args.seed,
+        "triplets": {"train": train_set.triplets.len(), "validation": val_set.triplets.len(), "extrapolation": extra_set.triplets.len()},
+        "negative_kinds": train_set.negative_kinds(),
+        "validation_accuracy": best,
+        "extrapolation_accuracy": extrapolation,
+        "validation_accuracy_by_negative_kind": per_kind,
+        "epochs": reports,
+        "seconds": {"generate": generated, "total": started.elapsed().as_secs_f64()},
+    });
+    if args.json {
+        println!("{}", serde_json::to_string_pretty(&report)?);
+    } else {
+        println!(
+            "held-out-letter triplet accuracy {best:.3}, extrapolation-region accuracy {extrapolation:.3}"
+        );
+        for (k, a, n) in &per_kind {
+            println!("  {k:>22}: {a:.3} ({n})");
+        }
+        println!(
+            "wrote {} in {:.0} s",
+            args.out.display(),
+            started.elapsed().as_secs_f64()
+        );
+    }
+    Ok(())
+}
+
+fn per_kind_accuracy(
+    encoder: &Encoder,
+    set: &siamese::TripletSet,
+) -> Result<Vec<(String, f64, usize)>> {
+    let gaps = train::gaps(encoder, &set.triplets)?;
+    let mut kinds: Vec<&str> = set.triplets.iter().map(|t| t.negative_kind).collect();
+    kinds.sort();
+    kinds.dedup();
+    Ok(kinds
+        .into_iter()
+        .map(|k| {
+            let g: Vec<f64> = set
+                .triplets
+                .iter()
+                .zip(&gaps)
+                .filter(|(t, _)| t.negative_kind == k)
+                .map(|(_, g)| *g)
+                .collect();
+            (
+                k.to_string(),
+                g.iter().filter(|&&x| x > 0.0).count() as f64 / g.len() as f64,
+                g.len(),
+            )
+        })
+        .collect())
+}
