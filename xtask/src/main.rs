@@ -8,6 +8,7 @@ mod models;
 mod plot;
 mod stats;
 mod train;
+mod tune;
 
 use clap::{Parser, Subcommand};
 
@@ -25,6 +26,8 @@ enum Command {
     Adapt(adapt::AdaptArgs),
     /// Run an experiment of the paper (E1: `metric`) and write a report with figures.
     Experiments(experiments::ExperimentArgs),
+    /// Tune Theta = [k_h, lambda] of one adaptation by GD or BO with a chosen metric.
+    Tune(tune::TuneArgs),
     /// Train a trajectory encoder (the learned metric) with the triplet loss.
     Train(train::TrainArgs),
     /// Write the project's own handwriting demonstrations to a file (CSV, NPY or MAT).
@@ -37,6 +40,7 @@ fn main() {
         Command::Adapt(a) => adapt::run(&a),
         Command::Letters(a) => demos::write_letters(&a),
         Command::Train(a) => train::run(&a),
+        Command::Tune(a) => tune::run(&a),
         Command::Experiments(a) => experiments::run(&a),
     };
     if let Err(e) = result {

@@ -179,3 +179,70 @@ where
     root.present().map_err(|e| anyhow::anyhow!("{e:?}"))?;
     Ok(())
 }
+
+/// Cost per evaluation with the running minimum, as a PNG.
+pub fn cost_curve(path: &Path, title: &str, costs: &[f64]) -> Result<()> {
+    if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
+        std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
+    }
+    let tmp = path.with_extension("tmp.png");
+    {
+        let text = font_available();
+        let root = BitMapBackend::new(&tmp, (900, 500)).into_drawing_area();
+        root.fill(&WHITE).map_err(|e| anyhow::anyhow!("{e:?}"))?;
+        let finite: Vec<f64> = costs.iter().copied().filter(|c| c.is_finite()).collect();
+        let (lo, hi) = finite
+            .iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &c| {
+                (a.min(c), b.max(c))
+            });
+        let (lo, hi) = if lo < hi {
+            (lo, hi)
+        } else {
+            (lo - 1.0, lo + 1.0)
+        };
+        let mut builder = ChartBuilder::on(&root);
+        builder.margin(15);
+        if text {
+            builder
+                .caption(title, ("sans-serif", 22))
+                .x_label_area_size(35)
+                .y_label_area_size(55);
+        }
+        let mut chart = builder
+            .build_cartesian_2d(0usize..costs.len().max(2), lo..hi + 0.05 * (hi - lo))
+            .map_err(|e| anyhow::anyhow!("{e:?}"))?;
+        let mut mesh = chart.configure_mesh();
+        if text {
+            mesh.x_desc("evaluation").y_desc("cost");
+        } else {
+            mesh.disable_x_axis().disable_y_axis();
+        }
+        mesh.draw().map_err(|e| anyhow::anyhow!("{e:?}"))?;
+        chart
+            .draw_series(
+                costs
+                    .iter()
+                    .enumerate()
+                    .filter(|(_, c)| c.is_finite())
+                    .map(|(i, &c)| Circle::new((i, c), 3, BASELINE.filled())),
+            )
+            .map_err(|e| anyhow::anyhow!("{e:?}"))?;
+        let mut best = f64::INFINITY;
+        let running: Vec<(usize, f64)> = costs
+            .iter()
+            .enumerate()
+            .filter(|(_, c)| c.is_finite())
+            .map(|(i, &c)| {
+                best = best.min(c);
+                (i, best)
+            })
+            .collect();
+        chart
+            .draw_series(LineSeries::new(running, ADAPTED.stroke_width(3)))
+            .map_err(|e| anyhow::anyhow!("{e:?}"))?;
+        root.present().map_err(|e| anyhow::anyhow!("{e:?}"))?;
+    }
+    std::fs::rename(&tmp, path).with_context(|| format!("writing {}", path.display()))?;
+    Ok(())
+}

@@ -1,1 +1,251 @@
-//! placeholder
+//! tuner: choose `Theta = [k_h, lambda]` automatically.
+//!
+//! An [`Objective`] adapts a demonstration for a `Theta` ([`Adapter`]: DMP or KMP) and scores the
+//! result with a [`MetricKind`] — the learned metric, MSE, MLE or Fréchet — with its exact
+//! gradient where one exists (`dL/dmu*` times `dmu*/dTheta`, no finite differences). Tuning runs
+//! in log space inside [`lfd_core::ThetaBounds`] by [`gradient_descent`] or
+//! [`bayesian_optimisation`] (egobox: Matérn 5/2 GP, expected improvement).
+
+// Numerical code indexes several arrays with one loop variable; ranges read clearer there.
+#![allow(clippy::needless_range_loop)]
+
+mod optimise;
+
+use lfd_core::kmp::Kmp;
+use lfd_core::{GpDmp, Theta, ThetaDerivatives, Trajectory, metrics};
+use nalgebra::{DMatrix, DVector};
+use serde::{Deserialize, Serialize};
+use siamese::LearnedMetric;
+
+pub use optimise::{BoConfig, GdConfig, bayesian_optimisation, gradient_descent};
+
+/// Errors of the tuner.
+#[derive(Debug, thiserror::Error)]
+pub enum TuneError {
+    /// From lfd-core.
+    #[error(transparent)]
+    Core(#[from] lfd_core::LfdError),
+    /// From the learned metric.
+    #[error(transparent)]
+    Siamese(#[from] siamese::SiameseError),
+    /// The metric has no gradient (Fréchet) but gradient descent was asked for.
+    #[error("the {0} metric has no gradient; use --optimizer bo")]
+    NoGradient(&'static str),
+    /// The Bayesian optimiser failed.
+    #[error("Bayesian optimisation failed: {0}")]
+    Bo(String),
+    /// Invalid settings.
+    #[error("invalid tuning settings: {0}")]
+    Invalid(String),
+}
+
+/// Result alias of the tuner.
+pub type Result<T, E = TuneError> = std::result::Result<T, E>;
+
+/// What produces an adapted trajectory for a `Theta`.
+pub enum Adapter<'a> {
+    /// DMP with fixed new start and goal.
+    Dmp {
+        /// The learned DMP.
+        dmp: &'a GpDmp,
+        /// New start.
+        start: DVector<f64>,
+        /// New goal.
+        goal: DVector<f64>,
+    },
+    /// KMP with its desired points already inserted.
+    Kmp(&'a Kmp),
+}
+
+impl Adapter<'_> {
+    /// The adapted trajectory.
+    pub fn adapt(&self, theta: Theta) -> Result<Trajectory> {
+        Ok(match self {
+            Adapter::Dmp { dmp, start, goal } => dmp.adapt(theta, start, goal)?,
+            Adapter::Kmp(k) => k.predict(theta)?,
+        })
+    }
+
+    /// The adapted trajectory and its exact `Theta` derivatives.
+    pub fn adapt_with_derivatives(&self, theta: Theta) -> Result<(Trajectory, ThetaDerivatives)> {
+        Ok(match self {
+            Adapter::Dmp { dmp, start, goal } => dmp.adapt_with_derivatives(theta, start, goal)?,
+            Adapter::Kmp(k) => k.predict_with_derivatives(theta)?,
+        })
+    }
+}
+
+/// The cost a tuner minimises.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum MetricKind {
+    /// `||S(demo) - S(adapted)||`.
+    Learned,
+    /// Mean squared error to the demo / reference mean (DMP baseline).
+    Mse,
+    /// Mahalanobis error with the reference covariances (KMP baseline).
+    Mle,
+    /// Discrete Fréchet distance (no gradient: BO only).
+    Frechet,
+}
+
+impl MetricKind {
+    /// Lower-case name.
+    pub fn name(self) -> &'static str {
+        match self {
+            MetricKind::Learned => "learned",
+            MetricKind::Mse => "mse",
+            MetricKind::Mle => "mle",
+            MetricKind::Frechet => "frechet",
+        }
+    }
+}
+
+enum Scorer<'a> {
+    Learned(LearnedMetric<'a>),
+    Mse,
+    Mle(Vec<DMatrix<f64>>),
+    Frechet,
+}
+
+/// An adapter and a metric against a reference (the demo for DMP, the GMR mean for KMP).
+pub struct Objective<'a> {
+    adapter: Adapter<'a>,
+    reference: &'a Trajectory,
+    scorer: Scorer<'a>,
+    kind: MetricKind,
+}
+
+impl<'a> Objective<'a> {
+    /// Builds an objective. `encoder` is needed for [`MetricKind::Learned`], `covariances` (the
+    /// reference's) for [`MetricKind::Mle`].
+    pub fn new(
+        adapter: Adapter<'a>,
+        reference: &'a Trajectory,
+        kind: MetricKind,
+        encoder: Option<&'a siamese::Encoder>,
+        covariances: Option<&[DMatrix<f64>]>,
+    ) -> Result<Self> {
+        let scorer = match kind {
+            MetricKind::Learned => {
+                let enc = encoder.ok_or_else(|| {
+                    TuneError::Invalid("the learned metric needs encoder weights".into())
+                })?;
+                Scorer::Learned(LearnedMetric::new(enc, reference)?)
+            }
+            MetricKind::Mse => Scorer::Mse,
+            MetricKind::Mle => {
+                let c = covariances.ok_or_else(|| {
+                    TuneError::Invalid("MLE needs reference covariances (KMP)".into())
+                })?;
+                Scorer::Mle(metrics::precisions(c)?)
+            }
+            MetricKind::Frechet => Scorer::Frechet,
+        };
+        Ok(Objective {
+            adapter,
+            reference,
+            scorer,
+            kind,
+        })
+    }
+
+    /// Which metric.
+    pub fn kind(&self) -> MetricKind {
+        self.kind
+    }
+
+    /// The adapter.
+    pub fn adapter(&self) -> &Adapter<'a> {
+        &self.adapter
+    }
+
+    /// The cost of an adapted trajectory.
+    pub fn score(&self, adapted: &Trajectory) -> Result<f64> {
+        Ok(match &self.scorer {
+            Scorer::Learned(m) => m.cost(adapted)?,
+            Scorer::Mse => metrics::mse(adapted, self.reference)?,
+            Scorer::Mle(p) => metrics::mle(adapted, self.reference, p)?,
+            Scorer::Frechet => metrics::frechet(adapted, self.reference)?,
+        })
+    }
+
+    /// Cost at `theta`.
+    pub fn value(&self, theta: Theta) -> Result<f64> {
+        self.score(&self.adapter.adapt(theta)?)
+    }
+
+    /// Cost and its exact gradient with respect to `[ln k_h, ln lambda]`.
+    pub fn value_and_log_gradient(&self, theta: Theta) -> Result<(f64, [f64; 2])> {
+        let (adapted, d) = self.adapter.adapt_with_derivatives(theta)?;
+        let (cost, gp, gv) = match &self.scorer {
+            Scorer::Learned(m) => m.cost_and_gradient(&adapted)?,
+            Scorer::Mse => {
+                let (gp, gv) = metrics::mse_gradient(&adapted, self.reference)?;
+                (metrics::mse(&adapted, self.reference)?, gp, gv)
+            }
+            Scorer::Mle(p) => {
+                let (gp, gv) = metrics::mle_gradient(&adapted, self.reference, p)?;
+                (metrics::mle(&adapted, self.reference, p)?, gp, gv)
+            }
+            Scorer::Frechet => return Err(TuneError::NoGradient("Fréchet")),
+        };
+        let dot = |t: &lfd_core::TrajectoryTangent| gp.dot(&t.positions) + gv.dot(&t.velocities);
+        Ok((
+            cost,
+            [theta.k_h * dot(&d.k_h), theta.lambda * dot(&d.lambda)],
+        ))
+    }
+}
+
+/// One evaluation of the objective.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Evaluation {
+    /// Where.
+    pub theta: Theta,
+    /// The cost there.
+    pub cost: f64,
+}
+
+/// What a tuning run did.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct TuneReport {
+    /// `gd`, `adam` or `bo`.
+    pub optimizer: String,
+    /// The metric minimised.
+    pub metric: MetricKind,
+    /// Starting point (GD) or the first design point (BO).
+    pub initial_theta: Theta,
+    /// Cost at `initial_theta`.
+    pub initial_cost: f64,
+    /// Lowest cost found and where.
+    pub best_theta: Theta,
+    /// Lowest cost found.
+    pub best_cost: f64,
+    /// Every evaluation in order.
+    pub history: Vec<Evaluation>,
+}
+
+impl TuneReport {
+    fn from_history(optimizer: &str, metric: MetricKind, history: Vec<Evaluation>) -> Result<Self> {
+        let first = history
+            .first()
+            .cloned()
+            .ok_or_else(|| TuneError::Invalid("no evaluations".into()))?;
+        let best = history
+            .iter()
+            .filter(|e| e.cost.is_finite())
+            .min_by(|a, b| a.cost.total_cmp(&b.cost))
+            .cloned()
+            .unwrap_or_else(|| first.clone());
+        Ok(TuneReport {
+            optimizer: optimizer.into(),
+            metric,
+            initial_theta: first.theta,
+            initial_cost: first.cost,
+            best_theta: best.theta,
+            best_cost: best.cost,
+            history,
+        })
+    }
+}

@@ -1,0 +1,168 @@
+//! Gradient descent and Bayesian optimisation over `[ln k_h, ln lambda]`.
+
+use egobox_ego::{CorrelationSpec, EgorBuilder, InfillStrategy, RegressionSpec};
+use lfd_core::{Theta, ThetaBounds};
+use ndarray::{Array2, ArrayView2};
+use serde::{Deserialize, Serialize};
+
+use crate::{Evaluation, Objective, Result, TuneError, TuneReport};
+
+/// Gradient descent settings.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct GdConfig {
+    /// Updates (the paper: about 30).
+    pub iterations: usize,
+    /// Step per unit of log-space gradient (default 0.5).
+    pub learning_rate: f64,
+    /// Largest step in log space (default 1.0, i.e. a factor e per update).
+    pub max_step: f64,
+    /// Adam instead of plain gradient descent (then `learning_rate` is Adam's step size).
+    pub adam: bool,
+    /// Where to start.
+    pub init: Theta,
+}
+
+impl Default for GdConfig {
+    fn default() -> Self {
+        GdConfig {
+            iterations: 30,
+            learning_rate: 0.5,
+            max_step: 1.0,
+            adam: false,
+            init: Theta::DEFAULT,
+        }
+    }
+}
+
+/// Minimises `objective` by gradient descent from `config.init`, in log space, clamped to
+/// `bounds`. Every evaluation is recorded.
+pub fn gradient_descent(
+    objective: &Objective,
+    bounds: &ThetaBounds,
+    config: &GdConfig,
+) -> Result<TuneReport> {
+    let lb = bounds.log_box();
+    let mut x = bounds.clamp(config.init).to_log();
+    let (mut m, mut v) = ([0.0; 2], [0.0; 2]);
+    let mut history = Vec::with_capacity(config.iterations + 1);
+    for it in 0..=config.iterations {
+        let theta = Theta::from_log(x);
+        let (cost, g) = objective.value_and_log_gradient(theta)?;
+        history.push(Evaluation { theta, cost });
+        if it == config.iterations || !g.iter().all(|v| v.is_finite()) {
+            break;
+        }
+        let mut step = if config.adam {
+            let t = (it + 1) as i32;
+            let mut s = [0.0; 2];
+            for i in 0..2 {
+                m[i] = 0.9 * m[i] + 0.1 * g[i];
+                v[i] = 0.999 * v[i] + 0.001 * g[i] * g[i];
+                let mh = m[i] / (1.0 - 0.9f64.powi(t));
+                let vh = v[i] / (1.0 - 0.999f64.powi(t));
+                s[i] = -config.learning_rate * mh / (vh.sqrt() + 1e-8);
+            }
+            s
+        } else {
+            [-config.learning_rate * g[0], -config.learning_rate * g[1]]
+        };
+        let norm = step[0].hypot(step[1]);
+        if norm > config.max_step {
+            step = [
+                step[0] * config.max_step / norm,
+                step[1] * config.max_step / norm,
+            ];
+        }
+        for i in 0..2 {
+            x[i] = (x[i] + step[i]).clamp(lb[i].0, lb[i].1);
+        }
+    }
+    TuneReport::from_history(
+        if config.adam { "adam" } else { "gd" },
+        objective.kind(),
+        history,
+    )
+}
+
+/// Bayesian optimisation settings.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct BoConfig {
+    /// Total objective evaluations (the paper: 100).
+    pub evaluations: usize,
+    /// Size of the seeded Latin-hypercube initial design (default 10).
+    pub initial: usize,
+    /// Seed.
+    pub seed: u64,
+}
+
+impl Default for BoConfig {
+    fn default() -> Self {
+        BoConfig {
+            evaluations: 100,
+            initial: 10,
+            seed: 0,
+        }
+    }
+}
+
+/// Minimises `objective` with egobox's EGO: a Matérn 5/2 Gaussian process with a constant
+/// trend, expected improvement, a seeded LHS initial design, in log space within `bounds`. A
+/// `Theta` at which the adapter fails is scored at a large finite penalty so the surrogate
+/// avoids it.
+pub fn bayesian_optimisation(
+    objective: &Objective,
+    bounds: &ThetaBounds,
+    config: &BoConfig,
+) -> Result<TuneReport> {
+    if config.evaluations <= config.initial || config.initial < 3 {
+        return Err(TuneError::Invalid(format!(
+            "BO needs at least 3 initial points and more evaluations ({}) than initial points ({})",
+            config.evaluations, config.initial
+        )));
+    }
+    let lb = bounds.log_box();
+    let history = std::cell::RefCell::new(Vec::with_capacity(config.evaluations));
+    let failure = std::cell::RefCell::new(None::<String>);
+    let f = |x: &ArrayView2<f64>| -> Array2<f64> {
+        let mut y = Array2::zeros((x.nrows(), 1));
+        for (i, row) in x.rows().into_iter().enumerate() {
+            let theta = Theta::from_log([row[0], row[1]]);
+            let cost = match objective.value(theta) {
+                Ok(c) if c.is_finite() => c,
+                Ok(_) => f64::NAN,
+                Err(e) => {
+                    failure.borrow_mut().get_or_insert(e.to_string());
+                    f64::NAN
+                }
+            };
+            history.borrow_mut().push(Evaluation { theta, cost });
+            y[[i, 0]] = if cost.is_finite() { cost } else { 1e6 };
+        }
+        y
+    };
+    let xlimits = ndarray::array![[lb[0].0, lb[0].1], [lb[1].0, lb[1].1]];
+    EgorBuilder::optimize(f)
+        .configure(|c| {
+            c.n_doe(config.initial)
+                .max_iters(config.evaluations - config.initial)
+                .seed(config.seed)
+                .infill_strategy(InfillStrategy::EI)
+                .configure_gp(|gp| {
+                    gp.regression_spec(RegressionSpec::CONSTANT)
+                        .correlation_spec(CorrelationSpec::MATERN52)
+                })
+        })
+        .min_within(&xlimits)
+        .map_err(|e| TuneError::Bo(e.to_string()))?
+        .run()
+        .map_err(|e| TuneError::Bo(e.to_string()))?;
+    let history = history.into_inner();
+    if history.iter().all(|e| !e.cost.is_finite()) {
+        return Err(TuneError::Bo(
+            failure
+                .into_inner()
+                .unwrap_or_else(|| "every evaluation failed".into()),
+        ));
+    }
+    TuneReport::from_history("bo", objective.kind(), history)
+}

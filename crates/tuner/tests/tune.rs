@@ -1,0 +1,123 @@
+//! Objectives' exact gradients, and both optimisers on a letter.
+
+use lfd_core::gmm::GmmConfig;
+use lfd_core::gmr;
+use lfd_core::kmp::{Kmp, KmpConfig};
+use lfd_core::letters::letter_demos;
+use lfd_core::{Constraints, GpDmp, Theta, ThetaBounds, ViaPoint, Waypoint};
+use nalgebra::dvector;
+use siamese::{Encoder, EncoderConfig};
+use tuner::{Adapter, BoConfig, GdConfig, MetricKind, Objective};
+
+fn shipped_encoder() -> Encoder {
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../../assets/models/letters.safetensors");
+    Encoder::load(&path, 2).expect("shipped letter weights").0
+}
+
+fn check_log_gradient(obj: &Objective, theta: Theta, tol: f64) {
+    let (c, g) = obj.value_and_log_gradient(theta).unwrap();
+    assert!((c - obj.value(theta).unwrap()).abs() < 1e-6 * c.abs().max(1.0));
+    let h = 1e-3;
+    for i in 0..2 {
+        let mut lp = theta.to_log();
+        let mut lm = theta.to_log();
+        lp[i] += h;
+        lm[i] -= h;
+        let fd = (obj.value(Theta::from_log(lp)).unwrap()
+            - obj.value(Theta::from_log(lm)).unwrap())
+            / (2.0 * h);
+        assert!(
+            (fd - g[i]).abs() <= tol * g[i].abs().max(1e-2),
+            "component {i}: fd {fd} vs exact {}",
+            g[i]
+        );
+    }
+}
+
+#[test]
+fn objective_gradients_are_exact() {
+    let demo = letter_demos('A', 1, 2).unwrap().remove(0);
+    let dmp = GpDmp::fit(&demo).unwrap();
+    let enc = Encoder::new(EncoderConfig::letters(), 3).unwrap();
+    let adapter = || Adapter::Dmp {
+        dmp: &dmp,
+        start: dvector![-9.0, -11.0],
+        goal: dvector![0.0, -1.0],
+    };
+    let mse = Objective::new(adapter(), &demo, MetricKind::Mse, None, None).unwrap();
+    check_log_gradient(&mse, Theta::new(50.0, 0.1), 1e-5);
+    // the encoder computes in f32: its gradient agrees to single-precision accuracy
+    let learned = Objective::new(adapter(), &demo, MetricKind::Learned, Some(&enc), None).unwrap();
+    check_log_gradient(&learned, Theta::new(50.0, 0.1), 2e-2);
+
+    let demos = letter_demos('G', 5, 0).unwrap();
+    let r = gmr::reference_from_demos(&demos, &GmmConfig::default(), 100).unwrap();
+    let c = Constraints {
+        start: Some(Waypoint::position(dvector![9.0, 8.0])),
+        via: vec![ViaPoint {
+            t: 1.0,
+            point: Waypoint::position(dvector![-7.0, -5.0]),
+        }],
+        end: Some(Waypoint::position(dvector![3.0, 1.0])),
+    };
+    let kmp = Kmp::new(&r, &c, KmpConfig::default()).unwrap();
+    let mle = Objective::new(
+        Adapter::Kmp(&kmp),
+        &r.mean,
+        MetricKind::Mle,
+        None,
+        Some(&r.covariances),
+    )
+    .unwrap();
+    check_log_gradient(&mle, Theta::new(20.0, 0.5), 1e-4);
+    let fr = Objective::new(Adapter::Kmp(&kmp), &r.mean, MetricKind::Frechet, None, None).unwrap();
+    assert!(fr.value_and_log_gradient(Theta::DEFAULT).is_err());
+}
+
+#[test]
+fn gd_and_bo_lower_the_learned_cost_of_a_dmp_adaptation() {
+    let enc = shipped_encoder();
+    let demo = letter_demos('A', 10, 0).unwrap().remove(0);
+    let dmp = GpDmp::fit(&demo).unwrap();
+    let (s, g) = (dvector![-5.0, -12.0], dvector![1.0, -1.0]);
+    let obj = Objective::new(
+        Adapter::Dmp {
+            dmp: &dmp,
+            start: s,
+            goal: g.clone(),
+        },
+        &demo,
+        MetricKind::Learned,
+        Some(&enc),
+        None,
+    )
+    .unwrap();
+    let bounds = ThetaBounds::DEFAULT;
+    let gd = tuner::gradient_descent(&obj, &bounds, &GdConfig::default()).unwrap();
+    assert_eq!(gd.history.len(), 31);
+    assert_eq!(gd.initial_theta, Theta::DEFAULT);
+    assert!(
+        gd.best_cost < 0.8 * gd.initial_cost,
+        "GD: {} -> {}",
+        gd.initial_cost,
+        gd.best_cost
+    );
+    let bo_cfg = BoConfig {
+        evaluations: 40,
+        ..Default::default()
+    };
+    let bo = tuner::bayesian_optimisation(&obj, &bounds, &bo_cfg).unwrap();
+    assert_eq!(bo.history.len(), 40);
+    assert!(
+        bo.best_cost < obj.value(Theta::DEFAULT).unwrap(),
+        "BO best {} vs default",
+        bo.best_cost
+    );
+    let again = tuner::bayesian_optimisation(&obj, &bounds, &bo_cfg).unwrap();
+    assert_eq!(bo.best_theta, again.best_theta, "same seed, same result");
+    let best = dmp
+        .adapt(bo.best_theta, &dvector![-5.0, -12.0], &g)
+        .unwrap();
+    assert!((best.end() - &g).norm() < 0.05 * demo.extent());
+}

@@ -1,0 +1,348 @@
+//! `cargo xtask tune`: tune Theta for one adaptation with GD or BO and a chosen metric.
+
+use std::path::PathBuf;
+use std::time::Instant;
+
+use anyhow::{Result, bail};
+use clap::{Args, ValueEnum};
+use indicatif::{ProgressBar, ProgressStyle};
+use lfd_core::gmm::GmmConfig;
+use lfd_core::gmr::{self, DEFAULT_REFERENCE_POINTS};
+use lfd_core::kmp::{Kmp, KmpConfig};
+use lfd_core::{GpDmp, Theta, ThetaBounds, Trajectory, io, metrics};
+use nalgebra::DMatrix;
+use serde_json::json;
+use tuner::{Adapter, BoConfig, GdConfig, MetricKind, Objective, TuneReport};
+
+use crate::adapt::{Model, constraints_from, desired_xy};
+use crate::args::parse_point;
+use crate::demos::DemoSource;
+use crate::plot::{self, Curve};
+
+/// Optimiser.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum Optimizer {
+    /// Plain gradient descent with exact gradients.
+    Gd,
+    /// Adam with exact gradients.
+    Adam,
+    /// Bayesian optimisation (Matérn 5/2, expected improvement).
+    Bo,
+}
+
+/// Metric flag.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum MetricArg {
+    /// The learned metric.
+    Learned,
+    /// MSE to the demo / reference.
+    Mse,
+    /// MLE with the reference covariances (KMP).
+    Mle,
+    /// Discrete Fréchet distance (BO only).
+    Frechet,
+}
+
+impl From<MetricArg> for MetricKind {
+    fn from(m: MetricArg) -> Self {
+        match m {
+            MetricArg::Learned => MetricKind::Learned,
+            MetricArg::Mse => MetricKind::Mse,
+            MetricArg::Mle => MetricKind::Mle,
+            MetricArg::Frechet => MetricKind::Frechet,
+        }
+    }
+}
+
+/// Flags of `cargo xtask tune`.
+#[derive(Args, Debug)]
+pub struct TuneArgs {
+    /// dmp or kmp.
+    #[arg(long, value_enum, default_value = "dmp")]
+    pub model: Model,
+    #[command(flatten)]
+    pub source: DemoSource,
+    /// New start X,Y.
+    #[arg(long, allow_hyphen_values = true)]
+    pub start: Option<String>,
+    /// New end X,Y.
+    #[arg(long, allow_hyphen_values = true)]
+    pub end: Option<String>,
+    /// Via-point T:X,Y (KMP); repeatable.
+    #[arg(long, allow_hyphen_values = true)]
+    pub via: Vec<String>,
+    /// gd, adam or bo.
+    #[arg(long, value_enum, default_value = "bo")]
+    pub optimizer: Optimizer,
+    /// learned, mse, mle or frechet.
+    #[arg(long, value_enum, default_value = "learned")]
+    pub metric: MetricArg,
+    /// GD updates (default 30) or BO evaluations (default 100).
+    #[arg(long)]
+    pub iters: Option<usize>,
+    /// Initial KH,LAMBDA for GD (default 6,1).
+    #[arg(long)]
+    pub init: Option<String>,
+    /// GD learning rate in log space.
+    #[arg(long, default_value_t = GdConfig::default().learning_rate)]
+    pub learning_rate: f64,
+    /// Seed of BO's initial design.
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+    /// Print one JSON object.
+    #[arg(long)]
+    pub json: bool,
+    /// Folder for figures (adapted trajectories, cost curve).
+    #[arg(long)]
+    pub plot: Option<PathBuf>,
+    /// Write the best adapted trajectory as CSV.
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Encoder weights (default: the shipped letters weights).
+    #[arg(long)]
+    pub weights: Option<PathBuf>,
+}
+
+/// Runs `cargo xtask tune`.
+pub fn run(args: &TuneArgs) -> Result<()> {
+    let started = Instant::now();
+    let metric: MetricKind = args.metric.into();
+    let bounds = ThetaBounds::DEFAULT;
+    let (dmp, kmp, reference, covariances, demos, constraints);
+    match args.model {
+        Model::Dmp => {
+            let demo = args.source.single()?;
+            let c = constraints_from(&args.start, &args.end, &args.via, &demo, true)?;
+            if !c.via.is_empty() {
+                bail!("--via needs --model kmp");
+            }
+            dmp = Some(GpDmp::fit(&demo)?);
+            kmp = None;
+            reference = demo.clone();
+            covariances = None::<Vec<DMatrix<f64>>>;
+            demos = vec![demo];
+            constraints = c;
+        }
+        Model::Kmp => {
+            let d = args.source.several()?;
+            let r = gmr::reference_from_demos(&d, &GmmConfig::default(), DEFAULT_REFERENCE_POINTS)?;
+            let c = constraints_from(&args.start, &args.end, &args.via, &r.mean, false)?;
+            kmp = Some(Kmp::new(&r, &c, KmpConfig::default())?);
+            dmp = None;
+            reference = r.mean.clone();
+            covariances = Some(r.covariances);
+            demos = d;
+            constraints = c;
+        }
+    }
+    let adapter = match (&dmp, &kmp) {
+        (Some(d), _) => Adapter::Dmp {
+            dmp: d,
+            start: constraints
+                .start
+                .as_ref()
+                .expect("DMP start")
+                .position
+                .clone(),
+            goal: constraints.end.as_ref().expect("DMP end").position.clone(),
+        },
+        (_, Some(k)) => Adapter::Kmp(k),
+        _ => unreachable!("one model is built"),
+    };
+    let encoder = if metric == MetricKind::Learned {
+        Some(crate::models::load_encoder(args.weights.as_deref(), reference.dim())?.0)
+    } else {
+        None
+    };
+    let objective = Objective::new(
+        adapter,
+        &reference,
+        metric,
+        encoder.as_ref(),
+        covariances.as_deref(),
+    )?;
+    let init = match &args.init {
+        Some(s) => {
+            let p = parse_point(s)?;
+            if p.len() != 2 {
+                bail!("--init takes KH,LAMBDA");
+            }
+            Theta::new(p[0], p[1])
+        }
+        None => Theta::DEFAULT,
+    };
+    init.check(&bounds)?;
+    let bar = ProgressBar::new_spinner();
+    bar.set_style(
+        ProgressStyle::with_template("{spinner} tuning {msg} {elapsed}").expect("template"),
+    );
+    bar.set_message(format!(
+        "{} with {} on {}",
+        args.model.name(),
+        metric.name(),
+        args.source.describe()
+    ));
+    bar.enable_steady_tick(std::time::Duration::from_millis(120));
+    let report: TuneReport = match args.optimizer {
+        Optimizer::Gd | Optimizer::Adam => tuner::gradient_descent(
+            &objective,
+            &bounds,
+            &GdConfig {
+                iterations: args.iters.unwrap_or(30),
+                learning_rate: args.learning_rate,
+                adam: args.optimizer == Optimizer::Adam,
+                init,
+                ..Default::default()
+            },
+        )?,
+        Optimizer::Bo => tuner::bayesian_optimisation(
+            &objective,
+            &bounds,
+            &BoConfig {
+                evaluations: args.iters.unwrap_or(100),
+                seed: args.seed,
+                ..Default::default()
+            },
+        )?,
+    };
+    bar.finish_and_clear();
+    let seconds = started.elapsed().as_secs_f64();
+    let best = objective.adapter().adapt(report.best_theta)?;
+    let initial = objective.adapter().adapt(report.initial_theta)?;
+    let costs = all_costs(&best, &reference, covariances.as_deref(), encoder.as_ref())?;
+    let judgement = siamese::judge::judge(&reference, &best, &constraints)?;
+    if let Some(path) = &args.out {
+        io::csv::write(path, std::slice::from_ref(&best))?;
+    }
+    if let Some(dir) = &args.plot {
+        figures(dir, args, &report, &demos, &initial, &best, &constraints)?;
+    }
+    let out = json!({
+        "model": args.model.name(),
+        "source": args.source.describe(),
+        "optimizer": report.optimizer,
+        "metric": metric.name(),
+        "initial_theta": report.initial_theta,
+        "initial_cost": report.initial_cost,
+        "best_theta": report.best_theta,
+        "best_cost": report.best_cost,
+        "evaluations": report.history.len(),
+        "history": report.history,
+        "constraint_errors": constraints.errors(&best),
+        "costs": costs,
+        "judge": judgement,
+        "seconds": seconds,
+    });
+    if args.json {
+        println!("{}", serde_json::to_string_pretty(&out)?);
+    } else {
+        println!(
+            "{} {} on {}: {} from {:.4} at k_h = {:.4e}, lambda = {:.4e} to {:.4} at k_h = {:.4e}, lambda = {:.4e} ({} evaluations, {:.2} s)",
+            args.model.name(),
+            report.optimizer,
+            args.source.describe(),
+            metric.name(),
+            report.initial_cost,
+            report.initial_theta.k_h,
+            report.initial_theta.lambda,
+            report.best_cost,
+            report.best_theta.k_h,
+            report.best_theta.lambda,
+            report.history.len(),
+            seconds
+        );
+        println!("constraint errors: {}", json!(constraints.errors(&best)));
+        println!("costs of the result: {costs}");
+        println!(
+            "judge: shape {:.3}, constraints {:.3}, jerk ratio {:.1}, total {:.3}",
+            judgement.shape, judgement.constraints, judgement.jerk_ratio, judgement.total
+        );
+    }
+    Ok(())
+}
+
+/// Every metric of `adapted` against `reference`.
+pub fn all_costs(
+    adapted: &Trajectory,
+    reference: &Trajectory,
+    covariances: Option<&[DMatrix<f64>]>,
+    encoder: Option<&siamese::Encoder>,
+) -> Result<serde_json::Value> {
+    let learned = match encoder {
+        Some(e) => Some(siamese::LearnedMetric::new(e, reference)?.cost(adapted)?),
+        None => None,
+    };
+    let mle = match covariances {
+        Some(c) => Some(metrics::mle(adapted, reference, &metrics::precisions(c)?)?),
+        None => None,
+    };
+    Ok(json!({
+        "learned": learned,
+        "mse": metrics::mse(adapted, reference)?,
+        "mle": mle,
+        "frechet": metrics::frechet(adapted, reference)?,
+    }))
+}
+
+fn figures(
+    dir: &std::path::Path,
+    args: &TuneArgs,
+    report: &TuneReport,
+    demos: &[Trajectory],
+    initial: &Trajectory,
+    best: &Trajectory,
+    constraints: &lfd_core::Constraints,
+) -> Result<()> {
+    let mut curves: Vec<Curve> = demos
+        .iter()
+        .enumerate()
+        .map(|(i, d)| Curve {
+            label: if i == 0 {
+                "demonstration".into()
+            } else {
+                String::new()
+            },
+            trajectory: d,
+            color: plot::DEMO,
+            width: 2,
+        })
+        .collect();
+    curves.push(Curve {
+        label: format!(
+            "initial (k_h={:.2e}, lambda={:.2e})",
+            report.initial_theta.k_h, report.initial_theta.lambda
+        ),
+        trajectory: initial,
+        color: plot::BASELINE,
+        width: 2,
+    });
+    curves.push(Curve {
+        label: format!(
+            "best (k_h={:.2e}, lambda={:.2e})",
+            report.best_theta.k_h, report.best_theta.lambda
+        ),
+        trajectory: best,
+        color: plot::ADAPTED,
+        width: 3,
+    });
+    let title = format!(
+        "{} {} {} — {}",
+        args.model.name(),
+        report.optimizer,
+        report.metric.name(),
+        args.source.describe()
+    );
+    plot::xy(
+        &dir.join("adapted.png"),
+        &title,
+        &curves,
+        &desired_xy(constraints),
+    )?;
+    let costs: Vec<f64> = report.history.iter().map(|e| e.cost).collect();
+    plot::cost_curve(
+        &dir.join("cost.png"),
+        &format!("{} cost per evaluation", report.metric.name()),
+        &costs,
+    )?;
+    Ok(())
+}
