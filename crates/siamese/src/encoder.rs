@@ -84,6 +84,14 @@ pub struct Normalisation {
     pub frame: String,
     /// Multiplier of normalised velocities.
     pub velocity_weight: f64,
+    /// How trajectories are brought to `N` points: `bin_average` (this build) or `linear`
+    /// (weights written before bin averaging, which this build rejects).
+    #[serde(default = "linear_resampling")]
+    pub resampling: String,
+}
+
+fn linear_resampling() -> String {
+    "linear".into()
 }
 
 impl Normalisation {
@@ -92,6 +100,7 @@ impl Normalisation {
         Normalisation {
             frame: "demo_frame".into(),
             velocity_weight: VELOCITY_WEIGHT,
+            resampling: "bin_average".into(),
         }
     }
 }

@@ -49,7 +49,9 @@ impl DemoFrame {
     }
 
     /// `trajectory` resampled to `n` points in this frame: a `2·O x n` row-major buffer,
-    /// positions then velocities, as the encoder's input channels.
+    /// positions then velocities, as the encoder's input channels. Each output point averages
+    /// the input samples nearest to it (linear interpolation where none is), so a narrow spike in
+    /// a finely sampled trajectory still shows instead of falling between output points.
     pub fn encode(&self, trajectory: &Trajectory, n: usize) -> Result<Vec<f32>> {
         if trajectory.dim() != self.centre.len() {
             return Err(SiameseError::Invalid(format!(
@@ -58,22 +60,39 @@ impl DemoFrame {
                 self.centre.len()
             )));
         }
-        let r = trajectory.resample(n)?;
-        let o = r.dim();
+        if n < 2 || trajectory.len() < 2 {
+            return Err(SiameseError::Invalid(
+                "encoding needs at least 2 points in and out".into(),
+            ));
+        }
+        let o = trajectory.dim();
         let vscale = VELOCITY_WEIGHT * self.duration / self.scale;
+        let (p, v) = (trajectory.positions(), trajectory.velocities());
         let mut out = vec![0.0f32; 2 * o * n];
-        for d in 0..o {
-            for k in 0..n {
-                out[d * n + k] = ((r.positions()[(d, k)] - self.centre[d]) / self.scale) as f32;
-                out[(o + d) * n + k] = (r.velocities()[(d, k)] * vscale) as f32;
+        for (k, src) in sources(trajectory.times(), n).iter().enumerate() {
+            for d in 0..o {
+                let (pk, vk) = match src {
+                    Source::Average(idx) => {
+                        let w = 1.0 / idx.len() as f64;
+                        (
+                            idx.iter().map(|&i| p[(d, i)]).sum::<f64>() * w,
+                            idx.iter().map(|&i| v[(d, i)]).sum::<f64>() * w,
+                        )
+                    }
+                    Source::Lerp(i, j, w) => (
+                        p[(d, *i)] * (1.0 - w) + p[(d, *j)] * w,
+                        v[(d, *i)] * (1.0 - w) + v[(d, *j)] * w,
+                    ),
+                };
+                out[d * n + k] = ((pk - self.centre[d]) / self.scale) as f32;
+                out[(o + d) * n + k] = (vk * vscale) as f32;
             }
         }
         Ok(out)
     }
 
     /// Chain rule for [`DemoFrame::encode`]: maps a gradient with respect to the encoded input
-    /// (`2·O x n`) back to positions and velocities of `trajectory` (`O x N` each), through the
-    /// linear resampling.
+    /// (`2·O x n`) back to positions and velocities of `trajectory` (`O x N` each).
     pub fn pull_back(
         &self,
         trajectory: &Trajectory,
@@ -83,29 +102,61 @@ impl DemoFrame {
         let (o, m) = (trajectory.dim(), trajectory.len());
         let mut gp = nalgebra::DMatrix::zeros(o, m);
         let mut gv = nalgebra::DMatrix::zeros(o, m);
-        let times = trajectory.times();
         let vscale = VELOCITY_WEIGHT * self.duration / self.scale;
-        let grid = Trajectory::uniform_times(trajectory.start_time(), trajectory.end_time(), n);
-        for (k, &t) in grid.iter().enumerate() {
-            // same bracketing as Trajectory::sample
-            let (i, w) = if t <= times[0] {
-                (0, 0.0)
-            } else if t >= times[m - 1] {
-                (m - 1, 0.0)
-            } else {
-                let i = times.partition_point(|&ti| ti <= t) - 1;
-                (i, (t - times[i]) / (times[i + 1] - times[i]))
-            };
-            let j = (i + 1).min(m - 1);
+        for (k, src) in sources(trajectory.times(), n).iter().enumerate() {
             for d in 0..o {
                 let g_p = grad[d * n + k] as f64 / self.scale;
                 let g_v = grad[(o + d) * n + k] as f64 * vscale;
-                gp[(d, i)] += g_p * (1.0 - w);
-                gp[(d, j)] += g_p * w;
-                gv[(d, i)] += g_v * (1.0 - w);
-                gv[(d, j)] += g_v * w;
+                match src {
+                    Source::Average(idx) => {
+                        let w = 1.0 / idx.len() as f64;
+                        for &i in idx {
+                            gp[(d, i)] += g_p * w;
+                            gv[(d, i)] += g_v * w;
+                        }
+                    }
+                    Source::Lerp(i, j, w) => {
+                        gp[(d, *i)] += g_p * (1.0 - w);
+                        gp[(d, *j)] += g_p * w;
+                        gv[(d, *i)] += g_v * (1.0 - w);
+                        gv[(d, *j)] += g_v * w;
+                    }
+                }
             }
         }
         (gp, gv)
     }
+}
+
+/// Where an encoded point's value comes from.
+enum Source {
+    /// The mean of these input samples.
+    Average(Vec<usize>),
+    /// `(1 - w) x_i + w x_j`.
+    Lerp(usize, usize, f64),
+}
+
+/// Assigns every input sample to the nearest of `n` equally spaced output times; outputs with no
+/// sample interpolate linearly.
+fn sources(times: &[f64], n: usize) -> Vec<Source> {
+    let m = times.len();
+    let (t0, t1) = (times[0], times[m - 1]);
+    let span = (t1 - t0).max(f64::MIN_POSITIVE);
+    let mut bins: Vec<Vec<usize>> = vec![Vec::new(); n];
+    for (i, &t) in times.iter().enumerate() {
+        let k = (((t - t0) / span) * (n - 1) as f64).round() as usize;
+        bins[k.min(n - 1)].push(i);
+    }
+    bins.into_iter()
+        .enumerate()
+        .map(|(k, idx)| {
+            if !idx.is_empty() {
+                return Source::Average(idx);
+            }
+            let t = t0 + span * k as f64 / (n - 1) as f64;
+            let i = times.partition_point(|&ti| ti <= t).clamp(1, m - 1) - 1;
+            let w = ((t - times[i]) / (times[i + 1] - times[i])).clamp(0.0, 1.0);
+            Source::Lerp(i, i + 1, w)
+        })
+        .collect()
 }

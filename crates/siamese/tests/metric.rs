@@ -114,6 +114,20 @@ fn weights_round_trip_and_mismatches_are_rejected() {
 
     let msg = Encoder::load(&path, 3).err().unwrap().to_string();
     assert!(msg.contains("2-D") && msg.contains("3-D"), "{msg}");
+    let mut old = meta.clone();
+    old.normalisation.resampling = "linear".into();
+    std::fs::write(
+        siamese::encoder::metadata_path(&path),
+        serde_json::to_string(&old).unwrap(),
+    )
+    .unwrap();
+    assert!(
+        Encoder::load(&path, 2)
+            .err()
+            .unwrap()
+            .to_string()
+            .contains("retrain")
+    );
     let mut bad = meta.clone();
     bad.config.embedding = 8;
     std::fs::write(
