@@ -357,7 +357,7 @@ fn negative(
     rng: &mut ChaCha8Rng,
 ) -> (DMatrix<f64>, &'static str) {
     loop {
-        match rng.random_range(0..11) {
+        match rng.random_range(0..12) {
             0 | 1 => {
                 let others: Vec<char> = pools
                     .demos
@@ -396,6 +396,20 @@ fn negative(
                     shape::snap_from_start(&reached, &s.s1, frac),
                     "abrupt_start",
                 );
+            }
+            11 => {
+                // the demo's shape kept as it is, every desired point reached by a spike one to
+                // a few samples wide (KMP with a very narrow kernel)
+                let w = rng.random_range(0.004..0.02);
+                let mut p = shape::snap_from_start(anchor, &s.s1, w);
+                p = shape::snap_to_end(&p, &s.e1, w);
+                if let Some((u, target)) = &s.via {
+                    p = shape::meet_via(&p, *u, target, w / 2.0);
+                }
+                if (&s.s1 - &s.s0).norm().max((&s.e1 - &s.e0).norm()) < 0.05 * s.size {
+                    continue;
+                }
+                return (p, "spiked_points");
             }
             3 if s.via.is_some() => {
                 // the via-point met by a narrow warp: a kink at the via

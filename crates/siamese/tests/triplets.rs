@@ -24,6 +24,7 @@ fn generation_is_seeded_and_covers_every_negative_kind() {
         "stretched",
         "squashed",
         "oversmoothed",
+        "spiked_points",
     ] {
         assert!(
             kinds.iter().any(|x| x == k),
