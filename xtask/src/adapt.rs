@@ -54,6 +54,28 @@ pub fn desired_xy(c: &Constraints) -> Vec<(f64, f64)> {
         .collect()
 }
 
+/// The desired-point flags shared by `adapt` and `tune`.
+#[derive(Args, Debug)]
+pub struct PointArgs {
+    /// New start X,Y[,Z] (DMP default: the demonstration's; KMP: the reference's stays).
+    #[arg(long, allow_hyphen_values = true)]
+    pub start: Option<String>,
+    /// New end X,Y[,Z] (DMP default: the demonstration's; KMP: the reference's stays).
+    #[arg(long, allow_hyphen_values = true)]
+    pub end: Option<String>,
+    /// Via-point T:X,Y or T:X,Y;VX,VY (KMP; time in seconds of the demonstration's clock);
+    /// repeatable.
+    #[arg(long, allow_hyphen_values = true)]
+    pub via: Vec<String>,
+}
+
+impl PointArgs {
+    /// The constraints these flags describe; see [`constraints_from`].
+    pub fn constraints(&self, demo: &Trajectory, fill_endpoints: bool) -> Result<Constraints> {
+        constraints_from(&self.start, &self.end, &self.via, demo, fill_endpoints)
+    }
+}
+
 /// Flags of `cargo xtask adapt`.
 #[derive(Args, Debug)]
 pub struct AdaptArgs {
@@ -62,15 +84,8 @@ pub struct AdaptArgs {
     pub model: Model,
     #[command(flatten)]
     pub source: DemoSource,
-    /// New start X,Y[,Z] (default: the demonstration's).
-    #[arg(long, allow_hyphen_values = true)]
-    pub start: Option<String>,
-    /// New end X,Y[,Z] (default: the demonstration's).
-    #[arg(long, allow_hyphen_values = true)]
-    pub end: Option<String>,
-    /// Via-point T:X,Y (KMP; time in seconds of the demonstration's clock); repeatable.
-    #[arg(long, allow_hyphen_values = true)]
-    pub via: Vec<String>,
+    #[command(flatten)]
+    pub points: PointArgs,
     /// Kernel width k_h.
     #[arg(long, allow_hyphen_values = true, default_value_t = Theta::DEFAULT.k_h)]
     pub kh: f64,
@@ -158,7 +173,7 @@ pub fn run(args: &AdaptArgs) -> Result<()> {
     let (adapted, constraints, costs, shown) = match args.model {
         Model::Dmp => {
             let demo = args.source.single()?;
-            let c = constraints_from(&args.start, &args.end, &args.via, &demo, true)?;
+            let c = args.points.constraints(&demo, true)?;
             if !c.via.is_empty() {
                 bail!(
                     "--via is not supported by --model dmp (a DMP adapts start and end only); use --model kmp"
@@ -181,7 +196,7 @@ pub fn run(args: &AdaptArgs) -> Result<()> {
             let demos = args.source.several()?;
             let reference =
                 gmr::reference_from_demos(&demos, &GmmConfig::default(), DEFAULT_REFERENCE_POINTS)?;
-            let c = constraints_from(&args.start, &args.end, &args.via, &reference.mean, false)?;
+            let c = args.points.constraints(&reference.mean, false)?;
             let kmp = Kmp::new(&reference, &c, KmpConfig::default())?;
             for w in kmp.warnings() {
                 eprintln!("warning: {w}");

@@ -14,7 +14,7 @@ use nalgebra::DMatrix;
 use serde_json::json;
 use tuner::{Adapter, BoConfig, GdConfig, MetricKind, Objective, TuneReport};
 
-use crate::adapt::{Model, constraints_from, desired_xy};
+use crate::adapt::{Model, PointArgs, desired_xy};
 use crate::args::parse_point;
 use crate::demos::DemoSource;
 use crate::plot::{self, Curve};
@@ -62,15 +62,8 @@ pub struct TuneArgs {
     pub model: Model,
     #[command(flatten)]
     pub source: DemoSource,
-    /// New start X,Y.
-    #[arg(long, allow_hyphen_values = true)]
-    pub start: Option<String>,
-    /// New end X,Y.
-    #[arg(long, allow_hyphen_values = true)]
-    pub end: Option<String>,
-    /// Via-point T:X,Y (KMP); repeatable.
-    #[arg(long, allow_hyphen_values = true)]
-    pub via: Vec<String>,
+    #[command(flatten)]
+    pub points: PointArgs,
     /// gd, adam or bo.
     #[arg(long, value_enum, default_value = "bo")]
     pub optimizer: Optimizer,
@@ -112,7 +105,7 @@ pub fn run(args: &TuneArgs) -> Result<()> {
     match args.model {
         Model::Dmp => {
             let demo = args.source.single()?;
-            let c = constraints_from(&args.start, &args.end, &args.via, &demo, true)?;
+            let c = args.points.constraints(&demo, true)?;
             if !c.via.is_empty() {
                 bail!("--via needs --model kmp");
             }
@@ -126,7 +119,7 @@ pub fn run(args: &TuneArgs) -> Result<()> {
         Model::Kmp => {
             let d = args.source.several()?;
             let r = gmr::reference_from_demos(&d, &GmmConfig::default(), DEFAULT_REFERENCE_POINTS)?;
-            let c = constraints_from(&args.start, &args.end, &args.via, &r.mean, false)?;
+            let c = args.points.constraints(&r.mean, false)?;
             kmp = Some(Kmp::new(&r, &c, KmpConfig::default())?);
             dmp = None;
             reference = r.mean.clone();
