@@ -216,20 +216,7 @@ pub fn run(args: &AdaptArgs) -> Result<()> {
     };
     let errors = constraints.errors(&adapted);
     if let Some(path) = &args.plot {
-        let mut curves: Vec<Curve> = shown
-            .iter()
-            .enumerate()
-            .map(|(i, t)| Curve {
-                label: if i == 0 {
-                    "demonstration".into()
-                } else {
-                    String::new()
-                },
-                trajectory: t,
-                color: plot::DEMO,
-                width: 2,
-            })
-            .collect();
+        let mut curves = plot::demo_curves(&shown);
         if args.model == Model::Kmp
             && let Some(last) = curves.last_mut()
         {

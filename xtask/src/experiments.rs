@@ -220,19 +220,7 @@ pub fn run(args: &ExperimentArgs) -> Result<()> {
                 }
             }
             if let Some((good, bad)) = pair {
-                let mut curves: Vec<Curve> = case
-                    .demos
-                    .iter()
-                    .map(|d| Curve {
-                        label: String::new(),
-                        trajectory: d,
-                        color: plot::DEMO,
-                        width: 2,
-                    })
-                    .collect();
-                if let Some(c) = curves.first_mut() {
-                    c.label = "demonstration".into();
-                }
+                let mut curves = plot::demo_curves(&case.demos);
                 let name_of = |i: usize| {
                     format!(
                         "k_h={:.0e}, lambda={:.0e}",

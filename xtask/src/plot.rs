@@ -31,6 +31,24 @@ pub const BASELINE: RGBColor = RGBColor(31, 119, 180);
 /// Colour of desired points.
 pub const DESIRED: RGBColor = RGBColor(20, 20, 20);
 
+/// Demonstrations as grey curves, the first labelled "demonstration".
+pub fn demo_curves(demos: &[Trajectory]) -> Vec<Curve<'_>> {
+    demos
+        .iter()
+        .enumerate()
+        .map(|(i, t)| Curve {
+            label: if i == 0 {
+                "demonstration".into()
+            } else {
+                String::new()
+            },
+            trajectory: t,
+            color: DEMO,
+            width: 2,
+        })
+        .collect()
+}
+
 fn font_available() -> bool {
     static FONT: OnceLock<bool> = OnceLock::new();
     *FONT.get_or_init(|| {

@@ -286,20 +286,7 @@ fn figures(
     best: &Trajectory,
     constraints: &lfd_core::Constraints,
 ) -> Result<()> {
-    let mut curves: Vec<Curve> = demos
-        .iter()
-        .enumerate()
-        .map(|(i, d)| Curve {
-            label: if i == 0 {
-                "demonstration".into()
-            } else {
-                String::new()
-            },
-            trajectory: d,
-            color: plot::DEMO,
-            width: 2,
-        })
-        .collect();
+    let mut curves = plot::demo_curves(demos);
     curves.push(Curve {
         label: format!(
             "initial (k_h={:.2e}, lambda={:.2e})",
