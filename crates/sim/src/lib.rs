@@ -1,1 +1,15 @@
-//! placeholder
+//! Physics for autolfd: a 7-DoF arm loaded from URDF into rapier3d tracks adapted trajectories
+//! with its peg or pusher, and tasks are scored by what the contacts do.
+//!
+//! [`arm`] is the arm's kinematic model in our own maths, [`ik`] its inverse kinematics,
+//! [`world`] the rapier world with settings that make tight contacts right, [`convert`] the one
+//! place where nalgebra meets rapier's glam types.
+
+pub mod arm;
+pub mod controller;
+pub mod convert;
+pub mod error;
+pub mod ik;
+pub mod world;
+
+pub use error::{Result, SimError};

@@ -1,0 +1,387 @@
+//! [`ArmModel`]: the serial chain of a URDF robot in our own maths (nalgebra, f64): forward
+//! kinematics, the geometric Jacobian of a point, and the joint torques that hold the arm
+//! against gravity.
+//!
+//! rapier simulates the arm; this model is what the controller reasons with. Keeping it separate
+//! lets tests compare rapier's link poses with an independent computation.
+
+use std::path::{Path, PathBuf};
+
+use nalgebra::{
+    DMatrix, DVector, Isometry3, Matrix6xX, Point3, Translation3, Unit, UnitQuaternion, Vector3,
+};
+use rapier3d_urdf::urdf_rs;
+
+use crate::error::{Result, SimError};
+
+/// Standard gravity along world -Z (m/s²).
+pub const GRAVITY: Vector3<f64> = Vector3::new(0.0, 0.0, -9.81);
+
+/// What a joint of the chain does.
+#[derive(Clone, Debug, PartialEq)]
+pub enum JointKind {
+    /// Rigidly attached child link.
+    Fixed,
+    /// Revolute about `axis` (child frame), with the index of its coordinate in `q`.
+    Revolute {
+        /// Index of this joint's angle in the configuration vector.
+        index: usize,
+        /// Rotation axis in the child frame (unit).
+        axis: Unit<Vector3<f64>>,
+    },
+}
+
+/// One URDF joint on the path from the root link to the tip link.
+#[derive(Clone, Debug)]
+pub struct ChainJoint {
+    /// The URDF joint's name.
+    pub name: String,
+    /// The child link's name.
+    pub child: String,
+    /// Pose of the joint frame in the parent link frame (URDF `<origin>`).
+    pub origin: Isometry3<f64>,
+    /// Fixed or revolute.
+    pub kind: JointKind,
+}
+
+/// Limits of one actuated joint, from the URDF `<limit>`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct JointLimits {
+    /// Lower position limit (rad).
+    pub lower: f64,
+    /// Upper position limit (rad).
+    pub upper: f64,
+    /// Maximum torque (N·m).
+    pub effort: f64,
+    /// Maximum speed (rad/s).
+    pub velocity: f64,
+}
+
+/// Mass and centre of mass of one link, attached to a frame of the chain.
+#[derive(Clone, Debug)]
+pub struct LinkMass {
+    /// The link's name.
+    pub link: String,
+    /// Index of the frame it is rigid with: 0 = root link, k = child of chain joint k - 1.
+    pub frame: usize,
+    /// Mass (kg).
+    pub mass: f64,
+    /// Centre of mass in that frame (m).
+    pub com: Point3<f64>,
+}
+
+/// A serial arm read from URDF: the chain from `root` to `tip`, actuated-joint limits and masses.
+#[derive(Clone, Debug)]
+pub struct ArmModel {
+    /// Where the URDF came from (for messages).
+    pub source: PathBuf,
+    /// The root link's name.
+    pub root: String,
+    /// The tip link's name (the tool frame the controller moves).
+    pub tip: String,
+    /// Pose of the root link in the world.
+    pub base: Isometry3<f64>,
+    /// Joints from root to tip, in order.
+    pub chain: Vec<ChainJoint>,
+    /// Limits of the actuated joints, indexed like `q`.
+    pub limits: Vec<JointLimits>,
+    /// Names of the actuated joints, indexed like `q`.
+    pub joint_names: Vec<String>,
+    /// Every link of the chain with a positive mass.
+    pub masses: Vec<LinkMass>,
+}
+
+/// Poses of the chain's frames in the world: `frames[0]` the root, `frames[k]` the child of
+/// chain joint `k - 1`; the last is the tip.
+#[derive(Clone, Debug)]
+pub struct ChainPoses {
+    /// One pose per frame.
+    pub frames: Vec<Isometry3<f64>>,
+}
+
+impl ChainPoses {
+    /// Pose of the tip link.
+    pub fn tip(&self) -> &Isometry3<f64> {
+        self.frames
+            .last()
+            .expect("a chain has at least its root frame")
+    }
+}
+
+impl ArmModel {
+    /// Reads `path` and builds the chain from `root` to `tip`; `base` places the root in the world.
+    pub fn from_urdf_file(
+        path: &Path,
+        root: &str,
+        tip: &str,
+        base: Isometry3<f64>,
+    ) -> Result<Self> {
+        let text = std::fs::read_to_string(path).map_err(|source| SimError::Io {
+            path: path.to_path_buf(),
+            source,
+        })?;
+        let robot = urdf_rs::read_from_string(&text).map_err(|e| SimError::Urdf {
+            path: path.to_path_buf(),
+            message: format!("cannot parse URDF: {e}"),
+        })?;
+        Self::from_robot(&robot, path, root, tip, base)
+    }
+
+    /// Builds the chain from an already parsed URDF `robot` (`source` names it in errors).
+    pub fn from_robot(
+        robot: &urdf_rs::Robot,
+        source: &Path,
+        root: &str,
+        tip: &str,
+        base: Isometry3<f64>,
+    ) -> Result<Self> {
+        let urdf_err = |message: String| SimError::Urdf {
+            path: source.to_path_buf(),
+            message,
+        };
+        let find_link = |name: &str| robot.links.iter().find(|l| l.name == name);
+        if find_link(root).is_none() {
+            return Err(urdf_err(format!(
+                "no link named `{root}` (the chain's root)"
+            )));
+        }
+        if find_link(tip).is_none() {
+            return Err(urdf_err(format!("no link named `{tip}` (the chain's tip)")));
+        }
+        // Walk from the tip up to the root through each link's parent joint.
+        let mut path_joints = Vec::new();
+        let mut link = tip.to_string();
+        while link != root {
+            let joint = robot
+                .joints
+                .iter()
+                .find(|j| j.child.link == link)
+                .ok_or_else(|| {
+                    urdf_err(format!(
+                        "link `{link}` has no parent joint on the way to `{root}`"
+                    ))
+                })?;
+            path_joints.push(joint);
+            link = joint.parent.link.clone();
+            if path_joints.len() > robot.joints.len() {
+                return Err(urdf_err("the joint graph has a cycle".into()));
+            }
+        }
+        path_joints.reverse();
+
+        let mut chain = Vec::new();
+        let mut limits = Vec::new();
+        let mut joint_names = Vec::new();
+        for joint in path_joints {
+            let field = |what: &str| format!("joint `{}`: {what}", joint.name);
+            let origin = pose_from_urdf(&joint.origin)
+                .ok_or_else(|| urdf_err(field("origin is not finite")))?;
+            let kind = match joint.joint_type {
+                urdf_rs::JointType::Fixed => JointKind::Fixed,
+                urdf_rs::JointType::Revolute => {
+                    let a = joint.axis.xyz.0;
+                    let axis = Vector3::new(a[0], a[1], a[2]);
+                    if !axis.iter().all(|v| v.is_finite()) || axis.norm() < 1e-9 {
+                        return Err(urdf_err(field("axis must be a finite non-zero vector")));
+                    }
+                    let l = &joint.limit;
+                    if !(l.lower.is_finite() && l.upper.is_finite() && l.lower < l.upper) {
+                        return Err(urdf_err(field("limit lower must be below upper")));
+                    }
+                    if !(l.effort.is_finite() && l.effort > 0.0) {
+                        return Err(urdf_err(field("limit effort must be positive")));
+                    }
+                    limits.push(JointLimits {
+                        lower: l.lower,
+                        upper: l.upper,
+                        effort: l.effort,
+                        velocity: l.velocity,
+                    });
+                    joint_names.push(joint.name.clone());
+                    JointKind::Revolute {
+                        index: limits.len() - 1,
+                        axis: Unit::new_normalize(axis),
+                    }
+                }
+                ref other => {
+                    return Err(urdf_err(field(&format!(
+                        "type {other:?} is not supported on the arm's chain (fixed or revolute only)"
+                    ))));
+                }
+            };
+            chain.push(ChainJoint {
+                name: joint.name.clone(),
+                child: joint.child.link.clone(),
+                origin,
+                kind,
+            });
+        }
+
+        let mut masses = Vec::new();
+        let frame_links =
+            std::iter::once(root.to_string()).chain(chain.iter().map(|j| j.child.clone()));
+        for (frame, name) in frame_links.enumerate() {
+            let link =
+                find_link(&name).ok_or_else(|| urdf_err(format!("no link named `{name}`")))?;
+            let mass = link.inertial.mass.value;
+            if !mass.is_finite() || mass < 0.0 {
+                return Err(urdf_err(format!(
+                    "link `{name}`: inertial mass must be finite and >= 0"
+                )));
+            }
+            if mass > 0.0 {
+                let origin = pose_from_urdf(&link.inertial.origin).ok_or_else(|| {
+                    urdf_err(format!("link `{name}`: inertial origin is not finite"))
+                })?;
+                masses.push(LinkMass {
+                    link: name.clone(),
+                    frame,
+                    mass,
+                    com: Point3::from(origin.translation.vector),
+                });
+            }
+        }
+        Ok(Self {
+            source: source.to_path_buf(),
+            root: root.to_string(),
+            tip: tip.to_string(),
+            base,
+            chain,
+            limits,
+            joint_names,
+            masses,
+        })
+    }
+
+    /// Number of actuated joints.
+    pub fn dof(&self) -> usize {
+        self.limits.len()
+    }
+
+    /// Poses of every frame of the chain at configuration `q` (length [`Self::dof`]).
+    pub fn poses(&self, q: &[f64]) -> ChainPoses {
+        let mut frames = Vec::with_capacity(self.chain.len() + 1);
+        let mut pose = self.base;
+        frames.push(pose);
+        for joint in &self.chain {
+            pose *= joint.origin;
+            if let JointKind::Revolute { index, axis } = &joint.kind {
+                pose *= UnitQuaternion::from_axis_angle(axis, q[*index]);
+            }
+            frames.push(pose);
+        }
+        ChainPoses { frames }
+    }
+
+    /// Pose of the tip at `q`.
+    pub fn tip_pose(&self, q: &[f64]) -> Isometry3<f64> {
+        *self.poses(q).tip()
+    }
+
+    /// Geometric Jacobian (6 x dof: linear rows, then angular) of the world point `point`, rigid
+    /// with frame `frame`, at the poses `poses`.
+    pub fn point_jacobian(
+        &self,
+        poses: &ChainPoses,
+        frame: usize,
+        point: &Point3<f64>,
+    ) -> Matrix6xX<f64> {
+        let mut jacobian = Matrix6xX::zeros(self.dof());
+        for (k, joint) in self.chain.iter().enumerate().take(frame) {
+            if let JointKind::Revolute { index, axis } = &joint.kind {
+                let child = &poses.frames[k + 1];
+                let z = child.rotation * axis.into_inner();
+                let r = point - Point3::from(child.translation.vector);
+                let linear = z.cross(&r);
+                jacobian
+                    .fixed_view_mut::<3, 1>(0, *index)
+                    .copy_from(&linear);
+                jacobian.fixed_view_mut::<3, 1>(3, *index).copy_from(&z);
+            }
+        }
+        jacobian
+    }
+
+    /// Jacobian of the tip frame's origin and orientation at `q`.
+    pub fn tip_jacobian(&self, q: &[f64]) -> (Isometry3<f64>, Matrix6xX<f64>) {
+        let poses = self.poses(q);
+        let tip = *poses.tip();
+        let point = Point3::from(tip.translation.vector);
+        (tip, self.point_jacobian(&poses, self.chain.len(), &point))
+    }
+
+    /// Joint torques that hold the arm still against `gravity` at `q` (what the motors must add).
+    pub fn gravity_torques(&self, q: &[f64], gravity: &Vector3<f64>) -> DVector<f64> {
+        let poses = self.poses(q);
+        let mut torques = DVector::zeros(self.dof());
+        for link in &self.masses {
+            let com = poses.frames[link.frame] * link.com;
+            let jacobian = self.point_jacobian(&poses, link.frame, &com);
+            let hold_force = -gravity * link.mass;
+            torques += jacobian.fixed_rows::<3>(0).transpose() * hold_force;
+        }
+        torques
+    }
+
+    /// Pose of the tip in the frame of `link`, when only fixed joints lie between them (the tool
+    /// offset of a link that a simulator merged away), or `None`.
+    pub fn tip_in_link(&self, link: &str) -> Option<Isometry3<f64>> {
+        let start = if link == self.root {
+            0
+        } else {
+            self.chain.iter().position(|j| j.child == link)? + 1
+        };
+        let mut offset = Isometry3::identity();
+        for joint in &self.chain[start..] {
+            if joint.kind != JointKind::Fixed {
+                return None;
+            }
+            offset *= joint.origin;
+        }
+        Some(offset)
+    }
+
+    /// Clamps `q` into the joint limits, `margin` radians inside each.
+    pub fn clamp(&self, q: &mut [f64], margin: f64) {
+        for (value, limit) in q.iter_mut().zip(&self.limits) {
+            *value = value.clamp(limit.lower + margin, limit.upper - margin);
+        }
+    }
+
+    /// Whether `q` lies within the joint limits (inclusive, with tolerance `tol`).
+    pub fn within_limits(&self, q: &[f64], tol: f64) -> bool {
+        q.iter()
+            .zip(&self.limits)
+            .all(|(v, l)| *v >= l.lower - tol && *v <= l.upper + tol)
+    }
+
+    /// The middle of each joint's range.
+    pub fn mid_range(&self) -> DVector<f64> {
+        DVector::from_iterator(
+            self.dof(),
+            self.limits.iter().map(|l| 0.5 * (l.lower + l.upper)),
+        )
+    }
+
+    /// Poses of the frames as a matrix of world positions (3 x frames), for plots and tests.
+    pub fn frame_positions(&self, q: &[f64]) -> DMatrix<f64> {
+        let poses = self.poses(q);
+        DMatrix::from_fn(3, poses.frames.len(), |r, c| {
+            poses.frames[c].translation.vector[r]
+        })
+    }
+}
+
+/// A URDF `<origin xyz rpy>` as an isometry (roll about X, then pitch about Y, then yaw about Z,
+/// in fixed axes), or `None` when not finite.
+pub fn pose_from_urdf(pose: &urdf_rs::Pose) -> Option<Isometry3<f64>> {
+    let [x, y, z] = pose.xyz.0;
+    let [roll, pitch, yaw] = pose.rpy.0;
+    if ![x, y, z, roll, pitch, yaw].iter().all(|v| v.is_finite()) {
+        return None;
+    }
+    Some(Isometry3::from_parts(
+        Translation3::new(x, y, z),
+        UnitQuaternion::from_euler_angles(roll, pitch, yaw),
+    ))
+}

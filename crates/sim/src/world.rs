@@ -1,0 +1,441 @@
+//! [`World`]: a rapier world configured so that tight contacts come out right, with the arm
+//! loaded from URDF as a fixed-root multibody driven by joint position motors.
+//!
+//! The settings follow measurements recorded in the project's reference notes: with rapier's
+//! defaults a 0.5 mm-clearance hole behaves as if it had a lid (contact recycling keeps a stale
+//! upward normal; the 2 cm prediction distance produces kilonewton spikes at the rim; soft static
+//! contacts let an offset peg sink into the rim).
+
+use std::collections::HashMap;
+use std::path::Path;
+
+use nalgebra::{DVector, Isometry3};
+use rapier3d::prelude::*;
+use rapier3d_urdf::{UrdfLoaderOptions, UrdfMultibodyOptions, UrdfRobot, urdf_rs};
+
+use crate::arm::{ArmModel, GRAVITY};
+use crate::convert::{to_glam_pose, to_glam_vec};
+use crate::error::{Result, SimError};
+
+/// Collision groups of the scene: which shapes may touch which.
+pub mod groups {
+    use rapier3d::prelude::{Group, InteractionGroups, InteractionTestMode};
+
+    /// Links that sit on the table (base and first link): they touch nothing, because contact
+    /// with the table under the base makes the multibody blow up.
+    pub const BASE: Group = Group::GROUP_1;
+    /// The other arm links.
+    pub const ARM: Group = Group::GROUP_2;
+    /// The tool on the flange (peg, pusher).
+    pub const TOOL: Group = Group::GROUP_3;
+    /// The table top.
+    pub const TABLE: Group = Group::GROUP_4;
+    /// Task objects: the hole block, a pushed block.
+    pub const OBJECT: Group = Group::GROUP_5;
+
+    /// Interaction groups for a collider in `group`.
+    pub fn of(group: Group) -> InteractionGroups {
+        let filter = if group == BASE {
+            Group::NONE
+        } else if group == ARM || group == TOOL {
+            TABLE | OBJECT
+        } else if group == TABLE {
+            ARM | TOOL | OBJECT
+        } else {
+            ARM | TOOL | TABLE | OBJECT
+        };
+        InteractionGroups::new(group, filter, InteractionTestMode::And)
+    }
+}
+
+/// Integration and contact settings of the world.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PhysicsSettings {
+    /// Time step (s); stiff joint motors diverge at 2 ms.
+    pub dt: f64,
+    /// Solver iterations per step (1 jitters while holding; 8 is no better than 2–4).
+    pub solver_iterations: usize,
+    /// Contact prediction distance (m); must stay below the clearance of the tightest fit.
+    pub prediction_distance: f64,
+    /// Natural frequency (Hz) of contacts with fixed bodies.
+    pub static_contact_hz: f64,
+    /// Damping ratio of contacts with fixed bodies.
+    pub static_contact_damping: f64,
+    /// Allowed penetration (m) before position correction.
+    pub allowed_linear_error: f64,
+    /// Whether rapier may reuse the previous step's contact normals (off: stale normals make a
+    /// hole act as if lidded).
+    pub contact_recycling: bool,
+}
+
+impl Default for PhysicsSettings {
+    fn default() -> Self {
+        Self {
+            dt: 1e-3,
+            solver_iterations: 2,
+            prediction_distance: 3e-4,
+            static_contact_hz: 300.0,
+            static_contact_damping: 1.0,
+            allowed_linear_error: 1e-4,
+            contact_recycling: false,
+        }
+    }
+}
+
+impl PhysicsSettings {
+    fn integration_parameters(&self) -> IntegrationParameters {
+        let mut params = IntegrationParameters {
+            num_solver_iterations: self.solver_iterations,
+            normalized_prediction_distance: self.prediction_distance as Real,
+            normalized_allowed_linear_error: self.allowed_linear_error as Real,
+            contact_recycling: self.contact_recycling,
+            ..IntegrationParameters::default()
+        };
+        params.dt = self.dt as Real;
+        params.static_contact_softness = SpringCoefficients::new(
+            self.static_contact_hz as Real,
+            self.static_contact_damping as Real,
+        );
+        params
+    }
+}
+
+/// Position-servo gains of one joint (N·m/rad and N·m·s/rad).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ServoGains {
+    /// Stiffness.
+    pub kp: f64,
+    /// Damping.
+    pub kv: f64,
+}
+
+/// How the arm is put into the world.
+#[derive(Clone, Debug)]
+pub struct ArmSpec {
+    /// Per-joint servo gains, indexed like `q`.
+    pub gains: Vec<ServoGains>,
+    /// Viscous joint damping (N·m·s/rad) added to every joint.
+    pub joint_damping: f64,
+    /// Rotor inertia (kg·m²) added to every joint; it steadies stiff servos.
+    pub armature: f64,
+    /// Links that rest on the table (collision group [`groups::BASE`]).
+    pub base_links: Vec<String>,
+    /// Links of the tool (collision group [`groups::TOOL`]).
+    pub tool_links: Vec<String>,
+    /// Friction coefficient of every arm and tool collider.
+    pub friction: f64,
+}
+
+impl ArmSpec {
+    /// The Panda-like arm's servo gains (per joint: 4500/450, 4500/450, 3500/350, 3500/350,
+    /// then 2000/200), damping 1, armature 0.1, base links `link0`, `link1`, tool `peg`.
+    pub fn panda7() -> Self {
+        let gain = |kp: f64| ServoGains { kp, kv: kp / 10.0 };
+        Self {
+            gains: vec![
+                gain(4500.0),
+                gain(4500.0),
+                gain(3500.0),
+                gain(3500.0),
+                gain(2000.0),
+                gain(2000.0),
+                gain(2000.0),
+            ],
+            joint_damping: 1.0,
+            armature: 0.1,
+            base_links: vec!["link0".into(), "link1".into()],
+            tool_links: vec!["peg".into()],
+            friction: 0.4,
+        }
+    }
+}
+
+/// The arm inside a [`World`]: its multibody, the links carrying the actuated joints, and the
+/// colliders by link name.
+#[derive(Clone, Debug)]
+pub struct ArmHandles {
+    /// Which multibody is the arm.
+    pub multibody: MultibodyIndex,
+    /// Multibody link id of each actuated joint's child, indexed like `q`.
+    pub joint_links: Vec<usize>,
+    /// Rigid body of each URDF link (links merged away by the loader are absent).
+    pub bodies: HashMap<String, RigidBodyHandle>,
+    /// Colliders of each URDF link.
+    pub colliders: HashMap<String, Vec<ColliderHandle>>,
+    /// Servo gains, indexed like `q`.
+    pub gains: Vec<ServoGains>,
+}
+
+/// A rapier world with the arm in it.
+pub struct World {
+    /// rapier's sets and pipelines.
+    pub physics: PhysicsWorld,
+    /// The arm's handles.
+    pub arm: ArmHandles,
+    /// The arm's kinematic model (same URDF).
+    pub model: ArmModel,
+}
+
+impl World {
+    /// Loads the URDF at `urdf` into a new world with `settings`, root fixed at `model.base`,
+    /// joints set to `q0`.
+    pub fn with_arm(
+        urdf: &Path,
+        model: ArmModel,
+        spec: &ArmSpec,
+        settings: &PhysicsSettings,
+        q0: &DVector<f64>,
+    ) -> Result<Self> {
+        let text = std::fs::read_to_string(urdf).map_err(|source| SimError::Io {
+            path: urdf.to_path_buf(),
+            source,
+        })?;
+        let robot = urdf_rs::read_from_string(&text).map_err(|e| SimError::Urdf {
+            path: urdf.to_path_buf(),
+            message: format!("cannot parse URDF: {e}"),
+        })?;
+        if spec.gains.len() != model.dof() {
+            return Err(SimError::Invalid(format!(
+                "{} servo gains given for an arm with {} joints",
+                spec.gains.len(),
+                model.dof()
+            )));
+        }
+        if q0.len() != model.dof() || !model.within_limits(q0.as_slice(), 1e-9) {
+            return Err(SimError::Invalid(format!(
+                "initial configuration {q0:?} has the wrong length or lies outside the joint limits"
+            )));
+        }
+        let mut physics = PhysicsWorld {
+            gravity: to_glam_vec(&GRAVITY),
+            integration_parameters: settings.integration_parameters(),
+            ..PhysicsWorld::default()
+        };
+        let options = UrdfLoaderOptions {
+            make_roots_fixed: true,
+            shift: to_glam_pose(&model.base),
+            collider_blueprint: ColliderBuilder::default()
+                .density(0.0)
+                .friction(spec.friction as Real),
+            ..UrdfLoaderOptions::default()
+        };
+        let mesh_dir = urdf.parent().unwrap_or(Path::new("."));
+        let loaded = UrdfRobot::from_robot(&robot, options, mesh_dir);
+        let link_names: Vec<String> = loaded
+            .links
+            .iter()
+            .map(|l| robot.links[l.urdf_link_index].name.clone())
+            .collect();
+        let handles = loaded.insert_using_multibody_joints(
+            &mut physics.bodies,
+            &mut physics.colliders,
+            &mut physics.multibody_joints,
+            UrdfMultibodyOptions::DISABLE_SELF_CONTACTS,
+        );
+        let mut bodies = HashMap::new();
+        let mut colliders = HashMap::new();
+        for (name, link) in link_names.iter().zip(&handles.links) {
+            bodies.insert(name.clone(), link.body);
+            let group = if spec.base_links.contains(name) {
+                groups::BASE
+            } else if spec.tool_links.contains(name) {
+                groups::TOOL
+            } else {
+                groups::ARM
+            };
+            let list: Vec<ColliderHandle> = link.colliders.iter().map(|c| c.handle).collect();
+            for handle in &list {
+                if let Some(collider) = physics.colliders.get_mut(*handle) {
+                    collider.set_collision_groups(groups::of(group));
+                }
+            }
+            colliders.insert(name.clone(), list);
+        }
+        let mut joint_links = Vec::with_capacity(model.dof());
+        let mut multibody = None;
+        for joint in &model.chain {
+            if !matches!(joint.kind, crate::arm::JointKind::Revolute { .. }) {
+                continue;
+            }
+            let body = bodies.get(&joint.child).ok_or_else(|| SimError::Urdf {
+                path: urdf.to_path_buf(),
+                message: format!(
+                    "joint `{}`: its child link has no rigid body (give it an <inertial>)",
+                    joint.name
+                ),
+            })?;
+            let link_id = physics
+                .multibody_joints
+                .rigid_body_link(*body)
+                .ok_or_else(|| SimError::Urdf {
+                    path: urdf.to_path_buf(),
+                    message: format!("joint `{}` did not become a multibody joint", joint.name),
+                })?;
+            multibody = Some(link_id.multibody);
+            joint_links.push(link_id.id);
+        }
+        let multibody = multibody.ok_or_else(|| SimError::Urdf {
+            path: urdf.to_path_buf(),
+            message: "the chain has no revolute joint".into(),
+        })?;
+        let arm = ArmHandles {
+            multibody,
+            joint_links,
+            bodies,
+            colliders,
+            gains: spec.gains.clone(),
+        };
+        let mut world = Self {
+            physics,
+            arm,
+            model,
+        };
+        {
+            let mb = world.multibody_mut();
+            for d in mb.damping_mut().iter_mut() {
+                *d = spec.joint_damping as Real;
+            }
+            for a in mb.armature_mut().iter_mut() {
+                *a = spec.armature as Real;
+            }
+        }
+        world.set_configuration(q0);
+        Ok(world)
+    }
+
+    fn multibody_mut(&mut self) -> &mut Multibody {
+        self.physics
+            .multibody_joints
+            .get_multibody_mut(self.arm.multibody)
+            .expect("the arm's multibody lives as long as the world")
+    }
+
+    fn multibody(&self) -> &Multibody {
+        self.physics
+            .multibody_joints
+            .get_multibody(self.arm.multibody)
+            .expect("the arm's multibody lives as long as the world")
+    }
+
+    /// Teleports the arm to `q` at rest and updates every link's pose.
+    pub fn set_configuration(&mut self, q: &DVector<f64>) {
+        let current = self.configuration();
+        let links = self.arm.joint_links.clone();
+        let physics = &mut self.physics;
+        let mb = physics
+            .multibody_joints
+            .get_multibody_mut(self.arm.multibody)
+            .expect("the arm's multibody lives as long as the world");
+        for (i, link) in links.iter().enumerate() {
+            if let Some(link) = mb.link_mut(*link) {
+                link.joint
+                    .apply_displacement(&[(q[i] - current[i]) as Real]);
+            }
+        }
+        mb.generalized_velocity_mut().fill(0.0);
+        mb.forward_kinematics(&physics.bodies, true);
+        mb.update_rigid_bodies(&mut physics.bodies, true);
+    }
+
+    /// Joint angles now (rad), indexed like `q`.
+    pub fn configuration(&self) -> DVector<f64> {
+        let mb = self.multibody();
+        DVector::from_iterator(
+            self.arm.joint_links.len(),
+            self.arm.joint_links.iter().map(|l| {
+                mb.link(*l)
+                    .map_or(f64::NAN, |link| link.joint().coords()[3] as f64)
+            }),
+        )
+    }
+
+    /// Joint speeds now (rad/s), indexed like `q`.
+    pub fn joint_velocities(&self) -> DVector<f64> {
+        let mb = self.multibody();
+        DVector::from_iterator(
+            self.arm.joint_links.len(),
+            self.arm.joint_links.iter().map(|l| {
+                mb.link(*l)
+                    .map_or(f64::NAN, |link| mb.joint_velocity(link)[0] as f64)
+            }),
+        )
+    }
+
+    /// Sets each joint's servo to `targets` (rad) and `target_velocities` (rad/s), with the
+    /// arm's gains and the URDF's effort limits.
+    pub fn set_servo_targets(&mut self, targets: &DVector<f64>, target_velocities: &DVector<f64>) {
+        let links = self.arm.joint_links.clone();
+        let gains = self.arm.gains.clone();
+        let efforts: Vec<f64> = self.model.limits.iter().map(|l| l.effort).collect();
+        let mb = self.multibody_mut();
+        for (i, link) in links.iter().enumerate() {
+            if let Some(link) = mb.link_mut(*link) {
+                let data = &mut link.joint.data;
+                data.set_motor_model(JointAxis::AngX, MotorModel::ForceBased);
+                data.set_motor(
+                    JointAxis::AngX,
+                    targets[i] as Real,
+                    target_velocities[i] as Real,
+                    gains[i].kp as Real,
+                    gains[i].kv as Real,
+                );
+                data.set_motor_max_force(JointAxis::AngX, efforts[i] as Real);
+            }
+        }
+    }
+
+    /// World pose of a URDF link's frame as rapier has it.
+    pub fn link_pose(&self, link: &str) -> Option<Isometry3<f64>> {
+        let body = self.arm.bodies.get(link)?;
+        Some(crate::convert::from_glam_pose(
+            self.physics.bodies.get(*body)?.position(),
+        ))
+    }
+
+    /// Advances one step. Returns an error if the step panicked inside rapier or left a
+    /// non-finite or runaway body state (the outcome `unstable`).
+    pub fn step(&mut self) -> std::result::Result<(), String> {
+        let physics = &mut self.physics;
+        std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| physics.step())).map_err(
+            |payload| {
+                payload
+                    .downcast_ref::<String>()
+                    .cloned()
+                    .or_else(|| payload.downcast_ref::<&str>().map(|s| s.to_string()))
+                    .unwrap_or_else(|| "rapier panicked".into())
+            },
+        )?;
+        for (_, body) in self.physics.bodies.iter() {
+            let v = body.linvel();
+            if !v.is_finite() || v.length() > 20.0 {
+                return Err(format!("a body's speed is {} m/s", v.length()));
+            }
+        }
+        Ok(())
+    }
+
+    /// Adds a fixed cuboid (half extents in m) at `pose`, in collision group `group`.
+    pub fn add_fixed_cuboid(
+        &mut self,
+        pose: &Isometry3<f64>,
+        half_extents: [f64; 3],
+        group: Group,
+        friction: f64,
+    ) -> ColliderHandle {
+        let collider = ColliderBuilder::cuboid(
+            half_extents[0] as Real,
+            half_extents[1] as Real,
+            half_extents[2] as Real,
+        )
+        .position(to_glam_pose(pose))
+        .friction(friction as Real)
+        .collision_groups(groups::of(group))
+        .build();
+        self.physics.colliders.insert(collider)
+    }
+
+    /// Simulated time per step (s).
+    pub fn dt(&self) -> f64 {
+        self.physics.integration_parameters.dt as f64
+    }
+}

@@ -1,0 +1,191 @@
+//! The loaded URDF: kinematics against independent numbers, rapier against our model,
+//! tracking accuracy in physics.
+
+use std::path::PathBuf;
+
+use nalgebra::{DVector, Isometry3, Matrix4, Vector3};
+use sim::arm::ArmModel;
+use sim::world::{ArmSpec, PhysicsSettings, World};
+
+fn urdf() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../assets/robots/panda7/panda7.urdf")
+}
+
+fn model() -> ArmModel {
+    ArmModel::from_urdf_file(&urdf(), "link0", "peg_tip", Isometry3::identity()).unwrap()
+}
+
+const HOME: [f64; 7] = [0.0, 0.0, 0.0, -1.5708, 0.0, 1.5708, -0.7853];
+
+/// Craig's modified Denavit–Hartenberg transform, written independently of the URDF.
+fn mdh(a: f64, d: f64, alpha: f64, theta: f64) -> Matrix4<f64> {
+    let (ca, sa, ct, st) = (alpha.cos(), alpha.sin(), theta.cos(), theta.sin());
+    Matrix4::new(
+        ct,
+        -st,
+        0.0,
+        a,
+        st * ca,
+        ct * ca,
+        -sa,
+        -d * sa,
+        st * sa,
+        ct * sa,
+        ca,
+        d * ca,
+        0.0,
+        0.0,
+        0.0,
+        1.0,
+    )
+}
+
+/// The flange (link8) pose of the Panda from its published modified-DH table.
+fn flange_by_dh(q: &[f64]) -> Matrix4<f64> {
+    use std::f64::consts::FRAC_PI_2 as H;
+    let table = [
+        (0.0, 0.333, 0.0),
+        (0.0, 0.0, -H),
+        (0.0, 0.316, H),
+        (0.0825, 0.0, H),
+        (-0.0825, 0.384, -H),
+        (0.0, 0.0, H),
+        (0.088, 0.0, H),
+    ];
+    let mut t = Matrix4::<f64>::identity();
+    for (i, (a, d, alpha)) in table.iter().enumerate() {
+        t *= mdh(*a, *d, *alpha, q[i]);
+    }
+    t * mdh(0.0, 0.107, 0.0, 0.0)
+}
+
+#[test]
+fn forward_kinematics_matches_the_dh_table_within_a_millimetre() {
+    let arm = model();
+    assert_eq!(arm.dof(), 7);
+    let flange_frame = arm.chain.iter().position(|j| j.child == "link8").unwrap() + 1;
+    let mut rng_state = 1u64;
+    let mut next = || {
+        rng_state = rng_state
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        (rng_state >> 11) as f64 / (1u64 << 53) as f64
+    };
+    for trial in 0..50 {
+        let q: Vec<f64> = if trial == 0 {
+            HOME.to_vec()
+        } else {
+            arm.limits
+                .iter()
+                .map(|l| l.lower + (l.upper - l.lower) * next())
+                .collect()
+        };
+        let ours = arm.poses(&q).frames[flange_frame].to_homogeneous();
+        let dh = flange_by_dh(&q);
+        let position_error = (ours.fixed_view::<3, 1>(0, 3) - dh.fixed_view::<3, 1>(0, 3)).norm();
+        let rotation_error = (ours.fixed_view::<3, 3>(0, 0) - dh.fixed_view::<3, 3>(0, 0)).norm();
+        assert!(
+            position_error < 1e-3,
+            "q = {q:?}: flange off by {position_error} m"
+        );
+        assert!(
+            rotation_error < 1e-6,
+            "q = {q:?}: flange rotation off by {rotation_error}"
+        );
+    }
+    // Franka's "ready" pose puts the flange 0.307 m ahead of the base, 0.590 m up.
+    let ready = [0.0, -0.785398, 0.0, -2.356194, 0.0, 1.570796, 0.785398];
+    let flange = arm.poses(&ready).frames[flange_frame];
+    let expected = Vector3::new(0.3069, 0.0, 0.5903);
+    assert!(
+        (flange.translation.vector - expected).norm() < 1e-3,
+        "flange at home: {flange}"
+    );
+}
+
+#[test]
+fn rapier_link_poses_match_the_model() {
+    let arm = model();
+    let q = DVector::from_vec(vec![0.3, -0.4, 0.2, -2.0, 0.1, 1.8, 0.5]);
+    let world = World::with_arm(
+        &urdf(),
+        arm.clone(),
+        &ArmSpec::panda7(),
+        &PhysicsSettings::default(),
+        &q,
+    )
+    .unwrap();
+    let poses = arm.poses(q.as_slice());
+    for (k, joint) in arm.chain.iter().enumerate() {
+        let Some(simulated) = world.link_pose(&joint.child) else {
+            continue;
+        };
+        let ours = poses.frames[k + 1];
+        let error = (simulated.translation.vector - ours.translation.vector).norm();
+        assert!(
+            error < 1e-5,
+            "{}: rapier {} vs model {}",
+            joint.child,
+            simulated,
+            ours
+        );
+        assert!(simulated.rotation.angle_to(&ours.rotation) < 1e-5);
+    }
+    let read_back = world.configuration();
+    assert!((read_back - q).norm() < 1e-5);
+}
+
+/// A minimum-jerk line or a circle as a 3-D trajectory sampled at 100 Hz.
+fn path(duration: f64, f: impl Fn(f64) -> Vector3<f64>) -> lfd_core::Trajectory {
+    let n = (duration * 100.0) as usize + 1;
+    let times = lfd_core::Trajectory::uniform_times(0.0, duration, n);
+    let positions = nalgebra::DMatrix::from_fn(3, n, |r, c| f(times[c] / duration)[r]);
+    lfd_core::Trajectory::from_positions(times, positions).unwrap()
+}
+
+fn track(trajectory: &lfd_core::Trajectory) -> sim::controller::TrackingReport {
+    use sim::controller::{TipPath, Tracker, follow};
+    let arm = model();
+    let home = DVector::from_row_slice(&HOME);
+    let mut world = World::with_arm(
+        &urdf(),
+        arm.clone(),
+        &ArmSpec::panda7(),
+        &PhysicsSettings::default(),
+        &home,
+    )
+    .unwrap();
+    let down = nalgebra::UnitQuaternion::from_axis_angle(&Vector3::x_axis(), std::f64::consts::PI);
+    let tip_path = TipPath::new(trajectory, down).unwrap();
+    let mut tracker = Tracker::new(&world, home);
+    tracker.place(&mut world, &tip_path.pose(0.0)).unwrap();
+    let offset = arm.tip_in_link("peg").unwrap();
+    follow(
+        &mut world,
+        &mut tracker,
+        &tip_path,
+        0.2,
+        "peg",
+        &offset,
+        |_, _| {},
+    )
+    .unwrap()
+}
+
+#[test]
+fn tip_tracks_a_line_and_a_circle_within_two_millimetres_rms() {
+    let line = path(2.0, |s| {
+        let m = s * s * s * (10.0 - 15.0 * s + 6.0 * s * s);
+        Vector3::new(0.45, -0.15, 0.30) + Vector3::new(0.0, 0.30, -0.12) * m
+    });
+    let report = track(&line);
+    println!("line: {report:?}");
+    assert!(report.rms_error < 2e-3, "line: {report:?}");
+    let circle = path(2.0, |s| {
+        let a = std::f64::consts::TAU * s;
+        Vector3::new(0.5 + 0.08 * a.cos(), 0.08 * a.sin(), 0.2)
+    });
+    let report = track(&circle);
+    println!("circle: {report:?}");
+    assert!(report.rms_error < 2e-3, "circle: {report:?}");
+}
