@@ -15,7 +15,9 @@ fn model() -> ArmModel {
     ArmModel::from_urdf_file(&urdf(), "link0", "peg_tip", Isometry3::identity()).unwrap()
 }
 
-const HOME: [f64; 7] = [0.0, 0.0, 0.0, -1.5708, 0.0, 1.5708, -0.7853];
+use std::f64::consts::{FRAC_PI_2, FRAC_PI_4};
+
+const HOME: [f64; 7] = [0.0, 0.0, 0.0, -FRAC_PI_2, 0.0, FRAC_PI_2, -FRAC_PI_4];
 
 /// Craig's modified Denavit–Hartenberg transform, written independently of the URDF.
 fn mdh(a: f64, d: f64, alpha: f64, theta: f64) -> Matrix4<f64> {
@@ -42,7 +44,7 @@ fn mdh(a: f64, d: f64, alpha: f64, theta: f64) -> Matrix4<f64> {
 
 /// The flange (link8) pose of the Panda from its published modified-DH table.
 fn flange_by_dh(q: &[f64]) -> Matrix4<f64> {
-    use std::f64::consts::FRAC_PI_2 as H;
+    const H: f64 = FRAC_PI_2;
     let table = [
         (0.0, 0.333, 0.0),
         (0.0, 0.0, -H),
@@ -94,7 +96,15 @@ fn forward_kinematics_matches_the_dh_table_within_a_millimetre() {
         );
     }
     // Franka's "ready" pose puts the flange 0.307 m ahead of the base, 0.590 m up.
-    let ready = [0.0, -0.785398, 0.0, -2.356194, 0.0, 1.570796, 0.785398];
+    let ready = [
+        0.0,
+        -FRAC_PI_4,
+        0.0,
+        -3.0 * FRAC_PI_4,
+        0.0,
+        FRAC_PI_2,
+        FRAC_PI_4,
+    ];
     let flange = arm.poses(&ready).frames[flange_frame];
     let expected = Vector3::new(0.3069, 0.0, 0.5903);
     assert!(
