@@ -11,41 +11,103 @@ use crate::error::{Result, SiameseError};
 use crate::frame::DemoFrame;
 
 /// `L` for one demonstration: the demo's frame and embedding are computed once.
+///
+/// A 3-D trajectory scored by a 2-D encoder (the letter weights scoring a peg approach) is
+/// projected onto the three coordinate planes, each with its own demo frame, and `L` is the sum
+/// of the three planes' distances. That is a stand-in until task-specific weights exist: the
+/// letter encoder knows shapes, not which plane matters for a task.
 pub struct LearnedMetric<'a> {
     encoder: &'a Encoder,
+    planes: Vec<Plane>,
+}
+
+/// One projection of the trajectory that the encoder sees.
+struct Plane {
+    /// Rows of the trajectory in this projection (all rows when no projection is needed).
+    rows: Vec<usize>,
     frame: DemoFrame,
     demo_embedding: Vec<f32>,
+}
+
+/// The rows of `trajectory` as a trajectory of their own.
+fn project(trajectory: &Trajectory, rows: &[usize]) -> Result<Trajectory> {
+    if rows.len() == trajectory.dim() {
+        return Ok(trajectory.clone());
+    }
+    Ok(Trajectory::new(
+        trajectory.times().to_vec(),
+        trajectory.positions().select_rows(rows),
+        trajectory.velocities().select_rows(rows),
+    )?)
 }
 
 impl<'a> LearnedMetric<'a> {
     /// Prepares the metric for `demo` (or a KMP reference mean).
     pub fn new(encoder: &'a Encoder, demo: &Trajectory) -> Result<Self> {
-        if demo.dim() != encoder.config.dim {
+        let encoder_dim = encoder.config.dim;
+        let row_sets: Vec<Vec<usize>> = if demo.dim() == encoder_dim {
+            vec![(0..encoder_dim).collect()]
+        } else if encoder_dim == 2 && demo.dim() == 3 {
+            vec![vec![0, 1], vec![0, 2], vec![1, 2]]
+        } else {
             return Err(SiameseError::Invalid(format!(
                 "the encoder takes {}-D trajectories, the demonstration is {}-D",
-                encoder.config.dim,
+                encoder_dim,
                 demo.dim()
             )));
+        };
+        let planes = row_sets
+            .into_iter()
+            .map(|rows| {
+                let projected = project(demo, &rows)?;
+                let frame = DemoFrame::of(&projected)?;
+                let demo_embedding =
+                    encoder.embed(&frame.encode(&projected, encoder.config.n_points)?)?;
+                Ok(Plane {
+                    rows,
+                    frame,
+                    demo_embedding,
+                })
+            })
+            .collect::<Result<Vec<_>>>()?;
+        Ok(LearnedMetric { encoder, planes })
+    }
+
+    fn check_dim(&self, adapted: &Trajectory) -> Result<()> {
+        let dim = self
+            .planes
+            .iter()
+            .flat_map(|p| &p.rows)
+            .max()
+            .map_or(0, |m| m + 1);
+        if adapted.dim() != dim {
+            return Err(SiameseError::Invalid(format!(
+                "the demonstration is {dim}-D, the adapted trajectory {}-D",
+                adapted.dim()
+            )));
         }
-        let frame = DemoFrame::of(demo)?;
-        let demo_embedding = encoder.embed(&frame.encode(demo, encoder.config.n_points)?)?;
-        Ok(LearnedMetric {
-            encoder,
-            frame,
-            demo_embedding,
-        })
+        Ok(())
     }
 
     /// `L` of an adapted trajectory.
     pub fn cost(&self, adapted: &Trajectory) -> Result<f64> {
-        let e = self
-            .encoder
-            .embed(&self.frame.encode(adapted, self.encoder.config.n_points)?)?;
-        Ok(e.iter()
-            .zip(&self.demo_embedding)
-            .map(|(a, b)| ((a - b) as f64).powi(2))
-            .sum::<f64>()
-            .sqrt())
+        self.check_dim(adapted)?;
+        let mut total = 0.0;
+        for plane in &self.planes {
+            let projected = project(adapted, &plane.rows)?;
+            let e = self.encoder.embed(
+                &plane
+                    .frame
+                    .encode(&projected, self.encoder.config.n_points)?,
+            )?;
+            total += e
+                .iter()
+                .zip(&plane.demo_embedding)
+                .map(|(a, b)| ((a - b) as f64).powi(2))
+                .sum::<f64>()
+                .sqrt();
+        }
+        Ok(total)
     }
 
     /// `L` and `dL/d positions`, `dL/d velocities` (`O x N` each, `N` = the adapted length).
@@ -53,30 +115,44 @@ impl<'a> LearnedMetric<'a> {
         &self,
         adapted: &Trajectory,
     ) -> Result<(f64, DMatrix<f64>, DMatrix<f64>)> {
+        self.check_dim(adapted)?;
         let n = self.encoder.config.n_points;
-        let input = self.frame.encode(adapted, n)?;
-        let x = Var::from_tensor(&self.encoder.batch(&[&input])?)?;
-        let e = self.encoder.forward(x.as_tensor())?;
-        let target = candle_core::Tensor::from_vec(
-            self.demo_embedding.clone(),
-            (1, self.demo_embedding.len()),
-            self.encoder.device(),
-        )?;
-        let l = ((e - target)?.sqr()?.sum(D::Minus1)? + 1e-12)?
-            .sqrt()?
-            .sum_all()?;
-        let grads = l.backward()?;
-        let g = grads
-            .get(x.as_tensor())
-            .ok_or_else(|| SiameseError::Invalid("no gradient reached the input".into()))?
-            .flatten_all()?
-            .to_vec1::<f32>()?;
-        let (gp, gv) = self.frame.pull_back(adapted, n, &g);
-        Ok((l.to_scalar::<f32>()? as f64, gp, gv))
+        let mut total = 0.0;
+        let mut grad_positions = DMatrix::zeros(adapted.dim(), adapted.len());
+        let mut grad_velocities = DMatrix::zeros(adapted.dim(), adapted.len());
+        for plane in &self.planes {
+            let projected = project(adapted, &plane.rows)?;
+            let input = plane.frame.encode(&projected, n)?;
+            let x = Var::from_tensor(&self.encoder.batch(&[&input])?)?;
+            let e = self.encoder.forward(x.as_tensor())?;
+            let target = candle_core::Tensor::from_vec(
+                plane.demo_embedding.clone(),
+                (1, plane.demo_embedding.len()),
+                self.encoder.device(),
+            )?;
+            let l = ((e - target)?.sqr()?.sum(D::Minus1)? + 1e-12)?
+                .sqrt()?
+                .sum_all()?;
+            let grads = l.backward()?;
+            let g = grads
+                .get(x.as_tensor())
+                .ok_or_else(|| SiameseError::Invalid("no gradient reached the input".into()))?
+                .flatten_all()?
+                .to_vec1::<f32>()?;
+            let (gp, gv) = plane.frame.pull_back(&projected, n, &g);
+            for (k, row) in plane.rows.iter().enumerate() {
+                let mut p = grad_positions.row_mut(*row);
+                p += gp.row(k);
+                let mut v = grad_velocities.row_mut(*row);
+                v += gv.row(k);
+            }
+            total += l.to_scalar::<f32>()? as f64;
+        }
+        Ok((total, grad_positions, grad_velocities))
     }
 
-    /// The demo's frame.
+    /// The demo's frame (of the first plane when the trajectory is projected).
     pub fn frame(&self) -> &DemoFrame {
-        &self.frame
+        &self.planes[0].frame
     }
 }

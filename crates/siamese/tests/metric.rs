@@ -75,6 +75,53 @@ fn gradient_matches_finite_differences() {
 }
 
 #[test]
+fn three_d_trajectories_are_scored_over_the_coordinate_planes_with_exact_gradients() {
+    let enc = Encoder::new(EncoderConfig::letters(), 5).unwrap();
+    let (demo2, out2) = adapted();
+    // Lift both into 3-D with a third coordinate that varies smoothly along the path.
+    let lift = |t: &Trajectory| {
+        let n = t.len();
+        let p = DMatrix::from_fn(3, n, |d, k| {
+            if d < 2 {
+                t.positions()[(d, k)]
+            } else {
+                0.05 * (k as f64 / 10.0).sin() + t.positions()[(0, k)] * 0.3
+            }
+        });
+        Trajectory::from_positions(t.times().to_vec(), p).unwrap()
+    };
+    let (demo, out) = (lift(&demo2), lift(&out2));
+    let m = LearnedMetric::new(&enc, &demo).unwrap();
+    assert!(m.cost(&demo).unwrap() < 1e-3);
+    let (l, gp, gv) = m.cost_and_gradient(&out).unwrap();
+    assert!((l - m.cost(&out).unwrap()).abs() < 1e-4);
+    assert_eq!((gp.nrows(), gv.nrows()), (3, 3));
+    let n = out.len();
+    let dp = DMatrix::from_fn(3, n, |d, k| ((k as f64 / 20.0) + d as f64).sin());
+    let dv = DMatrix::from_fn(3, n, |d, k| ((k as f64 / 15.0) - d as f64).cos());
+    let exact = gp.dot(&dp) + gv.dot(&dv);
+    let h = 1e-2;
+    let at = |s: f64| {
+        let t = Trajectory::new(
+            out.times().to_vec(),
+            out.positions() + &dp * (s * h),
+            out.velocities() + &dv * (s * h),
+        )
+        .unwrap();
+        m.cost(&t).unwrap()
+    };
+    let fd = (at(1.0) - at(-1.0)) / (2.0 * h);
+    assert!(
+        (fd - exact).abs() <= 2e-2 * exact.abs().max(1e-3),
+        "fd {fd} vs autograd {exact}"
+    );
+    assert!(
+        m.cost(&out2).is_err(),
+        "a 2-D trajectory against a 3-D demo must be rejected"
+    );
+}
+
+#[test]
 fn weights_round_trip_and_mismatches_are_rejected() {
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("enc.safetensors");
