@@ -112,7 +112,7 @@ pub enum Abort {
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct TrackingReport {
     /// Root-mean-square distance between the tip's target and its simulated position (m), over
-    /// the ticks while the path runs.
+    /// the ticks while the path runs (until a protective stop).
     pub rms_error: f64,
     /// Largest such distance (m).
     pub max_error: f64,
@@ -185,11 +185,38 @@ impl Tracker {
             .step()
             .map_err(|message| Abort::Unstable { time, message })
     }
+
+    /// One tick that holds configuration `q` (with gravity compensation), then one step: what a
+    /// protective stop does.
+    pub fn hold(
+        &mut self,
+        world: &mut World,
+        q: &DVector<f64>,
+        time: f64,
+    ) -> std::result::Result<(), Abort> {
+        let gravity = world.model.gravity_torques(q.as_slice(), &GRAVITY);
+        let targets = DVector::from_fn(q.len(), |i, _| q[i] + gravity[i] / world.arm.gains[i].kp);
+        world.set_servo_targets(&targets, &DVector::zeros(q.len()));
+        self.q_ik = q.clone();
+        world
+            .step()
+            .map_err(|message| Abort::Unstable { time, message })
+    }
+}
+
+/// What the observer of [`follow`] asks for after a step.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Command {
+    /// Keep following the path.
+    Continue,
+    /// Protective stop: hold the configuration reached now until the episode ends.
+    Stop,
 }
 
 /// Follows `path` from its start (the arm already placed there), then holds its end for
-/// `settle` seconds; `observe` sees the world after every step. Returns tracking statistics or
-/// why the episode stopped.
+/// `settle` seconds; `observe` sees the world after every step and may order a protective stop
+/// (the arm then holds where it is until the episode's end). Returns tracking statistics or why
+/// the episode ended early.
 pub fn follow(
     world: &mut World,
     tracker: &mut Tracker,
@@ -197,7 +224,7 @@ pub fn follow(
     settle: f64,
     tip_link: &str,
     tip_offset: &Isometry3<f64>,
-    mut observe: impl FnMut(&World, f64),
+    mut observe: impl FnMut(&World, f64) -> Command,
 ) -> std::result::Result<TrackingReport, Abort> {
     let dt = world.dt();
     let duration = path.end_time() - path.start_time();
@@ -205,22 +232,31 @@ pub fn follow(
     let path_ticks = (duration / dt).ceil() as usize;
     let mut sum2 = 0.0;
     let mut max_error: f64 = 0.0;
+    let mut stopped_at: Option<DVector<f64>> = None;
+    let mut tracked_ticks = 0;
     for k in 0..ticks {
         let time = path.start_time() + (k + 1) as f64 * dt;
         let target = path.pose(time);
-        tracker.tick(world, &target, time)?;
+        match &stopped_at {
+            Some(q) => tracker.hold(world, q, time)?,
+            None => tracker.tick(world, &target, time)?,
+        }
         if k < path_ticks
+            && stopped_at.is_none()
             && let Some(link) = world.link_pose(tip_link)
         {
             let tip = link * tip_offset;
             let error = (tip.translation.vector - target.translation.vector).norm();
             sum2 += error * error;
             max_error = max_error.max(error);
+            tracked_ticks += 1;
         }
-        observe(world, time);
+        if observe(world, time) == Command::Stop && stopped_at.is_none() {
+            stopped_at = Some(world.configuration());
+        }
     }
     Ok(TrackingReport {
-        rms_error: (sum2 / path_ticks.max(1) as f64).sqrt(),
+        rms_error: (sum2 / tracked_ticks.max(1) as f64).sqrt(),
         max_error,
         ticks,
     })

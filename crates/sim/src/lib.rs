@@ -10,6 +10,7 @@ pub mod controller;
 pub mod convert;
 pub mod error;
 pub mod ik;
+pub mod peg;
 pub mod world;
 
 pub use error::{Result, SimError};

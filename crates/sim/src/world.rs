@@ -7,6 +7,7 @@
 //! contacts let an offset peg sink into the rim).
 
 use std::collections::HashMap;
+use std::f64::consts::{FRAC_PI_2, FRAC_PI_4};
 use std::path::Path;
 
 use nalgebra::{DVector, Isometry3};
@@ -124,11 +125,14 @@ pub struct ArmSpec {
     pub tool_links: Vec<String>,
     /// Friction coefficient of every arm and tool collider.
     pub friction: f64,
+    /// A comfortable configuration: where episodes start and IK's null space pulls towards.
+    pub home: Vec<f64>,
 }
 
 impl ArmSpec {
     /// The Panda-like arm's servo gains (per joint: 4500/450, 4500/450, 3500/350, 3500/350,
-    /// then 2000/200), damping 1, armature 0.1, base links `link0`, `link1`, tool `peg`.
+    /// then 2000/200), damping 1, armature 0.1, base links `link0`, `link1`, tool `peg`, home
+    /// `(0, 0, 0, -pi/2, 0, pi/2, -pi/4)`.
     pub fn panda7() -> Self {
         let gain = |kp: f64| ServoGains { kp, kv: kp / 10.0 };
         Self {
@@ -146,6 +150,7 @@ impl ArmSpec {
             base_links: vec!["link0".into(), "link1".into()],
             tool_links: vec!["peg".into()],
             friction: 0.4,
+            home: vec![0.0, 0.0, 0.0, -FRAC_PI_2, 0.0, FRAC_PI_2, -FRAC_PI_4],
         }
     }
 }

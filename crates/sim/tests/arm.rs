@@ -154,7 +154,7 @@ fn path(duration: f64, f: impl Fn(f64) -> Vector3<f64>) -> lfd_core::Trajectory 
 }
 
 fn track(trajectory: &lfd_core::Trajectory) -> sim::controller::TrackingReport {
-    use sim::controller::{TipPath, Tracker, follow};
+    use sim::controller::{Command, TipPath, Tracker, follow};
     let arm = model();
     let home = DVector::from_row_slice(&HOME);
     let mut world = World::with_arm(
@@ -177,7 +177,7 @@ fn track(trajectory: &lfd_core::Trajectory) -> sim::controller::TrackingReport {
         0.2,
         "peg",
         &offset,
-        |_, _| {},
+        |_, _| Command::Continue,
     )
     .unwrap()
 }
@@ -198,4 +198,53 @@ fn tip_tracks_a_line_and_a_circle_within_two_millimetres_rms() {
     let report = track(&circle);
     println!("circle: {report:?}");
     assert!(report.rms_error < 2e-3, "circle: {report:?}");
+}
+
+#[test]
+fn bad_urdf_files_give_errors_naming_the_file_and_field() {
+    let dir = tempfile::tempdir().unwrap();
+    let broken = dir.path().join("broken.urdf");
+    std::fs::write(&broken, "<robot name=\"x\"><link name=\"a\"></robot>").unwrap();
+    let error = ArmModel::from_urdf_file(&broken, "a", "b", Isometry3::identity())
+        .unwrap_err()
+        .to_string();
+    assert!(
+        error.contains("broken.urdf") && error.contains("parse"),
+        "{error}"
+    );
+
+    let text = std::fs::read_to_string(urdf()).unwrap();
+    let no_tip = dir.path().join("no_tip.urdf");
+    std::fs::write(&no_tip, &text).unwrap();
+    let error = ArmModel::from_urdf_file(&no_tip, "link0", "gripper", Isometry3::identity())
+        .unwrap_err()
+        .to_string();
+    assert!(
+        error.contains("no_tip.urdf") && error.contains("`gripper`"),
+        "{error}"
+    );
+
+    let bad_limit = dir.path().join("bad_limit.urdf");
+    std::fs::write(
+        &bad_limit,
+        text.replacen(
+            "lower=\"-2.8973\" upper=\"2.8973\"",
+            "lower=\"2.8973\" upper=\"-2.8973\"",
+            1,
+        ),
+    )
+    .unwrap();
+    let error = ArmModel::from_urdf_file(&bad_limit, "link0", "peg_tip", Isometry3::identity())
+        .unwrap_err()
+        .to_string();
+    assert!(
+        error.contains("joint `j1`") && error.contains("limit"),
+        "{error}"
+    );
+
+    let missing = dir.path().join("missing.urdf");
+    let error = ArmModel::from_urdf_file(&missing, "link0", "peg_tip", Isometry3::identity())
+        .unwrap_err()
+        .to_string();
+    assert!(error.contains("missing.urdf"), "{error}");
 }

@@ -1,0 +1,460 @@
+//! Peg-in-hole: a block with a square through-hole of small clearance on the table, the arm's
+//! square peg following an adapted tip trajectory, and the outcome read from physics.
+//!
+//! Success is decided by where the contacts let the peg go: the tip must end at least
+//! `success_depth` below the hole's top, inside the hole. Nothing is decided from the
+//! trajectory's geometry alone.
+
+use std::path::{Path, PathBuf};
+
+use nalgebra::{DVector, Isometry3, Point3, Translation3, UnitQuaternion, Vector3};
+use rapier3d::prelude::ColliderHandle;
+use serde::{Deserialize, Serialize};
+
+use crate::arm::ArmModel;
+use crate::controller::{Abort, Command, TipPath, Tracker, follow};
+use crate::convert::from_glam_point;
+use crate::error::{Result, SimError};
+use crate::world::{ArmSpec, PhysicsSettings, World, groups};
+
+/// The hole block: a square through-hole in a block standing on the table (z = 0).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct HoleBlock {
+    /// Hole axis position on the table (m, world x and y).
+    pub centre: [f64; 2],
+    /// Side of the square peg the hole is made for (m).
+    pub peg_side: f64,
+    /// Radial clearance per side between peg and hole (m).
+    pub clearance: f64,
+    /// Block height = hole depth (m).
+    pub depth: f64,
+    /// Outer side of the block (m).
+    pub outer_side: f64,
+    /// Friction coefficient of the block.
+    pub friction: f64,
+}
+
+impl Default for HoleBlock {
+    fn default() -> Self {
+        Self {
+            centre: [0.5, 0.0],
+            peg_side: 0.02,
+            clearance: 0.0005,
+            depth: 0.04,
+            outer_side: 0.12,
+            friction: 0.4,
+        }
+    }
+}
+
+impl HoleBlock {
+    /// Height of the hole's top above the table (m).
+    pub fn top(&self) -> f64 {
+        self.depth
+    }
+
+    /// Half the hole's side (m).
+    pub fn hole_half_side(&self) -> f64 {
+        0.5 * self.peg_side + self.clearance
+    }
+
+    /// The point on the hole's axis `depth_below_top` below its top.
+    pub fn axis_point(&self, depth_below_top: f64) -> Point3<f64> {
+        Point3::new(self.centre[0], self.centre[1], self.top() - depth_below_top)
+    }
+
+    /// Checks the geometry; `what` names the source in the message.
+    pub fn validate(&self, what: &str) -> std::result::Result<(), String> {
+        let finite = self
+            .centre
+            .iter()
+            .chain([
+                &self.peg_side,
+                &self.clearance,
+                &self.depth,
+                &self.outer_side,
+            ])
+            .all(|v| v.is_finite());
+        if !finite {
+            return Err(format!("{what}: values must be finite"));
+        }
+        if self.peg_side <= 0.0 || self.clearance <= 0.0 || self.depth <= 0.0 {
+            return Err(format!(
+                "{what}: peg_side, clearance and depth must be positive"
+            ));
+        }
+        if self.outer_side <= self.peg_side + 2.0 * self.clearance + 0.01 {
+            return Err(format!(
+                "{what}: outer_side must exceed the hole by at least 10 mm"
+            ));
+        }
+        Ok(())
+    }
+
+    /// Half extents and centres of the four walls that make the hole (no chamfer).
+    fn walls(&self) -> [([f64; 3], Point3<f64>); 4] {
+        let h = self.hole_half_side();
+        let b = 0.5 * self.outer_side;
+        let z = 0.5 * self.depth;
+        let (cx, cy) = (self.centre[0], self.centre[1]);
+        let side = 0.5 * (b - h);
+        let mid = 0.5 * (b + h);
+        [
+            ([side, b, z], Point3::new(cx + mid, cy, z)),
+            ([side, b, z], Point3::new(cx - mid, cy, z)),
+            ([h, side, z], Point3::new(cx, cy + mid, z)),
+            ([h, side, z], Point3::new(cx, cy - mid, z)),
+        ]
+    }
+}
+
+/// Everything fixed about a peg-in-hole episode except the trajectory.
+#[derive(Clone, Debug)]
+pub struct PegTask {
+    /// The arm's URDF.
+    pub urdf: PathBuf,
+    /// The hole.
+    pub hole: HoleBlock,
+    /// Depth below the hole's top the tip must reach (m).
+    pub success_depth: f64,
+    /// Time the arm holds the trajectory's end before the outcome is read (s).
+    pub settle: f64,
+    /// Peg–block contact force (N) at which the arm's protective stop halts the motion, as a
+    /// collision reflex on a real arm would; without it a stiff position servo drives the peg
+    /// across the block with kilonewtons.
+    pub force_limit: f64,
+    /// World settings.
+    pub physics: PhysicsSettings,
+}
+
+impl PegTask {
+    /// The task with the arm at `urdf`, the given hole, depth 20 mm, settle 0.5 s, force limit
+    /// 100 N.
+    pub fn new(urdf: &Path, hole: HoleBlock) -> Self {
+        Self {
+            urdf: urdf.to_path_buf(),
+            hole,
+            success_depth: 0.02,
+            settle: 0.5,
+            force_limit: 100.0,
+            physics: PhysicsSettings::default(),
+        }
+    }
+}
+
+/// The tool orientation of the task: peg axis pointing down (-Z), its sides along world X and Y.
+pub fn peg_down() -> UnitQuaternion<f64> {
+    UnitQuaternion::from_axis_angle(&Vector3::x_axis(), std::f64::consts::PI)
+}
+
+/// How an episode ended.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum PegClass {
+    /// Inserted to the required depth.
+    Success,
+    /// Touched the block but did not go in (stopped on the rim or jammed).
+    RimContact,
+    /// Never reached the hole (ended elsewhere without touching the block).
+    Missed,
+    /// Inverse kinematics could not follow the trajectory.
+    Unreachable,
+    /// The simulation blew up.
+    Unstable,
+}
+
+impl PegClass {
+    /// The name used in tables and JSON.
+    pub fn name(self) -> &'static str {
+        match self {
+            PegClass::Success => "success",
+            PegClass::RimContact => "rim_contact",
+            PegClass::Missed => "missed",
+            PegClass::Unreachable => "unreachable",
+            PegClass::Unstable => "unstable",
+        }
+    }
+}
+
+/// What physics made of one trajectory.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct PegOutcome {
+    /// Outcome class.
+    pub class: PegClass,
+    /// Whether the class is [`PegClass::Success`].
+    pub success: bool,
+    /// Tip depth below the hole's top at the end (m; negative = above).
+    pub insertion_depth: f64,
+    /// Horizontal distance of the tip from the hole's axis when it first came down to the
+    /// hole's top, or at the end if it never did (m).
+    pub lateral_error: f64,
+    /// Largest contact force between peg and block (N).
+    pub max_contact_force: f64,
+    /// Simulated time of the protective stop, if the force limit was hit (s).
+    pub protective_stop: Option<f64>,
+    /// RMS tip tracking error while the trajectory ran (m).
+    pub tracking_rms: f64,
+    /// Simulated time (s).
+    pub simulated_time: f64,
+    /// What stopped the episode early, if anything.
+    pub abort: Option<String>,
+}
+
+/// A sample of the scene after one step, for recorders.
+pub struct PegFrame<'a> {
+    /// Simulated time (s).
+    pub time: f64,
+    /// The world.
+    pub world: &'a World,
+    /// Tip target (m).
+    pub target: Point3<f64>,
+    /// Simulated tip (m).
+    pub tip: Point3<f64>,
+    /// Contact points between peg and block this step (m).
+    pub contacts: Vec<Point3<f64>>,
+}
+
+/// A peg-in-hole scene ready to run a trajectory.
+pub struct PegScene {
+    /// The world with arm, table and block.
+    pub world: World,
+    /// The task.
+    pub task: PegTask,
+    /// The block's colliders.
+    pub block: Vec<ColliderHandle>,
+    /// Rapier's link carrying the peg and the tip's pose in it.
+    pub tip_link: (String, Isometry3<f64>),
+    /// The arm's home posture (IK's null-space target).
+    pub posture: DVector<f64>,
+}
+
+/// The name of the arm's tool link and its tip link in the repository's URDF.
+pub const PEG_LINK: &str = "peg";
+/// The tip frame of the peg.
+pub const PEG_TIP: &str = "peg_tip";
+
+impl PegScene {
+    /// Builds the scene: the arm at its home posture, a table, the hole block.
+    pub fn new(task: &PegTask) -> Result<Self> {
+        task.hole.validate("hole").map_err(SimError::Invalid)?;
+        let model = ArmModel::from_urdf_file(&task.urdf, "link0", PEG_TIP, Isometry3::identity())?;
+        let spec = ArmSpec::panda7();
+        let posture = DVector::from_row_slice(&spec.home);
+        let mut world = World::with_arm(&task.urdf, model, &spec, &task.physics, &posture)?;
+        let tip_offset = world
+            .model
+            .tip_in_link(PEG_LINK)
+            .ok_or_else(|| SimError::Urdf {
+                path: task.urdf.clone(),
+                message: format!("`{PEG_TIP}` must be fixed to `{PEG_LINK}`"),
+            })?;
+        world.add_fixed_cuboid(
+            &Isometry3::translation(0.3, 0.0, -0.025),
+            [0.9, 0.9, 0.025],
+            groups::TABLE,
+            0.5,
+        );
+        let block = task
+            .hole
+            .walls()
+            .iter()
+            .map(|(half, centre)| {
+                world.add_fixed_cuboid(
+                    &Isometry3::from_parts(
+                        Translation3::from(centre.coords),
+                        UnitQuaternion::identity(),
+                    ),
+                    *half,
+                    groups::OBJECT,
+                    task.hole.friction,
+                )
+            })
+            .collect();
+        Ok(Self {
+            world,
+            task: task.clone(),
+            block,
+            tip_link: (PEG_LINK.to_string(), tip_offset),
+            posture,
+        })
+    }
+
+    /// Simulated tip position now.
+    pub fn tip(&self) -> Point3<f64> {
+        self.world
+            .link_pose(&self.tip_link.0)
+            .map(|pose| Point3::from((pose * self.tip_link.1).translation.vector))
+            .unwrap_or_else(|| Point3::new(f64::NAN, f64::NAN, f64::NAN))
+    }
+
+    /// Runs `trajectory` (3-D tip positions, world frame, m): places the arm at its start,
+    /// follows it, holds the end for the task's settle time and classifies the outcome;
+    /// `observe` sees every step.
+    pub fn run(
+        &mut self,
+        trajectory: &lfd_core::Trajectory,
+        mut observe: impl FnMut(&PegFrame<'_>),
+    ) -> Result<PegOutcome> {
+        let path = TipPath::new(trajectory, peg_down())?;
+        let mut tracker = Tracker::new(&self.world, self.posture.clone());
+        let hole = self.task.hole;
+        let unreachable = |message: String| PegOutcome {
+            class: PegClass::Unreachable,
+            success: false,
+            insertion_depth: f64::NAN,
+            lateral_error: f64::NAN,
+            max_contact_force: 0.0,
+            protective_stop: None,
+            tracking_rms: f64::NAN,
+            simulated_time: 0.0,
+            abort: Some(message),
+        };
+        if let Err(error) = tracker.place(&mut self.world, &path.pose(path.start_time())) {
+            return Ok(unreachable(error.to_string()));
+        }
+        let mut touched = false;
+        let mut max_force: f64 = 0.0;
+        let mut lateral_at_top = None;
+        let mut last_time = path.start_time();
+        let (link, offset) = self.tip_link.clone();
+        let settle = self.task.settle;
+        let force_limit = self.task.force_limit;
+        let mut protective_stop = None;
+        let block = self.block.clone();
+        let peg_colliders = self
+            .world
+            .arm
+            .colliders
+            .get(&link)
+            .cloned()
+            .unwrap_or_default();
+        let result = follow(
+            &mut self.world,
+            &mut tracker,
+            &path,
+            settle,
+            &link,
+            &offset,
+            |world, time| {
+                last_time = time;
+                let view = ContactView {
+                    world,
+                    block: &block,
+                    peg: &peg_colliders,
+                };
+                let (contacts, force) = view.peg_contacts();
+                touched |= !contacts.is_empty();
+                max_force = max_force.max(force);
+                let tip = world
+                    .link_pose(&link)
+                    .map(|pose| Point3::from((pose * offset).translation.vector))
+                    .unwrap_or_else(|| Point3::new(f64::NAN, f64::NAN, f64::NAN));
+                if lateral_at_top.is_none() && tip.z <= hole.top() + 1e-3 {
+                    lateral_at_top = Some(horizontal_distance(&tip, &hole));
+                }
+                observe(&PegFrame {
+                    time,
+                    world,
+                    target: path.position(time),
+                    tip,
+                    contacts,
+                });
+                if force > force_limit && protective_stop.is_none() {
+                    protective_stop = Some(time - path.start_time());
+                }
+                if protective_stop.is_some() {
+                    Command::Stop
+                } else {
+                    Command::Continue
+                }
+            },
+        );
+        let tip = self.tip();
+        let insertion_depth = hole.top() - tip.z;
+        let inside = (tip.x - hole.centre[0]).abs() < hole.hole_half_side()
+            && (tip.y - hole.centre[1]).abs() < hole.hole_half_side();
+        let lateral_error = lateral_at_top.unwrap_or_else(|| horizontal_distance(&tip, &hole));
+        let (class, tracking_rms, abort) = match result {
+            Ok(report) => {
+                let class = if inside && insertion_depth >= self.task.success_depth {
+                    PegClass::Success
+                } else if touched {
+                    PegClass::RimContact
+                } else {
+                    PegClass::Missed
+                };
+                (class, report.rms_error, None)
+            }
+            Err(Abort::Unreachable {
+                time,
+                position_error,
+            }) => (
+                PegClass::Unreachable,
+                f64::NAN,
+                Some(format!(
+                    "IK misses the target by {:.1} mm at t = {time:.3} s",
+                    position_error * 1e3
+                )),
+            ),
+            Err(Abort::Unstable { time, message }) => (
+                PegClass::Unstable,
+                f64::NAN,
+                Some(format!("at t = {time:.3} s: {message}")),
+            ),
+        };
+        Ok(PegOutcome {
+            success: class == PegClass::Success,
+            class,
+            insertion_depth,
+            lateral_error,
+            max_contact_force: max_force,
+            protective_stop,
+            tracking_rms,
+            simulated_time: last_time - path.start_time(),
+            abort,
+        })
+    }
+}
+
+fn horizontal_distance(tip: &Point3<f64>, hole: &HoleBlock) -> f64 {
+    ((tip.x - hole.centre[0]).powi(2) + (tip.y - hole.centre[1]).powi(2)).sqrt()
+}
+
+/// Reads peg–block contacts from a world borrowed immutably.
+struct ContactView<'a> {
+    world: &'a World,
+    block: &'a [ColliderHandle],
+    peg: &'a [ColliderHandle],
+}
+
+impl ContactView<'_> {
+    /// Contact points and the total normal force (N) between the peg and the block this step.
+    fn peg_contacts(&self) -> (Vec<Point3<f64>>, f64) {
+        let mut points = Vec::new();
+        let mut force = 0.0;
+        let dt = self.world.dt();
+        let physics = &self.world.physics;
+        for handle in self.peg {
+            for pair in physics.narrow_phase.contact_pairs_with(*handle) {
+                let other = if pair.collider1 == *handle {
+                    pair.collider2
+                } else {
+                    pair.collider1
+                };
+                if !self.block.contains(&other) || !pair.has_any_active_contact() {
+                    continue;
+                }
+                force += pair.total_impulse_magnitude() as f64 / dt;
+                for manifold in pair.manifolds() {
+                    for contact in &manifold.data.solver_contacts {
+                        let (a, b) = manifold
+                            .data
+                            .solver_contact_world_points(contact, &physics.bodies);
+                        points.push(from_glam_point((a + b) * 0.5));
+                    }
+                }
+            }
+        }
+        (points, force)
+    }
+}

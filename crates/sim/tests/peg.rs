@@ -1,0 +1,67 @@
+//! Peg-in-hole decided by rapier's contacts: a vertical descent on the axis goes in; oblique
+//! approaches and an offset beyond the clearance stop on the rim.
+
+use std::path::PathBuf;
+
+use nalgebra::{DMatrix, Vector3};
+use sim::peg::{HoleBlock, PegClass, PegOutcome, PegScene, PegTask};
+
+fn task() -> PegTask {
+    let urdf =
+        PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../assets/robots/panda7/panda7.urdf");
+    PegTask::new(&urdf, HoleBlock::default())
+}
+
+/// A minimum-jerk straight line from `from` to `to` in `duration` seconds at 100 Hz.
+fn line(from: Vector3<f64>, to: Vector3<f64>, duration: f64) -> lfd_core::Trajectory {
+    let n = (duration * 100.0) as usize + 1;
+    let times = lfd_core::Trajectory::uniform_times(0.0, duration, n);
+    let positions = DMatrix::from_fn(3, n, |r, c| {
+        let s = times[c] / duration;
+        let m = s * s * s * (10.0 - 15.0 * s + 6.0 * s * s);
+        from[r] + (to[r] - from[r]) * m
+    });
+    lfd_core::Trajectory::from_positions(times, positions).unwrap()
+}
+
+/// Descends onto the hole's axis point 30 mm below its top, arriving from `angle` off vertical
+/// (in the x-z plane), with a lateral `offset` of the whole path along y.
+fn descend(angle_deg: f64, offset: f64) -> PegOutcome {
+    let task = task();
+    let hole = task.hole;
+    let target = hole.axis_point(0.03).coords + Vector3::new(0.0, offset, 0.0);
+    let length = 0.15;
+    let a = angle_deg.to_radians();
+    let start = target + Vector3::new(-a.sin(), 0.0, a.cos()) * length;
+    let mut scene = PegScene::new(&task).unwrap();
+    let outcome = scene.run(&line(start, target, 2.0), |_| {}).unwrap();
+    println!("angle {angle_deg}°, offset {offset}: {outcome:?}");
+    outcome
+}
+
+#[test]
+fn vertical_descent_on_the_axis_inserts() {
+    let outcome = descend(0.0, 0.0);
+    assert_eq!(outcome.class, PegClass::Success, "{outcome:?}");
+    assert!(outcome.insertion_depth >= 0.02);
+    assert!(outcome.lateral_error < 5e-4, "{outcome:?}");
+    assert!(outcome.tracking_rms < 2e-3, "{outcome:?}");
+}
+
+#[test]
+fn oblique_approaches_stop_on_the_rim() {
+    for angle in [30.0, 45.0] {
+        let outcome = descend(angle, 0.0);
+        assert_eq!(outcome.class, PegClass::RimContact, "{angle}°: {outcome:?}");
+        assert!(outcome.insertion_depth < 0.02);
+        assert!(outcome.max_contact_force > 1.0);
+    }
+}
+
+#[test]
+fn an_offset_beyond_the_clearance_jams_and_one_within_it_inserts() {
+    let jammed = descend(0.0, 0.0015);
+    assert_eq!(jammed.class, PegClass::RimContact, "{jammed:?}");
+    let inside = descend(0.0, 0.0003);
+    assert_eq!(inside.class, PegClass::Success, "{inside:?}");
+}
