@@ -6,6 +6,8 @@ mod demos;
 mod experiments;
 mod models;
 mod plot;
+mod record;
+mod simulate;
 mod stats;
 mod train;
 mod tune;
@@ -26,6 +28,8 @@ enum Command {
     Adapt(adapt::AdaptArgs),
     /// Run an experiment of the paper (E1: `metric`) and write a report with figures.
     Experiments(experiments::ExperimentArgs),
+    /// Execute tuned adaptations in physics: `sim peg` (peg-in-hole, experiment E5).
+    Sim(simulate::SimArgs),
     /// Tune Theta = [k_h, lambda] of one adaptation by GD or BO with a chosen metric.
     Tune(tune::TuneArgs),
     /// Train a trajectory encoder (the learned metric) with the triplet loss.
@@ -41,6 +45,7 @@ fn main() {
         Command::Letters(a) => demos::write_letters(&a),
         Command::Train(a) => train::run(&a),
         Command::Tune(a) => tune::run(&a),
+        Command::Sim(a) => simulate::run(&a),
         Command::Experiments(a) => experiments::run(&a),
     };
     if let Err(e) = result {

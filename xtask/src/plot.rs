@@ -72,6 +72,18 @@ fn font_available() -> bool {
 
 /// Draws `curves` and `points` (desired positions) in the x-y plane into `path`.
 pub fn xy(path: &Path, title: &str, curves: &[Curve], points: &[(f64, f64)]) -> Result<()> {
+    plane(path, title, curves, points, [0, 1])
+}
+
+/// Draws `curves` projected on the position dimensions `axes` (e.g. `[0, 2]`: a side view of a
+/// 3-D path) and `points` (already in those coordinates) into `path`, with equal aspect.
+pub fn plane(
+    path: &Path,
+    title: &str,
+    curves: &[Curve],
+    points: &[(f64, f64)],
+    axes: [usize; 2],
+) -> Result<()> {
     let ext = path
         .extension()
         .and_then(|e| e.to_str())
@@ -88,12 +100,14 @@ pub fn xy(path: &Path, title: &str, curves: &[Curve], points: &[(f64, f64)]) -> 
             title,
             curves,
             points,
+            axes,
         )?,
         "svg" => draw(
             SVGBackend::new(&tmp, (900, 800)).into_drawing_area(),
             title,
             curves,
             points,
+            axes,
         )?,
         _ => bail!("{}: figures are written as .png or .svg", path.display()),
     }
@@ -106,6 +120,7 @@ fn draw<DB: DrawingBackend>(
     title: &str,
     curves: &[Curve],
     points: &[(f64, f64)],
+    axes: [usize; 2],
 ) -> Result<()>
 where
     DB::ErrorType: 'static,
@@ -124,10 +139,13 @@ where
         y0 = y0.min(y);
         y1 = y1.max(y);
     };
+    let coordinate = |p: &nalgebra::DMatrix<f64>, axis: usize, k: usize| {
+        if axis < p.nrows() { p[(axis, k)] } else { 0.0 }
+    };
     for c in curves {
         let p = c.trajectory.positions();
         for k in 0..p.ncols() {
-            extend(p[(0, k)], if p.nrows() > 1 { p[(1, k)] } else { 0.0 });
+            extend(coordinate(p, axes[0], k), coordinate(p, axes[1], k));
         }
     }
     for &(x, y) in points {
@@ -158,8 +176,7 @@ where
     mesh.draw().map_err(|e| anyhow::anyhow!("{e:?}"))?;
     for c in curves {
         let p = c.trajectory.positions();
-        let series =
-            (0..p.ncols()).map(|k| (p[(0, k)], if p.nrows() > 1 { p[(1, k)] } else { 0.0 }));
+        let series = (0..p.ncols()).map(|k| (coordinate(p, axes[0], k), coordinate(p, axes[1], k)));
         let style = c.color.stroke_width(c.width);
         let drawn = chart
             .draw_series(LineSeries::new(series, style))

@@ -126,3 +126,84 @@ fn bad_inputs_fail_with_a_clear_message() {
     assert!(String::from_utf8_lossy(&out.stderr).contains("k_h"));
     assert!(!csv.exists(), "no output file after a failure");
 }
+
+/// `sim peg` end to end: both metrics on both settings, JSON with the documented fields, and a
+/// Rerun recording that holds the arm, block, paths, contacts and scalar series.
+#[test]
+fn sim_peg_json_and_rerun_recording() {
+    let dir = tempfile::tempdir().unwrap();
+    let rrd = dir.path().join("peg.rrd");
+    let v = json(&[
+        "sim",
+        "peg",
+        "--iters",
+        "25",
+        "--json",
+        "--rerun",
+        rrd.to_str().unwrap(),
+        "--plot",
+        dir.path().to_str().unwrap(),
+    ]);
+    let runs = v["runs"].as_array().unwrap();
+    assert_eq!(runs.len(), 4, "two settings x two metrics");
+    for run in runs {
+        for field in [
+            "setting",
+            "metric",
+            "success",
+            "class",
+            "insertion_depth",
+            "lateral_error",
+            "max_contact_force",
+            "wall_seconds",
+        ] {
+            assert!(!run[field].is_null(), "{field} missing in {run}");
+        }
+        assert!(run["costs"]["learned"].is_f64() && run["costs"]["mse"].is_f64());
+        let class = run["class"].as_str().unwrap();
+        assert!(
+            [
+                "success",
+                "rim_contact",
+                "missed",
+                "unreachable",
+                "unstable"
+            ]
+            .contains(&class),
+            "{class}"
+        );
+    }
+    assert!(dir.path().join("peg-new_start-side.png").exists());
+    assert!(rrd.exists() && !dir.path().join("peg.rrd.partial").exists());
+    #[cfg(feature = "rerun")]
+    {
+        use rerun::external::re_log_encoding::DecoderApp;
+        let file = std::io::BufReader::new(std::fs::File::open(&rrd).unwrap());
+        let mut entities = std::collections::BTreeSet::new();
+        for message in DecoderApp::decode_eager(file).unwrap() {
+            if let rerun::log::LogMsg::ArrowMsg(_, arrow) = message.unwrap() {
+                let chunk = rerun::log::Chunk::from_arrow_msg(&arrow).unwrap();
+                entities.insert(chunk.entity_path().to_string());
+            }
+        }
+        let base = "/world/runs/new_start/learned";
+        for expected in [
+            "/world/demo".to_string(),
+            format!("{base}/arm/link4"),
+            format!("{base}/arm/peg/boxes"),
+            format!("{base}/arm/link3/capsules"),
+            format!("{base}/block"),
+            format!("{base}/adapted"),
+            format!("{base}/desired"),
+            format!("{base}/tip"),
+            format!("{base}/contacts"),
+            format!("{base}/insertion_depth"),
+            format!("{base}/tuning/cost"),
+        ] {
+            assert!(
+                entities.contains(&expected),
+                "{expected} not in {entities:?}"
+            );
+        }
+    }
+}

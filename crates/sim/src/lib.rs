@@ -11,6 +11,11 @@ pub mod convert;
 pub mod error;
 pub mod ik;
 pub mod peg;
+pub mod peg_demo;
+pub mod peg_run;
+pub mod scenario;
 pub mod world;
 
 pub use error::{Result, SimError};
+/// rapier, re-exported so that recorders read shapes with the same version.
+pub use rapier3d;

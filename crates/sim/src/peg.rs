@@ -19,6 +19,7 @@ use crate::world::{ArmSpec, PhysicsSettings, World, groups};
 
 /// The hole block: a square through-hole in a block standing on the table (z = 0).
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
 pub struct HoleBlock {
     /// Hole axis position on the table (m, world x and y).
     pub centre: [f64; 2],
@@ -210,6 +211,8 @@ pub struct PegFrame<'a> {
     pub target: Point3<f64>,
     /// Simulated tip (m).
     pub tip: Point3<f64>,
+    /// Tip depth below the hole's top (m; negative = above).
+    pub insertion_depth: f64,
     /// Contact points between peg and block this step (m).
     pub contacts: Vec<Point3<f64>>,
 }
@@ -357,6 +360,7 @@ impl PegScene {
                     world,
                     target: path.position(time),
                     tip,
+                    insertion_depth: hole.top() - tip.z,
                     contacts,
                 });
                 if force > force_limit && protective_stop.is_none() {

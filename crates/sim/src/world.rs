@@ -219,6 +219,8 @@ impl World {
         let options = UrdfLoaderOptions {
             make_roots_fixed: true,
             shift: to_glam_pose(&model.base),
+            // A sleeping arm ignores new servo targets: it would freeze after any pause.
+            rigid_body_blueprint: RigidBodyBuilder::dynamic().can_sleep(false),
             collider_blueprint: ColliderBuilder::default()
                 .density(0.0)
                 .friction(spec.friction as Real),
@@ -352,6 +354,19 @@ impl World {
                     .map_or(f64::NAN, |link| link.joint().coords()[3] as f64)
             }),
         )
+    }
+
+    /// Sets the joint speeds (rad/s), indexed like `q`.
+    pub fn set_joint_velocities(&mut self, qdot: &DVector<f64>) {
+        let links = self.arm.joint_links.clone();
+        let mb = self.multibody_mut();
+        let mut velocities = vec![0.0; mb.ndofs()];
+        for (i, link) in links.iter().enumerate() {
+            if let Some(link) = mb.link(*link) {
+                velocities[link.assembly_id()] = qdot[i] as Real;
+            }
+        }
+        mb.generalized_velocity_mut().copy_from_slice(&velocities);
     }
 
     /// Joint speeds now (rad/s), indexed like `q`.

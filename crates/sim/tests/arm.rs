@@ -201,6 +201,29 @@ fn tip_tracks_a_line_and_a_circle_within_two_millimetres_rms() {
 }
 
 #[test]
+fn tracking_resumes_after_a_pause() {
+    // Still for the middle second: a sleeping multibody would ignore the targets after it.
+    let paused = path(3.0, |s| {
+        let phase = if s < 1.0 / 3.0 {
+            3.0 * s
+        } else if s < 2.0 / 3.0 {
+            1.0
+        } else {
+            1.0 + 3.0 * (s - 2.0 / 3.0)
+        };
+        let m = |u: f64| u * u * u * (10.0 - 15.0 * u + 6.0 * u * u);
+        let down = if phase <= 1.0 {
+            0.5 * m(phase)
+        } else {
+            0.5 + 0.5 * m(phase - 1.0)
+        };
+        Vector3::new(0.5, 0.0, 0.35 - 0.2 * down)
+    });
+    let report = track(&paused);
+    assert!(report.rms_error < 2e-3, "{report:?}");
+}
+
+#[test]
 fn bad_urdf_files_give_errors_naming_the_file_and_field() {
     let dir = tempfile::tempdir().unwrap();
     let broken = dir.path().join("broken.urdf");

@@ -65,3 +65,23 @@ fn an_offset_beyond_the_clearance_jams_and_one_within_it_inserts() {
     let inside = descend(0.0, 0.0003);
     assert_eq!(inside.class, PegClass::Success, "{inside:?}");
 }
+
+#[test]
+fn out_of_reach_paths_are_unreachable_and_a_diverging_world_is_unstable() {
+    let task = task();
+    let far = line(
+        Vector3::new(0.5, 0.0, 0.3),
+        Vector3::new(1.4, 0.0, 0.3),
+        1.0,
+    );
+    let outcome = PegScene::new(&task).unwrap().run(&far, |_| {}).unwrap();
+    assert_eq!(outcome.class, PegClass::Unreachable, "{outcome:?}");
+    assert!(outcome.abort.is_some());
+
+    // A blow-up (here: joint speeds no servo could produce) is reported, not a crash.
+    let mut scene = PegScene::new(&task).unwrap();
+    let spinning = nalgebra::DVector::from_element(7, 200.0);
+    scene.world.set_joint_velocities(&spinning);
+    let error = scene.world.step().unwrap_err();
+    assert!(error.contains("speed"), "{error}");
+}

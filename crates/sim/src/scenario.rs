@@ -1,0 +1,193 @@
+//! Scenario files (TOML): the demonstration, the task's geometry and tolerances, and the
+//! settings (new start, new hole ...) a run adapts to.
+
+use std::path::{Path, PathBuf};
+
+use serde::{Deserialize, Serialize};
+
+use crate::error::{Result, SimError};
+use crate::peg::{HoleBlock, PegTask};
+use crate::peg_demo::PegDemoSpec;
+
+/// A peg-in-hole scenario file.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PegScenario {
+    /// Seed of the demonstration and of every random choice of a run.
+    pub seed: u64,
+    /// The arm's URDF, relative to the scenario file.
+    #[serde(default = "default_urdf")]
+    pub urdf: PathBuf,
+    /// How the demonstration is scripted.
+    pub demo: PegDemoSpec,
+    /// The hole the demonstration goes into.
+    pub hole: HoleBlock,
+    /// Tolerances and timing.
+    #[serde(default)]
+    pub task: PegTolerances,
+    /// What the adaptation is asked to do.
+    pub settings: Vec<PegSetting>,
+}
+
+fn default_urdf() -> PathBuf {
+    PathBuf::from("../assets/robots/panda7/panda7.urdf")
+}
+
+/// Tolerances and timing of the peg task.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PegTolerances {
+    /// Depth below the hole's top the tip must reach (m).
+    pub success_depth: f64,
+    /// Depth below the hole's top the demonstration (and every adaptation's goal) ends at (m).
+    pub insertion: f64,
+    /// Time held at the end before scoring (s).
+    pub settle: f64,
+    /// Contact force that triggers the protective stop (N).
+    pub force_limit: f64,
+}
+
+impl Default for PegTolerances {
+    fn default() -> Self {
+        Self {
+            success_depth: 0.02,
+            insertion: 0.03,
+            settle: 0.5,
+            force_limit: 100.0,
+        }
+    }
+}
+
+/// One setting: a new start and optionally a new hole position.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PegSetting {
+    /// Short name used in tables.
+    pub name: String,
+    /// New start of the tip (m, world).
+    pub start: [f64; 3],
+    /// New hole centre on the table (m); the demonstration's hole when absent.
+    #[serde(default)]
+    pub hole: Option<[f64; 2]>,
+}
+
+/// The error for `field` of the scenario at `path`.
+fn field_error(path: &Path, field: &str, message: impl Into<String>) -> SimError {
+    SimError::Scenario {
+        path: path.to_path_buf(),
+        field: field.to_string(),
+        message: message.into(),
+    }
+}
+
+impl PegScenario {
+    /// Reads and checks a scenario file.
+    pub fn load(path: &Path) -> Result<Self> {
+        let text = std::fs::read_to_string(path).map_err(|source| SimError::Io {
+            path: path.to_path_buf(),
+            source,
+        })?;
+        let mut scenario: PegScenario = toml::from_str(&text).map_err(|e| {
+            let message = e.message().to_string();
+            let location = e
+                .span()
+                .map(|span| {
+                    let line = text[..span.start].matches('\n').count() + 1;
+                    format!(" (line {line})")
+                })
+                .unwrap_or_default();
+            field_error(path, "-", format!("{message}{location}"))
+        })?;
+        if scenario.urdf.is_relative() {
+            let base = path.parent().unwrap_or(Path::new("."));
+            scenario.urdf = base.join(&scenario.urdf);
+        }
+        scenario.validate(path)?;
+        Ok(scenario)
+    }
+
+    /// Checks every value; errors name the field.
+    pub fn validate(&self, path: &Path) -> Result<()> {
+        self.demo
+            .validate("demo")
+            .map_err(|e| field_error(path, "demo", e.to_string()))?;
+        self.hole
+            .validate("hole")
+            .map_err(|m| field_error(path, "hole", m))?;
+        let t = &self.task;
+        for (name, value) in [
+            ("task.success_depth", t.success_depth),
+            ("task.insertion", t.insertion),
+            ("task.settle", t.settle),
+            ("task.force_limit", t.force_limit),
+        ] {
+            if !(value.is_finite() && value > 0.0) {
+                return Err(field_error(
+                    path,
+                    name,
+                    format!("must be a positive number, got {value}"),
+                ));
+            }
+        }
+        if t.insertion < t.success_depth || t.insertion >= self.hole.depth {
+            return Err(field_error(
+                path,
+                "task.insertion",
+                format!(
+                    "must lie between success_depth ({}) and the hole's depth ({})",
+                    t.success_depth, self.hole.depth
+                ),
+            ));
+        }
+        if self.settings.is_empty() {
+            return Err(field_error(
+                path,
+                "settings",
+                "at least one [[settings]] entry is needed",
+            ));
+        }
+        for (i, s) in self.settings.iter().enumerate() {
+            if !s.start.iter().all(|v| v.is_finite()) {
+                return Err(field_error(
+                    path,
+                    &format!("settings[{i}].start"),
+                    "must be finite",
+                ));
+            }
+            if s.start[2] <= self.hole.depth + 0.02 {
+                return Err(field_error(
+                    path,
+                    &format!("settings[{i}].start"),
+                    "must be at least 20 mm above the hole block's top",
+                ));
+            }
+            if let Some(h) = s.hole
+                && !h.iter().all(|v| v.is_finite())
+            {
+                return Err(field_error(
+                    path,
+                    &format!("settings[{i}].hole"),
+                    "must be finite",
+                ));
+            }
+        }
+        Ok(())
+    }
+
+    /// The hole of `setting`.
+    pub fn hole_for(&self, setting: &PegSetting) -> HoleBlock {
+        HoleBlock {
+            centre: setting.hole.unwrap_or(self.hole.centre),
+            ..self.hole
+        }
+    }
+
+    /// The physics task of `setting`.
+    pub fn task_for(&self, setting: &PegSetting) -> PegTask {
+        let mut task = PegTask::new(&self.urdf, self.hole_for(setting));
+        task.success_depth = self.task.success_depth;
+        task.settle = self.task.settle;
+        task.force_limit = self.task.force_limit;
+        task
+    }
+}

@@ -1,0 +1,393 @@
+//! Rerun recordings of simulated runs (`--rerun FILE.rrd`), behind the `rerun` feature.
+//!
+//! Entity layout, per run under `runs/<setting>/<metric>/`: `arm/<link>` (primitive shapes with a
+//! per-step transform), `block` (the hole's walls), `table`, `demo` and `adapted` (paths),
+//! `desired` (start and goal), `target` and `tip` (points per step), `contacts` (peg–block
+//! contact points per step), `insertion_depth` (scalar per step on the `sim_time` timeline) and
+//! `tuning/cost` (the tuned cost per evaluation on the `evaluation` timeline). The file is
+//! written under a temporary name and renamed when complete.
+
+use std::path::Path;
+
+use anyhow::Result;
+use sim::peg::PegFrame;
+use sim::peg_run::PegRun;
+use sim::scenario::{PegScenario, PegSetting};
+
+/// Records runs into one `.rrd` file, or does nothing when no file was asked for.
+pub struct Recorder {
+    #[cfg(feature = "rerun")]
+    inner: Option<active::Active>,
+}
+
+impl Recorder {
+    /// A recorder writing to `path`, or an inactive one.
+    pub fn new(path: Option<&Path>) -> Result<Self> {
+        #[cfg(feature = "rerun")]
+        {
+            Ok(Self {
+                inner: path.map(active::Active::new).transpose()?,
+            })
+        }
+        #[cfg(not(feature = "rerun"))]
+        {
+            if path.is_some() {
+                anyhow::bail!("this xtask was built without the `rerun` feature");
+            }
+            Ok(Self {})
+        }
+    }
+
+    /// Logs what all runs share (the demonstration).
+    pub fn static_scene(
+        &mut self,
+        _scenario: &PegScenario,
+        _demo: &lfd_core::Trajectory,
+    ) -> Result<()> {
+        #[cfg(feature = "rerun")]
+        if let Some(a) = &mut self.inner {
+            a.static_scene(_demo)?;
+        }
+        Ok(())
+    }
+
+    /// Starts run `name` of `setting`: logs its table, block and desired points.
+    pub fn begin_run(
+        &mut self,
+        _name: &str,
+        _scenario: &PegScenario,
+        _setting: &PegSetting,
+    ) -> Result<()> {
+        #[cfg(feature = "rerun")]
+        if let Some(a) = &mut self.inner {
+            a.begin_run(_name, _scenario, _setting)?;
+        }
+        Ok(())
+    }
+
+    /// Logs one physics step of run `name` (every 10th step: 100 Hz in simulated time).
+    pub fn frame(&mut self, _name: &str, _frame: &PegFrame<'_>) {
+        #[cfg(feature = "rerun")]
+        if let Some(a) = &mut self.inner {
+            a.frame(_name, _frame);
+        }
+    }
+
+    /// Ends run `name`: logs its adapted path and tuning costs.
+    pub fn end_run(&mut self, _name: &str, _run: &PegRun) -> Result<()> {
+        #[cfg(feature = "rerun")]
+        if let Some(a) = &mut self.inner {
+            a.end_run(_name, _run)?;
+        }
+        Ok(())
+    }
+
+    /// Flushes and moves the finished file into place.
+    pub fn finish(self) -> Result<()> {
+        #[cfg(feature = "rerun")]
+        if let Some(a) = self.inner {
+            a.finish()?;
+        }
+        Ok(())
+    }
+}
+
+#[cfg(feature = "rerun")]
+mod active {
+    use std::path::{Path, PathBuf};
+
+    use anyhow::{Context, Result, anyhow};
+    use rerun::{
+        Boxes3D, Capsules3D, Color, LineStrips3D, Points3D, RecordingStream,
+        RecordingStreamBuilder, Scalars, Transform3D,
+    };
+    use sim::peg::PegFrame;
+    use sim::peg_run::PegRun;
+    use sim::rapier3d::prelude::ShapeType;
+    use sim::scenario::{PegScenario, PegSetting};
+
+    const DEMO: [u8; 3] = [150, 150, 150];
+    const ADAPTED: [u8; 3] = [214, 39, 40];
+    const ARM: [u8; 3] = [230, 230, 235];
+    const TOOL: [u8; 3] = [255, 170, 40];
+    const BLOCK: [u8; 3] = [90, 120, 200];
+
+    fn rgb(c: [u8; 3]) -> Color {
+        Color::from_rgb(c[0], c[1], c[2])
+    }
+
+    pub struct Active {
+        stream: RecordingStream,
+        path: PathBuf,
+        temporary: PathBuf,
+        step: usize,
+        shapes_logged: bool,
+        error: Option<anyhow::Error>,
+    }
+
+    fn points(trajectory: &lfd_core::Trajectory) -> Vec<[f32; 3]> {
+        let p = trajectory.positions();
+        (0..p.ncols())
+            .map(|k| [p[(0, k)] as f32, p[(1, k)] as f32, p[(2, k)] as f32])
+            .collect()
+    }
+
+    impl Active {
+        pub fn new(path: &Path) -> Result<Self> {
+            let temporary = path.with_extension("rrd.partial");
+            if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
+                std::fs::create_dir_all(dir)
+                    .with_context(|| format!("creating {}", dir.display()))?;
+            }
+            let stream = RecordingStreamBuilder::new("autolfd")
+                .save(&temporary)
+                .with_context(|| {
+                    format!("opening {} for the Rerun recording", temporary.display())
+                })?;
+            Ok(Self {
+                stream,
+                path: path.to_path_buf(),
+                temporary,
+                step: 0,
+                shapes_logged: false,
+                error: None,
+            })
+        }
+
+        fn keep(&mut self, result: Result<(), rerun::RecordingStreamError>) {
+            if let Err(e) = result
+                && self.error.is_none()
+            {
+                self.error = Some(anyhow!("writing the Rerun recording: {e}"));
+            }
+        }
+
+        pub fn static_scene(&mut self, demo: &lfd_core::Trajectory) -> Result<()> {
+            self.stream
+                .log_static("world", &rerun::ViewCoordinates::RIGHT_HAND_Z_UP())?;
+            self.stream.log_static(
+                "world/demo",
+                &LineStrips3D::new([points(demo)])
+                    .with_colors([rgb(DEMO)])
+                    .with_radii([0.002]),
+            )?;
+            Ok(())
+        }
+
+        pub fn begin_run(
+            &mut self,
+            name: &str,
+            scenario: &PegScenario,
+            setting: &PegSetting,
+        ) -> Result<()> {
+            self.step = 0;
+            self.shapes_logged = false;
+            self.stream.reset_time();
+            let base = format!("world/runs/{name}");
+            let hole = scenario.hole_for(setting);
+            self.stream.log_static(
+                format!("{base}/table"),
+                &Boxes3D::from_centers_and_half_sizes([[0.3, 0.0, -0.025]], [[0.9, 0.9, 0.025]])
+                    .with_colors([Color::from_rgb(200, 190, 170)]),
+            )?;
+            let h = hole.hole_half_side() as f32;
+            let b = 0.5 * hole.outer_side as f32;
+            let z = 0.5 * hole.depth as f32;
+            let (cx, cy) = (hole.centre[0] as f32, hole.centre[1] as f32);
+            let (side, mid) = (0.5 * (b - h), 0.5 * (b + h));
+            self.stream.log_static(
+                format!("{base}/block"),
+                &Boxes3D::from_centers_and_half_sizes(
+                    [
+                        [cx + mid, cy, z],
+                        [cx - mid, cy, z],
+                        [cx, cy + mid, z],
+                        [cx, cy - mid, z],
+                    ],
+                    [[side, b, z], [side, b, z], [h, side, z], [h, side, z]],
+                )
+                .with_colors([rgb(BLOCK)])
+                .with_fill_mode(rerun::FillMode::Solid),
+            )?;
+            let goal = hole.axis_point(scenario.task.insertion);
+            let start = setting.start;
+            self.stream.log_static(
+                format!("{base}/desired"),
+                &Points3D::new([
+                    [start[0] as f32, start[1] as f32, start[2] as f32],
+                    [goal.x as f32, goal.y as f32, goal.z as f32],
+                ])
+                .with_radii([0.006])
+                .with_labels(["start", "goal"]),
+            )?;
+            Ok(())
+        }
+
+        fn log_shapes(
+            &mut self,
+            base: &str,
+            frame: &PegFrame<'_>,
+        ) -> Result<(), rerun::RecordingStreamError> {
+            let world = frame.world;
+            for (link, colliders) in &world.arm.colliders {
+                let color = rgb(if link == sim::peg::PEG_LINK {
+                    TOOL
+                } else {
+                    ARM
+                });
+                let (mut capsules, mut boxes) = (Vec::new(), Vec::new());
+                for handle in colliders {
+                    let Some(collider) = world.physics.colliders.get(*handle) else {
+                        continue;
+                    };
+                    let local = collider.position_wrt_parent().copied().unwrap_or_default();
+                    match collider.shape().shape_type() {
+                        ShapeType::Capsule => {
+                            if let Some(c) = collider.shape().as_capsule() {
+                                let a = local.transform_point(c.segment.a);
+                                let b = local.transform_point(c.segment.b);
+                                capsules.push((a, b, c.radius));
+                            }
+                        }
+                        ShapeType::Cuboid => {
+                            if let Some(c) = collider.shape().as_cuboid() {
+                                boxes.push((local, c.half_extents));
+                            }
+                        }
+                        _ => {}
+                    }
+                }
+                let path = format!("{base}/arm/{link}");
+                if !capsules.is_empty() {
+                    self.stream.log_static(
+                        format!("{path}/capsules"),
+                        &Capsules3D::from_endpoints_and_radii(
+                            capsules.iter().map(|c| [c.0.x, c.0.y, c.0.z]),
+                            capsules.iter().map(|c| [c.1.x, c.1.y, c.1.z]),
+                            capsules.iter().map(|c| c.2),
+                        )
+                        .with_colors([color]),
+                    )?;
+                }
+                if !boxes.is_empty() {
+                    self.stream.log_static(
+                        format!("{path}/boxes"),
+                        &Boxes3D::from_centers_and_half_sizes(
+                            boxes
+                                .iter()
+                                .map(|b| [b.0.translation.x, b.0.translation.y, b.0.translation.z]),
+                            boxes.iter().map(|b| [b.1.x, b.1.y, b.1.z]),
+                        )
+                        .with_quaternions(boxes.iter().map(|b| {
+                            let q = b.0.rotation;
+                            rerun::Quaternion::from_xyzw([q.x, q.y, q.z, q.w])
+                        }))
+                        .with_colors([color])
+                        .with_fill_mode(rerun::FillMode::Solid),
+                    )?;
+                }
+            }
+            Ok(())
+        }
+
+        fn log_step(
+            &mut self,
+            base: &str,
+            frame: &PegFrame<'_>,
+        ) -> Result<(), rerun::RecordingStreamError> {
+            self.stream.set_duration_secs("sim_time", frame.time);
+            for link in frame.world.arm.colliders.keys() {
+                let Some(pose) = frame.world.link_pose(link) else {
+                    continue;
+                };
+                let t = pose.translation.vector;
+                let q = pose.rotation.quaternion();
+                self.stream.log(
+                    format!("{base}/arm/{link}"),
+                    &Transform3D::from_translation_rotation(
+                        [t.x as f32, t.y as f32, t.z as f32],
+                        rerun::Quaternion::from_xyzw([
+                            q.i as f32, q.j as f32, q.k as f32, q.w as f32,
+                        ]),
+                    ),
+                )?;
+            }
+            let p = |v: &nalgebra::Point3<f64>| [v.x as f32, v.y as f32, v.z as f32];
+            self.stream.log(
+                format!("{base}/target"),
+                &Points3D::new([p(&frame.target)])
+                    .with_radii([0.003])
+                    .with_colors([rgb(ADAPTED)]),
+            )?;
+            self.stream.log(
+                format!("{base}/tip"),
+                &Points3D::new([p(&frame.tip)])
+                    .with_radii([0.003])
+                    .with_colors([rgb(TOOL)]),
+            )?;
+            self.stream.log(
+                format!("{base}/contacts"),
+                &Points3D::new(frame.contacts.iter().map(p))
+                    .with_radii([0.002])
+                    .with_colors([Color::from_rgb(255, 0, 255)]),
+            )?;
+            Ok(())
+        }
+
+        pub fn frame(&mut self, name: &str, frame: &PegFrame<'_>) {
+            let base = format!("world/runs/{name}");
+            if !self.shapes_logged {
+                let result = self.log_shapes(&base, frame);
+                self.keep(result);
+                self.shapes_logged = true;
+            }
+            // The depth scalar at every step: contact events are short.
+            self.stream.set_duration_secs("sim_time", frame.time);
+            let depth = self.stream.log(
+                format!("{base}/insertion_depth"),
+                &Scalars::single(frame.insertion_depth),
+            );
+            self.keep(depth);
+            if self.step.is_multiple_of(10) || !frame.contacts.is_empty() {
+                let result = self.log_step(&base, frame);
+                self.keep(result);
+            }
+            self.step += 1;
+        }
+
+        pub fn end_run(&mut self, name: &str, run: &PegRun) -> Result<()> {
+            let base = format!("world/runs/{name}");
+            self.stream.reset_time();
+            if let Some(adapted) = &run.adapted {
+                self.stream.log_static(
+                    format!("{base}/adapted"),
+                    &LineStrips3D::new([points(adapted)])
+                        .with_colors([rgb(ADAPTED)])
+                        .with_radii([0.002]),
+                )?;
+            }
+            for (i, evaluation) in run.tuning.history.iter().enumerate() {
+                self.stream.set_time_sequence("evaluation", i as i64);
+                self.stream.log(
+                    format!("{base}/tuning/cost"),
+                    &Scalars::single(evaluation.cost),
+                )?;
+            }
+            self.stream.reset_time();
+            if let Some(e) = self.error.take() {
+                return Err(e);
+            }
+            Ok(())
+        }
+
+        pub fn finish(self) -> Result<()> {
+            self.stream
+                .flush_blocking()
+                .map_err(|e| anyhow!("flushing the Rerun recording: {e}"))?;
+            drop(self.stream);
+            std::fs::rename(&self.temporary, &self.path)
+                .with_context(|| format!("writing {}", self.path.display()))?;
+            Ok(())
+        }
+    }
+}

@@ -1,0 +1,302 @@
+//! `cargo xtask sim peg`: tune the peg demonstration's DMP for each setting of a scenario with
+//! the learned metric and with MSE, execute each result in physics, print a table or JSON.
+
+use std::io::IsTerminal;
+use std::path::PathBuf;
+use std::time::Instant;
+
+use anyhow::{Context, Result, bail};
+use clap::{Args, Subcommand, ValueEnum};
+use indicatif::{ProgressBar, ProgressStyle};
+use sim::peg_run::{Optimiser, PegRun, run_setting, scenario_demo};
+use sim::scenario::PegScenario;
+use tuner::{BoConfig, GdConfig, MetricKind};
+
+use crate::plot::{self, Curve};
+
+/// `cargo xtask sim …`
+#[derive(Args)]
+pub struct SimArgs {
+    #[command(subcommand)]
+    task: SimTask,
+}
+
+#[derive(Subcommand)]
+enum SimTask {
+    /// Peg-in-hole with a DMP (experiment E5).
+    Peg(PegArgs),
+}
+
+/// Optimiser flag.
+#[derive(Clone, Copy, Debug, ValueEnum)]
+pub enum OptimizerArg {
+    /// Bayesian optimisation (100 evaluations unless --iters).
+    Bo,
+    /// Gradient descent with exact gradients (30 updates unless --iters).
+    Gd,
+}
+
+/// Metric flag (DMP task: learned or MSE).
+#[derive(Clone, Copy, Debug, ValueEnum, PartialEq, Eq)]
+pub enum SimMetric {
+    /// The learned metric.
+    Learned,
+    /// Mean squared error to the demonstration.
+    Mse,
+}
+
+/// `cargo xtask sim peg` flags.
+#[derive(Args)]
+pub struct PegArgs {
+    /// Scenario file.
+    #[arg(long, default_value = "scenarios/peg.toml")]
+    scenario: PathBuf,
+    /// Optimiser.
+    #[arg(long, value_enum, default_value = "bo")]
+    optimizer: OptimizerArg,
+    /// Metric(s) to tune with; both by default.
+    #[arg(long, value_enum)]
+    metric: Vec<SimMetric>,
+    /// Evaluations (BO) or updates (GD).
+    #[arg(long)]
+    iters: Option<usize>,
+    /// Seed of the demonstration and BO (default: the scenario's).
+    #[arg(long)]
+    seed: Option<u64>,
+    /// Encoder weights (default: assets/models/letters.safetensors, scored over the three
+    /// coordinate planes).
+    #[arg(long)]
+    weights: Option<PathBuf>,
+    /// Write a Rerun recording of every run to this .rrd file.
+    #[arg(long)]
+    rerun: Option<PathBuf>,
+    /// Write figures (side and top views of demo and adapted paths) into this directory.
+    #[arg(long)]
+    plot: Option<PathBuf>,
+    /// Print one JSON object instead of a table.
+    #[arg(long)]
+    json: bool,
+}
+
+/// Runs `cargo xtask sim …`.
+pub fn run(args: &SimArgs) -> Result<()> {
+    match &args.task {
+        SimTask::Peg(a) => peg(a),
+    }
+}
+
+fn peg(args: &PegArgs) -> Result<()> {
+    let started = Instant::now();
+    let path = if args.scenario.is_relative() && !args.scenario.exists() {
+        crate::models::workspace_root().join(&args.scenario)
+    } else {
+        args.scenario.clone()
+    };
+    let mut scenario = PegScenario::load(&path)?;
+    if let Some(seed) = args.seed {
+        scenario.seed = seed;
+    }
+    if args.rerun.is_some() && !cfg!(feature = "rerun") {
+        bail!(
+            "--rerun needs the Rerun SDK: build with `cargo xtask` from this workspace (the feature `rerun` of xtask is on by default)"
+        );
+    }
+    let metrics = if args.metric.is_empty() {
+        vec![SimMetric::Learned, SimMetric::Mse]
+    } else {
+        args.metric.clone()
+    };
+    let optimiser = match args.optimizer {
+        OptimizerArg::Bo => Optimiser::Bo(BoConfig {
+            evaluations: args.iters.unwrap_or(100),
+            seed: scenario.seed,
+            ..BoConfig::default()
+        }),
+        OptimizerArg::Gd => Optimiser::Gd(GdConfig {
+            iterations: args.iters.unwrap_or(30),
+            ..GdConfig::default()
+        }),
+    };
+    // The shipped letter weights are 2-D; a 3-D path is scored over its coordinate planes.
+    let (encoder, _) = crate::models::load_encoder(args.weights.as_deref(), 2)?;
+    let demo = scenario_demo(&scenario)?;
+    let jobs: Vec<_> = scenario
+        .settings
+        .iter()
+        .flat_map(|s| metrics.iter().map(move |m| (s, *m)))
+        .collect();
+    let bar = if std::io::stderr().is_terminal() && !args.json {
+        let bar = ProgressBar::new(jobs.len() as u64);
+        bar.set_style(
+            ProgressStyle::with_template("{bar:30} {pos}/{len} {msg} [{elapsed}]")
+                .unwrap_or_else(|_| ProgressStyle::default_bar()),
+        );
+        bar
+    } else {
+        ProgressBar::hidden()
+    };
+    let mut recorder = crate::record::Recorder::new(args.rerun.as_deref())?;
+    recorder.static_scene(&scenario, &demo)?;
+    let mut runs = Vec::new();
+    for (setting, metric) in &jobs {
+        let kind = match metric {
+            SimMetric::Learned => MetricKind::Learned,
+            SimMetric::Mse => MetricKind::Mse,
+        };
+        bar.set_message(format!("{} / {}", setting.name, kind.name()));
+        let run_name = format!("{}/{}", setting.name, kind.name());
+        recorder.begin_run(&run_name, &scenario, setting)?;
+        let run = run_setting(
+            &scenario,
+            &demo,
+            setting,
+            kind,
+            &optimiser,
+            Some(&encoder),
+            |frame| recorder.frame(&run_name, frame),
+        )
+        .with_context(|| format!("setting `{}` with {}", setting.name, kind.name()))?;
+        recorder.end_run(&run_name, &run)?;
+        runs.push(run);
+        bar.inc(1);
+    }
+    bar.finish_and_clear();
+    recorder.finish()?;
+    if let Some(dir) = &args.plot {
+        figures(dir, &scenario, &demo, &runs)?;
+    }
+    if args.json {
+        let value = serde_json::json!({
+            "scenario": path.display().to_string(),
+            "seed": scenario.seed,
+            "optimizer": optimiser.name(),
+            "runs": runs.iter().map(run_json).collect::<Vec<_>>(),
+            "wall_seconds": started.elapsed().as_secs_f64(),
+        });
+        println!("{}", serde_json::to_string_pretty(&value)?);
+    } else {
+        print_table(&runs);
+        println!(
+            "scenario {} · seed {} · optimizer {} · {:.1} s",
+            path.display(),
+            scenario.seed,
+            optimiser.name(),
+            started.elapsed().as_secs_f64()
+        );
+        if let Some(rrd) = &args.rerun {
+            println!(
+                "recording: {} (open with `rerun {}`)",
+                rrd.display(),
+                rrd.display()
+            );
+        }
+    }
+    Ok(())
+}
+
+fn run_json(run: &PegRun) -> serde_json::Value {
+    let o = &run.outcome;
+    serde_json::json!({
+        "setting": run.setting,
+        "metric": run.metric.name(),
+        "optimizer": run.optimizer,
+        "theta": run.tuning.best_theta,
+        "initial_theta": run.tuning.initial_theta,
+        "success": o.success,
+        "failure_class": if o.success { None } else { Some(o.class.name()) },
+        "class": o.class.name(),
+        "insertion_depth": o.insertion_depth,
+        "lateral_error": o.lateral_error,
+        "max_contact_force": o.max_contact_force,
+        "protective_stop": o.protective_stop,
+        "tracking_rms": o.tracking_rms,
+        "costs": { "learned": run.learned_cost, "mse": run.mse_cost },
+        "tuned_cost": run.tuning.best_cost,
+        "evaluations": run.tuning.history.len(),
+        "abort": o.abort,
+        "tuning_seconds": run.tuning_seconds,
+        "physics_seconds": run.physics_seconds,
+        "wall_seconds": run.tuning_seconds + run.physics_seconds,
+    })
+}
+
+fn print_table(runs: &[PegRun]) {
+    println!(
+        "{:<20} {:<8} {:<8} {:<12} {:>9} {:>9} {:>9} {:>9} {:>10} {:>7}",
+        "setting",
+        "metric",
+        "success",
+        "class",
+        "depth mm",
+        "lat. mm",
+        "force N",
+        "learned",
+        "mse",
+        "wall s"
+    );
+    for run in runs {
+        let o = &run.outcome;
+        println!(
+            "{:<20} {:<8} {:<8} {:<12} {:>9.1} {:>9.2} {:>9.0} {:>9.2} {:>10.2e} {:>7.2}",
+            run.setting,
+            run.metric.name(),
+            if o.success { "yes" } else { "no" },
+            o.class.name(),
+            o.insertion_depth * 1e3,
+            o.lateral_error * 1e3,
+            o.max_contact_force,
+            run.learned_cost.unwrap_or(f64::NAN),
+            run.mse_cost,
+            run.tuning_seconds + run.physics_seconds
+        );
+    }
+}
+
+fn figures(
+    dir: &std::path::Path,
+    scenario: &PegScenario,
+    demo: &lfd_core::Trajectory,
+    runs: &[PegRun],
+) -> Result<()> {
+    for setting in &scenario.settings {
+        let mut curves = plot::demo_curves(std::slice::from_ref(demo));
+        for run in runs.iter().filter(|r| r.setting == setting.name) {
+            let Some(adapted) = &run.adapted else {
+                continue;
+            };
+            curves.push(Curve {
+                label: format!(
+                    "{} ({}, depth {:.0} mm)",
+                    run.metric.name(),
+                    run.outcome.class.name(),
+                    run.outcome.insertion_depth * 1e3
+                ),
+                trajectory: adapted,
+                color: if run.metric == MetricKind::Learned {
+                    plot::ADAPTED
+                } else {
+                    plot::BASELINE
+                },
+                width: 2,
+            });
+        }
+        let hole = scenario.hole_for(setting);
+        let goal = hole.axis_point(scenario.task.insertion);
+        let start = setting.start;
+        plot::plane(
+            &dir.join(format!("peg-{}-side.png", setting.name)),
+            &format!("peg {}: side view (x-z, m)", setting.name),
+            &curves,
+            &[(start[0], start[2]), (goal.x, goal.z)],
+            [0, 2],
+        )?;
+        plot::plane(
+            &dir.join(format!("peg-{}-top.png", setting.name)),
+            &format!("peg {}: top view (x-y, m)", setting.name),
+            &curves,
+            &[(start[0], start[1]), (goal.x, goal.y)],
+            [0, 1],
+        )?;
+    }
+    Ok(())
+}
