@@ -18,7 +18,7 @@ pub struct IkOptions {
     pub epsilon_linear: f64,
     /// Orientation tolerance (rad).
     pub epsilon_angular: f64,
-    /// Gain of the null-space pull towards the preferred posture (per iteration).
+    /// Gain of the null-space pull towards the preferred posture (applied once per solve).
     pub posture_gain: f64,
     /// Distance kept from each joint limit (rad).
     pub limit_margin: f64,
@@ -77,7 +77,7 @@ pub fn solve(
     arm.clamp(q.as_mut_slice(), options.limit_margin);
     let damping2 = options.damping * options.damping;
     let mut error = Vector6::zeros();
-    for _ in 0..options.max_iters {
+    for iteration in 0..options.max_iters {
         let (tip, jacobian) = arm.tip_jacobian(q.as_slice());
         error = pose_error(&tip, target);
         if error.fixed_rows::<3>(0).norm() < options.epsilon_linear
@@ -91,9 +91,12 @@ pub fn solve(
         };
         let pseudo_inverse = jacobian.transpose() * jjt_inv;
         let mut step = &pseudo_inverse * error;
-        // Null-space motion: towards the posture without disturbing the tip (to first order).
-        let null = DVector::from_fn(n, |i, _| posture[i] - q[i]) * options.posture_gain;
-        step += &null - &pseudo_inverse * (&jacobian * &null);
+        // Null-space motion towards the posture, once per solve: it disturbs the tip only to
+        // second order, which the following iterations remove.
+        if iteration == 0 {
+            let null = DVector::from_fn(n, |i, _| posture[i] - q[i]) * options.posture_gain;
+            step += &null - &pseudo_inverse * (&jacobian * &null);
+        }
         q += step;
         arm.clamp(q.as_mut_slice(), options.limit_margin);
     }
