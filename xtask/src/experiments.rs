@@ -18,6 +18,7 @@ use serde::Serialize;
 use serde_json::json;
 use siamese::LearnedMetric;
 use siamese::judge::judge;
+use tuner::Adapter;
 
 use crate::models::load_encoder;
 use crate::plot::{self, Curve};
@@ -26,7 +27,7 @@ use crate::stats::{argmin, ranks, spearman};
 /// Flags of `cargo xtask experiments`.
 #[derive(Args, Debug)]
 pub struct ExperimentArgs {
-    /// `metric` (E1).
+    /// `metric` (E1) or `letters` (E1–E4).
     pub which: String,
     /// Output folder for the report, JSON and figures.
     #[arg(long, default_value = "out/experiments")]
@@ -37,6 +38,9 @@ pub struct ExperimentArgs {
     /// Encoder weights (default: the shipped letters weights).
     #[arg(long)]
     pub weights: Option<PathBuf>,
+    /// Random initialisations (GD) and seeds (BO) of E4.
+    #[arg(long, default_value_t = 20)]
+    pub inits: usize,
 }
 
 /// A model adapted to fixed constraints, as a function of Theta.
@@ -51,8 +55,40 @@ pub struct Case {
     pub constraints: Constraints,
     /// KMP reference precisions, for MLE.
     pub precisions: Option<Vec<DMatrix<f64>>>,
-    /// The adapter.
-    pub adapt: Box<dyn Fn(Theta) -> lfd_core::Result<Trajectory>>,
+    /// KMP reference covariances (the MLE objective builds its own precisions).
+    pub covariances: Option<Vec<DMatrix<f64>>>,
+    /// The model behind the adaptation.
+    pub model: CaseModel,
+}
+
+/// The movement primitive of a [`Case`] with its constraints applied.
+pub enum CaseModel {
+    /// DMP with a new start and goal.
+    Dmp(GpDmp, DVector<f64>, DVector<f64>),
+    /// KMP with its desired points inserted.
+    Kmp(Kmp),
+}
+
+impl Case {
+    /// The adapted trajectory at `theta`.
+    pub fn adapt(&self, theta: Theta) -> lfd_core::Result<Trajectory> {
+        match &self.model {
+            CaseModel::Dmp(dmp, start, goal) => dmp.adapt(theta, start, goal),
+            CaseModel::Kmp(kmp) => kmp.predict(theta),
+        }
+    }
+
+    /// The tuner's view of the model.
+    pub fn adapter(&self) -> Adapter<'_> {
+        match &self.model {
+            CaseModel::Dmp(dmp, start, goal) => Adapter::Dmp {
+                dmp,
+                start: start.clone(),
+                goal: goal.clone(),
+            },
+            CaseModel::Kmp(kmp) => Adapter::Kmp(kmp),
+        }
+    }
 }
 
 fn offset(rng: &mut ChaCha8Rng, size: f64, lo: f64, hi: f64) -> DVector<f64> {
@@ -70,14 +106,14 @@ pub fn dmp_case(letter: char, seed: u64) -> Result<Case> {
     let start = demo.start() + offset(&mut rng, size, 0.1, 0.25);
     let end = demo.end() + offset(&mut rng, size, 0.1, 0.25);
     let dmp = GpDmp::fit(&demo)?;
-    let (s, e) = (start.clone(), end.clone());
     Ok(Case {
         name: format!("{letter}-dmp-seed{seed}"),
         reference: demo.clone(),
         demos: vec![demo],
-        constraints: Constraints::start_end(start, end),
+        constraints: Constraints::start_end(start.clone(), end.clone()),
         precisions: None,
-        adapt: Box::new(move |theta| dmp.adapt(theta, &s, &e)),
+        covariances: None,
+        model: CaseModel::Dmp(dmp, start, end),
     })
 }
 
@@ -110,9 +146,10 @@ pub fn kmp_case(letter: char, seed: u64) -> Result<Case> {
         name: format!("{letter}-kmp-seed{seed}"),
         reference: reference.mean.clone(),
         precisions: Some(metrics::precisions(&reference.covariances)?),
+        covariances: Some(reference.covariances.clone()),
         demos,
         constraints,
-        adapt: Box::new(move |theta| kmp.predict(theta)),
+        model: CaseModel::Kmp(kmp),
     })
 }
 
@@ -154,9 +191,18 @@ struct SweepSummary {
 
 /// Runs `cargo xtask experiments`.
 pub fn run(args: &ExperimentArgs) -> Result<()> {
-    if args.which != "metric" {
-        bail!("unknown experiment `{}`: use `metric` (E1)", args.which);
+    match args.which.as_str() {
+        "metric" => metric(args),
+        "letters" => {
+            metric(args)?;
+            crate::tuning_experiments::run(args)
+        }
+        other => bail!("unknown experiment `{other}`: use `metric` (E1) or `letters` (E1–E4)"),
     }
+}
+
+/// Experiment E1.
+fn metric(args: &ExperimentArgs) -> Result<()> {
     std::fs::create_dir_all(&args.out)?;
     let (encoder, meta) = load_encoder(args.weights.as_deref(), 2)?;
     let mut summaries = Vec::new();
@@ -166,7 +212,7 @@ pub fn run(args: &ExperimentArgs) -> Result<()> {
             let mut pts = Vec::new();
             let mut trajs = Vec::new();
             for theta in sweep_grid(case.precisions.is_some()) {
-                let t = (case.adapt)(theta)?;
+                let t = case.adapt(theta)?;
                 pts.push(SweepPoint {
                     theta,
                     learned: learned.cost(&t)?,

@@ -11,6 +11,7 @@ mod simulate;
 mod stats;
 mod train;
 mod tune;
+mod tuning_experiments;
 
 use clap::{Parser, Subcommand};
 
@@ -26,7 +27,7 @@ struct Cli {
 enum Command {
     /// Adapt a demonstration to new start, via and end points and print the result.
     Adapt(adapt::AdaptArgs),
-    /// Run an experiment of the paper (E1: `metric`) and write a report with figures.
+    /// Run experiments of the paper (`metric`: E1; `letters`: E1–E4) and write a report with figures.
     Experiments(experiments::ExperimentArgs),
     /// Execute tuned adaptations in physics: `sim peg` (peg-in-hole, experiment E5).
     Sim(simulate::SimArgs),

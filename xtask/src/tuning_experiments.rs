@@ -1,0 +1,422 @@
+//! `cargo xtask experiments letters`, experiments E2–E4: auto-DMP (new start and end) and
+//! auto-KMP (start, via, end) on A and G with GD and BO, against the MSE/MLE-tuned baseline,
+//! and the sensitivity of each optimiser to where it starts.
+//!
+//! Verdicts use the evaluation judge (never a tuning objective) with documented thresholds:
+//! `abrupt` when the jerk ratio to the demo exceeds 3 (where the judge's roughness term starts),
+//! `distorted` when the Procrustes shape residual exceeds 10 % of the demo's RMS radius, `misses`
+//! when a desired point is off by more than 2 % of the letter's size.
+
+use std::fmt::Write as _;
+
+use anyhow::Result;
+use lfd_core::{Theta, ThetaBounds, Trajectory};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use serde::Serialize;
+use serde_json::json;
+use siamese::judge::{Judgement, judge};
+use tuner::{
+    BoConfig, GdConfig, MetricKind, Objective, TuneReport, bayesian_optimisation, gradient_descent,
+};
+
+use crate::experiments::{Case, ExperimentArgs, dmp_case, kmp_case};
+use crate::models::load_encoder;
+use crate::plot::{self, Curve};
+
+/// Jerk ratio above which an adaptation has an abrupt change.
+const ABRUPT_JERK_RATIO: f64 = 3.0;
+/// Shape residual (fraction of the demo's RMS radius) above which it is distorted.
+const DISTORTED_SHAPE: f64 = 0.10;
+/// Constraint error (fraction of the letter's size) above which a desired point is missed.
+const MISSED_CONSTRAINT: f64 = 0.02;
+
+#[derive(Serialize, Clone)]
+struct Verdict {
+    judge: Judgement,
+    /// Largest desired-point error / letter size.
+    constraint_error: f64,
+    abrupt: bool,
+    distorted: bool,
+    misses: bool,
+}
+
+fn verdict(case: &Case, adapted: &Trajectory) -> Result<Verdict> {
+    let j = judge(&case.reference, adapted, &case.constraints)?;
+    let constraint_error = case.constraints.errors(adapted).max() / case.reference.extent();
+    Ok(Verdict {
+        abrupt: j.jerk_ratio > ABRUPT_JERK_RATIO,
+        distorted: j.shape > DISTORTED_SHAPE,
+        misses: constraint_error > MISSED_CONSTRAINT,
+        judge: j,
+        constraint_error,
+    })
+}
+
+#[derive(Serialize)]
+struct TunedRun {
+    case: String,
+    optimizer: String,
+    metric: MetricKind,
+    /// Cost at the default Theta (6, 1): where GD starts; BO's design does not contain it.
+    default_cost: f64,
+    best_cost: f64,
+    /// `1 - best / default`.
+    reduction: f64,
+    best_theta: Theta,
+    /// Learned cost of the result (also for the baseline-tuned one).
+    learned_cost: f64,
+    verdict: Verdict,
+    evaluations: usize,
+    seconds: f64,
+}
+
+fn baseline(case: &Case) -> MetricKind {
+    if case.precisions.is_some() {
+        MetricKind::Mle
+    } else {
+        MetricKind::Mse
+    }
+}
+
+fn objective<'a>(
+    case: &'a Case,
+    kind: MetricKind,
+    encoder: &'a siamese::Encoder,
+) -> Result<Objective<'a>> {
+    Ok(Objective::new(
+        case.adapter(),
+        &case.reference,
+        kind,
+        Some(encoder),
+        case.covariances.as_deref(),
+    )?)
+}
+
+fn tune(objective: &Objective, optimizer: &str, init: Theta, seed: u64) -> Result<TuneReport> {
+    let bounds = ThetaBounds::DEFAULT;
+    Ok(match optimizer {
+        "gd" => gradient_descent(
+            objective,
+            &bounds,
+            &GdConfig {
+                init,
+                ..GdConfig::default()
+            },
+        )?,
+        _ => bayesian_optimisation(
+            objective,
+            &bounds,
+            &BoConfig {
+                seed,
+                ..BoConfig::default()
+            },
+        )?,
+    })
+}
+
+fn tuned_run(
+    case: &Case,
+    kind: MetricKind,
+    optimizer: &str,
+    init: Theta,
+    seed: u64,
+    encoder: &siamese::Encoder,
+) -> Result<(TunedRun, TuneReport, Trajectory)> {
+    let started = std::time::Instant::now();
+    let objective = objective(case, kind, encoder)?;
+    let report = tune(&objective, optimizer, init, seed)?;
+    let default_cost = objective.value(Theta::DEFAULT)?;
+    let best = case.adapt(report.best_theta)?;
+    let learned = siamese::LearnedMetric::new(encoder, &case.reference)?.cost(&best)?;
+    let run = TunedRun {
+        case: case.name.clone(),
+        optimizer: optimizer.into(),
+        metric: kind,
+        default_cost,
+        best_cost: report.best_cost,
+        reduction: 1.0 - report.best_cost / default_cost,
+        best_theta: report.best_theta,
+        learned_cost: learned,
+        verdict: verdict(case, &best)?,
+        evaluations: report.history.len(),
+        seconds: started.elapsed().as_secs_f64(),
+    };
+    Ok((run, report, best))
+}
+
+#[derive(Serialize)]
+struct Spread {
+    case: String,
+    optimizer: String,
+    runs: usize,
+    min: f64,
+    median: f64,
+    max: f64,
+    /// Interquartile range of the final learned cost.
+    iqr: f64,
+    abrupt: usize,
+    distorted: usize,
+    misses: usize,
+    /// Judge total of each run's result.
+    judge: Vec<f64>,
+    final_costs: Vec<f64>,
+}
+
+fn quantile(sorted: &[f64], q: f64) -> f64 {
+    if sorted.is_empty() {
+        return f64::NAN;
+    }
+    let x = q * (sorted.len() - 1) as f64;
+    let (lo, hi) = (x.floor() as usize, x.ceil() as usize);
+    sorted[lo] + (sorted[hi] - sorted[lo]) * (x - lo as f64)
+}
+
+/// Runs E2–E4 and writes `e2-e4-letters.md` and `.json` with figures into `args.out`.
+pub fn run(args: &ExperimentArgs) -> Result<()> {
+    std::fs::create_dir_all(&args.out)?;
+    let (encoder, _) = load_encoder(args.weights.as_deref(), 2)?;
+    let cases = [
+        dmp_case('A', 0)?,
+        dmp_case('G', 0)?,
+        kmp_case('A', 0)?,
+        kmp_case('G', 0)?,
+    ];
+    let mut runs = Vec::new();
+    for case in &cases {
+        let mut curves_data: Vec<(String, Trajectory, plotters::style::RGBColor)> = Vec::new();
+        for optimizer in ["gd", "bo"] {
+            for kind in [MetricKind::Learned, baseline(case)] {
+                eprintln!("E2/E3 {} {optimizer} {}", case.name, kind.name());
+                let (run, report, best) =
+                    tuned_run(case, kind, optimizer, Theta::DEFAULT, 0, &encoder)?;
+                if kind == MetricKind::Learned {
+                    plot::cost_curve(
+                        &args
+                            .out
+                            .join(format!("e23-{}-{optimizer}-cost.png", case.name)),
+                        &format!("{} {optimizer}: learned cost per evaluation", case.name),
+                        &report.history.iter().map(|e| e.cost).collect::<Vec<_>>(),
+                    )?;
+                    if optimizer == "gd" {
+                        // The paper's row of GD iterations: the start, two intermediate, the end.
+                        let n = report.history.len();
+                        for (i, color) in [
+                            (0, plot::BASELINE),
+                            (n / 6, plotters::style::RGBColor(120, 170, 120)),
+                            (n / 3, plotters::style::RGBColor(60, 140, 60)),
+                        ] {
+                            let e = &report.history[i.min(n - 1)];
+                            curves_data.push((
+                                format!("GD iteration {i} (L = {:.2})", e.cost),
+                                case.adapt(e.theta)?,
+                                color,
+                            ));
+                        }
+                    }
+                    curves_data.push((
+                        format!(
+                            "{} result (L = {:.2})",
+                            optimizer.to_uppercase(),
+                            report.best_cost
+                        ),
+                        best,
+                        if optimizer == "gd" {
+                            plot::ADAPTED
+                        } else {
+                            plotters::style::RGBColor(148, 103, 189)
+                        },
+                    ));
+                } else if optimizer == "bo" {
+                    curves_data.push((
+                        format!("{}-tuned BO result", kind.name().to_uppercase()),
+                        best,
+                        plotters::style::RGBColor(255, 127, 14),
+                    ));
+                }
+                runs.push(run);
+            }
+        }
+        let mut curves = plot::demo_curves(&case.demos);
+        for (label, t, color) in &curves_data {
+            curves.push(Curve {
+                label: label.clone(),
+                trajectory: t,
+                color: *color,
+                width: 2,
+            });
+        }
+        plot::xy(
+            &args.out.join(format!("e23-{}-adapted.png", case.name)),
+            &format!("E2/E3 {}", case.name),
+            &curves,
+            &crate::adapt::desired_xy(&case.constraints),
+        )?;
+    }
+
+    // E4: GD from random initial Theta (log-uniform in the bounds) vs BO with different seeds.
+    let mut spreads = Vec::new();
+    for case in [&cases[0], &cases[3]] {
+        for optimizer in ["gd", "bo"] {
+            let mut rng = ChaCha8Rng::seed_from_u64(4);
+            let lb = ThetaBounds::DEFAULT.log_box();
+            let mut finals = Vec::new();
+            let mut judges = Vec::new();
+            let (mut abrupt, mut distorted, mut misses) = (0, 0, 0);
+            for k in 0..args.inits {
+                let init = Theta::from_log([
+                    rng.random_range(lb[0].0..lb[0].1),
+                    rng.random_range(lb[1].0..lb[1].1),
+                ]);
+                eprintln!("E4 {} {optimizer} run {k}", case.name);
+                let (run, _, _) = tuned_run(
+                    case,
+                    MetricKind::Learned,
+                    optimizer,
+                    init,
+                    k as u64,
+                    &encoder,
+                )?;
+                finals.push(run.best_cost);
+                judges.push(run.verdict.judge.total);
+                abrupt += run.verdict.abrupt as usize;
+                distorted += run.verdict.distorted as usize;
+                misses += run.verdict.misses as usize;
+            }
+            let mut sorted = finals.clone();
+            sorted.sort_by(f64::total_cmp);
+            spreads.push(Spread {
+                case: case.name.clone(),
+                optimizer: optimizer.into(),
+                runs: finals.len(),
+                min: quantile(&sorted, 0.0),
+                median: quantile(&sorted, 0.5),
+                max: quantile(&sorted, 1.0),
+                iqr: quantile(&sorted, 0.75) - quantile(&sorted, 0.25),
+                abrupt,
+                distorted,
+                misses,
+                judge: judges,
+                final_costs: finals,
+            });
+        }
+    }
+
+    lfd_core::io::write_atomic(
+        &args.out.join("e2-e4-letters.json"),
+        serde_json::to_string_pretty(&json!({
+            "thresholds": {"abrupt_jerk_ratio": ABRUPT_JERK_RATIO, "distorted_shape": DISTORTED_SHAPE, "missed_constraint": MISSED_CONSTRAINT},
+            "tuned": runs,
+            "e4": spreads,
+        }))?
+        .as_bytes(),
+    )?;
+    let mut md = String::new();
+    let _ = writeln!(
+        md,
+        "# E2–E4 — auto-DMP, auto-KMP and initialisation sensitivity on letters\n"
+    );
+    let _ = writeln!(
+        md,
+        "DMP cases: a new start and end; KMP cases: start, via-point and end (`experiments.rs`, seed 0). GD: 30 updates from Theta = (6, 1); BO: 100 evaluations, seed 0. Verdicts by the evaluation judge: abrupt = jerk ratio > {ABRUPT_JERK_RATIO}, distorted = shape residual > {DISTORTED_SHAPE} of the demo's RMS radius, misses = a desired point off by > {:.0} % of the letter's size.\n",
+        MISSED_CONSTRAINT * 100.0
+    );
+    let _ = writeln!(
+        md,
+        "| case | optimizer | metric | cost at (6, 1) | best | cut | best Theta (k_h, lambda) | learned L of result | judge | constraint err | verdict |\n|---|---|---|---|---|---|---|---|---|---|---|"
+    );
+    for r in &runs {
+        let v = &r.verdict;
+        let mut flags = Vec::new();
+        if v.abrupt {
+            flags.push("abrupt");
+        }
+        if v.distorted {
+            flags.push("distorted");
+        }
+        if v.misses {
+            flags.push("misses");
+        }
+        let _ = writeln!(
+            md,
+            "| {} | {} | {} | {:.3} | {:.3} | {:.0} % | ({:.3e}, {:.3e}) | {:.2} | {:.3} | {:.2} % | {} |",
+            r.case,
+            r.optimizer,
+            r.metric.name(),
+            r.default_cost,
+            r.best_cost,
+            r.reduction * 100.0,
+            r.best_theta.k_h,
+            r.best_theta.lambda,
+            r.learned_cost,
+            v.judge.total,
+            v.constraint_error * 100.0,
+            if flags.is_empty() {
+                "ok".to_string()
+            } else {
+                flags.join(", ")
+            }
+        );
+    }
+    let _ = writeln!(
+        md,
+        "\nDoes the judge prefer the learned-metric result over the MSE/MLE-tuned one (same optimiser)?\n"
+    );
+    for case in &cases {
+        for optimizer in ["gd", "bo"] {
+            let find = |k: MetricKind| {
+                runs.iter()
+                    .find(|r| r.case == case.name && r.optimizer == optimizer && r.metric == k)
+            };
+            if let (Some(l), Some(b)) = (find(MetricKind::Learned), find(baseline(case))) {
+                let _ = writeln!(
+                    md,
+                    "- {} {optimizer}: judge learned {:.3} vs {} {:.3} — {}",
+                    case.name,
+                    l.verdict.judge.total,
+                    b.metric.name(),
+                    b.verdict.judge.total,
+                    if l.verdict.judge.total < b.verdict.judge.total {
+                        "learned preferred"
+                    } else {
+                        "**baseline preferred**"
+                    }
+                );
+            }
+        }
+    }
+    let _ = writeln!(
+        md,
+        "\n## E4 — {} random initialisations (GD) vs {} seeds (BO), learned metric\n",
+        args.inits, args.inits
+    );
+    let _ = writeln!(
+        md,
+        "| case | optimizer | final L min | median | max | IQR | abrupt | distorted | misses |\n|---|---|---|---|---|---|---|---|---|"
+    );
+    for s in &spreads {
+        let _ = writeln!(
+            md,
+            "| {} | {} | {:.3} | {:.3} | {:.3} | {:.3} | {}/{} | {}/{} | {}/{} |",
+            s.case,
+            s.optimizer,
+            s.min,
+            s.median,
+            s.max,
+            s.iqr,
+            s.abrupt,
+            s.runs,
+            s.distorted,
+            s.runs,
+            s.misses,
+            s.runs
+        );
+    }
+    let _ = writeln!(
+        md,
+        "\nFigures: `e23-<case>-adapted.png` (demonstrations, GD iterations 0, n/6, n/3 and the GD and BO results, the MSE/MLE-tuned BO result), `e23-<case>-<optimizer>-cost.png`."
+    );
+    lfd_core::io::write_atomic(&args.out.join("e2-e4-letters.md"), md.as_bytes())?;
+    print!("{md}");
+    Ok(())
+}
