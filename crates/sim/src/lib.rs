@@ -13,6 +13,7 @@ pub mod ik;
 pub mod peg;
 pub mod peg_demo;
 pub mod peg_run;
+pub mod push;
 pub mod scenario;
 pub mod world;
 

@@ -1,0 +1,304 @@
+//! Pushing: a small block on the table, pushed by the tool on the flange (the peg's lower end
+//! serves as the pusher) along an adapted tip trajectory; the outcome is where friction and
+//! contacts leave the block.
+
+use std::path::{Path, PathBuf};
+
+use nalgebra::{DVector, Isometry3, Point3, Vector3};
+use rapier3d::prelude::*;
+use serde::{Deserialize, Serialize};
+
+use crate::arm::ArmModel;
+use crate::controller::{Abort, Command, TipPath, Tracker, follow};
+use crate::convert::{from_glam_pose, to_glam_vec};
+use crate::error::{Result, SimError};
+use crate::peg::{PEG_LINK, PEG_TIP, peg_down};
+use crate::world::{ArmSpec, PhysicsSettings, World, groups};
+
+/// The pushed block.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct PushBlock {
+    /// Initial centre on the table (m, world x and y).
+    pub centre: [f64; 2],
+    /// Side of the cube (m).
+    pub side: f64,
+    /// Mass (kg).
+    pub mass: f64,
+    /// Friction coefficient (block–table and block–tool).
+    pub friction: f64,
+}
+
+impl Default for PushBlock {
+    fn default() -> Self {
+        Self {
+            centre: [0.45, 0.0],
+            side: 0.05,
+            mass: 0.2,
+            friction: 0.5,
+        }
+    }
+}
+
+impl PushBlock {
+    /// Checks the values; `what` names the source.
+    pub fn validate(&self, what: &str) -> std::result::Result<(), String> {
+        if !self
+            .centre
+            .iter()
+            .chain([&self.side, &self.mass, &self.friction])
+            .all(|v| v.is_finite())
+        {
+            return Err(format!("{what}: values must be finite"));
+        }
+        if self.side <= 0.005 || self.mass <= 0.0 || self.friction < 0.0 {
+            return Err(format!(
+                "{what}: side must exceed 5 mm, mass be positive, friction >= 0"
+            ));
+        }
+        Ok(())
+    }
+}
+
+/// A pushing episode's fixed parts.
+#[derive(Clone, Debug)]
+pub struct PushTask {
+    /// The arm's URDF.
+    pub urdf: PathBuf,
+    /// The block.
+    pub block: PushBlock,
+    /// Where the block should end (m, world x and y).
+    pub target: [f64; 2],
+    /// Largest distance of the block's centre from the target for success (m).
+    pub tolerance: f64,
+    /// Tilt of the block's up axis (rad) beyond which it counts as toppled.
+    pub topple_angle: f64,
+    /// Time held at the end before scoring (s).
+    pub settle: f64,
+    /// World settings.
+    pub physics: PhysicsSettings,
+}
+
+impl PushTask {
+    /// A task with a 2 cm tolerance, 30° topple angle and 0.5 s settle.
+    pub fn new(urdf: &Path, block: PushBlock, target: [f64; 2]) -> Self {
+        Self {
+            urdf: urdf.to_path_buf(),
+            block,
+            target,
+            tolerance: 0.02,
+            topple_angle: 30f64.to_radians(),
+            settle: 0.5,
+            physics: PhysicsSettings::default(),
+        }
+    }
+}
+
+/// How a push ended.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum PushClass {
+    /// The block ended within tolerance of the target, upright.
+    Success,
+    /// The tool touched the block but it did not reach the target.
+    LostContact,
+    /// The block tipped over.
+    Toppled,
+    /// The tool never touched the block.
+    Missed,
+    /// Inverse kinematics could not follow the trajectory.
+    Unreachable,
+    /// The simulation blew up.
+    Unstable,
+}
+
+impl PushClass {
+    /// The name used in tables and JSON.
+    pub fn name(self) -> &'static str {
+        match self {
+            PushClass::Success => "success",
+            PushClass::LostContact => "lost_contact",
+            PushClass::Toppled => "toppled",
+            PushClass::Missed => "missed",
+            PushClass::Unreachable => "unreachable",
+            PushClass::Unstable => "unstable",
+        }
+    }
+}
+
+/// What physics made of one push.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct PushOutcome {
+    /// Outcome class.
+    pub class: PushClass,
+    /// Whether the class is [`PushClass::Success`].
+    pub success: bool,
+    /// Distance of the block's final centre from the target in the plane (m).
+    pub target_error: f64,
+    /// Final tilt of the block's up axis (rad).
+    pub tilt: f64,
+    /// Steps with tool–block contact.
+    pub contact_steps: usize,
+    /// RMS tip tracking error while the trajectory ran (m).
+    pub tracking_rms: f64,
+    /// What stopped the episode early, if anything.
+    pub abort: Option<String>,
+}
+
+/// A pushing scene ready to run a trajectory.
+pub struct PushScene {
+    /// The world with arm, table and block.
+    pub world: World,
+    /// The task.
+    pub task: PushTask,
+    /// The block's body and collider.
+    pub block: (RigidBodyHandle, ColliderHandle),
+    tip_offset: Isometry3<f64>,
+    posture: DVector<f64>,
+}
+
+impl PushScene {
+    /// Builds the scene: the arm at home, a table, the block resting on it.
+    pub fn new(task: &PushTask) -> Result<Self> {
+        task.block.validate("block").map_err(SimError::Invalid)?;
+        let model = ArmModel::from_urdf_file(&task.urdf, "link0", PEG_TIP, Isometry3::identity())?;
+        let spec = ArmSpec::panda7();
+        let posture = DVector::from_row_slice(&spec.home);
+        let mut world = World::with_arm(&task.urdf, model, &spec, &task.physics, &posture)?;
+        let tip_offset = world
+            .model
+            .tip_in_link(PEG_LINK)
+            .ok_or_else(|| SimError::Urdf {
+                path: task.urdf.clone(),
+                message: format!("`{PEG_TIP}` must be fixed to `{PEG_LINK}`"),
+            })?;
+        world.add_fixed_cuboid(
+            &Isometry3::translation(0.3, 0.0, -0.025),
+            [0.9, 0.9, 0.025],
+            groups::TABLE,
+            task.block.friction,
+        );
+        let b = &task.block;
+        let half = 0.5 * b.side;
+        let body = RigidBodyBuilder::dynamic()
+            .translation(to_glam_vec(&Vector3::new(b.centre[0], b.centre[1], half)))
+            .can_sleep(false)
+            .build();
+        let body = world.physics.bodies.insert(body);
+        let density = b.mass / b.side.powi(3);
+        let collider = ColliderBuilder::cuboid(half as Real, half as Real, half as Real)
+            .density(density as Real)
+            .friction(b.friction as Real)
+            .collision_groups(groups::of(groups::OBJECT))
+            .build();
+        let collider =
+            world
+                .physics
+                .colliders
+                .insert_with_parent(collider, body, &mut world.physics.bodies);
+        Ok(Self {
+            world,
+            task: task.clone(),
+            block: (body, collider),
+            tip_offset,
+            posture,
+        })
+    }
+
+    /// The block's pose now.
+    pub fn block_pose(&self) -> Isometry3<f64> {
+        from_glam_pose(self.world.physics.bodies[self.block.0].position())
+    }
+
+    /// Runs `trajectory` (3-D tip positions, world frame, m) and classifies the outcome.
+    pub fn run(&mut self, trajectory: &lfd_core::Trajectory) -> Result<PushOutcome> {
+        let path = TipPath::new(trajectory, peg_down())?;
+        let mut tracker = Tracker::new(&self.world, self.posture.clone());
+        if let Err(error) = tracker.place(&mut self.world, &path.pose(path.start_time())) {
+            return Ok(PushOutcome {
+                class: PushClass::Unreachable,
+                success: false,
+                target_error: f64::NAN,
+                tilt: f64::NAN,
+                contact_steps: 0,
+                tracking_rms: f64::NAN,
+                abort: Some(error.to_string()),
+            });
+        }
+        let tool = self
+            .world
+            .arm
+            .colliders
+            .get(PEG_LINK)
+            .cloned()
+            .unwrap_or_default();
+        let block_collider = self.block.1;
+        let mut contact_steps = 0;
+        let offset = self.tip_offset;
+        let result = follow(
+            &mut self.world,
+            &mut tracker,
+            &path,
+            self.task.settle,
+            PEG_LINK,
+            &offset,
+            |world, _| {
+                let touching = tool.iter().any(|h| {
+                    world
+                        .physics
+                        .narrow_phase
+                        .contact_pair(*h, block_collider)
+                        .is_some_and(|pair| pair.has_any_active_contact())
+                });
+                contact_steps += touching as usize;
+                Command::Continue
+            },
+        );
+        let pose = self.block_pose();
+        let centre = Point3::from(pose.translation.vector);
+        let target_error = ((centre.x - self.task.target[0]).powi(2)
+            + (centre.y - self.task.target[1]).powi(2))
+        .sqrt();
+        let up = pose.rotation * Vector3::z();
+        let tilt = up.z.clamp(-1.0, 1.0).acos();
+        let (class, tracking_rms, abort) = match result {
+            Ok(report) => {
+                let class = if tilt > self.task.topple_angle {
+                    PushClass::Toppled
+                } else if target_error <= self.task.tolerance {
+                    PushClass::Success
+                } else if contact_steps > 0 {
+                    PushClass::LostContact
+                } else {
+                    PushClass::Missed
+                };
+                (class, report.rms_error, None)
+            }
+            Err(Abort::Unreachable {
+                time,
+                position_error,
+            }) => (
+                PushClass::Unreachable,
+                f64::NAN,
+                Some(format!(
+                    "IK misses the target by {:.1} mm at t = {time:.3} s",
+                    position_error * 1e3
+                )),
+            ),
+            Err(Abort::Unstable { time, message }) => (
+                PushClass::Unstable,
+                f64::NAN,
+                Some(format!("at t = {time:.3} s: {message}")),
+            ),
+        };
+        Ok(PushOutcome {
+            success: class == PushClass::Success,
+            class,
+            target_error,
+            tilt,
+            contact_steps,
+            tracking_rms,
+            abort,
+        })
+    }
+}
