@@ -25,6 +25,46 @@ pub struct SimArgs {
 enum SimTask {
     /// Peg-in-hole with a DMP (experiment E5).
     Peg(PegArgs),
+    /// Pushing a block with KMP from five demonstrations (experiment E6).
+    Push(PushArgs),
+}
+
+/// Metric flag of the pushing task (KMP: learned or MLE).
+#[derive(Clone, Copy, Debug, ValueEnum, PartialEq, Eq)]
+pub enum PushMetric {
+    /// The learned metric.
+    Learned,
+    /// Mahalanobis error to the GMR reference.
+    Mle,
+}
+
+/// `cargo xtask sim push` flags.
+#[derive(Args)]
+pub struct PushArgs {
+    /// Scenario file.
+    #[arg(long, default_value = "scenarios/push.toml")]
+    scenario: PathBuf,
+    /// Optimiser.
+    #[arg(long, value_enum, default_value = "bo")]
+    optimizer: OptimizerArg,
+    /// Metric(s) to tune with; both by default.
+    #[arg(long, value_enum)]
+    metric: Vec<PushMetric>,
+    /// Evaluations (BO) or updates (GD).
+    #[arg(long)]
+    iters: Option<usize>,
+    /// Seed of the demonstrations and BO (default: the scenario's).
+    #[arg(long)]
+    seed: Option<u64>,
+    /// Encoder weights (default: the letters weights, scored over the three coordinate planes).
+    #[arg(long)]
+    weights: Option<PathBuf>,
+    /// Write figures (top and side views of demos and adapted paths) into this directory.
+    #[arg(long)]
+    plot: Option<PathBuf>,
+    /// Print one JSON object instead of a table.
+    #[arg(long)]
+    json: bool,
 }
 
 /// Optimiser flag.
@@ -82,16 +122,171 @@ pub struct PegArgs {
 pub fn run(args: &SimArgs) -> Result<()> {
     match &args.task {
         SimTask::Peg(a) => peg(a),
+        SimTask::Push(a) => push(a),
     }
+}
+
+fn resolve(path: &std::path::Path) -> PathBuf {
+    if path.is_relative() && !path.exists() {
+        crate::models::workspace_root().join(path)
+    } else {
+        path.to_path_buf()
+    }
+}
+
+fn optimiser_for(arg: OptimizerArg, iters: Option<usize>, seed: u64) -> Optimiser {
+    match arg {
+        OptimizerArg::Bo => Optimiser::Bo(BoConfig {
+            evaluations: iters.unwrap_or(100),
+            seed,
+            ..BoConfig::default()
+        }),
+        OptimizerArg::Gd => Optimiser::Gd(GdConfig {
+            iterations: iters.unwrap_or(30),
+            ..GdConfig::default()
+        }),
+    }
+}
+
+fn push(args: &PushArgs) -> Result<()> {
+    use sim::push_run::{run_setting, scenario_reference};
+    use sim::scenario::PushScenario;
+    let started = Instant::now();
+    let path = resolve(&args.scenario);
+    let mut scenario = PushScenario::load(&path)?;
+    if let Some(seed) = args.seed {
+        scenario.seed = seed;
+    }
+    let metrics = if args.metric.is_empty() {
+        vec![PushMetric::Learned, PushMetric::Mle]
+    } else {
+        args.metric.clone()
+    };
+    let optimiser = optimiser_for(args.optimizer, args.iters, scenario.seed);
+    let (encoder, _) = crate::models::load_encoder(args.weights.as_deref(), 2)?;
+    let (demos, reference) = scenario_reference(&scenario)?;
+    let mut runs = Vec::new();
+    for setting in &scenario.settings {
+        for metric in &metrics {
+            let kind = match metric {
+                PushMetric::Learned => MetricKind::Learned,
+                PushMetric::Mle => MetricKind::Mle,
+            };
+            if !args.json {
+                eprintln!("{} / {} …", setting.name, kind.name());
+            }
+            let run = run_setting(
+                &scenario,
+                &reference,
+                setting,
+                kind,
+                &optimiser,
+                Some(&encoder),
+            )
+            .with_context(|| format!("setting `{}` with {}", setting.name, kind.name()))?;
+            runs.push(run);
+        }
+    }
+    if let Some(dir) = &args.plot {
+        for setting in &scenario.settings {
+            let mut curves = plot::demo_curves(&demos);
+            for run in runs.iter().filter(|r| r.setting == setting.name) {
+                let Some(adapted) = &run.adapted else {
+                    continue;
+                };
+                curves.push(Curve {
+                    label: format!("{} ({})", run.metric.name(), run.outcome.class.name()),
+                    trajectory: adapted,
+                    color: if run.metric == MetricKind::Learned {
+                        plot::ADAPTED
+                    } else {
+                        plot::BASELINE
+                    },
+                    width: 2,
+                });
+            }
+            let points = [
+                (setting.start[0], setting.start[1]),
+                (setting.block[0], setting.block[1]),
+                (setting.target[0], setting.target[1]),
+            ];
+            plot::plane(
+                &dir.join(format!("push-{}-top.png", setting.name)),
+                &format!("push {}: top view (x-y, m)", setting.name),
+                &curves,
+                &points,
+                [0, 1],
+            )?;
+        }
+    }
+    if args.json {
+        let value = serde_json::json!({
+            "scenario": path.display().to_string(),
+            "seed": scenario.seed,
+            "optimizer": optimiser.name(),
+            "runs": runs.iter().map(|r| serde_json::json!({
+                "setting": r.setting,
+                "metric": r.metric.name(),
+                "optimizer": r.optimizer,
+                "theta": r.tuning.best_theta,
+                "success": r.outcome.success,
+                "class": r.outcome.class.name(),
+                "failure_class": if r.outcome.success { None } else { Some(r.outcome.class.name()) },
+                "target_error": r.outcome.target_error,
+                "tilt": r.outcome.tilt,
+                "contact_steps": r.outcome.contact_steps,
+                "tracking_rms": r.outcome.tracking_rms,
+                "costs": { "learned": r.learned_cost, "mle": r.mle_cost },
+                "abort": r.outcome.abort,
+                "wall_seconds": r.tuning_seconds + r.physics_seconds,
+            })).collect::<Vec<_>>(),
+            "wall_seconds": started.elapsed().as_secs_f64(),
+        });
+        println!("{}", serde_json::to_string_pretty(&value)?);
+    } else {
+        println!(
+            "{:<14} {:<8} {:<8} {:<13} {:>10} {:>8} {:>9} {:>9} {:>10} {:>7}",
+            "setting",
+            "metric",
+            "success",
+            "class",
+            "target mm",
+            "tilt °",
+            "contacts",
+            "learned",
+            "mle",
+            "wall s"
+        );
+        for r in &runs {
+            let o = &r.outcome;
+            println!(
+                "{:<14} {:<8} {:<8} {:<13} {:>10.1} {:>8.1} {:>9} {:>9.2} {:>10.3e} {:>7.2}",
+                r.setting,
+                r.metric.name(),
+                if o.success { "yes" } else { "no" },
+                o.class.name(),
+                o.target_error * 1e3,
+                o.tilt.to_degrees(),
+                o.contact_steps,
+                r.learned_cost.unwrap_or(f64::NAN),
+                r.mle_cost,
+                r.tuning_seconds + r.physics_seconds
+            );
+        }
+        println!(
+            "scenario {} · seed {} · optimizer {} · {:.1} s",
+            path.display(),
+            scenario.seed,
+            optimiser.name(),
+            started.elapsed().as_secs_f64()
+        );
+    }
+    Ok(())
 }
 
 fn peg(args: &PegArgs) -> Result<()> {
     let started = Instant::now();
-    let path = if args.scenario.is_relative() && !args.scenario.exists() {
-        crate::models::workspace_root().join(&args.scenario)
-    } else {
-        args.scenario.clone()
-    };
+    let path = resolve(&args.scenario);
     let mut scenario = PegScenario::load(&path)?;
     if let Some(seed) = args.seed {
         scenario.seed = seed;
@@ -106,17 +301,7 @@ fn peg(args: &PegArgs) -> Result<()> {
     } else {
         args.metric.clone()
     };
-    let optimiser = match args.optimizer {
-        OptimizerArg::Bo => Optimiser::Bo(BoConfig {
-            evaluations: args.iters.unwrap_or(100),
-            seed: scenario.seed,
-            ..BoConfig::default()
-        }),
-        OptimizerArg::Gd => Optimiser::Gd(GdConfig {
-            iterations: args.iters.unwrap_or(30),
-            ..GdConfig::default()
-        }),
-    };
+    let optimiser = optimiser_for(args.optimizer, args.iters, scenario.seed);
     // The shipped letter weights are 2-D; a 3-D path is scored over its coordinate planes.
     let (encoder, _) = crate::models::load_encoder(args.weights.as_deref(), 2)?;
     let demo = scenario_demo(&scenario)?;

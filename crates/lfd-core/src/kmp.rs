@@ -280,6 +280,12 @@ impl Kmp {
         &self.grid
     }
 
+    /// Times of the predicted trajectory: the grid, with each grid time that a desired point
+    /// replaced set to the desired point's time (always within half a grid step of it).
+    pub fn output_times(&self) -> Vec<f64> {
+        self.times[..self.grid.len()].to_vec()
+    }
+
     /// Spacing of the prediction grid.
     pub fn grid_step(&self) -> f64 {
         self.grid_step
@@ -380,10 +386,13 @@ impl Kmp {
 
         let mu = Mat::<f64>::from_fn(size, 1, |r, _| self.means[r / w2][r % w2]);
         let w = factor.solve(&mu);
+        // Outputs at the grid, except where a desired point replaced a grid point: there at the
+        // desired time, so that the trajectory passes the desired point when it was asked to.
+        let out_times = self.output_times();
         let grid_blocks = |g: usize, j: usize| -> ([f64; 4], [f64; 4]) {
-            match (&table, self.grid_index[j]) {
-                (Some(table), Some(b)) => table[g + self.grid.len() - 1 - b],
-                _ => block(self.config.kernel, theta.k_h, self.grid[g] - self.times[j]),
+            match (&table, self.grid_index[g], self.grid_index[j]) {
+                (Some(table), Some(_), Some(b)) => table[g + self.grid.len() - 1 - b],
+                _ => block(self.config.kernel, theta.k_h, out_times[g] - self.times[j]),
             }
         };
         // k* w (and dk* w) on the grid
@@ -406,7 +415,7 @@ impl Kmp {
 
         let mean = apply(&w, false);
 
-        let traj = split(&self.grid, &mean, o)?;
+        let traj = split(&out_times, &mean, o)?;
         if !with_derivatives {
             return Ok((traj, None));
         }

@@ -285,3 +285,36 @@ fn predictive_covariance_shrinks_at_pinned_points() {
         free[(0, 0)]
     );
 }
+
+#[test]
+fn a_via_point_between_grid_times_is_met_at_its_own_time_even_with_a_narrow_kernel() {
+    let reference = reference_g(100);
+    let grid = reference.mean.times().to_vec();
+    // a third of a step after a grid time: it replaces that grid point
+    let t = grid[40] + (grid[41] - grid[40]) / 3.0;
+    let target = reference.mean.sample(t).0 + dvector![3.0, -2.0];
+    let constraints = Constraints {
+        start: None,
+        via: vec![ViaPoint {
+            t,
+            point: Waypoint::position(target.clone()),
+        }],
+        end: None,
+    };
+    let kmp = Kmp::new(&reference, &constraints, KmpConfig::default()).unwrap();
+    assert_eq!(kmp.output_times()[40], t);
+    for k_h in [10.0, 1e3, 1e5] {
+        let out = kmp.predict(Theta::new(k_h, 1e-3)).unwrap();
+        assert_eq!(out.len(), grid.len());
+        let error = (out.position(40) - &target).norm();
+        assert!(error < 1e-2, "k_h = {k_h}: via missed by {error}");
+        // nowhere does the narrow kernel leave a hole in the trajectory
+        let far = (0..out.len())
+            .map(|k| (out.position(k) - reference.mean.position(k)).norm())
+            .fold(0.0, f64::max);
+        assert!(
+            far < 4.0,
+            "k_h = {k_h}: a point {far} away from the reference"
+        );
+    }
+}

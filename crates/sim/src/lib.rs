@@ -14,6 +14,8 @@ pub mod peg;
 pub mod peg_demo;
 pub mod peg_run;
 pub mod push;
+pub mod push_demo;
+pub mod push_run;
 pub mod scenario;
 pub mod world;
 

@@ -191,3 +191,164 @@ impl PegScenario {
         task
     }
 }
+
+/// A pushing scenario file.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PushScenario {
+    /// Seed of the demonstrations and of every random choice of a run.
+    pub seed: u64,
+    /// The arm's URDF, relative to the scenario file.
+    #[serde(default = "default_urdf")]
+    pub urdf: PathBuf,
+    /// How the demonstrations are scripted.
+    pub demo: crate::push_demo::PushDemoSpec,
+    /// The block the demonstrations push (its `centre` is where they find it).
+    pub block: crate::push::PushBlock,
+    /// Points of the GMR reference the KMP adapts.
+    #[serde(default = "default_reference_points")]
+    pub reference_points: usize,
+    /// Tolerances and timing.
+    #[serde(default)]
+    pub task: PushTolerances,
+    /// What the adaptation is asked to do.
+    pub settings: Vec<PushSetting>,
+}
+
+fn default_reference_points() -> usize {
+    100
+}
+
+/// Tolerances and timing of the pushing task.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PushTolerances {
+    /// Largest distance of the block's centre from the target (m).
+    pub tolerance: f64,
+    /// Tilt beyond which the block counts as toppled (degrees).
+    pub topple_degrees: f64,
+    /// Time held at the end before scoring (s).
+    pub settle: f64,
+}
+
+impl Default for PushTolerances {
+    fn default() -> Self {
+        Self {
+            tolerance: 0.02,
+            topple_degrees: 30.0,
+            settle: 0.5,
+        }
+    }
+}
+
+/// One pushing setting: where the tool starts, where the block is, where it must go.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PushSetting {
+    /// Short name used in tables.
+    pub name: String,
+    /// New start of the tool tip (m, world).
+    pub start: [f64; 3],
+    /// New block position on the table (m).
+    pub block: [f64; 2],
+    /// New push target (m).
+    pub target: [f64; 2],
+}
+
+impl PushScenario {
+    /// Reads and checks a scenario file.
+    pub fn load(path: &Path) -> Result<Self> {
+        let text = std::fs::read_to_string(path).map_err(|source| SimError::Io {
+            path: path.to_path_buf(),
+            source,
+        })?;
+        let mut scenario: PushScenario = toml::from_str(&text).map_err(|e| {
+            let location = e
+                .span()
+                .map(|span| format!(" (line {})", text[..span.start].matches('\n').count() + 1))
+                .unwrap_or_default();
+            field_error(path, "-", format!("{}{location}", e.message()))
+        })?;
+        if scenario.urdf.is_relative() {
+            scenario.urdf = path.parent().unwrap_or(Path::new(".")).join(&scenario.urdf);
+        }
+        scenario.validate(path)?;
+        Ok(scenario)
+    }
+
+    /// Checks every value; errors name the field.
+    pub fn validate(&self, path: &Path) -> Result<()> {
+        self.block
+            .validate("block")
+            .map_err(|m| field_error(path, "block", m))?;
+        self.demo
+            .validate("demo", &self.block)
+            .map_err(|e| field_error(path, "demo", e.to_string()))?;
+        if !(10..=400).contains(&self.reference_points) {
+            return Err(field_error(
+                path,
+                "reference_points",
+                "must be between 10 and 400",
+            ));
+        }
+        let t = &self.task;
+        for (name, value) in [
+            ("task.tolerance", t.tolerance),
+            ("task.topple_degrees", t.topple_degrees),
+            ("task.settle", t.settle),
+        ] {
+            if !(value.is_finite() && value > 0.0) {
+                return Err(field_error(
+                    path,
+                    name,
+                    format!("must be a positive number, got {value}"),
+                ));
+            }
+        }
+        if self.settings.is_empty() {
+            return Err(field_error(
+                path,
+                "settings",
+                "at least one [[settings]] entry is needed",
+            ));
+        }
+        for (i, s) in self.settings.iter().enumerate() {
+            let finite = s
+                .start
+                .iter()
+                .chain(&s.block)
+                .chain(&s.target)
+                .all(|v| v.is_finite());
+            if !finite {
+                return Err(field_error(
+                    path,
+                    &format!("settings[{i}]"),
+                    "start, block and target must be finite",
+                ));
+            }
+            let d =
+                ((s.block[0] - s.target[0]).powi(2) + (s.block[1] - s.target[1]).powi(2)).sqrt();
+            if d < 0.01 {
+                return Err(field_error(
+                    path,
+                    &format!("settings[{i}].target"),
+                    "must be at least 1 cm from the block",
+                ));
+            }
+        }
+        Ok(())
+    }
+
+    /// The physics task of `setting`.
+    pub fn task_for(&self, setting: &PushSetting) -> crate::push::PushTask {
+        let block = crate::push::PushBlock {
+            centre: setting.block,
+            ..self.block
+        };
+        let mut task = crate::push::PushTask::new(&self.urdf, block, setting.target);
+        task.tolerance = self.task.tolerance;
+        task.topple_angle = self.task.topple_degrees.to_radians();
+        task.settle = self.task.settle;
+        task
+    }
+}
