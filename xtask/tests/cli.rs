@@ -207,3 +207,38 @@ fn sim_peg_json_and_rerun_recording() {
         }
     }
 }
+
+/// `sim push` end to end: both metrics on both settings, one JSON object with the outcome fields.
+#[test]
+fn sim_push_json() {
+    let v = json(&["sim", "push", "--iters", "15", "--json"]);
+    let runs = v["runs"].as_array().unwrap();
+    assert_eq!(runs.len(), 4, "two settings x two metrics");
+    for run in runs {
+        for field in [
+            "setting",
+            "metric",
+            "success",
+            "class",
+            "target_error",
+            "tilt",
+            "contact_steps",
+        ] {
+            assert!(!run[field].is_null(), "{field} missing in {run}");
+        }
+        let class = run["class"].as_str().unwrap();
+        assert!(
+            [
+                "success",
+                "lost_contact",
+                "toppled",
+                "missed",
+                "unreachable",
+                "unstable"
+            ]
+            .contains(&class),
+            "{class}"
+        );
+        assert!(run["costs"]["mle"].is_f64());
+    }
+}
