@@ -1,18 +1,21 @@
 //! Rerun recordings of simulated runs (`--rerun FILE.rrd`), behind the `rerun` feature.
 //!
-//! Entity layout, per run under `runs/<setting>/<metric>/`: `arm/<link>` (primitive shapes with a
-//! per-step transform), `block` (the hole's walls), `table`, `demo` and `adapted` (paths),
-//! `desired` (start and goal), `target` and `tip` (points per step), `contacts` (peg–block
-//! contact points per step), `insertion_depth` (scalar per step on the `sim_time` timeline) and
-//! `tuning/cost` (the tuned cost per evaluation on the `evaluation` timeline). The file is
-//! written under a temporary name and renamed when complete.
+//! Entity layout, per run under `world/runs/<setting>/<metric>/`: `arm/<link>` (primitive shapes
+//! with a per-step transform), the task's fixed boxes (`table`, `block` …), its moving objects
+//! (e.g. the pushed `block`, a box per step), `adapted` (path), `desired` (labelled points),
+//! `target` and `tip` (points per step), `contacts` (tool–object contact points per step), the
+//! task's scalars per step on the `sim_time` timeline (`insertion_depth`,
+//! `block_target_distance`) and `tuning/cost` (the tuned cost per evaluation on the `evaluation`
+//! timeline); the demonstrations under `world/demo`. The file is written under a temporary name
+//! and renamed when complete.
 
 use std::path::Path;
 
 use anyhow::Result;
-use sim::peg::PegFrame;
-use sim::peg_run::PegRun;
-use sim::scenario::{PegScenario, PegSetting};
+use sim::controller::SceneFrame;
+
+/// Fixed boxes of a scene: entity name, centres and half extents (m).
+pub type StaticBoxes = Vec<(&'static str, Vec<[f64; 3]>, Vec<[f64; 3]>)>;
 
 /// Records runs into one `.rrd` file, or does nothing when no file was asked for.
 pub struct Recorder {
@@ -38,46 +41,47 @@ impl Recorder {
         }
     }
 
-    /// Logs what all runs share (the demonstration).
-    pub fn static_scene(
-        &mut self,
-        _scenario: &PegScenario,
-        _demo: &lfd_core::Trajectory,
-    ) -> Result<()> {
+    /// Logs what all runs share (the demonstrations).
+    pub fn static_scene(&mut self, _demos: &[lfd_core::Trajectory]) -> Result<()> {
         #[cfg(feature = "rerun")]
         if let Some(a) = &mut self.inner {
-            a.static_scene(_demo)?;
+            a.static_scene(_demos)?;
         }
         Ok(())
     }
 
-    /// Starts run `name` of `setting`: logs its table, block and desired points.
+    /// Starts run `name`: logs its fixed boxes and labelled desired points.
     pub fn begin_run(
         &mut self,
         _name: &str,
-        _scenario: &PegScenario,
-        _setting: &PegSetting,
+        _boxes: &StaticBoxes,
+        _desired: &[(&str, [f64; 3])],
     ) -> Result<()> {
         #[cfg(feature = "rerun")]
         if let Some(a) = &mut self.inner {
-            a.begin_run(_name, _scenario, _setting)?;
+            a.begin_run(_name, _boxes, _desired)?;
         }
         Ok(())
     }
 
-    /// Logs one physics step of run `name` (every 10th step: 100 Hz in simulated time).
-    pub fn frame(&mut self, _name: &str, _frame: &PegFrame<'_>) {
+    /// Logs one physics step of run `name` (poses every 10th step and whenever there is contact).
+    pub fn frame(&mut self, _name: &str, _frame: &SceneFrame<'_>) {
         #[cfg(feature = "rerun")]
         if let Some(a) = &mut self.inner {
             a.frame(_name, _frame);
         }
     }
 
-    /// Ends run `name`: logs its adapted path and tuning costs.
-    pub fn end_run(&mut self, _name: &str, _run: &PegRun) -> Result<()> {
+    /// Ends run `name`: logs its adapted path and the cost of each tuning evaluation.
+    pub fn end_run(
+        &mut self,
+        _name: &str,
+        _adapted: Option<&lfd_core::Trajectory>,
+        _costs: &[f64],
+    ) -> Result<()> {
         #[cfg(feature = "rerun")]
         if let Some(a) = &mut self.inner {
-            a.end_run(_name, _run)?;
+            a.end_run(_name, _adapted, _costs)?;
         }
         Ok(())
     }
@@ -101,10 +105,10 @@ mod active {
         Boxes3D, Capsules3D, Color, LineStrips3D, Points3D, RecordingStream,
         RecordingStreamBuilder, Scalars, Transform3D,
     };
-    use sim::peg::PegFrame;
-    use sim::peg_run::PegRun;
+    use sim::controller::SceneFrame;
     use sim::rapier3d::prelude::ShapeType;
-    use sim::scenario::{PegScenario, PegSetting};
+
+    use super::StaticBoxes;
 
     const DEMO: [u8; 3] = [150, 150, 150];
     const ADAPTED: [u8; 3] = [214, 39, 40];
@@ -162,12 +166,12 @@ mod active {
             }
         }
 
-        pub fn static_scene(&mut self, demo: &lfd_core::Trajectory) -> Result<()> {
+        pub fn static_scene(&mut self, demos: &[lfd_core::Trajectory]) -> Result<()> {
             self.stream
                 .log_static("world", &rerun::ViewCoordinates::RIGHT_HAND_Z_UP())?;
             self.stream.log_static(
                 "world/demo",
-                &LineStrips3D::new([points(demo)])
+                &LineStrips3D::new(demos.iter().map(points))
                     .with_colors([rgb(DEMO)])
                     .with_radii([0.002]),
             )?;
@@ -177,48 +181,30 @@ mod active {
         pub fn begin_run(
             &mut self,
             name: &str,
-            scenario: &PegScenario,
-            setting: &PegSetting,
+            boxes: &StaticBoxes,
+            desired: &[(&str, [f64; 3])],
         ) -> Result<()> {
             self.step = 0;
             self.shapes_logged = false;
             self.stream.reset_time();
             let base = format!("world/runs/{name}");
-            let hole = scenario.hole_for(setting);
-            self.stream.log_static(
-                format!("{base}/table"),
-                &Boxes3D::from_centers_and_half_sizes([[0.3, 0.0, -0.025]], [[0.9, 0.9, 0.025]])
-                    .with_colors([Color::from_rgb(200, 190, 170)]),
-            )?;
-            let h = hole.hole_half_side() as f32;
-            let b = 0.5 * hole.outer_side as f32;
-            let z = 0.5 * hole.depth as f32;
-            let (cx, cy) = (hole.centre[0] as f32, hole.centre[1] as f32);
-            let (side, mid) = (0.5 * (b - h), 0.5 * (b + h));
-            self.stream.log_static(
-                format!("{base}/block"),
-                &Boxes3D::from_centers_and_half_sizes(
-                    [
-                        [cx + mid, cy, z],
-                        [cx - mid, cy, z],
-                        [cx, cy + mid, z],
-                        [cx, cy - mid, z],
-                    ],
-                    [[side, b, z], [side, b, z], [h, side, z], [h, side, z]],
-                )
-                .with_colors([rgb(BLOCK)])
-                .with_fill_mode(rerun::FillMode::Solid),
-            )?;
-            let goal = hole.axis_point(scenario.task.insertion);
-            let start = setting.start;
+            let f = |v: &[f64; 3]| [v[0] as f32, v[1] as f32, v[2] as f32];
+            for (entity, centres, halves) in boxes {
+                self.stream.log_static(
+                    format!("{base}/{entity}"),
+                    &Boxes3D::from_centers_and_half_sizes(
+                        centres.iter().map(f),
+                        halves.iter().map(f),
+                    )
+                    .with_colors([rgb(BLOCK)])
+                    .with_fill_mode(rerun::FillMode::Solid),
+                )?;
+            }
             self.stream.log_static(
                 format!("{base}/desired"),
-                &Points3D::new([
-                    [start[0] as f32, start[1] as f32, start[2] as f32],
-                    [goal.x as f32, goal.y as f32, goal.z as f32],
-                ])
-                .with_radii([0.006])
-                .with_labels(["start", "goal"]),
+                &Points3D::new(desired.iter().map(|(_, p)| f(p)))
+                    .with_radii([0.006])
+                    .with_labels(desired.iter().map(|(l, _)| l.to_string())),
             )?;
             Ok(())
         }
@@ -226,7 +212,7 @@ mod active {
         fn log_shapes(
             &mut self,
             base: &str,
-            frame: &PegFrame<'_>,
+            frame: &SceneFrame<'_>,
         ) -> Result<(), rerun::RecordingStreamError> {
             let world = frame.world;
             for (link, colliders) in &world.arm.colliders {
@@ -293,7 +279,7 @@ mod active {
         fn log_step(
             &mut self,
             base: &str,
-            frame: &PegFrame<'_>,
+            frame: &SceneFrame<'_>,
         ) -> Result<(), rerun::RecordingStreamError> {
             self.stream.set_duration_secs("sim_time", frame.time);
             for link in frame.world.arm.colliders.keys() {
@@ -325,6 +311,22 @@ mod active {
                     .with_radii([0.003])
                     .with_colors([rgb(TOOL)]),
             )?;
+            for (entity, pose, half) in &frame.objects {
+                let t = pose.translation.vector;
+                let q = pose.rotation.quaternion();
+                self.stream.log(
+                    format!("{base}/{entity}"),
+                    &Boxes3D::from_centers_and_half_sizes(
+                        [[t.x as f32, t.y as f32, t.z as f32]],
+                        [[half[0] as f32, half[1] as f32, half[2] as f32]],
+                    )
+                    .with_quaternions([rerun::Quaternion::from_xyzw([
+                        q.i as f32, q.j as f32, q.k as f32, q.w as f32,
+                    ])])
+                    .with_colors([rgb(ADAPTED)])
+                    .with_fill_mode(rerun::FillMode::Solid),
+                )?;
+            }
             self.stream.log(
                 format!("{base}/contacts"),
                 &Points3D::new(frame.contacts.iter().map(p))
@@ -334,20 +336,21 @@ mod active {
             Ok(())
         }
 
-        pub fn frame(&mut self, name: &str, frame: &PegFrame<'_>) {
+        pub fn frame(&mut self, name: &str, frame: &SceneFrame<'_>) {
             let base = format!("world/runs/{name}");
             if !self.shapes_logged {
                 let result = self.log_shapes(&base, frame);
                 self.keep(result);
                 self.shapes_logged = true;
             }
-            // The depth scalar at every step: contact events are short.
+            // Scalars at every step: contact events are short.
             self.stream.set_duration_secs("sim_time", frame.time);
-            let depth = self.stream.log(
-                format!("{base}/insertion_depth"),
-                &Scalars::single(frame.insertion_depth),
-            );
-            self.keep(depth);
+            for (scalar, value) in &frame.scalars {
+                let result = self
+                    .stream
+                    .log(format!("{base}/{scalar}"), &Scalars::single(*value));
+                self.keep(result);
+            }
             if self.step.is_multiple_of(10) || !frame.contacts.is_empty() {
                 let result = self.log_step(&base, frame);
                 self.keep(result);
@@ -355,10 +358,15 @@ mod active {
             self.step += 1;
         }
 
-        pub fn end_run(&mut self, name: &str, run: &PegRun) -> Result<()> {
+        pub fn end_run(
+            &mut self,
+            name: &str,
+            adapted: Option<&lfd_core::Trajectory>,
+            costs: &[f64],
+        ) -> Result<()> {
             let base = format!("world/runs/{name}");
             self.stream.reset_time();
-            if let Some(adapted) = &run.adapted {
+            if let Some(adapted) = adapted {
                 self.stream.log_static(
                     format!("{base}/adapted"),
                     &LineStrips3D::new([points(adapted)])
@@ -366,12 +374,10 @@ mod active {
                         .with_radii([0.002]),
                 )?;
             }
-            for (i, evaluation) in run.tuning.history.iter().enumerate() {
+            for (i, cost) in costs.iter().enumerate() {
                 self.stream.set_time_sequence("evaluation", i as i64);
-                self.stream.log(
-                    format!("{base}/tuning/cost"),
-                    &Scalars::single(evaluation.cost),
-                )?;
+                self.stream
+                    .log(format!("{base}/tuning/cost"), &Scalars::single(*cost))?;
             }
             self.stream.reset_time();
             if let Some(e) = self.error.take() {

@@ -59,7 +59,10 @@ pub struct PushArgs {
     /// Encoder weights (default: the letters weights, scored over the three coordinate planes).
     #[arg(long)]
     weights: Option<PathBuf>,
-    /// Write figures (top and side views of demos and adapted paths) into this directory.
+    /// Write a Rerun recording of every run (arm, block pose, contacts, paths) to this file.
+    #[arg(long)]
+    rerun: Option<PathBuf>,
+    /// Write figures (top views of demos and adapted paths) into this directory.
     #[arg(long)]
     plot: Option<PathBuf>,
     /// Print one JSON object instead of a table.
@@ -165,6 +168,8 @@ fn push(args: &PushArgs) -> Result<()> {
     let optimiser = optimiser_for(args.optimizer, args.iters, scenario.seed);
     let (encoder, _) = crate::models::load_encoder(args.weights.as_deref(), 2)?;
     let (demos, reference) = scenario_reference(&scenario)?;
+    let mut recorder = crate::record::Recorder::new(args.rerun.as_deref())?;
+    recorder.static_scene(&demos)?;
     let mut runs = Vec::new();
     for setting in &scenario.settings {
         for metric in &metrics {
@@ -175,6 +180,21 @@ fn push(args: &PushArgs) -> Result<()> {
             if !args.json {
                 eprintln!("{} / {} …", setting.name, kind.name());
             }
+            let run_name = format!("{}/{}", setting.name, kind.name());
+            let h = scenario.demo.push_height;
+            recorder.begin_run(
+                &run_name,
+                &vec![(
+                    "table",
+                    vec![sim::world::TABLE_CENTRE],
+                    vec![sim::world::TABLE_HALF_EXTENTS],
+                )],
+                &[
+                    ("start", setting.start),
+                    ("block", [setting.block[0], setting.block[1], h]),
+                    ("target", [setting.target[0], setting.target[1], h]),
+                ],
+            )?;
             let run = run_setting(
                 &scenario,
                 &reference,
@@ -182,11 +202,15 @@ fn push(args: &PushArgs) -> Result<()> {
                 kind,
                 &optimiser,
                 Some(&encoder),
+                |frame| recorder.frame(&run_name, frame),
             )
             .with_context(|| format!("setting `{}` with {}", setting.name, kind.name()))?;
+            let costs: Vec<f64> = run.tuning.history.iter().map(|e| e.cost).collect();
+            recorder.end_run(&run_name, run.adapted.as_ref(), &costs)?;
             runs.push(run);
         }
     }
+    recorder.finish()?;
     if let Some(dir) = &args.plot {
         for setting in &scenario.settings {
             let mut curves = plot::demo_curves(&demos);
@@ -321,7 +345,7 @@ fn peg(args: &PegArgs) -> Result<()> {
         ProgressBar::hidden()
     };
     let mut recorder = crate::record::Recorder::new(args.rerun.as_deref())?;
-    recorder.static_scene(&scenario, &demo)?;
+    recorder.static_scene(std::slice::from_ref(&demo))?;
     let mut runs = Vec::new();
     for (setting, metric) in &jobs {
         let kind = match metric {
@@ -330,7 +354,25 @@ fn peg(args: &PegArgs) -> Result<()> {
         };
         bar.set_message(format!("{} / {}", setting.name, kind.name()));
         let run_name = format!("{}/{}", setting.name, kind.name());
-        recorder.begin_run(&run_name, &scenario, setting)?;
+        let hole = scenario.hole_for(setting);
+        let (wall_halves, wall_centres): (Vec<[f64; 3]>, Vec<[f64; 3]>) = hole
+            .walls()
+            .iter()
+            .map(|(half, centre)| (*half, [centre.x, centre.y, centre.z]))
+            .unzip();
+        let goal = hole.axis_point(scenario.task.insertion);
+        recorder.begin_run(
+            &run_name,
+            &vec![
+                (
+                    "table",
+                    vec![sim::world::TABLE_CENTRE],
+                    vec![sim::world::TABLE_HALF_EXTENTS],
+                ),
+                ("block", wall_centres, wall_halves),
+            ],
+            &[("start", setting.start), ("goal", [goal.x, goal.y, goal.z])],
+        )?;
         let run = run_setting(
             &scenario,
             &demo,
@@ -341,7 +383,8 @@ fn peg(args: &PegArgs) -> Result<()> {
             |frame| recorder.frame(&run_name, frame),
         )
         .with_context(|| format!("setting `{}` with {}", setting.name, kind.name()))?;
-        recorder.end_run(&run_name, &run)?;
+        let costs: Vec<f64> = run.tuning.history.iter().map(|e| e.cost).collect();
+        recorder.end_run(&run_name, run.adapted.as_ref(), &costs)?;
         runs.push(run);
         bar.inc(1);
     }

@@ -177,15 +177,7 @@ fn sim_peg_json_and_rerun_recording() {
     assert!(rrd.exists() && !dir.path().join("peg.rrd.partial").exists());
     #[cfg(feature = "rerun")]
     {
-        use rerun::external::re_log_encoding::DecoderApp;
-        let file = std::io::BufReader::new(std::fs::File::open(&rrd).unwrap());
-        let mut entities = std::collections::BTreeSet::new();
-        for message in DecoderApp::decode_eager(file).unwrap() {
-            if let rerun::log::LogMsg::ArrowMsg(_, arrow) = message.unwrap() {
-                let chunk = rerun::log::Chunk::from_arrow_msg(&arrow).unwrap();
-                entities.insert(chunk.entity_path().to_string());
-            }
-        }
+        let entities = recorded_entities(&rrd);
         let base = "/world/runs/new_start/learned";
         for expected in [
             "/world/demo".to_string(),
@@ -211,7 +203,17 @@ fn sim_peg_json_and_rerun_recording() {
 /// `sim push` end to end: both metrics on both settings, one JSON object with the outcome fields.
 #[test]
 fn sim_push_json() {
-    let v = json(&["sim", "push", "--iters", "15", "--json"]);
+    let dir = tempfile::tempdir().unwrap();
+    let rrd = dir.path().join("push.rrd");
+    let v = json(&[
+        "sim",
+        "push",
+        "--iters",
+        "15",
+        "--json",
+        "--rerun",
+        rrd.to_str().unwrap(),
+    ]);
     let runs = v["runs"].as_array().unwrap();
     assert_eq!(runs.len(), 4, "two settings x two metrics");
     for run in runs {
@@ -241,4 +243,39 @@ fn sim_push_json() {
         );
         assert!(run["costs"]["mle"].is_f64());
     }
+    #[cfg(feature = "rerun")]
+    {
+        let entities = recorded_entities(&rrd);
+        let base = "/world/runs/new_points/learned";
+        for expected in [
+            "/world/demo".to_string(),
+            format!("{base}/arm/link5"),
+            format!("{base}/block"),
+            format!("{base}/table"),
+            format!("{base}/contacts"),
+            format!("{base}/block_target_distance"),
+            format!("{base}/adapted"),
+            format!("{base}/tuning/cost"),
+        ] {
+            assert!(
+                entities.contains(&expected),
+                "{expected} not in {entities:?}"
+            );
+        }
+    }
+}
+
+/// Entity paths in a Rerun recording.
+#[cfg(feature = "rerun")]
+fn recorded_entities(rrd: &std::path::Path) -> std::collections::BTreeSet<String> {
+    use rerun::external::re_log_encoding::DecoderApp;
+    let file = std::io::BufReader::new(std::fs::File::open(rrd).unwrap());
+    let mut entities = std::collections::BTreeSet::new();
+    for message in DecoderApp::decode_eager(file).unwrap() {
+        if let rerun::log::LogMsg::ArrowMsg(_, arrow) = message.unwrap() {
+            let chunk = rerun::log::Chunk::from_arrow_msg(&arrow).unwrap();
+            entities.insert(chunk.entity_path().to_string());
+        }
+    }
+    entities
 }

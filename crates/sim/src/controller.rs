@@ -261,3 +261,21 @@ pub fn follow(
         ticks,
     })
 }
+
+/// A sample of a task scene after one physics step, for recorders.
+pub struct SceneFrame<'a> {
+    /// Simulated time (s).
+    pub time: f64,
+    /// The world.
+    pub world: &'a World,
+    /// Tip target (m).
+    pub target: Point3<f64>,
+    /// Simulated tip (m).
+    pub tip: Point3<f64>,
+    /// Contact points between the tool and the task's object this step (m).
+    pub contacts: Vec<Point3<f64>>,
+    /// Task quantities per step, by name (e.g. `insertion_depth`).
+    pub scalars: Vec<(&'static str, f64)>,
+    /// Moving task objects: name, pose and box half extents (m).
+    pub objects: Vec<(&'static str, Isometry3<f64>, [f64; 3])>,
+}

@@ -12,7 +12,7 @@ use rapier3d::prelude::ColliderHandle;
 use serde::{Deserialize, Serialize};
 
 use crate::arm::ArmModel;
-use crate::controller::{Abort, Command, TipPath, Tracker, follow};
+use crate::controller::{Abort, Command, SceneFrame, TipPath, Tracker, follow};
 use crate::convert::from_glam_point;
 use crate::error::{Result, SimError};
 use crate::world::{ArmSpec, PhysicsSettings, World, groups};
@@ -93,7 +93,7 @@ impl HoleBlock {
     }
 
     /// Half extents and centres of the four walls that make the hole (no chamfer).
-    fn walls(&self) -> [([f64; 3], Point3<f64>); 4] {
+    pub fn walls(&self) -> [([f64; 3], Point3<f64>); 4] {
         let h = self.hole_half_side();
         let b = 0.5 * self.outer_side;
         let z = 0.5 * self.depth;
@@ -201,22 +201,6 @@ pub struct PegOutcome {
     pub abort: Option<String>,
 }
 
-/// A sample of the scene after one step, for recorders.
-pub struct PegFrame<'a> {
-    /// Simulated time (s).
-    pub time: f64,
-    /// The world.
-    pub world: &'a World,
-    /// Tip target (m).
-    pub target: Point3<f64>,
-    /// Simulated tip (m).
-    pub tip: Point3<f64>,
-    /// Tip depth below the hole's top (m; negative = above).
-    pub insertion_depth: f64,
-    /// Contact points between peg and block this step (m).
-    pub contacts: Vec<Point3<f64>>,
-}
-
 /// A peg-in-hole scene ready to run a trajectory.
 pub struct PegScene {
     /// The world with arm, table and block.
@@ -251,12 +235,7 @@ impl PegScene {
                 path: task.urdf.clone(),
                 message: format!("`{PEG_TIP}` must be fixed to `{PEG_LINK}`"),
             })?;
-        world.add_fixed_cuboid(
-            &Isometry3::translation(0.3, 0.0, -0.025),
-            [0.9, 0.9, 0.025],
-            groups::TABLE,
-            0.5,
-        );
+        world.add_table(0.5);
         let block = task
             .hole
             .walls()
@@ -296,7 +275,7 @@ impl PegScene {
     pub fn run(
         &mut self,
         trajectory: &lfd_core::Trajectory,
-        mut observe: impl FnMut(&PegFrame<'_>),
+        mut observe: impl FnMut(&SceneFrame<'_>),
     ) -> Result<PegOutcome> {
         let path = TipPath::new(trajectory, peg_down())?;
         let mut tracker = Tracker::new(&self.world, self.posture.clone());
@@ -355,13 +334,14 @@ impl PegScene {
                 if lateral_at_top.is_none() && tip.z <= hole.top() + 1e-3 {
                     lateral_at_top = Some(horizontal_distance(&tip, &hole));
                 }
-                observe(&PegFrame {
+                observe(&SceneFrame {
                     time,
                     world,
                     target: path.position(time),
                     tip,
-                    insertion_depth: hole.top() - tip.z,
                     contacts,
+                    scalars: vec![("insertion_depth", hole.top() - tip.z)],
+                    objects: Vec::new(),
                 });
                 if force > force_limit && protective_stop.is_none() {
                     protective_stop = Some(time - path.start_time());

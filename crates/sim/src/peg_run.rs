@@ -12,8 +12,9 @@ use tuner::{
     gradient_descent,
 };
 
+use crate::controller::SceneFrame;
 use crate::error::{Result, SimError};
-use crate::peg::{PegFrame, PegOutcome, PegScene};
+use crate::peg::{PegOutcome, PegScene};
 use crate::peg_demo::peg_demo;
 use crate::scenario::{PegScenario, PegSetting};
 
@@ -78,7 +79,7 @@ pub fn run_setting(
     metric: MetricKind,
     optimiser: &Optimiser,
     encoder: Option<&siamese::Encoder>,
-    observe: impl FnMut(&PegFrame<'_>),
+    observe: impl FnMut(&SceneFrame<'_>),
 ) -> Result<PegRun> {
     if metric == MetricKind::Mle {
         return Err(SimError::Invalid(

@@ -9,7 +9,7 @@ use rapier3d::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use crate::arm::ArmModel;
-use crate::controller::{Abort, Command, TipPath, Tracker, follow};
+use crate::controller::{Abort, Command, SceneFrame, TipPath, Tracker, follow};
 use crate::convert::{from_glam_pose, to_glam_vec};
 use crate::error::{Result, SimError};
 use crate::peg::{PEG_LINK, PEG_TIP, peg_down};
@@ -172,12 +172,7 @@ impl PushScene {
                 path: task.urdf.clone(),
                 message: format!("`{PEG_TIP}` must be fixed to `{PEG_LINK}`"),
             })?;
-        world.add_fixed_cuboid(
-            &Isometry3::translation(0.3, 0.0, -0.025),
-            [0.9, 0.9, 0.025],
-            groups::TABLE,
-            task.block.friction,
-        );
+        world.add_table(task.block.friction);
         let b = &task.block;
         let half = 0.5 * b.side;
         let body = RigidBodyBuilder::dynamic()
@@ -210,8 +205,13 @@ impl PushScene {
         from_glam_pose(self.world.physics.bodies[self.block.0].position())
     }
 
-    /// Runs `trajectory` (3-D tip positions, world frame, m) and classifies the outcome.
-    pub fn run(&mut self, trajectory: &lfd_core::Trajectory) -> Result<PushOutcome> {
+    /// Runs `trajectory` (3-D tip positions, world frame, m) and classifies the outcome;
+    /// `observe` sees every step.
+    pub fn run(
+        &mut self,
+        trajectory: &lfd_core::Trajectory,
+        mut observe: impl FnMut(&SceneFrame<'_>),
+    ) -> Result<PushOutcome> {
         let path = TipPath::new(trajectory, peg_down())?;
         let mut tracker = Tracker::new(&self.world, self.posture.clone());
         if let Err(error) = tracker.place(&mut self.world, &path.pose(path.start_time())) {
@@ -235,6 +235,45 @@ impl PushScene {
         let block_collider = self.block.1;
         let mut contact_steps = 0;
         let offset = self.tip_offset;
+        let block_body = self.block.0;
+        let half = 0.5 * self.task.block.side;
+        let target = self.task.target;
+        let observer = |world: &World, time: f64| {
+            let mut contacts = Vec::new();
+            for h in &tool {
+                if let Some(pair) = world.physics.narrow_phase.contact_pair(*h, block_collider)
+                    && pair.has_any_active_contact()
+                {
+                    for manifold in pair.manifolds() {
+                        for contact in &manifold.data.solver_contacts {
+                            let (a, b) = manifold
+                                .data
+                                .solver_contact_world_points(contact, &world.physics.bodies);
+                            contacts.push(crate::convert::from_glam_point((a + b) * 0.5));
+                        }
+                    }
+                }
+            }
+            contact_steps += !contacts.is_empty() as usize;
+            let pose = from_glam_pose(world.physics.bodies[block_body].position());
+            let tip = world
+                .link_pose(PEG_LINK)
+                .map(|p| Point3::from((p * offset).translation.vector))
+                .unwrap_or_else(|| Point3::new(f64::NAN, f64::NAN, f64::NAN));
+            let distance = ((pose.translation.x - target[0]).powi(2)
+                + (pose.translation.y - target[1]).powi(2))
+            .sqrt();
+            observe(&SceneFrame {
+                time,
+                world,
+                target: path.position(time),
+                tip,
+                contacts,
+                scalars: vec![("block_target_distance", distance)],
+                objects: vec![("block", pose, [half, half, half])],
+            });
+            Command::Continue
+        };
         let result = follow(
             &mut self.world,
             &mut tracker,
@@ -242,17 +281,7 @@ impl PushScene {
             self.task.settle,
             PEG_LINK,
             &offset,
-            |world, _| {
-                let touching = tool.iter().any(|h| {
-                    world
-                        .physics
-                        .narrow_phase
-                        .contact_pair(*h, block_collider)
-                        .is_some_and(|pair| pair.has_any_active_contact())
-                });
-                contact_steps += touching as usize;
-                Command::Continue
-            },
+            observer,
         );
         let pose = self.block_pose();
         let centre = Point3::from(pose.translation.vector);

@@ -96,6 +96,7 @@ pub fn run_setting(
     metric: MetricKind,
     optimiser: &Optimiser,
     encoder: Option<&siamese::Encoder>,
+    observe: impl FnMut(&crate::controller::SceneFrame<'_>),
 ) -> Result<PushRun> {
     if metric == MetricKind::Mse {
         return Err(SimError::Invalid(
@@ -136,7 +137,7 @@ pub fn run_setting(
     )?;
     let physics_started = Instant::now();
     let mut scene = PushScene::new(&scenario.task_for(setting))?;
-    let outcome = scene.run(&adapted)?;
+    let outcome = scene.run(&adapted, observe)?;
     Ok(PushRun {
         setting: setting.name.clone(),
         metric,

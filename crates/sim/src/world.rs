@@ -49,6 +49,11 @@ pub mod groups {
     }
 }
 
+/// Centre of the table's top slab (m, world); its top face is z = 0.
+pub const TABLE_CENTRE: [f64; 3] = [0.3, 0.0, -0.025];
+/// Half extents of the table's slab (m).
+pub const TABLE_HALF_EXTENTS: [f64; 3] = [0.9, 0.9, 0.025];
+
 /// Integration and contact settings of the world.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct PhysicsSettings {
@@ -452,6 +457,17 @@ impl World {
         .collision_groups(groups::of(group))
         .build();
         self.physics.colliders.insert(collider)
+    }
+
+    /// Adds the table (top face at z = 0) with `friction`.
+    pub fn add_table(&mut self, friction: f64) -> ColliderHandle {
+        let [x, y, z] = TABLE_CENTRE;
+        self.add_fixed_cuboid(
+            &Isometry3::translation(x, y, z),
+            TABLE_HALF_EXTENTS,
+            groups::TABLE,
+            friction,
+        )
     }
 
     /// Simulated time per step (s).

@@ -46,7 +46,9 @@ fn run(offset: f64) -> PushOutcome {
     let push = 0.12;
     let target = [block.centre[0] + push, block.centre[1]];
     let mut scene = PushScene::new(&PushTask::new(&urdf(), block, target)).unwrap();
-    let outcome = scene.run(&push_path(&block, push, offset, 3.0)).unwrap();
+    let outcome = scene
+        .run(&push_path(&block, push, offset, 3.0), |_| {})
+        .unwrap();
     println!("offset {offset}: {outcome:?}");
     outcome
 }
