@@ -11,11 +11,9 @@ use nalgebra::{DVector, Isometry3, Point3, Translation3, UnitQuaternion, Vector3
 use rapier3d::prelude::ColliderHandle;
 use serde::{Deserialize, Serialize};
 
-use crate::arm::ArmModel;
 use crate::controller::{Abort, Command, SceneFrame, TipPath, Tracker, follow};
-use crate::convert::from_glam_point;
 use crate::error::{Result, SimError};
-use crate::world::{ArmSpec, PhysicsSettings, World, groups};
+use crate::world::{PhysicsSettings, World, groups, panda_with_peg};
 
 /// The hole block: a square through-hole in a block standing on the table (z = 0).
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
@@ -224,17 +222,7 @@ impl PegScene {
     /// Builds the scene: the arm at its home posture, a table, the hole block.
     pub fn new(task: &PegTask) -> Result<Self> {
         task.hole.validate("hole").map_err(SimError::Invalid)?;
-        let model = ArmModel::from_urdf_file(&task.urdf, "link0", PEG_TIP, Isometry3::identity())?;
-        let spec = ArmSpec::panda7();
-        let posture = DVector::from_row_slice(&spec.home);
-        let mut world = World::with_arm(&task.urdf, model, &spec, &task.physics, &posture)?;
-        let tip_offset = world
-            .model
-            .tip_in_link(PEG_LINK)
-            .ok_or_else(|| SimError::Urdf {
-                path: task.urdf.clone(),
-                message: format!("`{PEG_TIP}` must be fixed to `{PEG_LINK}`"),
-            })?;
+        let (mut world, tip_offset, posture) = panda_with_peg(&task.urdf, &task.physics)?;
         world.add_table(0.5);
         let block = task
             .hole
@@ -319,12 +307,7 @@ impl PegScene {
             &offset,
             |world, time| {
                 last_time = time;
-                let view = ContactView {
-                    world,
-                    block: &block,
-                    peg: &peg_colliders,
-                };
-                let (contacts, force) = view.peg_contacts();
+                let (contacts, force) = world.contacts_between(&peg_colliders, &block);
                 touched |= !contacts.is_empty();
                 max_force = max_force.max(force);
                 let tip = world
@@ -402,43 +385,4 @@ impl PegScene {
 
 fn horizontal_distance(tip: &Point3<f64>, hole: &HoleBlock) -> f64 {
     ((tip.x - hole.centre[0]).powi(2) + (tip.y - hole.centre[1]).powi(2)).sqrt()
-}
-
-/// Reads peg–block contacts from a world borrowed immutably.
-struct ContactView<'a> {
-    world: &'a World,
-    block: &'a [ColliderHandle],
-    peg: &'a [ColliderHandle],
-}
-
-impl ContactView<'_> {
-    /// Contact points and the total normal force (N) between the peg and the block this step.
-    fn peg_contacts(&self) -> (Vec<Point3<f64>>, f64) {
-        let mut points = Vec::new();
-        let mut force = 0.0;
-        let dt = self.world.dt();
-        let physics = &self.world.physics;
-        for handle in self.peg {
-            for pair in physics.narrow_phase.contact_pairs_with(*handle) {
-                let other = if pair.collider1 == *handle {
-                    pair.collider2
-                } else {
-                    pair.collider1
-                };
-                if !self.block.contains(&other) || !pair.has_any_active_contact() {
-                    continue;
-                }
-                force += pair.total_impulse_magnitude() as f64 / dt;
-                for manifold in pair.manifolds() {
-                    for contact in &manifold.data.solver_contacts {
-                        let (a, b) = manifold
-                            .data
-                            .solver_contact_world_points(contact, &physics.bodies);
-                        points.push(from_glam_point((a + b) * 0.5));
-                    }
-                }
-            }
-        }
-        (points, force)
-    }
 }

@@ -8,12 +8,11 @@ use nalgebra::{DVector, Isometry3, Point3, Vector3};
 use rapier3d::prelude::*;
 use serde::{Deserialize, Serialize};
 
-use crate::arm::ArmModel;
 use crate::controller::{Abort, Command, SceneFrame, TipPath, Tracker, follow};
 use crate::convert::{from_glam_pose, to_glam_vec};
 use crate::error::{Result, SimError};
-use crate::peg::{PEG_LINK, PEG_TIP, peg_down};
-use crate::world::{ArmSpec, PhysicsSettings, World, groups};
+use crate::peg::{PEG_LINK, peg_down};
+use crate::world::{PhysicsSettings, World, groups, panda_with_peg};
 
 /// The pushed block.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
@@ -161,17 +160,7 @@ impl PushScene {
     /// Builds the scene: the arm at home, a table, the block resting on it.
     pub fn new(task: &PushTask) -> Result<Self> {
         task.block.validate("block").map_err(SimError::Invalid)?;
-        let model = ArmModel::from_urdf_file(&task.urdf, "link0", PEG_TIP, Isometry3::identity())?;
-        let spec = ArmSpec::panda7();
-        let posture = DVector::from_row_slice(&spec.home);
-        let mut world = World::with_arm(&task.urdf, model, &spec, &task.physics, &posture)?;
-        let tip_offset = world
-            .model
-            .tip_in_link(PEG_LINK)
-            .ok_or_else(|| SimError::Urdf {
-                path: task.urdf.clone(),
-                message: format!("`{PEG_TIP}` must be fixed to `{PEG_LINK}`"),
-            })?;
+        let (mut world, tip_offset, posture) = panda_with_peg(&task.urdf, &task.physics)?;
         world.add_table(task.block.friction);
         let b = &task.block;
         let half = 0.5 * b.side;
@@ -239,21 +228,7 @@ impl PushScene {
         let half = 0.5 * self.task.block.side;
         let target = self.task.target;
         let observer = |world: &World, time: f64| {
-            let mut contacts = Vec::new();
-            for h in &tool {
-                if let Some(pair) = world.physics.narrow_phase.contact_pair(*h, block_collider)
-                    && pair.has_any_active_contact()
-                {
-                    for manifold in pair.manifolds() {
-                        for contact in &manifold.data.solver_contacts {
-                            let (a, b) = manifold
-                                .data
-                                .solver_contact_world_points(contact, &world.physics.bodies);
-                            contacts.push(crate::convert::from_glam_point((a + b) * 0.5));
-                        }
-                    }
-                }
-            }
+            let (contacts, _) = world.contacts_between(&tool, &[block_collider]);
             contact_steps += !contacts.is_empty() as usize;
             let pose = from_glam_pose(world.physics.bodies[block_body].position());
             let tip = world

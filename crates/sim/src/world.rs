@@ -470,8 +470,64 @@ impl World {
         )
     }
 
+    /// Contact points (m) and the total normal force (N) this step between any of `these`
+    /// colliders and any of `those`.
+    pub fn contacts_between(
+        &self,
+        these: &[ColliderHandle],
+        those: &[ColliderHandle],
+    ) -> (Vec<nalgebra::Point3<f64>>, f64) {
+        let mut points = Vec::new();
+        let mut force = 0.0;
+        let dt = self.dt();
+        let physics = &self.physics;
+        for handle in these {
+            for pair in physics.narrow_phase.contact_pairs_with(*handle) {
+                let other = if pair.collider1 == *handle {
+                    pair.collider2
+                } else {
+                    pair.collider1
+                };
+                if !those.contains(&other) || !pair.has_any_active_contact() {
+                    continue;
+                }
+                force += pair.total_impulse_magnitude() as f64 / dt;
+                for manifold in pair.manifolds() {
+                    for contact in &manifold.data.solver_contacts {
+                        let (a, b) = manifold
+                            .data
+                            .solver_contact_world_points(contact, &physics.bodies);
+                        points.push(crate::convert::from_glam_point((a + b) * 0.5));
+                    }
+                }
+            }
+        }
+        (points, force)
+    }
+
     /// Simulated time per step (s).
     pub fn dt(&self) -> f64 {
         self.physics.integration_parameters.dt as f64
     }
+}
+
+/// The repository's arm with its peg as the tool, at its home posture: the world, the tip's pose
+/// in the tool link (which the loader merges the tip into) and the home posture.
+pub fn panda_with_peg(
+    urdf: &Path,
+    physics: &PhysicsSettings,
+) -> Result<(World, Isometry3<f64>, DVector<f64>)> {
+    use crate::peg::{PEG_LINK, PEG_TIP};
+    let model = ArmModel::from_urdf_file(urdf, "link0", PEG_TIP, Isometry3::identity())?;
+    let spec = ArmSpec::panda7();
+    let posture = DVector::from_row_slice(&spec.home);
+    let world = World::with_arm(urdf, model, &spec, physics, &posture)?;
+    let tip_offset = world
+        .model
+        .tip_in_link(PEG_LINK)
+        .ok_or_else(|| SimError::Urdf {
+            path: urdf.to_path_buf(),
+            message: format!("`{PEG_TIP}` must be fixed to `{PEG_LINK}`"),
+        })?;
+    Ok((world, tip_offset, posture))
 }
