@@ -44,25 +44,33 @@ pub struct PushArgs {
     /// Scenario file.
     #[arg(long, default_value = "scenarios/push.toml")]
     scenario: PathBuf,
-    /// Optimiser.
-    #[arg(long, value_enum, default_value = "bo")]
-    optimizer: OptimizerArg,
     /// Metric(s) to tune with; both by default.
     #[arg(long, value_enum)]
     metric: Vec<PushMetric>,
+    #[command(flatten)]
+    run: RunFlags,
+}
+
+/// Flags every `sim` task takes.
+#[derive(Args)]
+pub struct RunFlags {
+    /// Optimiser.
+    #[arg(long, value_enum, default_value = "bo")]
+    optimizer: OptimizerArg,
     /// Evaluations (BO) or updates (GD).
     #[arg(long)]
     iters: Option<usize>,
     /// Seed of the demonstrations and BO (default: the scenario's).
     #[arg(long)]
     seed: Option<u64>,
-    /// Encoder weights (default: the letters weights, scored over the three coordinate planes).
+    /// Encoder weights (default: assets/models/letters.safetensors, scored over the three
+    /// coordinate planes).
     #[arg(long)]
     weights: Option<PathBuf>,
-    /// Write a Rerun recording of every run (arm, block pose, contacts, paths) to this file.
+    /// Write a Rerun recording of every run to this .rrd file.
     #[arg(long)]
     rerun: Option<PathBuf>,
-    /// Write figures (top views of demos and adapted paths) into this directory.
+    /// Write figures of demonstrations and adapted paths into this directory.
     #[arg(long)]
     plot: Option<PathBuf>,
     /// Print one JSON object instead of a table.
@@ -94,31 +102,11 @@ pub struct PegArgs {
     /// Scenario file.
     #[arg(long, default_value = "scenarios/peg.toml")]
     scenario: PathBuf,
-    /// Optimiser.
-    #[arg(long, value_enum, default_value = "bo")]
-    optimizer: OptimizerArg,
     /// Metric(s) to tune with; both by default.
     #[arg(long, value_enum)]
     metric: Vec<SimMetric>,
-    /// Evaluations (BO) or updates (GD).
-    #[arg(long)]
-    iters: Option<usize>,
-    /// Seed of the demonstration and BO (default: the scenario's).
-    #[arg(long)]
-    seed: Option<u64>,
-    /// Encoder weights (default: assets/models/letters.safetensors, scored over the three
-    /// coordinate planes).
-    #[arg(long)]
-    weights: Option<PathBuf>,
-    /// Write a Rerun recording of every run to this .rrd file.
-    #[arg(long)]
-    rerun: Option<PathBuf>,
-    /// Write figures (side and top views of demo and adapted paths) into this directory.
-    #[arg(long)]
-    plot: Option<PathBuf>,
-    /// Print one JSON object instead of a table.
-    #[arg(long)]
-    json: bool,
+    #[command(flatten)]
+    run: RunFlags,
 }
 
 /// Runs `cargo xtask sim …`.
@@ -157,7 +145,7 @@ fn push(args: &PushArgs) -> Result<()> {
     let started = Instant::now();
     let path = resolve(&args.scenario);
     let mut scenario = PushScenario::load(&path)?;
-    if let Some(seed) = args.seed {
+    if let Some(seed) = args.run.seed {
         scenario.seed = seed;
     }
     let metrics = if args.metric.is_empty() {
@@ -165,10 +153,10 @@ fn push(args: &PushArgs) -> Result<()> {
     } else {
         args.metric.clone()
     };
-    let optimiser = optimiser_for(args.optimizer, args.iters, scenario.seed);
-    let (encoder, _) = crate::models::load_encoder(args.weights.as_deref(), 2)?;
+    let optimiser = optimiser_for(args.run.optimizer, args.run.iters, scenario.seed);
+    let (encoder, _) = crate::models::load_encoder(args.run.weights.as_deref(), 2)?;
     let (demos, reference) = scenario_reference(&scenario)?;
-    let mut recorder = crate::record::Recorder::new(args.rerun.as_deref())?;
+    let mut recorder = crate::record::Recorder::new(args.run.rerun.as_deref())?;
     recorder.static_scene(&demos)?;
     let mut runs = Vec::new();
     for setting in &scenario.settings {
@@ -177,7 +165,7 @@ fn push(args: &PushArgs) -> Result<()> {
                 PushMetric::Learned => MetricKind::Learned,
                 PushMetric::Mle => MetricKind::Mle,
             };
-            if !args.json {
+            if !args.run.json {
                 eprintln!("{} / {} …", setting.name, kind.name());
             }
             let run_name = format!("{}/{}", setting.name, kind.name());
@@ -211,7 +199,7 @@ fn push(args: &PushArgs) -> Result<()> {
         }
     }
     recorder.finish()?;
-    if let Some(dir) = &args.plot {
+    if let Some(dir) = &args.run.plot {
         for setting in &scenario.settings {
             let mut curves = plot::demo_curves(&demos);
             for run in runs.iter().filter(|r| r.setting == setting.name) {
@@ -243,7 +231,7 @@ fn push(args: &PushArgs) -> Result<()> {
             )?;
         }
     }
-    if args.json {
+    if args.run.json {
         let value = serde_json::json!({
             "scenario": path.display().to_string(),
             "seed": scenario.seed,
@@ -312,10 +300,10 @@ fn peg(args: &PegArgs) -> Result<()> {
     let started = Instant::now();
     let path = resolve(&args.scenario);
     let mut scenario = PegScenario::load(&path)?;
-    if let Some(seed) = args.seed {
+    if let Some(seed) = args.run.seed {
         scenario.seed = seed;
     }
-    if args.rerun.is_some() && !cfg!(feature = "rerun") {
+    if args.run.rerun.is_some() && !cfg!(feature = "rerun") {
         bail!(
             "--rerun needs the Rerun SDK: build with `cargo xtask` from this workspace (the feature `rerun` of xtask is on by default)"
         );
@@ -325,16 +313,16 @@ fn peg(args: &PegArgs) -> Result<()> {
     } else {
         args.metric.clone()
     };
-    let optimiser = optimiser_for(args.optimizer, args.iters, scenario.seed);
+    let optimiser = optimiser_for(args.run.optimizer, args.run.iters, scenario.seed);
     // The shipped letter weights are 2-D; a 3-D path is scored over its coordinate planes.
-    let (encoder, _) = crate::models::load_encoder(args.weights.as_deref(), 2)?;
+    let (encoder, _) = crate::models::load_encoder(args.run.weights.as_deref(), 2)?;
     let demo = scenario_demo(&scenario)?;
     let jobs: Vec<_> = scenario
         .settings
         .iter()
         .flat_map(|s| metrics.iter().map(move |m| (s, *m)))
         .collect();
-    let bar = if std::io::stderr().is_terminal() && !args.json {
+    let bar = if std::io::stderr().is_terminal() && !args.run.json {
         let bar = ProgressBar::new(jobs.len() as u64);
         bar.set_style(
             ProgressStyle::with_template("{bar:30} {pos}/{len} {msg} [{elapsed}]")
@@ -344,7 +332,7 @@ fn peg(args: &PegArgs) -> Result<()> {
     } else {
         ProgressBar::hidden()
     };
-    let mut recorder = crate::record::Recorder::new(args.rerun.as_deref())?;
+    let mut recorder = crate::record::Recorder::new(args.run.rerun.as_deref())?;
     recorder.static_scene(std::slice::from_ref(&demo))?;
     let mut runs = Vec::new();
     for (setting, metric) in &jobs {
@@ -390,10 +378,10 @@ fn peg(args: &PegArgs) -> Result<()> {
     }
     bar.finish_and_clear();
     recorder.finish()?;
-    if let Some(dir) = &args.plot {
+    if let Some(dir) = &args.run.plot {
         figures(dir, &scenario, &demo, &runs)?;
     }
-    if args.json {
+    if args.run.json {
         let value = serde_json::json!({
             "scenario": path.display().to_string(),
             "seed": scenario.seed,
@@ -411,7 +399,7 @@ fn peg(args: &PegArgs) -> Result<()> {
             optimiser.name(),
             started.elapsed().as_secs_f64()
         );
-        if let Some(rrd) = &args.rerun {
+        if let Some(rrd) = &args.run.rerun {
             println!(
                 "recording: {} (open with `rerun {}`)",
                 rrd.display(),
