@@ -35,7 +35,9 @@ impl Recorder {
         #[cfg(not(feature = "rerun"))]
         {
             if path.is_some() {
-                anyhow::bail!("this xtask was built without the `rerun` feature");
+                anyhow::bail!(
+                    "--rerun needs the Rerun SDK: this xtask was built without its `rerun` feature (on by default)"
+                );
             }
             Ok(Self {})
         }
@@ -77,11 +79,12 @@ impl Recorder {
         &mut self,
         _name: &str,
         _adapted: Option<&lfd_core::Trajectory>,
-        _costs: &[f64],
+        _tuning: &tuner::TuneReport,
     ) -> Result<()> {
         #[cfg(feature = "rerun")]
         if let Some(a) = &mut self.inner {
-            a.end_run(_name, _adapted, _costs)?;
+            let costs: Vec<f64> = _tuning.history.iter().map(|e| e.cost).collect();
+            a.end_run(_name, _adapted, &costs)?;
         }
         Ok(())
     }

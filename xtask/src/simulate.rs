@@ -5,7 +5,7 @@ use std::io::IsTerminal;
 use std::path::PathBuf;
 use std::time::Instant;
 
-use anyhow::{Context, Result, bail};
+use anyhow::{Context, Result};
 use clap::{Args, Subcommand, ValueEnum};
 use indicatif::{ProgressBar, ProgressStyle};
 use sim::peg_run::{Optimiser, PegRun, run_setting, scenario_demo};
@@ -125,6 +125,28 @@ fn resolve(path: &std::path::Path) -> PathBuf {
     }
 }
 
+/// A progress bar over `len` runs on a terminal, hidden otherwise or with `--json`.
+fn progress(len: usize, json: bool) -> ProgressBar {
+    if !std::io::stderr().is_terminal() || json {
+        return ProgressBar::hidden();
+    }
+    let bar = ProgressBar::new(len as u64);
+    bar.set_style(
+        ProgressStyle::with_template("{bar:30} {pos}/{len} {msg} [{elapsed}]")
+            .unwrap_or_else(|_| ProgressStyle::default_bar()),
+    );
+    bar
+}
+
+/// The table as a fixed box of a recording.
+fn table_box() -> (&'static str, Vec<[f64; 3]>, Vec<[f64; 3]>) {
+    (
+        "table",
+        vec![sim::world::TABLE_CENTRE],
+        vec![sim::world::TABLE_HALF_EXTENTS],
+    )
+}
+
 fn optimiser_for(arg: OptimizerArg, iters: Option<usize>, seed: u64) -> Optimiser {
     match arg {
         OptimizerArg::Bo => Optimiser::Bo(BoConfig {
@@ -158,6 +180,7 @@ fn push(args: &PushArgs) -> Result<()> {
     let (demos, reference) = scenario_reference(&scenario)?;
     let mut recorder = crate::record::Recorder::new(args.run.rerun.as_deref())?;
     recorder.static_scene(&demos)?;
+    let bar = progress(scenario.settings.len() * metrics.len(), args.run.json);
     let mut runs = Vec::new();
     for setting in &scenario.settings {
         for metric in &metrics {
@@ -165,18 +188,12 @@ fn push(args: &PushArgs) -> Result<()> {
                 PushMetric::Learned => MetricKind::Learned,
                 PushMetric::Mle => MetricKind::Mle,
             };
-            if !args.run.json {
-                eprintln!("{} / {} …", setting.name, kind.name());
-            }
+            bar.set_message(format!("{} / {}", setting.name, kind.name()));
             let run_name = format!("{}/{}", setting.name, kind.name());
             let h = scenario.demo.push_height;
             recorder.begin_run(
                 &run_name,
-                &vec![(
-                    "table",
-                    vec![sim::world::TABLE_CENTRE],
-                    vec![sim::world::TABLE_HALF_EXTENTS],
-                )],
+                &vec![table_box()],
                 &[
                     ("start", setting.start),
                     ("block", [setting.block[0], setting.block[1], h]),
@@ -193,11 +210,12 @@ fn push(args: &PushArgs) -> Result<()> {
                 |frame| recorder.frame(&run_name, frame),
             )
             .with_context(|| format!("setting `{}` with {}", setting.name, kind.name()))?;
-            let costs: Vec<f64> = run.tuning.history.iter().map(|e| e.cost).collect();
-            recorder.end_run(&run_name, run.adapted.as_ref(), &costs)?;
+            recorder.end_run(&run_name, run.adapted.as_ref(), &run.tuning)?;
             runs.push(run);
+            bar.inc(1);
         }
     }
+    bar.finish_and_clear();
     recorder.finish()?;
     if let Some(dir) = &args.run.plot {
         for setting in &scenario.settings {
@@ -303,11 +321,6 @@ fn peg(args: &PegArgs) -> Result<()> {
     if let Some(seed) = args.run.seed {
         scenario.seed = seed;
     }
-    if args.run.rerun.is_some() && !cfg!(feature = "rerun") {
-        bail!(
-            "--rerun needs the Rerun SDK: build with `cargo xtask` from this workspace (the feature `rerun` of xtask is on by default)"
-        );
-    }
     let metrics = if args.metric.is_empty() {
         vec![SimMetric::Learned, SimMetric::Mse]
     } else {
@@ -322,16 +335,7 @@ fn peg(args: &PegArgs) -> Result<()> {
         .iter()
         .flat_map(|s| metrics.iter().map(move |m| (s, *m)))
         .collect();
-    let bar = if std::io::stderr().is_terminal() && !args.run.json {
-        let bar = ProgressBar::new(jobs.len() as u64);
-        bar.set_style(
-            ProgressStyle::with_template("{bar:30} {pos}/{len} {msg} [{elapsed}]")
-                .unwrap_or_else(|_| ProgressStyle::default_bar()),
-        );
-        bar
-    } else {
-        ProgressBar::hidden()
-    };
+    let bar = progress(jobs.len(), args.run.json);
     let mut recorder = crate::record::Recorder::new(args.run.rerun.as_deref())?;
     recorder.static_scene(std::slice::from_ref(&demo))?;
     let mut runs = Vec::new();
@@ -351,14 +355,7 @@ fn peg(args: &PegArgs) -> Result<()> {
         let goal = hole.axis_point(scenario.task.insertion);
         recorder.begin_run(
             &run_name,
-            &vec![
-                (
-                    "table",
-                    vec![sim::world::TABLE_CENTRE],
-                    vec![sim::world::TABLE_HALF_EXTENTS],
-                ),
-                ("block", wall_centres, wall_halves),
-            ],
+            &vec![table_box(), ("block", wall_centres, wall_halves)],
             &[("start", setting.start), ("goal", [goal.x, goal.y, goal.z])],
         )?;
         let run = run_setting(
@@ -371,8 +368,7 @@ fn peg(args: &PegArgs) -> Result<()> {
             |frame| recorder.frame(&run_name, frame),
         )
         .with_context(|| format!("setting `{}` with {}", setting.name, kind.name()))?;
-        let costs: Vec<f64> = run.tuning.history.iter().map(|e| e.cost).collect();
-        recorder.end_run(&run_name, run.adapted.as_ref(), &costs)?;
+        recorder.end_run(&run_name, run.adapted.as_ref(), &run.tuning)?;
         runs.push(run);
         bar.inc(1);
     }

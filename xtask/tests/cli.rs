@@ -147,18 +147,19 @@ fn sim_peg_json_and_rerun_recording() {
     let runs = v["runs"].as_array().unwrap();
     assert_eq!(runs.len(), 4, "two settings x two metrics");
     for run in runs {
-        for field in [
-            "setting",
-            "metric",
-            "success",
-            "class",
-            "insertion_depth",
-            "lateral_error",
-            "max_contact_force",
-            "wall_seconds",
-        ] {
-            assert!(!run[field].is_null(), "{field} missing in {run}");
-        }
+        assert_fields(
+            run,
+            &[
+                "setting",
+                "metric",
+                "success",
+                "class",
+                "insertion_depth",
+                "lateral_error",
+                "max_contact_force",
+                "wall_seconds",
+            ],
+        );
         assert!(run["costs"]["learned"].is_f64() && run["costs"]["mse"].is_f64());
         let class = run["class"].as_str().unwrap();
         assert!(
@@ -217,17 +218,18 @@ fn sim_push_json() {
     let runs = v["runs"].as_array().unwrap();
     assert_eq!(runs.len(), 4, "two settings x two metrics");
     for run in runs {
-        for field in [
-            "setting",
-            "metric",
-            "success",
-            "class",
-            "target_error",
-            "tilt",
-            "contact_steps",
-        ] {
-            assert!(!run[field].is_null(), "{field} missing in {run}");
-        }
+        assert_fields(
+            run,
+            &[
+                "setting",
+                "metric",
+                "success",
+                "class",
+                "target_error",
+                "tilt",
+                "contact_steps",
+            ],
+        );
         let class = run["class"].as_str().unwrap();
         assert!(
             [
@@ -262,6 +264,13 @@ fn sim_push_json() {
                 "{expected} not in {entities:?}"
             );
         }
+    }
+}
+
+/// Every one of `fields` is present (not null) in `run`.
+fn assert_fields(run: &serde_json::Value, fields: &[&str]) {
+    for field in fields {
+        assert!(!run[field].is_null(), "{field} missing in {run}");
     }
 }
 

@@ -25,6 +25,31 @@ fn adapted() -> (Trajectory, Trajectory) {
     (demo, out)
 }
 
+/// The autograd gradient `(gp, gv)` along the direction `(dp, dv)` against a central difference.
+fn assert_directional_derivative(
+    m: &LearnedMetric,
+    out: &Trajectory,
+    (gp, gv): (&DMatrix<f64>, &DMatrix<f64>),
+    (dp, dv): (&DMatrix<f64>, &DMatrix<f64>),
+) {
+    let exact = gp.dot(dp) + gv.dot(dv);
+    let h = 1e-2; // f32 network: a step large enough for single-precision rounding
+    let at = |s: f64| {
+        let t = Trajectory::new(
+            out.times().to_vec(),
+            out.positions() + dp * (s * h),
+            out.velocities() + dv * (s * h),
+        )
+        .unwrap();
+        m.cost(&t).unwrap()
+    };
+    let fd = (at(1.0) - at(-1.0)) / (2.0 * h);
+    assert!(
+        (fd - exact).abs() <= 2e-2 * exact.abs().max(1e-3),
+        "fd {fd} vs autograd {exact}"
+    );
+}
+
 #[test]
 fn cost_is_invariant_to_a_common_translation_and_scale() {
     let enc = Encoder::new(EncoderConfig::letters(), 5).unwrap();
@@ -56,22 +81,7 @@ fn gradient_matches_finite_differences() {
     let n = out.len();
     let dp = DMatrix::from_fn(2, n, |d, k| ((k as f64 / 20.0) + d as f64).sin());
     let dv = DMatrix::from_fn(2, n, |d, k| ((k as f64 / 15.0) - d as f64).cos());
-    let exact = gp.dot(&dp) + gv.dot(&dv);
-    let h = 1e-2; // f32 network: a step large enough for single-precision rounding
-    let at = |s: f64| {
-        let t = Trajectory::new(
-            out.times().to_vec(),
-            out.positions() + &dp * (s * h),
-            out.velocities() + &dv * (s * h),
-        )
-        .unwrap();
-        m.cost(&t).unwrap()
-    };
-    let fd = (at(1.0) - at(-1.0)) / (2.0 * h);
-    assert!(
-        (fd - exact).abs() <= 2e-2 * exact.abs().max(1e-3),
-        "fd {fd} vs autograd {exact}"
-    );
+    assert_directional_derivative(&m, &out, (&gp, &gv), (&dp, &dv));
 }
 
 #[test]
@@ -99,22 +109,7 @@ fn three_d_trajectories_are_scored_over_the_coordinate_planes_with_exact_gradien
     let n = out.len();
     let dp = DMatrix::from_fn(3, n, |d, k| ((k as f64 / 20.0) + d as f64).sin());
     let dv = DMatrix::from_fn(3, n, |d, k| ((k as f64 / 15.0) - d as f64).cos());
-    let exact = gp.dot(&dp) + gv.dot(&dv);
-    let h = 1e-2;
-    let at = |s: f64| {
-        let t = Trajectory::new(
-            out.times().to_vec(),
-            out.positions() + &dp * (s * h),
-            out.velocities() + &dv * (s * h),
-        )
-        .unwrap();
-        m.cost(&t).unwrap()
-    };
-    let fd = (at(1.0) - at(-1.0)) / (2.0 * h);
-    assert!(
-        (fd - exact).abs() <= 2e-2 * exact.abs().max(1e-3),
-        "fd {fd} vs autograd {exact}"
-    );
+    assert_directional_derivative(&m, &out, (&gp, &gv), (&dp, &dv));
     assert!(
         m.cost(&out2).is_err(),
         "a 2-D trajectory against a 3-D demo must be rejected"

@@ -108,6 +108,29 @@ pub enum Abort {
     },
 }
 
+impl Abort {
+    /// Whether the simulation blew up (rather than IK failing).
+    pub fn is_unstable(&self) -> bool {
+        matches!(self, Abort::Unstable { .. })
+    }
+}
+
+impl std::fmt::Display for Abort {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Abort::Unreachable {
+                time,
+                position_error,
+            } => write!(
+                f,
+                "IK misses the target by {:.1} mm at t = {time:.3} s",
+                position_error * 1e3
+            ),
+            Abort::Unstable { time, message } => write!(f, "at t = {time:.3} s: {message}"),
+        }
+    }
+}
+
 /// Tracking statistics of one episode.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct TrackingReport {

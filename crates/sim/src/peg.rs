@@ -11,7 +11,7 @@ use nalgebra::{DVector, Isometry3, Point3, Translation3, UnitQuaternion, Vector3
 use rapier3d::prelude::ColliderHandle;
 use serde::{Deserialize, Serialize};
 
-use crate::controller::{Abort, Command, SceneFrame, TipPath, Tracker, follow};
+use crate::controller::{Command, SceneFrame, TipPath, Tracker, follow};
 use crate::error::{Result, SimError};
 use crate::world::{PhysicsSettings, World, groups, panda_with_peg};
 
@@ -352,21 +352,14 @@ impl PegScene {
                 };
                 (class, report.rms_error, None)
             }
-            Err(Abort::Unreachable {
-                time,
-                position_error,
-            }) => (
-                PegClass::Unreachable,
+            Err(abort) => (
+                if abort.is_unstable() {
+                    PegClass::Unstable
+                } else {
+                    PegClass::Unreachable
+                },
                 f64::NAN,
-                Some(format!(
-                    "IK misses the target by {:.1} mm at t = {time:.3} s",
-                    position_error * 1e3
-                )),
-            ),
-            Err(Abort::Unstable { time, message }) => (
-                PegClass::Unstable,
-                f64::NAN,
-                Some(format!("at t = {time:.3} s: {message}")),
+                Some(abort.to_string()),
             ),
         };
         Ok(PegOutcome {

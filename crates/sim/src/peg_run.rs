@@ -5,38 +5,17 @@
 use std::time::Instant;
 
 use lfd_core::metrics;
-use lfd_core::{GpDmp, Theta, ThetaBounds, Trajectory};
+use lfd_core::{GpDmp, Trajectory};
 use serde::{Deserialize, Serialize};
-use tuner::{
-    Adapter, BoConfig, GdConfig, MetricKind, Objective, TuneReport, bayesian_optimisation,
-    gradient_descent,
-};
+use tuner::{Adapter, MetricKind, Objective, TuneReport};
 
 use crate::controller::SceneFrame;
 use crate::error::{Result, SimError};
 use crate::peg::{PegOutcome, PegScene};
 use crate::peg_demo::peg_demo;
 use crate::scenario::{PegScenario, PegSetting};
-
-/// Which optimiser tunes `Theta`.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(rename_all = "lowercase")]
-pub enum Optimiser {
-    /// Gradient descent with exact gradients.
-    Gd(GdConfig),
-    /// Bayesian optimisation.
-    Bo(BoConfig),
-}
-
-impl Optimiser {
-    /// `gd` or `bo`.
-    pub fn name(&self) -> &'static str {
-        match self {
-            Optimiser::Gd(_) => "gd",
-            Optimiser::Bo(_) => "bo",
-        }
-    }
-}
+pub use crate::tuning::Optimiser;
+use crate::tuning::learned_cost;
 
 /// The demonstration of a scenario, in world coordinates.
 pub fn scenario_demo(scenario: &PegScenario) -> Result<Trajectory> {
@@ -97,26 +76,11 @@ pub fn run_setting(
         start,
         goal,
     };
-    let objective = Objective::new(adapter, demo, metric, encoder, None).map_err(tuning_error)?;
-    let bounds = ThetaBounds::DEFAULT;
-    let tuning = match optimiser {
-        Optimiser::Gd(config) => gradient_descent(&objective, &bounds, config),
-        Optimiser::Bo(config) => bayesian_optimisation(&objective, &bounds, config),
-    }
-    .map_err(tuning_error)?;
-    let adapted = objective
-        .adapter()
-        .adapt(tuning.best_theta)
-        .map_err(tuning_error)?;
+    let objective = Objective::new(adapter, demo, metric, encoder, None)?;
+    let tuning = optimiser.minimise(&objective)?;
+    let adapted = objective.adapter().adapt(tuning.best_theta)?;
     let tuning_seconds = started.elapsed().as_secs_f64();
-    let learned_cost = match encoder {
-        Some(e) => Some(
-            siamese::LearnedMetric::new(e, demo)
-                .and_then(|m| m.cost(&adapted))
-                .map_err(|e| SimError::Invalid(e.to_string()))?,
-        ),
-        None => None,
-    };
+    let learned_cost = learned_cost(encoder, demo, &adapted)?;
     let mse_cost = metrics::mse(&adapted, demo)?;
     let physics_started = Instant::now();
     let mut scene = PegScene::new(&scenario.task_for(setting))?;
@@ -133,27 +97,4 @@ pub fn run_setting(
         physics_seconds: physics_started.elapsed().as_secs_f64(),
         adapted: Some(adapted),
     })
-}
-
-/// Executes the adaptation at a fixed `theta` (no tuning), e.g. the default or a sweep point.
-pub fn run_fixed(
-    scenario: &PegScenario,
-    demo: &Trajectory,
-    setting: &PegSetting,
-    theta: Theta,
-) -> Result<(Trajectory, PegOutcome)> {
-    let dmp = GpDmp::fit(demo)?;
-    let hole = scenario.hole_for(setting);
-    let start = nalgebra::DVector::from_row_slice(&setting.start);
-    let goal = nalgebra::DVector::from_column_slice(
-        hole.axis_point(scenario.task.insertion).coords.as_slice(),
-    );
-    let adapted = dmp.adapt(theta, &start, &goal)?;
-    let mut scene = PegScene::new(&scenario.task_for(setting))?;
-    let outcome = scene.run(&adapted, |_| {})?;
-    Ok((adapted, outcome))
-}
-
-fn tuning_error(e: tuner::TuneError) -> SimError {
-    SimError::Invalid(format!("tuning failed: {e}"))
 }

@@ -8,7 +8,7 @@ use nalgebra::{DVector, Isometry3, Point3, Vector3};
 use rapier3d::prelude::*;
 use serde::{Deserialize, Serialize};
 
-use crate::controller::{Abort, Command, SceneFrame, TipPath, Tracker, follow};
+use crate::controller::{Command, SceneFrame, TipPath, Tracker, follow};
 use crate::convert::{from_glam_pose, to_glam_vec};
 use crate::error::{Result, SimError};
 use crate::peg::{PEG_LINK, peg_down};
@@ -278,21 +278,14 @@ impl PushScene {
                 };
                 (class, report.rms_error, None)
             }
-            Err(Abort::Unreachable {
-                time,
-                position_error,
-            }) => (
-                PushClass::Unreachable,
+            Err(abort) => (
+                if abort.is_unstable() {
+                    PushClass::Unstable
+                } else {
+                    PushClass::Unreachable
+                },
                 f64::NAN,
-                Some(format!(
-                    "IK misses the target by {:.1} mm at t = {time:.3} s",
-                    position_error * 1e3
-                )),
-            ),
-            Err(Abort::Unstable { time, message }) => (
-                PushClass::Unstable,
-                f64::NAN,
-                Some(format!("at t = {time:.3} s: {message}")),
+                Some(abort.to_string()),
             ),
         };
         Ok(PushOutcome {

@@ -6,16 +6,16 @@ use std::time::Instant;
 use lfd_core::gmm::GmmConfig;
 use lfd_core::gmr::{self, Reference};
 use lfd_core::kmp::{Kmp, KmpConfig};
-use lfd_core::{Constraints, ThetaBounds, Trajectory, ViaPoint, Waypoint, metrics};
+use lfd_core::{Constraints, Trajectory, ViaPoint, Waypoint, metrics};
 use nalgebra::DVector;
 use serde::{Deserialize, Serialize};
-use tuner::{Adapter, MetricKind, Objective, TuneReport, bayesian_optimisation, gradient_descent};
+use tuner::{Adapter, MetricKind, Objective, TuneReport};
 
 use crate::error::{Result, SimError};
-use crate::peg_run::Optimiser;
 use crate::push::{PushOutcome, PushScene};
 use crate::push_demo::{CONTACT_PHASE, push_demos, push_points};
 use crate::scenario::{PushScenario, PushSetting};
+use crate::tuning::{Optimiser, learned_cost};
 
 /// Half the width of the tool's pushing face (the URDF's 20 mm square peg).
 pub const TOOL_HALF_WIDTH: f64 = 0.01;
@@ -112,24 +112,11 @@ pub fn run_setting(
         metric,
         encoder,
         Some(&reference.covariances),
-    )
-    .map_err(tuning_error)?;
-    let bounds = ThetaBounds::DEFAULT;
-    let tuning = match optimiser {
-        Optimiser::Gd(config) => gradient_descent(&objective, &bounds, config),
-        Optimiser::Bo(config) => bayesian_optimisation(&objective, &bounds, config),
-    }
-    .map_err(tuning_error)?;
+    )?;
+    let tuning = optimiser.minimise(&objective)?;
     let adapted = kmp.predict(tuning.best_theta)?;
     let tuning_seconds = started.elapsed().as_secs_f64();
-    let learned_cost = match encoder {
-        Some(e) => Some(
-            siamese::LearnedMetric::new(e, &reference.mean)
-                .and_then(|m| m.cost(&adapted))
-                .map_err(|e| SimError::Invalid(e.to_string()))?,
-        ),
-        None => None,
-    };
+    let learned_cost = learned_cost(encoder, &reference.mean, &adapted)?;
     let mle_cost = metrics::mle(
         &adapted,
         &reference.mean,
@@ -150,8 +137,4 @@ pub fn run_setting(
         physics_seconds: physics_started.elapsed().as_secs_f64(),
         adapted: Some(adapted),
     })
-}
-
-fn tuning_error(e: tuner::TuneError) -> SimError {
-    SimError::Invalid(format!("tuning failed: {e}"))
 }

@@ -80,28 +80,35 @@ fn field_error(path: &Path, field: &str, message: impl Into<String>) -> SimError
     }
 }
 
+/// Reads a TOML file into `T`; a syntax or schema error names the file and line.
+fn read_toml<T: serde::de::DeserializeOwned>(path: &Path) -> Result<T> {
+    let text = std::fs::read_to_string(path).map_err(|source| SimError::Io {
+        path: path.to_path_buf(),
+        source,
+    })?;
+    toml::from_str(&text).map_err(|e| {
+        let location = e
+            .span()
+            .map(|span| format!(" (line {})", text[..span.start].matches('\n').count() + 1))
+            .unwrap_or_default();
+        field_error(path, "-", format!("{}{location}", e.message()))
+    })
+}
+
+/// `file` as written in the scenario at `scenario`: relative paths are relative to its folder.
+fn beside(scenario: &Path, file: &Path) -> PathBuf {
+    if file.is_relative() {
+        scenario.parent().unwrap_or(Path::new(".")).join(file)
+    } else {
+        file.to_path_buf()
+    }
+}
+
 impl PegScenario {
     /// Reads and checks a scenario file.
     pub fn load(path: &Path) -> Result<Self> {
-        let text = std::fs::read_to_string(path).map_err(|source| SimError::Io {
-            path: path.to_path_buf(),
-            source,
-        })?;
-        let mut scenario: PegScenario = toml::from_str(&text).map_err(|e| {
-            let message = e.message().to_string();
-            let location = e
-                .span()
-                .map(|span| {
-                    let line = text[..span.start].matches('\n').count() + 1;
-                    format!(" (line {line})")
-                })
-                .unwrap_or_default();
-            field_error(path, "-", format!("{message}{location}"))
-        })?;
-        if scenario.urdf.is_relative() {
-            let base = path.parent().unwrap_or(Path::new("."));
-            scenario.urdf = base.join(&scenario.urdf);
-        }
+        let mut scenario: PegScenario = read_toml(path)?;
+        scenario.urdf = beside(path, &scenario.urdf);
         scenario.validate(path)?;
         Ok(scenario)
     }
@@ -258,20 +265,8 @@ pub struct PushSetting {
 impl PushScenario {
     /// Reads and checks a scenario file.
     pub fn load(path: &Path) -> Result<Self> {
-        let text = std::fs::read_to_string(path).map_err(|source| SimError::Io {
-            path: path.to_path_buf(),
-            source,
-        })?;
-        let mut scenario: PushScenario = toml::from_str(&text).map_err(|e| {
-            let location = e
-                .span()
-                .map(|span| format!(" (line {})", text[..span.start].matches('\n').count() + 1))
-                .unwrap_or_default();
-            field_error(path, "-", format!("{}{location}", e.message()))
-        })?;
-        if scenario.urdf.is_relative() {
-            scenario.urdf = path.parent().unwrap_or(Path::new(".")).join(&scenario.urdf);
-        }
+        let mut scenario: PushScenario = read_toml(path)?;
+        scenario.urdf = beside(path, &scenario.urdf);
         scenario.validate(path)?;
         Ok(scenario)
     }

@@ -389,11 +389,16 @@ impl World {
     /// Sets each joint's servo to `targets` (rad) and `target_velocities` (rad/s), with the
     /// arm's gains and the URDF's effort limits.
     pub fn set_servo_targets(&mut self, targets: &DVector<f64>, target_velocities: &DVector<f64>) {
-        let links = self.arm.joint_links.clone();
-        let gains = self.arm.gains.clone();
-        let efforts: Vec<f64> = self.model.limits.iter().map(|l| l.effort).collect();
-        let mb = self.multibody_mut();
-        for (i, link) in links.iter().enumerate() {
+        let Self {
+            physics,
+            arm,
+            model,
+        } = self;
+        let mb = physics
+            .multibody_joints
+            .get_multibody_mut(arm.multibody)
+            .expect("the arm's multibody lives as long as the world");
+        for (i, (link, gains)) in arm.joint_links.iter().zip(&arm.gains).enumerate() {
             if let Some(link) = mb.link_mut(*link) {
                 let data = &mut link.joint.data;
                 data.set_motor_model(JointAxis::AngX, MotorModel::ForceBased);
@@ -401,10 +406,10 @@ impl World {
                     JointAxis::AngX,
                     targets[i] as Real,
                     target_velocities[i] as Real,
-                    gains[i].kp as Real,
-                    gains[i].kv as Real,
+                    gains.kp as Real,
+                    gains.kv as Real,
                 );
-                data.set_motor_max_force(JointAxis::AngX, efforts[i] as Real);
+                data.set_motor_max_force(JointAxis::AngX, model.limits[i].effort as Real);
             }
         }
     }
