@@ -8,7 +8,7 @@
 use std::path::{Path, PathBuf};
 
 use nalgebra::{
-    DMatrix, DVector, Isometry3, Matrix6xX, Point3, Translation3, Unit, UnitQuaternion, Vector3,
+    DVector, Isometry3, Matrix6xX, Point3, Translation3, Unit, UnitQuaternion, Vector3,
 };
 use rapier3d_urdf::urdf_rs;
 
@@ -353,22 +353,6 @@ impl ArmModel {
         q.iter()
             .zip(&self.limits)
             .all(|(v, l)| *v >= l.lower - tol && *v <= l.upper + tol)
-    }
-
-    /// The middle of each joint's range.
-    pub fn mid_range(&self) -> DVector<f64> {
-        DVector::from_iterator(
-            self.dof(),
-            self.limits.iter().map(|l| 0.5 * (l.lower + l.upper)),
-        )
-    }
-
-    /// Poses of the frames as a matrix of world positions (3 x frames), for plots and tests.
-    pub fn frame_positions(&self, q: &[f64]) -> DMatrix<f64> {
-        let poses = self.poses(q);
-        DMatrix::from_fn(3, poses.frames.len(), |r, c| {
-            poses.frames[c].translation.vector[r]
-        })
     }
 }
 
