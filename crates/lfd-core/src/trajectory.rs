@@ -291,6 +291,30 @@ pub fn central_differences(times: &[f64], values: &DMatrix<f64>) -> DMatrix<f64>
     out
 }
 
+/// The adjoint (transpose) of [`central_differences`]: maps a gradient with respect to the
+/// differences back to the values they were taken of.
+pub fn central_differences_adjoint(times: &[f64], grad: &DMatrix<f64>) -> DMatrix<f64> {
+    let n = times.len();
+    let mut out = DMatrix::zeros(grad.nrows(), n);
+    if n < 2 {
+        return out;
+    }
+    for k in 0..n {
+        let (a, b) = match k {
+            0 => (0, 1),
+            k if k == n - 1 => (n - 2, n - 1),
+            k => (k - 1, k + 1),
+        };
+        let dt = times[b] - times[a];
+        for d in 0..grad.nrows() {
+            let g = grad[(d, k)] / dt;
+            out[(d, b)] += g;
+            out[(d, a)] -= g;
+        }
+    }
+    out
+}
+
 trait OrColumns {
     fn or_columns(self, got: usize, expected: usize) -> Self;
 }
@@ -317,6 +341,19 @@ mod tests {
         let t = Trajectory::uniform_times(0.0, 1.0, n);
         let p = DMatrix::from_fn(2, n, |d, k| (d as f64 + 1.0) * t[k]);
         Trajectory::from_positions(t, p).unwrap()
+    }
+
+    #[test]
+    fn central_differences_adjoint_is_the_transpose() {
+        let times = vec![0.0, 0.1, 0.25, 0.3, 0.5];
+        let x =
+            DMatrix::from_row_slice(2, 5, &[1.0, -2.0, 0.5, 3.0, 0.2, 0.0, 1.0, 4.0, -1.0, 2.0]);
+        let y =
+            DMatrix::from_row_slice(2, 5, &[0.3, 0.1, -0.7, 2.0, 1.0, -1.0, 0.5, 0.2, 0.9, -0.4]);
+        // <D x, y> == <x, D^T y> for any x, y.
+        let lhs = central_differences(&times, &x).dot(&y);
+        let rhs = x.dot(&central_differences_adjoint(&times, &y));
+        assert!((lhs - rhs).abs() < 1e-12, "{lhs} vs {rhs}");
     }
 
     #[test]

@@ -1,9 +1,16 @@
 //! The learned generalisation metric `L = ||S(demo) - S(adapted)||` and its exact gradient with
 //! respect to the adapted trajectory's positions and velocities (candle's autograd through the
 //! encoder, then the chain rule through the demo-frame normalisation and resampling).
+//!
+//! The encoder sees the velocities *of the positions* (central differences), never a model's own
+//! velocity output: KMP predicts velocities separately from positions, and at a desired point met
+//! by a one-sample spike its velocities stay smooth, so a metric reading them scored the spiky
+//! adaptation as almost the reference (L = 0.13 against 6.3 for a smooth one on G). The training
+//! triplets' velocities are central differences too, so this is what the encoder was trained on.
 
 use candle_core::{D, Var};
 use lfd_core::Trajectory;
+use lfd_core::trajectory::central_differences_adjoint;
 use nalgebra::DMatrix;
 
 use crate::encoder::Encoder;
@@ -29,15 +36,12 @@ struct Plane {
     demo_embedding: Vec<f32>,
 }
 
-/// The rows of `trajectory` as a trajectory of their own.
+/// The rows of `trajectory` as a trajectory of their own, with the positions' central
+/// differences as velocities.
 fn project(trajectory: &Trajectory, rows: &[usize]) -> Result<Trajectory> {
-    if rows.len() == trajectory.dim() {
-        return Ok(trajectory.clone());
-    }
-    Ok(Trajectory::new(
+    Ok(Trajectory::from_positions(
         trajectory.times().to_vec(),
         trajectory.positions().select_rows(rows),
-        trajectory.velocities().select_rows(rows),
     )?)
 }
 
@@ -111,6 +115,7 @@ impl<'a> LearnedMetric<'a> {
     }
 
     /// `L` and `dL/d positions`, `dL/d velocities` (`O x N` each, `N` = the adapted length).
+    /// The velocity gradient is zero: `L` reads velocities from the positions.
     pub fn cost_and_gradient(
         &self,
         adapted: &Trajectory,
@@ -119,7 +124,7 @@ impl<'a> LearnedMetric<'a> {
         let n = self.encoder.config.n_points;
         let mut total = 0.0;
         let mut grad_positions = DMatrix::zeros(adapted.dim(), adapted.len());
-        let mut grad_velocities = DMatrix::zeros(adapted.dim(), adapted.len());
+        let grad_velocities = DMatrix::zeros(adapted.dim(), adapted.len());
         for plane in &self.planes {
             let projected = project(adapted, &plane.rows)?;
             let input = plane.frame.encode(&projected, n)?;
@@ -140,11 +145,10 @@ impl<'a> LearnedMetric<'a> {
                 .flatten_all()?
                 .to_vec1::<f32>()?;
             let (gp, gv) = plane.frame.pull_back(&projected, n, &g);
+            let gp = gp + central_differences_adjoint(adapted.times(), &gv);
             for (k, row) in plane.rows.iter().enumerate() {
                 let mut p = grad_positions.row_mut(*row);
                 p += gp.row(k);
-                let mut v = grad_velocities.row_mut(*row);
-                v += gv.row(k);
             }
             total += l.to_scalar::<f32>()? as f64;
         }

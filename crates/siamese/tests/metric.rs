@@ -1,8 +1,11 @@
 //! The learned metric: invariance to a common similarity transform, gradient against finite
 //! differences, weights round trip and metadata checks.
 
+use lfd_core::gmm::GmmConfig;
+use lfd_core::gmr;
+use lfd_core::kmp::{Kmp, KmpConfig};
 use lfd_core::letters::letter_demos;
-use lfd_core::{GpDmp, Theta, Trajectory};
+use lfd_core::{Constraints, GpDmp, Theta, Trajectory, ViaPoint, Waypoint};
 use nalgebra::{DMatrix, dvector};
 use siamese::encoder::{EncoderMetadata, FORMAT, Normalisation};
 use siamese::{Encoder, EncoderConfig, LearnedMetric, SiameseError};
@@ -188,5 +191,63 @@ fn weights_round_trip_and_mismatches_are_rejected() {
             .unwrap()
             .to_string()
             .contains("not valid encoder metadata")
+    );
+}
+
+/// KMP meets a desired point far from its reference with a one-sample spike in its positions
+/// while its separately predicted velocities stay smooth; the metric must see the spike anyway.
+#[test]
+fn a_position_spike_counts_even_when_the_velocities_hide_it() {
+    let weights = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../../assets/models/letters.safetensors");
+    let (enc, _) = Encoder::load(&weights, 2).unwrap();
+    let demo = letter_demos('G', 1, 3)
+        .unwrap()
+        .remove(0)
+        .resample(400)
+        .unwrap();
+    let m = LearnedMetric::new(&enc, &demo).unwrap();
+    let size = demo.extent();
+    let mut spiked = demo.positions().clone();
+    let k = demo.len() / 2;
+    spiked[(0, k)] += 0.15 * size;
+    spiked[(1, k)] -= 0.1 * size;
+    // Velocities copied from the demo: they show nothing of the spike.
+    let hidden = Trajectory::new(
+        demo.times().to_vec(),
+        spiked.clone(),
+        demo.velocities().clone(),
+    )
+    .unwrap();
+    let honest = Trajectory::from_positions(demo.times().to_vec(), spiked).unwrap();
+    let l_hidden = m.cost(&hidden).unwrap();
+    assert!((l_hidden - m.cost(&honest).unwrap()).abs() < 1e-6);
+    // The failure itself: KMP with a narrow kernel (k_h = 3e4) meets start, via and end with
+    // spikes; it must cost more than a smooth adaptation with a wide kernel.
+    let demos = letter_demos('G', 5, 0).unwrap();
+    let reference = gmr::reference_from_demos(&demos, &GmmConfig::default(), 200).unwrap();
+    let mean = &reference.mean;
+    let t_via = mean.start_time() + 0.5 * mean.duration();
+    let constraints = Constraints {
+        start: Some(Waypoint::position(
+            mean.start() + dvector![0.15, -0.1] * size,
+        )),
+        via: vec![ViaPoint {
+            t: t_via,
+            point: Waypoint::position(mean.sample(t_via).0 + dvector![0.08, 0.05] * size),
+        }],
+        end: Some(Waypoint::position(
+            mean.end() + dvector![-0.1, -0.15] * size,
+        )),
+    };
+    let kmp = Kmp::new(&reference, &constraints, KmpConfig::default()).unwrap();
+    let m = LearnedMetric::new(&enc, mean).unwrap();
+    let spiky = m
+        .cost(&kmp.predict(Theta::new(3e4, 4e-4)).unwrap())
+        .unwrap();
+    let smooth = m.cost(&kmp.predict(Theta::new(6.0, 1.0)).unwrap()).unwrap();
+    assert!(
+        spiky > smooth,
+        "spiky KMP L = {spiky} should exceed the smooth KMP's L = {smooth}"
     );
 }
