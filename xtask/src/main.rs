@@ -7,6 +7,7 @@ mod experiments;
 mod models;
 mod plot;
 mod record;
+mod regress;
 mod simulate;
 mod stats;
 mod train;
@@ -31,6 +32,8 @@ enum Command {
     Experiments(experiments::ExperimentArgs),
     /// Execute tuned adaptations in physics: `sim peg` (peg-in-hole, experiment E5).
     Sim(simulate::SimArgs),
+    /// Success rates over a randomised scenario suite, metric AUCs, floors (CI runs `--quick`).
+    Regress(regress::RegressArgs),
     /// Tune Theta = [k_h, lambda] of one adaptation by GD or BO with a chosen metric.
     Tune(tune::TuneArgs),
     /// Train a trajectory encoder (the learned metric) with the triplet loss.
@@ -47,6 +50,7 @@ fn main() {
         Command::Train(a) => train::run(&a),
         Command::Tune(a) => tune::run(&a),
         Command::Sim(a) => simulate::run(&a),
+        Command::Regress(a) => regress::run(&a),
         Command::Experiments(a) => experiments::run(&a),
     };
     if let Err(e) = result {

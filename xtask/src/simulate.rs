@@ -36,6 +36,8 @@ pub enum PushMetric {
     Learned,
     /// Mahalanobis error to the GMR reference.
     Mle,
+    /// The learned metric plus a weighted constraint-error term.
+    LearnedConstrained,
 }
 
 /// `cargo xtask sim push` flags.
@@ -94,6 +96,8 @@ pub enum SimMetric {
     Learned,
     /// Mean squared error to the demonstration.
     Mse,
+    /// The learned metric plus a weighted constraint-error term.
+    LearnedConstrained,
 }
 
 /// `cargo xtask sim peg` flags.
@@ -117,7 +121,7 @@ pub fn run(args: &SimArgs) -> Result<()> {
     }
 }
 
-fn resolve(path: &std::path::Path) -> PathBuf {
+pub(crate) fn resolve(path: &std::path::Path) -> PathBuf {
     if path.is_relative() && !path.exists() {
         crate::models::workspace_root().join(path)
     } else {
@@ -126,7 +130,7 @@ fn resolve(path: &std::path::Path) -> PathBuf {
 }
 
 /// A progress bar over `len` runs on a terminal, hidden otherwise or with `--json`.
-fn progress(len: usize, json: bool) -> ProgressBar {
+pub(crate) fn progress(len: usize, json: bool) -> ProgressBar {
     if !std::io::stderr().is_terminal() || json {
         return ProgressBar::hidden();
     }
@@ -147,7 +151,7 @@ fn table_box() -> (&'static str, Vec<[f64; 3]>, Vec<[f64; 3]>) {
     )
 }
 
-fn optimiser_for(arg: OptimizerArg, iters: Option<usize>, seed: u64) -> Optimiser {
+pub(crate) fn optimiser_for(arg: OptimizerArg, iters: Option<usize>, seed: u64) -> Optimiser {
     match arg {
         OptimizerArg::Bo => Optimiser::Bo(BoConfig {
             evaluations: iters.unwrap_or(100),
@@ -187,6 +191,7 @@ fn push(args: &PushArgs) -> Result<()> {
             let kind = match metric {
                 PushMetric::Learned => MetricKind::Learned,
                 PushMetric::Mle => MetricKind::Mle,
+                PushMetric::LearnedConstrained => MetricKind::LearnedConstrained,
             };
             bar.set_message(format!("{} / {}", setting.name, kind.name()));
             let run_name = format!("{}/{}", setting.name, kind.name());
@@ -343,6 +348,7 @@ fn peg(args: &PegArgs) -> Result<()> {
         let kind = match metric {
             SimMetric::Learned => MetricKind::Learned,
             SimMetric::Mse => MetricKind::Mse,
+            SimMetric::LearnedConstrained => MetricKind::LearnedConstrained,
         };
         bar.set_message(format!("{} / {}", setting.name, kind.name()));
         let run_name = format!("{}/{}", setting.name, kind.name());

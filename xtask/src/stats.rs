@@ -38,9 +38,99 @@ pub fn argmin(values: &[f64]) -> usize {
         .unwrap_or(0)
 }
 
+/// Wilson score 95 % interval of a success rate: `(lo, hi)`; `(0, 1)` without trials.
+pub fn wilson_interval(successes: usize, trials: usize) -> (f64, f64) {
+    if trials == 0 {
+        return (0.0, 1.0);
+    }
+    let z = 1.959_963_984_540_054_f64;
+    let n = trials as f64;
+    let p = successes as f64 / n;
+    let denom = 1.0 + z * z / n;
+    let centre = (p + z * z / (2.0 * n)) / denom;
+    let half = z * (p * (1.0 - p) / n + z * z / (4.0 * n * n)).sqrt() / denom;
+    ((centre - half).max(0.0), (centre + half).min(1.0))
+}
+
+/// ROC AUC of a cost as a predictor of success (lower cost = predicted success): the
+/// probability that a random success costs less than a random failure, ties counting half.
+/// `None` unless both classes occur.
+pub fn auc_lower_is_positive(costs: &[f64], positive: &[bool]) -> Option<f64> {
+    let pos: Vec<f64> = costs
+        .iter()
+        .zip(positive)
+        .filter(|p| *p.1)
+        .map(|p| *p.0)
+        .collect();
+    let neg: Vec<f64> = costs
+        .iter()
+        .zip(positive)
+        .filter(|p| !*p.1)
+        .map(|p| *p.0)
+        .collect();
+    if pos.is_empty() || neg.is_empty() {
+        return None;
+    }
+    let mut wins = 0.0;
+    for a in &pos {
+        for b in &neg {
+            wins += if a < b {
+                1.0
+            } else if a == b {
+                0.5
+            } else {
+                0.0
+            };
+        }
+    }
+    Some(wins / (pos.len() * neg.len()) as f64)
+}
+
+/// Median (NaN for an empty slice).
+pub fn median(values: &[f64]) -> f64 {
+    if values.is_empty() {
+        return f64::NAN;
+    }
+    let mut v = values.to_vec();
+    v.sort_by(f64::total_cmp);
+    let m = v.len() / 2;
+    if v.len() % 2 == 1 {
+        v[m]
+    } else {
+        0.5 * (v[m - 1] + v[m])
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn wilson_auc_and_median() {
+        // Wilson's interval for 8/10 is about [0.49, 0.94].
+        let (lo, hi) = wilson_interval(8, 10);
+        assert!(
+            (lo - 0.4902).abs() < 1e-3 && (hi - 0.9433).abs() < 1e-3,
+            "{lo} {hi}"
+        );
+        assert_eq!(wilson_interval(0, 0), (0.0, 1.0));
+        let costs = [1.0, 2.0, 3.0, 4.0];
+        assert_eq!(
+            auc_lower_is_positive(&costs, &[true, true, false, false]),
+            Some(1.0)
+        );
+        assert_eq!(
+            auc_lower_is_positive(&costs, &[false, false, true, true]),
+            Some(0.0)
+        );
+        assert_eq!(
+            auc_lower_is_positive(&[1.0, 1.0], &[true, false]),
+            Some(0.5)
+        );
+        assert_eq!(auc_lower_is_positive(&costs, &[true; 4]), None);
+        assert_eq!(median(&[3.0, 1.0, 2.0]), 2.0);
+        assert_eq!(median(&[4.0, 1.0, 2.0, 3.0]), 2.5);
+    }
 
     #[test]
     fn spearman_of_monotone_maps_is_one() {

@@ -41,6 +41,8 @@ pub enum MetricArg {
     Mle,
     /// Discrete Fréchet distance (BO only).
     Frechet,
+    /// The learned metric plus a weighted constraint-error term (documented in the tuner).
+    LearnedConstrained,
 }
 
 impl From<MetricArg> for MetricKind {
@@ -50,6 +52,7 @@ impl From<MetricArg> for MetricKind {
             MetricArg::Mse => MetricKind::Mse,
             MetricArg::Mle => MetricKind::Mle,
             MetricArg::Frechet => MetricKind::Frechet,
+            MetricArg::LearnedConstrained => MetricKind::LearnedConstrained,
         }
     }
 }

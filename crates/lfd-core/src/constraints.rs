@@ -6,9 +6,11 @@ use serde::{Deserialize, Serialize};
 use crate::error::{LfdError, Result, ensure_finite};
 use crate::trajectory::Trajectory;
 
-/// Variance of a pinned quantity in a desired point (KMP): the point is met almost exactly.
+/// Variance of a pinned quantity in a desired point (KMP), relative to the reference's own
+/// variance of that quantity there: the point is met almost exactly, in any units.
 pub const PINNED_VARIANCE: f64 = 1e-6;
-/// Variance of a free quantity in a desired point (KMP): e.g. a velocity left to the reference.
+/// Relative variance of a free quantity in a desired point (KMP): e.g. a velocity left to the
+/// reference.
 pub const FREE_VARIANCE: f64 = 1e3;
 
 /// A desired point: a position, optionally a velocity, and optionally a full `2·O x 2·O`
@@ -78,9 +80,11 @@ impl Waypoint {
         self.position.len()
     }
 
-    /// Position pinned at [`PINNED_VARIANCE`]; velocity pinned too when given, else
-    /// [`FREE_VARIANCE`].
-    pub fn default_covariance(&self) -> DMatrix<f64> {
+    /// Diagonal, relative to `reference_variances` (the reference's `2·O` variances of
+    /// `[position; velocity]` at the point's time): position pinned at [`PINNED_VARIANCE`]
+    /// times the reference's, velocity pinned too when given, else free ([`FREE_VARIANCE`]).
+    /// Relative variances keep the pin equally tight in metres and in centimetres.
+    pub fn default_covariance(&self, reference_variances: &DVector<f64>) -> DMatrix<f64> {
         let o = self.dim();
         let v = if self.velocity.is_some() {
             PINNED_VARIANCE
@@ -88,17 +92,17 @@ impl Waypoint {
             FREE_VARIANCE
         };
         DMatrix::from_fn(2 * o, 2 * o, |i, j| match (i == j, i < o) {
-            (true, true) => PINNED_VARIANCE,
-            (true, false) => v,
+            (true, true) => PINNED_VARIANCE * reference_variances[i],
+            (true, false) => v * reference_variances[i],
             _ => 0.0,
         })
     }
 
-    /// The covariance to use: the given one or the default.
-    pub fn covariance_or_default(&self) -> DMatrix<f64> {
+    /// The covariance to use: the given one or the default relative to `reference_variances`.
+    pub fn covariance_or_default(&self, reference_variances: &DVector<f64>) -> DMatrix<f64> {
         self.covariance
             .clone()
-            .unwrap_or_else(|| self.default_covariance())
+            .unwrap_or_else(|| self.default_covariance(reference_variances))
     }
 
     /// `[position; velocity]`, with the given `fallback` velocity where none is desired.
@@ -191,6 +195,33 @@ impl Constraints {
                 .map(|v| (adapted.sample(v.t).0 - &v.point.position).norm())
                 .collect(),
         }
+    }
+}
+
+impl Constraints {
+    /// `sum_i ||p(t_i) - x_i||^2` over the desired positions and its gradient with respect to
+    /// `adapted`'s positions (`O x N`): the smooth constraint term of a composite tuning cost.
+    pub fn squared_error_and_gradient(&self, adapted: &Trajectory) -> (f64, DMatrix<f64>) {
+        let n = adapted.len();
+        let mut grad = DMatrix::zeros(adapted.dim(), n);
+        let mut total = 0.0;
+        let points = self
+            .start
+            .iter()
+            .map(|s| (adapted.start_time(), s))
+            .chain(self.via.iter().map(|v| (v.t, &v.point)))
+            .chain(self.end.iter().map(|e| (adapted.end_time(), e)));
+        for (t, point) in points {
+            let (i, w) = adapted.bracket(t);
+            let j = (i + 1).min(n - 1);
+            let e = adapted.sample(t).0 - &point.position;
+            total += e.norm_squared();
+            for d in 0..e.len() {
+                grad[(d, i)] += 2.0 * e[d] * (1.0 - w);
+                grad[(d, j)] += 2.0 * e[d] * w;
+            }
+        }
+        (total, grad)
     }
 }
 

@@ -129,6 +129,8 @@ pub struct Kmp {
     /// kernel table), `None` for moved or appended points.
     grid_index: Vec<Option<usize>>,
     warnings: Vec<String>,
+    /// The desired points that were inserted.
+    constraints: Constraints,
 }
 
 fn check_spd(c: &DMatrix<f64>, what: &str) -> Result<()> {
@@ -231,7 +233,12 @@ impl Kmp {
             desired.push((grid[n - 1], e, "end".into()));
         }
         for (t, point, what) in desired {
-            let cov = point.covariance_or_default();
+            // The reference's own variances at the grid time nearest to `t` (clamped positive
+            // so a degenerate reference still pins its points).
+            let g = (((t - grid[0]) / grid_step).round().max(0.0) as usize).min(n - 1);
+            let floor = 1e-12 * reference.covariances[g].diagonal().max().max(1e-300);
+            let variances = reference.covariances[g].diagonal().map(|v| v.max(floor));
+            let cov = point.covariance_or_default(&variances);
             check_spd(&cov, &format!("{what} covariance"))?;
             let (_, ref_vel) = mean.sample(t);
             let mu = point.mean(&ref_vel);
@@ -262,12 +269,18 @@ impl Kmp {
             covariances,
             grid_index,
             warnings,
+            constraints: constraints.clone(),
         })
     }
 
     /// Messages about regularised covariances.
     pub fn warnings(&self) -> &[String] {
         &self.warnings
+    }
+
+    /// The desired points this KMP was built with.
+    pub fn constraints(&self) -> &Constraints {
+        &self.constraints
     }
 
     /// Number of training points (reference points kept plus appended desired points).

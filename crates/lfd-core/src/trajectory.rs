@@ -183,8 +183,9 @@ impl Trajectory {
         (lerp(&self.positions), lerp(&self.velocities))
     }
 
-    /// Index `i` and weight `w` such that `t` lies at `(1 - w) t_i + w t_{i+1}`.
-    fn bracket(&self, t: f64) -> (usize, f64) {
+    /// Index `i` and weight `w` such that `t` lies at `(1 - w) t_i + w t_{i+1}` (`w = 0` at
+    /// and beyond the ends).
+    pub fn bracket(&self, t: f64) -> (usize, f64) {
         let n = self.len();
         if n == 1 || t <= self.times[0] {
             return (0, 0.0);
@@ -244,6 +245,18 @@ impl Trajectory {
     /// Replaces velocities by central differences of the positions.
     pub fn with_differenced_velocities(&self) -> Result<Trajectory> {
         Trajectory::from_positions(self.times.clone(), self.positions.clone())
+    }
+
+    /// RMS distance of the positions from their mean (the trajectory's scale).
+    pub fn rms_radius(&self) -> f64 {
+        let centre = self.positions.column_mean();
+        (self
+            .positions
+            .column_iter()
+            .map(|c| (c - &centre).norm_squared())
+            .sum::<f64>()
+            / self.len() as f64)
+            .sqrt()
     }
 
     /// Largest extent of the positions over all dimensions (the "size" of a letter).

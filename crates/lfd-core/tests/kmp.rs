@@ -318,3 +318,40 @@ fn a_via_point_between_grid_times_is_met_at_its_own_time_even_with_a_narrow_kern
         );
     }
 }
+
+/// The same letter in centimetres and in metres: the default pins are relative to the
+/// reference's own variances, so the adaptation is the same up to the unit (lambda weighs
+/// covariances, in units of length^-2, so it scales by 100^2 with them).
+#[test]
+fn desired_points_are_pinned_alike_in_any_unit() {
+    let cm = reference_g(100);
+    let to_m = |r: &Reference| Reference {
+        mean: Trajectory::new(
+            r.mean.times().to_vec(),
+            r.mean.positions() * 0.01,
+            r.mean.velocities() * 0.01,
+        )
+        .unwrap(),
+        covariances: r.covariances.iter().map(|c| c * 1e-4).collect(),
+    };
+    let m = to_m(&cm);
+    let constraints = |s: f64| Constraints {
+        start: Some(Waypoint::position(dvector![9.0, 8.0] * s)),
+        via: vec![ViaPoint {
+            t: 1.0,
+            point: Waypoint::position(dvector![-7.0, -5.0] * s),
+        }],
+        end: Some(Waypoint::position(dvector![3.0, 1.0] * s)),
+    };
+    let out_cm = Kmp::new(&cm, &constraints(1.0), KmpConfig::default())
+        .unwrap()
+        .predict(Theta::new(1.0, 1e-3))
+        .unwrap();
+    let out_m = Kmp::new(&m, &constraints(0.01), KmpConfig::default())
+        .unwrap()
+        .predict(Theta::new(1.0, 10.0))
+        .unwrap();
+    let worst = (out_cm.positions() * 0.01 - out_m.positions()).abs().max();
+    assert!(worst < 1e-6 * cm.mean.extent(), "differ by {worst} m");
+    assert!(constraints(0.01).errors(&out_m).max() < 1e-3 * m.mean.extent());
+}

@@ -27,15 +27,8 @@ pub struct DemoFrame {
 impl DemoFrame {
     /// The frame of `demo`.
     pub fn of(demo: &Trajectory) -> Result<Self> {
-        let p = demo.positions();
-        let n = p.ncols() as f64;
-        let centre = p.column_sum() / n;
-        let scale = (p
-            .column_iter()
-            .map(|c| (c - &centre).norm_squared())
-            .sum::<f64>()
-            / n)
-            .sqrt();
+        let centre = demo.positions().column_mean();
+        let scale = demo.rms_radius();
         if !(scale.is_finite() && scale > 0.0) || demo.duration() <= 0.0 {
             return Err(SiameseError::Invalid(
                 "a demonstration must move and last longer than 0 s to define a frame".into(),

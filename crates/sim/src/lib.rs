@@ -17,6 +17,7 @@ pub mod push;
 pub mod push_demo;
 pub mod push_run;
 pub mod scenario;
+pub mod suite;
 pub mod tuning;
 pub mod world;
 

@@ -81,7 +81,7 @@ fn field_error(path: &Path, field: &str, message: impl Into<String>) -> SimError
 }
 
 /// Reads a TOML file into `T`; a syntax or schema error names the file and line.
-fn read_toml<T: serde::de::DeserializeOwned>(path: &Path) -> Result<T> {
+pub(crate) fn read_toml<T: serde::de::DeserializeOwned>(path: &Path) -> Result<T> {
     let text = std::fs::read_to_string(path).map_err(|source| SimError::Io {
         path: path.to_path_buf(),
         source,
@@ -96,7 +96,7 @@ fn read_toml<T: serde::de::DeserializeOwned>(path: &Path) -> Result<T> {
 }
 
 /// `file` as written in the scenario at `scenario`: relative paths are relative to its folder.
-fn beside(scenario: &Path, file: &Path) -> PathBuf {
+pub(crate) fn beside(scenario: &Path, file: &Path) -> PathBuf {
     if file.is_relative() {
         scenario.parent().unwrap_or(Path::new(".")).join(file)
     } else {

@@ -1,9 +1,11 @@
 //! What both tasks' runs share: the optimiser choice and scoring an executed path with the
 //! learned metric.
 
-use lfd_core::{ThetaBounds, Trajectory};
+use lfd_core::{Theta, ThetaBounds, Trajectory};
 use serde::{Deserialize, Serialize};
-use tuner::{BoConfig, GdConfig, Objective, TuneReport, bayesian_optimisation, gradient_descent};
+use tuner::{
+    BoConfig, Evaluation, GdConfig, Objective, TuneReport, bayesian_optimisation, gradient_descent,
+};
 
 use crate::error::Result;
 
@@ -15,6 +17,8 @@ pub enum Optimiser {
     Gd(GdConfig),
     /// Bayesian optimisation.
     Bo(BoConfig),
+    /// No tuning: this `Theta` (the regress suite's random-Theta runs).
+    Fixed(Theta),
 }
 
 impl Optimiser {
@@ -23,6 +27,7 @@ impl Optimiser {
         match self {
             Optimiser::Gd(_) => "gd",
             Optimiser::Bo(_) => "bo",
+            Optimiser::Fixed(_) => "fixed",
         }
     }
 
@@ -32,6 +37,21 @@ impl Optimiser {
         Ok(match self {
             Optimiser::Gd(config) => gradient_descent(objective, &bounds, config)?,
             Optimiser::Bo(config) => bayesian_optimisation(objective, &bounds, config)?,
+            Optimiser::Fixed(theta) => {
+                let cost = objective.value(*theta)?;
+                TuneReport {
+                    optimizer: "fixed".into(),
+                    metric: objective.kind(),
+                    initial_theta: *theta,
+                    initial_cost: cost,
+                    best_theta: *theta,
+                    best_cost: cost,
+                    history: vec![Evaluation {
+                        theta: *theta,
+                        cost,
+                    }],
+                }
+            }
         })
     }
 }

@@ -12,7 +12,7 @@
 mod optimise;
 
 use lfd_core::kmp::Kmp;
-use lfd_core::{GpDmp, Theta, ThetaDerivatives, Trajectory, metrics};
+use lfd_core::{Constraints, GpDmp, Theta, ThetaDerivatives, Trajectory, metrics};
 use nalgebra::{DMatrix, DVector};
 use serde::{Deserialize, Serialize};
 use siamese::LearnedMetric;
@@ -66,6 +66,14 @@ impl Adapter<'_> {
         })
     }
 
+    /// The desired points the adapter is asked to meet.
+    pub fn constraints(&self) -> Constraints {
+        match self {
+            Adapter::Dmp { start, goal, .. } => Constraints::start_end(start.clone(), goal.clone()),
+            Adapter::Kmp(k) => k.constraints().clone(),
+        }
+    }
+
     /// The adapted trajectory and its exact `Theta` derivatives.
     pub fn adapt_with_derivatives(&self, theta: Theta) -> Result<(Trajectory, ThetaDerivatives)> {
         Ok(match self {
@@ -87,7 +95,18 @@ pub enum MetricKind {
     Mle,
     /// Discrete Fréchet distance (no gradient: BO only).
     Frechet,
+    /// Composite: the learned `L` plus [`CONSTRAINT_WEIGHT`] `x sum_i (e_i / r)^2`, `e_i` the
+    /// distances from the desired points and `r` the reference's RMS radius. `L` alone cannot see
+    /// whether the desired points are met (every training triplet meets them); use this where
+    /// the primitive can miss them (KMP with a very wide kernel). Always report it beside the
+    /// plain learned metric.
+    #[serde(rename = "learned_constrained")]
+    LearnedConstrained,
 }
+
+/// Weight of the constraint term of [`MetricKind::LearnedConstrained`]: a miss of 10 % of the
+/// reference's RMS radius adds 1 to `L` (a good letter adaptation has `L` of about 5–10).
+pub const CONSTRAINT_WEIGHT: f64 = 100.0;
 
 impl MetricKind {
     /// Lower-case name.
@@ -97,12 +116,15 @@ impl MetricKind {
             MetricKind::Mse => "mse",
             MetricKind::Mle => "mle",
             MetricKind::Frechet => "frechet",
+            MetricKind::LearnedConstrained => "learned_constrained",
         }
     }
 }
 
 enum Scorer<'a> {
     Learned(LearnedMetric<'a>),
+    /// The learned metric, the desired points and `1 / r^2`.
+    LearnedConstrained(LearnedMetric<'a>, Box<Constraints>, f64),
     Mse,
     Mle(Vec<DMatrix<f64>>),
     Frechet,
@@ -132,6 +154,17 @@ impl<'a> Objective<'a> {
                     TuneError::Invalid("the learned metric needs encoder weights".into())
                 })?;
                 Scorer::Learned(LearnedMetric::new(enc, reference)?)
+            }
+            MetricKind::LearnedConstrained => {
+                let enc = encoder.ok_or_else(|| {
+                    TuneError::Invalid("the learned metric needs encoder weights".into())
+                })?;
+                let radius = siamese::frame::DemoFrame::of(reference)?.scale;
+                Scorer::LearnedConstrained(
+                    LearnedMetric::new(enc, reference)?,
+                    Box::new(adapter.constraints()),
+                    1.0 / (radius * radius),
+                )
             }
             MetricKind::Mse => Scorer::Mse,
             MetricKind::Mle => {
@@ -164,6 +197,10 @@ impl<'a> Objective<'a> {
     pub fn score(&self, adapted: &Trajectory) -> Result<f64> {
         Ok(match &self.scorer {
             Scorer::Learned(m) => m.cost(adapted)?,
+            Scorer::LearnedConstrained(m, c, inv_r2) => {
+                m.cost(adapted)?
+                    + CONSTRAINT_WEIGHT * inv_r2 * c.squared_error_and_gradient(adapted).0
+            }
             Scorer::Mse => metrics::mse(adapted, self.reference)?,
             Scorer::Mle(p) => metrics::mle(adapted, self.reference, p)?,
             Scorer::Frechet => metrics::frechet(adapted, self.reference)?,
@@ -180,6 +217,12 @@ impl<'a> Objective<'a> {
         let (adapted, d) = self.adapter.adapt_with_derivatives(theta)?;
         let (cost, gp, gv) = match &self.scorer {
             Scorer::Learned(m) => m.cost_and_gradient(&adapted)?,
+            Scorer::LearnedConstrained(m, c, inv_r2) => {
+                let (l, gp, gv) = m.cost_and_gradient(&adapted)?;
+                let (e2, ge) = c.squared_error_and_gradient(&adapted);
+                let w = CONSTRAINT_WEIGHT * inv_r2;
+                (l + w * e2, gp + ge * w, gv)
+            }
             Scorer::Mse => {
                 let (gp, gv) = metrics::mse_gradient(&adapted, self.reference)?;
                 (metrics::mse(&adapted, self.reference)?, gp, gv)

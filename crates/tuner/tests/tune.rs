@@ -73,6 +73,48 @@ fn objective_gradients_are_exact() {
     check_log_gradient(&mle, Theta::new(20.0, 0.5), 1e-4);
     let fr = Objective::new(Adapter::Kmp(&kmp), &r.mean, MetricKind::Frechet, None, None).unwrap();
     assert!(fr.value_and_log_gradient(Theta::DEFAULT).is_err());
+
+    // The composite: L plus the weighted squared constraint errors, with its exact gradient. A
+    // soft via-point (a user's loose covariance) lets KMP trade it off: the term is active.
+    let mut soft = Waypoint::position(dvector![-7.0, -5.0]);
+    soft.covariance = Some(nalgebra::DMatrix::from_diagonal(&dvector![
+        4.0, 4.0, 1e3, 1e3
+    ]));
+    let c = Constraints {
+        via: vec![ViaPoint {
+            t: 1.0,
+            point: soft,
+        }],
+        ..c
+    };
+    let kmp = Kmp::new(&r, &c, KmpConfig::default()).unwrap();
+    let composite = Objective::new(
+        Adapter::Kmp(&kmp),
+        &r.mean,
+        MetricKind::LearnedConstrained,
+        Some(&enc),
+        None,
+    )
+    .unwrap();
+    let plain = Objective::new(
+        Adapter::Kmp(&kmp),
+        &r.mean,
+        MetricKind::Learned,
+        Some(&enc),
+        None,
+    )
+    .unwrap();
+    let radius = r.mean.rms_radius();
+    let theta = Theta::new(20.0, 0.5);
+    let adapted = kmp.predict(theta).unwrap();
+    let (e2, _) = c.squared_error_and_gradient(&adapted);
+    assert!(
+        c.errors(&adapted).max() > 0.05 * radius,
+        "the term must be active here"
+    );
+    let expected = plain.value(theta).unwrap() + tuner::CONSTRAINT_WEIGHT * e2 / radius.powi(2);
+    assert!((composite.value(theta).unwrap() - expected).abs() < 1e-6 * expected);
+    check_log_gradient(&composite, theta, 2e-2);
 }
 
 #[test]

@@ -1,0 +1,145 @@
+//! `cargo xtask regress`: the quick scenario set meets the committed floors (this is how CI
+//! guards task success rates), and sharded runs merge into the same records.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+fn workspace() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("..")
+}
+
+fn regress(args: &[&str]) -> std::process::Output {
+    Command::new(env!("CARGO_BIN_EXE_xtask"))
+        .current_dir(workspace())
+        .arg("regress")
+        .args(args)
+        .output()
+        .expect("run xtask regress")
+}
+
+fn read_json(path: &Path) -> serde_json::Value {
+    serde_json::from_str(&std::fs::read_to_string(path).expect("output written")).expect("JSON")
+}
+
+/// Records keyed by what identifies a run, with what it measured.
+fn keyed(records: &serde_json::Value) -> Vec<(String, bool, String)> {
+    let mut out: Vec<(String, bool, String)> = records
+        .as_array()
+        .expect("records")
+        .iter()
+        .map(|r| {
+            (
+                format!(
+                    "{} {} {} {} {} {:.6e}",
+                    r["task"],
+                    r["setting"],
+                    r["kind"],
+                    r["metric"],
+                    r["optimizer"],
+                    r["theta"]["k_h"].as_f64().unwrap_or(0.0)
+                ),
+                r["success"].as_bool().expect("success"),
+                format!(
+                    "{} {:.4}",
+                    r["class"],
+                    r["learned"].as_f64().unwrap_or(f64::NAN)
+                ),
+            )
+        })
+        .collect();
+    out.sort();
+    out
+}
+
+#[test]
+fn quick_set_meets_the_floors_and_shards_merge_into_the_same_records() {
+    let dir = tempfile::tempdir().unwrap();
+    let quick = dir.path().join("quick.json");
+    let md = dir.path().join("quick.md");
+    let out = regress(&[
+        "--quick",
+        "--json",
+        quick.to_str().unwrap(),
+        "--markdown",
+        md.to_str().unwrap(),
+    ]);
+    assert!(
+        out.status.success(),
+        "the quick set fell below a floor in scenarios/floors.toml or failed:\n{}\n{}",
+        String::from_utf8_lossy(&out.stdout),
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let report = read_json(&quick);
+    let rates = report["rates"].as_array().unwrap();
+    // task x metric x optimiser
+    assert_eq!(rates.len(), 8, "{rates:?}");
+    for r in rates {
+        let (lo, hi) = (
+            r["wilson95"][0].as_f64().unwrap(),
+            r["wilson95"][1].as_f64().unwrap(),
+        );
+        let rate = r["rate"].as_f64().unwrap();
+        assert!(lo <= rate && rate <= hi, "{r}");
+        assert_eq!(r["runs"], 10);
+    }
+    assert_eq!(report["auc"].as_array().unwrap().len(), 6);
+    assert!(std::fs::read_to_string(&md).unwrap().contains("ROC AUC"));
+
+    // A one-setting suite with the same distributions draws the quick set's first setting;
+    // run it in two shards and merge.
+    let suite_text = std::fs::read_to_string(workspace().join("scenarios/suite.toml")).unwrap();
+    let scenarios = workspace().join("scenarios");
+    let small = suite_text
+        .replace("quick = 10", "quick = 1")
+        .replace(
+            "base = \"peg.toml\"",
+            &format!("base = {:?}", scenarios.join("peg.toml")),
+        )
+        .replace(
+            "base = \"push.toml\"",
+            &format!("base = {:?}", scenarios.join("push.toml")),
+        );
+    let small_path = dir.path().join("suite.toml");
+    std::fs::write(&small_path, small).unwrap();
+    let mut shards = Vec::new();
+    for shard in ["0/2", "1/2"] {
+        let path = dir.path().join(format!("shard{}.json", &shard[..1]));
+        let out = regress(&[
+            "--quick",
+            "--suite",
+            small_path.to_str().unwrap(),
+            "--random-thetas",
+            "0",
+            "--shard",
+            shard,
+            "--json",
+            path.to_str().unwrap(),
+        ]);
+        assert!(
+            out.status.code().is_some(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        shards.push(path);
+    }
+    let merged = dir.path().join("merged.json");
+    let mut args = vec!["--json", merged.to_str().unwrap(), "--merge"];
+    args.extend(shards.iter().map(|p| p.to_str().unwrap()));
+    let out = regress(&args);
+    assert!(
+        out.status.code().is_some(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let merged = keyed(&read_json(&merged)["records"]);
+    assert_eq!(merged.len(), 8);
+    let first: Vec<_> = keyed(&report["records"])
+        .into_iter()
+        .filter(|(k, _, _)| k.contains("-quick-00") && k.contains("tuned"))
+        .collect();
+    assert_eq!(merged, first);
+
+    let bad = regress(&["--quick", "--shard", "3/2"]);
+    assert!(!bad.status.success());
+    assert!(String::from_utf8_lossy(&bad.stderr).contains("--shard must be I/N"));
+}
