@@ -5,6 +5,7 @@ mod args;
 mod demos;
 mod experiments;
 mod models;
+mod physics_training;
 mod plot;
 mod record;
 mod regress;

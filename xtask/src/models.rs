@@ -24,3 +24,10 @@ pub fn load_encoder(path: Option<&Path>, dim: usize) -> Result<(Encoder, Encoder
     Encoder::load(&p, dim)
         .with_context(|| format!("loading the learned metric from {}", p.display()))
 }
+
+/// Weights for a 3-D task: 3-D (task-trained) or 2-D (letters, over the coordinate planes).
+pub fn load_task_encoder(path: Option<&Path>) -> Result<(Encoder, EncoderMetadata)> {
+    let p = path.map(Path::to_path_buf).unwrap_or_else(letters_weights);
+    Encoder::load_accepting(&p, &[3, 2])
+        .with_context(|| format!("loading the learned metric from {}", p.display()))
+}

@@ -6,10 +6,10 @@
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
-use std::sync::atomic::{AtomicUsize, Ordering};
 
 use anyhow::{Context, Result, bail};
 use clap::Args;
+use lfd_core::gmr::Reference;
 use lfd_core::{Theta, ThetaBounds, Trajectory, metrics};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -17,7 +17,7 @@ use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use sim::scenario::{PegScenario, PushScenario};
 use sim::suite::{SetKind, Suite};
-use sim::tuning::Optimiser;
+use sim::tuning::{Optimiser, learned_cost};
 use tuner::MetricKind;
 
 use crate::simulate::{OptimizerArg, optimiser_for, progress, resolve};
@@ -54,6 +54,10 @@ pub struct RegressArgs {
     /// Encoder weights (default: the shipped letter weights).
     #[arg(long)]
     weights: Option<PathBuf>,
+    /// Folder of physics-labelled weights (`peg-physics.safetensors`, `push-physics…`); each
+    /// one found adds a `learned (physics)` combination to its task.
+    #[arg(long, default_value = "assets/models")]
+    physics_weights: PathBuf,
     /// Write every record and the summary as JSON here.
     #[arg(long)]
     json: Option<PathBuf>,
@@ -68,13 +72,15 @@ pub struct RegressArgs {
 /// The two tasks.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
-enum Task {
+pub(crate) enum Task {
+    /// Peg-in-hole.
     Peg,
+    /// Pushing.
     Push,
 }
 
 impl Task {
-    fn name(self) -> &'static str {
+    pub(crate) fn name(self) -> &'static str {
         match self {
             Task::Peg => "peg",
             Task::Push => "push",
@@ -90,31 +96,54 @@ impl Task {
     }
 }
 
+/// Which weights a learned-metric job tunes with.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) enum Weights {
+    /// The letter-trained encoder, scored over the coordinate planes.
+    Letters,
+    /// The task's physics-labelled encoder.
+    Physics,
+}
+
+impl Weights {
+    fn name(self) -> &'static str {
+        match self {
+            Weights::Letters => "letters",
+            Weights::Physics => "physics",
+        }
+    }
+}
+
 /// One unit of work.
 #[derive(Clone, Debug)]
-struct Job {
-    task: Task,
-    setting: usize,
-    metric: MetricKind,
+pub(crate) struct Job {
+    pub(crate) task: Task,
+    pub(crate) setting: usize,
+    pub(crate) metric: MetricKind,
+    pub(crate) weights: Weights,
     /// `bo`, `gd` or a fixed random `Theta`.
-    optimiser: Optimiser,
+    pub(crate) optimiser: Optimiser,
 }
 
 /// What one job measured.
 #[derive(Clone, Debug, Serialize, Deserialize)]
-struct Record {
+pub(crate) struct Record {
     task: Task,
     set: SetKind,
     setting: String,
     /// `tuned` or `random`.
     kind: String,
     metric: MetricKind,
+    /// `letters` or `physics` for learned-metric jobs, `-` otherwise.
+    weights: String,
     optimizer: String,
     theta: Theta,
-    success: bool,
+    pub(crate) success: bool,
     class: String,
-    /// Learned, baseline (MSE or MLE) and Fréchet costs of the executed trajectory.
+    /// Learned (letter and physics weights), baseline (MSE or MLE) and Fréchet costs of the
+    /// executed trajectory.
     learned: Option<f64>,
+    learned_physics: Option<f64>,
     baseline: f64,
     frechet: f64,
     wall_seconds: f64,
@@ -127,8 +156,15 @@ struct Floor {
     task: Task,
     set: SetKind,
     metric: MetricKind,
+    /// `letters` or `physics` for the learned metric (default `letters`); ignored otherwise.
+    #[serde(default = "letters_weights")]
+    weights: String,
     optimizer: String,
     min_success: f64,
+}
+
+fn letters_weights() -> String {
+    "letters".into()
 }
 
 #[derive(Deserialize)]
@@ -144,6 +180,7 @@ struct Rate {
     task: Task,
     set: SetKind,
     metric: MetricKind,
+    weights: String,
     optimizer: String,
     runs: usize,
     successes: usize,
@@ -238,49 +275,147 @@ fn parse_shard(text: &str) -> Result<(usize, usize)> {
     }
 }
 
+/// The drawn scenarios of one set, with what their runs compare against.
+pub(crate) struct Scenarios {
+    set: SetKind,
+    peg: PegScenario,
+    peg_demo: Trajectory,
+    push: PushScenario,
+    push_reference: Reference,
+}
+
+impl Scenarios {
+    /// Draws `set` of `suite`.
+    pub(crate) fn draw(suite: &Suite, set: SetKind) -> Result<Self> {
+        let base_demo = sim::peg_run::scenario_demo(&PegScenario::load(&suite.peg.base)?)?;
+        let peg = suite.peg_scenario(set, &base_demo)?;
+        let peg_demo = sim::peg_run::scenario_demo(&peg)?;
+        let push = suite.push_scenario(set)?;
+        let (_, push_reference) = sim::push_run::scenario_reference(&push)?;
+        Ok(Scenarios {
+            set,
+            peg,
+            peg_demo,
+            push,
+            push_reference,
+        })
+    }
+
+    /// Number of settings of `task`.
+    pub(crate) fn settings(&self, task: Task) -> usize {
+        match task {
+            Task::Peg => self.peg.settings.len(),
+            Task::Push => self.push.settings.len(),
+        }
+    }
+
+    /// What the metrics of `task` compare with: the demonstration or the GMR mean.
+    pub(crate) fn reference(&self, task: Task) -> &Trajectory {
+        match task {
+            Task::Peg => &self.peg_demo,
+            Task::Push => &self.push_reference.mean,
+        }
+    }
+}
+
+/// The letter encoder and, where trained, each task's physics-labelled encoder.
+pub(crate) struct Encoders {
+    letters: siamese::Encoder,
+    peg_physics: Option<siamese::Encoder>,
+    push_physics: Option<siamese::Encoder>,
+}
+
+impl Encoders {
+    /// The letter weights (default: shipped) and the physics weights in `physics_dir`, if any.
+    pub(crate) fn load(letters: Option<&Path>, physics_dir: Option<&Path>) -> Result<Self> {
+        let (letters, _) = crate::models::load_encoder(letters, 2)?;
+        let physics = |task: Task| -> Result<Option<siamese::Encoder>> {
+            let Some(dir) = physics_dir else {
+                return Ok(None);
+            };
+            let path = dir.join(physics_weights_name(task));
+            if !path.exists() {
+                return Ok(None);
+            }
+            Ok(Some(crate::models::load_encoder(Some(&path), 3)?.0))
+        };
+        Ok(Encoders {
+            letters,
+            peg_physics: physics(Task::Peg)?,
+            push_physics: physics(Task::Push)?,
+        })
+    }
+
+    fn physics(&self, task: Task) -> Option<&siamese::Encoder> {
+        match task {
+            Task::Peg => self.peg_physics.as_ref(),
+            Task::Push => self.push_physics.as_ref(),
+        }
+    }
+
+    fn get(&self, task: Task, weights: Weights) -> Option<&siamese::Encoder> {
+        match weights {
+            Weights::Letters => Some(&self.letters),
+            Weights::Physics => self.physics(task),
+        }
+    }
+}
+
+/// File name of a task's physics-labelled weights.
+pub(crate) fn physics_weights_name(task: Task) -> String {
+    format!("{}-physics.safetensors", task.name())
+}
+
+/// `count` log-uniform random `Theta` in the default bounds for one setting, seeded.
+pub(crate) fn random_thetas(seed: u64, task: Task, setting: usize, count: usize) -> Vec<Theta> {
+    let mut rng =
+        ChaCha8Rng::seed_from_u64(seed ^ (setting as u64) << 8 ^ (task as u64) << 32 ^ 0x7e7a);
+    let b = ThetaBounds::DEFAULT;
+    let log_uniform =
+        |rng: &mut ChaCha8Rng, (lo, hi): (f64, f64)| rng.random_range(lo.ln()..=hi.ln()).exp();
+    (0..count)
+        .map(|_| {
+            Theta::new(
+                log_uniform(&mut rng, b.k_h),
+                log_uniform(&mut rng, b.lambda),
+            )
+        })
+        .collect()
+}
+
 fn run_jobs(args: &RegressArgs) -> Result<Vec<Record>> {
     let set = set_kind(args);
-    let suite_path = resolve(&args.suite);
-    let suite = Suite::load(&suite_path)?;
-    let (encoder, _) = crate::models::load_encoder(args.weights.as_deref(), 2)?;
-    let peg_demo_probe = sim::peg_run::scenario_demo(&PegScenario::load(&suite.peg.base)?)?;
-    let peg = suite.peg_scenario(set, &peg_demo_probe)?;
-    let peg_demo = sim::peg_run::scenario_demo(&peg)?;
-    let push = suite.push_scenario(set)?;
-    let (_, push_reference) = sim::push_run::scenario_reference(&push)?;
-
+    let suite = Suite::load(&resolve(&args.suite))?;
+    let encoders = Encoders::load(
+        args.weights.as_deref(),
+        Some(&resolve(&args.physics_weights)),
+    )?;
+    let scenarios = Scenarios::draw(&suite, set)?;
     let mut jobs = Vec::new();
-    for (task, count) in [
-        (Task::Peg, peg.settings.len()),
-        (Task::Push, push.settings.len()),
-    ] {
-        for setting in 0..count {
-            for metric in [MetricKind::Learned, task.baseline()] {
+    for task in [Task::Peg, Task::Push] {
+        let mut learned = vec![(MetricKind::Learned, Weights::Letters)];
+        if encoders.physics(task).is_some() {
+            learned.push((MetricKind::Learned, Weights::Physics));
+        }
+        learned.push((task.baseline(), Weights::Letters));
+        for setting in 0..scenarios.settings(task) {
+            for &(metric, weights) in &learned {
                 for opt in [OptimizerArg::Bo, OptimizerArg::Gd] {
                     jobs.push(Job {
                         task,
                         setting,
                         metric,
+                        weights,
                         optimiser: optimiser_for(opt, None, suite.seed),
                     });
                 }
             }
-            let mut rng = ChaCha8Rng::seed_from_u64(
-                suite.seed ^ (setting as u64) << 8 ^ (task as u64) << 32 ^ 0x7e7a,
-            );
-            let b = ThetaBounds::DEFAULT;
-            for _ in 0..args.random_thetas {
-                let log_uniform = |rng: &mut ChaCha8Rng, (lo, hi): (f64, f64)| {
-                    rng.random_range(lo.ln()..=hi.ln()).exp()
-                };
-                let theta = Theta::new(
-                    log_uniform(&mut rng, b.k_h),
-                    log_uniform(&mut rng, b.lambda),
-                );
+            for theta in random_thetas(suite.seed, task, setting, args.random_thetas) {
                 jobs.push(Job {
                     task,
                     setting,
                     metric: MetricKind::Learned,
+                    weights: Weights::Letters,
                     optimiser: Optimiser::Fixed(theta),
                 });
             }
@@ -295,130 +430,150 @@ fn run_jobs(args: &RegressArgs) -> Result<Vec<Record>> {
             .map(|(_, j)| j)
             .collect();
     }
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(args.jobs.unwrap_or(0))
-        .build()
-        .context("starting the worker threads")?;
     let bar = progress(jobs.len(), false);
     bar.set_message(format!("regress {}", set.name()));
-    let failed = AtomicUsize::new(0);
-    let results: Vec<Result<Record>> = pool.install(|| {
+    let results = execute_all(&scenarios, &jobs, &encoders, args.jobs, &|| bar.inc(1))?;
+    bar.finish_and_clear();
+    Ok(results.into_iter().map(|e| e.record).collect())
+}
+
+/// One executed job.
+pub(crate) struct Executed {
+    /// What it measured.
+    pub(crate) record: Record,
+    /// The executed trajectory.
+    pub(crate) adapted: Trajectory,
+    /// Its outcome class.
+    pub(crate) class: &'static str,
+}
+
+/// Runs `jobs` in parallel on `threads` workers (all cores by default), in job order; `tick`
+/// after each.
+pub(crate) fn execute_all(
+    scenarios: &Scenarios,
+    jobs: &[Job],
+    encoders: &Encoders,
+    threads: Option<usize>,
+    tick: &(dyn Fn() + Sync),
+) -> Result<Vec<Executed>> {
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads.unwrap_or(0))
+        .build()
+        .context("starting the worker threads")?;
+    let results: Vec<Result<Executed>> = pool.install(|| {
         jobs.par_iter()
             .map(|job| {
-                let started = std::time::Instant::now();
-                let record = match job.task {
-                    Task::Peg => peg_job(&peg, &peg_demo, job, &encoder, set),
-                    Task::Push => push_job(&push, &push_reference, job, &encoder, set),
-                }
-                .map(|mut r| {
-                    r.wall_seconds = started.elapsed().as_secs_f64();
-                    r
-                });
-                if record.is_err() {
-                    failed.fetch_add(1, Ordering::Relaxed);
-                }
-                bar.inc(1);
-                record
+                let out = execute(scenarios, job, encoders);
+                tick();
+                out
             })
             .collect()
     });
-    bar.finish_and_clear();
     results.into_iter().collect()
 }
 
-fn frechet(adapted: Option<&Trajectory>, reference: &Trajectory) -> Result<f64> {
+/// Tunes (or fixes) `Theta` for one job, executes it and scores it with every metric.
+fn execute(scenarios: &Scenarios, job: &Job, encoders: &Encoders) -> Result<Executed> {
+    let started = std::time::Instant::now();
+    let encoder = encoders
+        .get(job.task, job.weights)
+        .context("no physics-labelled weights for this task")?;
+    let (setting, optimizer, theta, success, class, baseline, adapted) = match job.task {
+        Task::Peg => {
+            let setting = &scenarios.peg.settings[job.setting];
+            let run = sim::peg_run::run_setting(
+                &scenarios.peg,
+                &scenarios.peg_demo,
+                setting,
+                job.metric,
+                &job.optimiser,
+                Some(encoder),
+                |_| {},
+            )
+            .with_context(|| format!("peg setting {}", setting.name))?;
+            (
+                setting.name.clone(),
+                run.optimizer,
+                run.tuning.best_theta,
+                run.outcome.success,
+                run.outcome.class.name(),
+                run.mse_cost,
+                run.adapted,
+            )
+        }
+        Task::Push => {
+            let setting = &scenarios.push.settings[job.setting];
+            let run = sim::push_run::run_setting(
+                &scenarios.push,
+                &scenarios.push_reference,
+                setting,
+                job.metric,
+                &job.optimiser,
+                Some(encoder),
+                |_| {},
+            )
+            .with_context(|| format!("push setting {}", setting.name))?;
+            (
+                setting.name.clone(),
+                run.optimizer,
+                run.tuning.best_theta,
+                run.outcome.success,
+                run.outcome.class.name(),
+                run.mle_cost,
+                run.adapted,
+            )
+        }
+    };
     let adapted = adapted.context("the run kept no trajectory")?;
-    Ok(metrics::frechet(adapted, reference)?)
-}
-
-fn kind_of(job: &Job) -> &'static str {
-    match job.optimiser {
-        Optimiser::Fixed(_) => "random",
-        _ => "tuned",
-    }
-}
-
-fn peg_job(
-    scenario: &PegScenario,
-    demo: &Trajectory,
-    job: &Job,
-    encoder: &siamese::Encoder,
-    set: SetKind,
-) -> Result<Record> {
-    let setting = &scenario.settings[job.setting];
-    let run = sim::peg_run::run_setting(
-        scenario,
-        demo,
+    let reference = scenarios.reference(job.task);
+    let record = Record {
+        task: job.task,
+        set: scenarios.set,
         setting,
-        job.metric,
-        &job.optimiser,
-        Some(encoder),
-        |_| {},
-    )
-    .with_context(|| format!("peg setting {}", setting.name))?;
-    Ok(Record {
-        task: Task::Peg,
-        set,
-        setting: setting.name.clone(),
-        kind: kind_of(job).into(),
+        kind: match job.optimiser {
+            Optimiser::Fixed(_) => "random".into(),
+            _ => "tuned".into(),
+        },
         metric: job.metric,
-        optimizer: run.optimizer.clone(),
-        theta: run.tuning.best_theta,
-        success: run.outcome.success,
-        class: run.outcome.class.name().into(),
-        learned: run.learned_cost,
-        baseline: run.mse_cost,
-        frechet: frechet(run.adapted.as_ref(), demo)?,
-        wall_seconds: 0.0,
-    })
-}
-
-fn push_job(
-    scenario: &PushScenario,
-    reference: &lfd_core::gmr::Reference,
-    job: &Job,
-    encoder: &siamese::Encoder,
-    set: SetKind,
-) -> Result<Record> {
-    let setting = &scenario.settings[job.setting];
-    let run = sim::push_run::run_setting(
-        scenario,
-        reference,
-        setting,
-        job.metric,
-        &job.optimiser,
-        Some(encoder),
-        |_| {},
-    )
-    .with_context(|| format!("push setting {}", setting.name))?;
-    Ok(Record {
-        task: Task::Push,
-        set,
-        setting: setting.name.clone(),
-        kind: kind_of(job).into(),
-        metric: job.metric,
-        optimizer: run.optimizer.clone(),
-        theta: run.tuning.best_theta,
-        success: run.outcome.success,
-        class: run.outcome.class.name().into(),
-        learned: run.learned_cost,
-        baseline: run.mle_cost,
-        frechet: frechet(run.adapted.as_ref(), &reference.mean)?,
-        wall_seconds: 0.0,
+        weights: if job.metric == MetricKind::Learned {
+            job.weights.name().into()
+        } else {
+            "-".into()
+        },
+        optimizer,
+        theta,
+        success,
+        class: class.into(),
+        learned: learned_cost(Some(&encoders.letters), reference, &adapted)?,
+        learned_physics: learned_cost(encoders.physics(job.task), reference, &adapted)?,
+        baseline,
+        frechet: metrics::frechet(&adapted, reference)?,
+        wall_seconds: started.elapsed().as_secs_f64(),
+    };
+    Ok(Executed {
+        record,
+        adapted,
+        class,
     })
 }
 
 fn rates(records: &[Record]) -> Vec<Rate> {
-    let mut groups: BTreeMap<(Task, SetKind, &str, String), Vec<&Record>> = BTreeMap::new();
+    let mut groups: BTreeMap<(Task, SetKind, &str, &str, String), Vec<&Record>> = BTreeMap::new();
     for r in records.iter().filter(|r| r.kind == "tuned") {
         groups
-            .entry((r.task, r.set, r.metric.name(), r.optimizer.clone()))
+            .entry((
+                r.task,
+                r.set,
+                r.metric.name(),
+                &r.weights,
+                r.optimizer.clone(),
+            ))
             .or_default()
             .push(r);
     }
     groups
         .into_iter()
-        .map(|((task, set, _, optimizer), rs)| {
+        .map(|((task, set, _, weights, optimizer), rs)| {
             let successes = rs.iter().filter(|r| r.success).count();
             let mut classes = BTreeMap::new();
             for r in &rs {
@@ -431,6 +586,7 @@ fn rates(records: &[Record]) -> Vec<Rate> {
                 task,
                 set,
                 metric: rs[0].metric,
+                weights: weights.to_string(),
                 optimizer,
                 runs: rs.len(),
                 successes,
@@ -453,7 +609,7 @@ fn aucs(records: &[Record]) -> Vec<Auc> {
     let mut out = Vec::new();
     for ((task, set), rs) in groups {
         let success: Vec<bool> = rs.iter().map(|r| r.success).collect();
-        let columns: [(&str, Vec<f64>); 3] = [
+        let mut columns: Vec<(&str, Vec<f64>)> = vec![
             (
                 "learned",
                 rs.iter().map(|r| r.learned.unwrap_or(f64::NAN)).collect(),
@@ -464,6 +620,10 @@ fn aucs(records: &[Record]) -> Vec<Auc> {
             ),
             ("frechet", rs.iter().map(|r| r.frechet).collect()),
         ];
+        if rs.iter().all(|r| r.learned_physics.is_some()) {
+            let physics = rs.iter().filter_map(|r| r.learned_physics).collect();
+            columns.insert(1, ("learned (physics)", physics));
+        }
         for (name, costs) in columns {
             out.push(Auc {
                 task,
@@ -511,7 +671,7 @@ fn check_floors(rates: &[Rate], floors: &[Floor]) -> Vec<String> {
                     "{} {} {} {}: {:.0} % < floor {:.0} %",
                     f.task.name(),
                     f.set.name(),
-                    f.metric.name(),
+                    metric_label(rate.metric, &rate.weights),
                     f.optimizer,
                     100.0 * rate.rate,
                     100.0 * f.min_success
@@ -519,6 +679,15 @@ fn check_floors(rates: &[Rate], floors: &[Floor]) -> Vec<String> {
             })
         })
         .collect()
+}
+
+/// `learned`, `learned (physics)`, `mse` …
+fn metric_label(metric: MetricKind, weights: &str) -> String {
+    if metric == MetricKind::Learned && weights == "physics" {
+        "learned (physics)".into()
+    } else {
+        metric.name().into()
+    }
 }
 
 fn markdown(rates: &[Rate], aucs: &[Auc], breaches: &[String]) -> String {
@@ -538,7 +707,7 @@ fn markdown(rates: &[Rate], aucs: &[Auc], breaches: &[String]) -> String {
             "| {} | {} | {} | {} | {} | {:.0} % | [{:.0}, {:.0}] % | {} | {:.2} | {:.3e} | {:.2} |",
             r.task.name(),
             r.set.name(),
-            r.metric.name(),
+            metric_label(r.metric, &r.weights),
             r.optimizer,
             r.runs,
             100.0 * r.rate,

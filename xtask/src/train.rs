@@ -19,14 +19,28 @@ pub const LETTERS_WEIGHTS: &str = "assets/models/letters.safetensors";
 /// Flags of `cargo xtask train`.
 #[derive(Args, Debug)]
 pub struct TrainArgs {
-    /// The task: `letters`.
+    /// The task: `letters` (generation labels), `peg` or `push` (with `--labels physics`).
     pub task: String,
+    /// Where labels come from: `generation` (letters) or `physics` (peg, push: executed in
+    /// simulation, success or failure).
+    #[arg(long, default_value = "generation")]
+    pub labels: String,
     /// Seed of triplets, initialisation and shuffling.
     #[arg(long, default_value_t = 0)]
     pub seed: u64,
-    /// Where to write the weights (a `.json` metadata file goes beside them).
-    #[arg(long, default_value = LETTERS_WEIGHTS)]
-    pub out: PathBuf,
+    /// Where to write the weights (a `.json` metadata file goes beside them); default
+    /// `assets/models/letters.safetensors` or `assets/models/<task>-physics.safetensors`.
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Suite file the physics-labelled settings are drawn from (its `training` set).
+    #[arg(long, default_value = "scenarios/suite.toml")]
+    pub suite: PathBuf,
+    /// Random `Theta` executed per setting (physics labels).
+    #[arg(long, default_value_t = 12)]
+    pub thetas: usize,
+    /// At most this many (success, failure) pairs per setting (physics labels).
+    #[arg(long, default_value_t = 20)]
+    pub pairs_per_setting: usize,
     /// Training triplets.
     #[arg(long, default_value_t = 24000)]
     pub triplets: usize,
@@ -40,12 +54,19 @@ pub struct TrainArgs {
 
 /// Runs `cargo xtask train`.
 pub fn run(args: &TrainArgs) -> Result<()> {
-    if args.task != "letters" {
-        bail!(
-            "unknown task `{}`: only `letters` can be trained so far",
-            args.task
-        );
+    use crate::regress::Task;
+    match (args.task.as_str(), args.labels.as_str()) {
+        ("letters", "generation") => {}
+        ("peg", "physics") => return crate::physics_training::run(args, Task::Peg),
+        ("push", "physics") => return crate::physics_training::run(args, Task::Push),
+        ("peg" | "push", _) => bail!("`train {}` needs `--labels physics`", args.task),
+        ("letters", other) => bail!("letters are labelled by generation, not `{other}`"),
+        (other, _) => bail!("unknown task `{other}`: use letters, peg or push"),
     }
+    let out = args
+        .out
+        .clone()
+        .unwrap_or_else(|| PathBuf::from(LETTERS_WEIGHTS));
     let started = Instant::now();
     let letters = train_letters();
     let all = lfd_core::letters::available_letters();
@@ -71,36 +92,7 @@ pub fn run(args: &TrainArgs) -> Result<()> {
         seed: args.seed,
         ..Default::default()
     };
-    let bar = ProgressBar::new(0);
-    bar.set_style(
-        ProgressStyle::with_template("epoch {prefix} [{bar:30}] {pos}/{len} steps {msg}")
-            .expect("template")
-            .progress_chars("=> "),
-    );
-    let mut epoch = 1;
-    bar.set_prefix("1");
-    let (reports, best) =
-        train::train(&encoder, &train_set, &val_set, &config, &mut |p| match p {
-            Progress::Step(s, n) => {
-                bar.set_length(n as u64);
-                bar.set_position(s as u64);
-            }
-            Progress::Epoch(r) => {
-                let line = format!(
-                    "epoch {:>2}: loss {:.4}, train accuracy {:.3}, held-out-letter accuracy {:.3}",
-                    r.epoch, r.train_loss, r.train_accuracy, r.validation_accuracy
-                );
-                if bar.is_hidden() {
-                    eprintln!("{line}");
-                } else {
-                    bar.println(line);
-                }
-                epoch = r.epoch + 1;
-                bar.set_prefix(epoch.to_string());
-                bar.set_position(0);
-            }
-        })?;
-    bar.finish_and_clear();
+    let (reports, best) = train_with_progress(&encoder, &train_set, &val_set, &config)?;
     let extrapolation = train::accuracy(&encoder, &extra_set.triplets)?;
     let per_kind = per_kind_accuracy(&encoder, &val_set)?;
     let meta = EncoderMetadata {
@@ -110,15 +102,15 @@ pub fn run(args: &TrainArgs) -> Result<()> {
         seed: args.seed,
         data_hash: train_set.hash(),
         validation_accuracy: best,
-        extrapolation_accuracy: extrapolation,
+        extrapolation_accuracy: Some(extrapolation),
         train_letters: letters.iter().collect(),
         heldout_letters: HELDOUT_LETTERS.iter().collect(),
         triplets: train_set.triplets.len(),
         epochs: reports.len(),
     };
-    encoder.save(&args.out, &meta)?;
+    encoder.save(&out, &meta)?;
     let report = json!({
-        "weights": args.out.display().to_string(),
+        "weights": out.display().to_string(),
         "seed": args.seed,
         "triplets": {"train": train_set.triplets.len(), "validation": val_set.triplets.len(), "extrapolation": extra_set.triplets.len()},
         "negative_kinds": train_set.negative_kinds(),
@@ -139,7 +131,7 @@ pub fn run(args: &TrainArgs) -> Result<()> {
         }
         println!(
             "wrote {} in {:.0} s",
-            args.out.display(),
+            out.display(),
             started.elapsed().as_secs_f64()
         );
     }
@@ -171,4 +163,43 @@ fn per_kind_accuracy(
             )
         })
         .collect())
+}
+
+/// Trains with a progress bar of steps per epoch and a line per epoch.
+pub fn train_with_progress(
+    encoder: &Encoder,
+    train_set: &siamese::TripletSet,
+    val_set: &siamese::TripletSet,
+    config: &TrainConfig,
+) -> Result<(Vec<train::EpochReport>, f64)> {
+    let bar = ProgressBar::new(0);
+    bar.set_style(
+        ProgressStyle::with_template("epoch {prefix} [{bar:30}] {pos}/{len} steps {msg}")
+            .expect("template")
+            .progress_chars("=> "),
+    );
+    let mut epoch = 1;
+    bar.set_prefix("1");
+    let (reports, best) = train::train(encoder, train_set, val_set, config, &mut |p| match p {
+        Progress::Step(s, n) => {
+            bar.set_length(n as u64);
+            bar.set_position(s as u64);
+        }
+        Progress::Epoch(r) => {
+            let line = format!(
+                "epoch {:>2}: loss {:.4}, train accuracy {:.3}, validation accuracy {:.3}",
+                r.epoch, r.train_loss, r.train_accuracy, r.validation_accuracy
+            );
+            if bar.is_hidden() {
+                eprintln!("{line}");
+            } else {
+                bar.println(line);
+            }
+            epoch = r.epoch + 1;
+            bar.set_prefix(epoch.to_string());
+            bar.set_position(0);
+        }
+    })?;
+    bar.finish_and_clear();
+    Ok((reports, best))
 }

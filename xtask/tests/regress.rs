@@ -30,7 +30,8 @@ fn keyed(records: &serde_json::Value) -> Vec<(String, bool, String)> {
         .map(|r| {
             (
                 format!(
-                    "{} {} {} {} {} {:.6e}",
+                    "{} {} {} {} {} {} {:.6e}",
+                    r["weights"],
                     r["task"],
                     r["setting"],
                     r["kind"],
@@ -71,8 +72,9 @@ fn quick_set_meets_the_floors_and_shards_merge_into_the_same_records() {
     );
     let report = read_json(&quick);
     let rates = report["rates"].as_array().unwrap();
-    // task x metric x optimiser
-    assert_eq!(rates.len(), 8, "{rates:?}");
+    // task x metric {learned (letter weights), learned (the shipped physics weights), MSE/MLE}
+    // x optimiser
+    assert_eq!(rates.len(), 12, "{rates:?}");
     for r in rates {
         let (lo, hi) = (
             r["wilson95"][0].as_f64().unwrap(),
@@ -82,7 +84,8 @@ fn quick_set_meets_the_floors_and_shards_merge_into_the_same_records() {
         assert!(lo <= rate && rate <= hi, "{r}");
         assert_eq!(r["runs"], 10);
     }
-    assert_eq!(report["auc"].as_array().unwrap().len(), 6);
+    // learned, learned (physics), MSE/MLE and Fréchet for each task
+    assert_eq!(report["auc"].as_array().unwrap().len(), 8);
     assert!(std::fs::read_to_string(&md).unwrap().contains("ROC AUC"));
 
     // A one-setting suite with the same distributions draws the quick set's first setting;
@@ -132,7 +135,7 @@ fn quick_set_meets_the_floors_and_shards_merge_into_the_same_records() {
         String::from_utf8_lossy(&out.stderr)
     );
     let merged = keyed(&read_json(&merged)["records"]);
-    assert_eq!(merged.len(), 8);
+    assert_eq!(merged.len(), 12);
     let first: Vec<_> = keyed(&report["records"])
         .into_iter()
         .filter(|(k, _, _)| k.contains("-quick-00") && k.contains("tuned"))
@@ -142,4 +145,88 @@ fn quick_set_meets_the_floors_and_shards_merge_into_the_same_records() {
     let bad = regress(&["--quick", "--shard", "3/2"]);
     assert!(!bad.status.success());
     assert!(String::from_utf8_lossy(&bad.stderr).contains("--shard must be I/N"));
+}
+
+#[test]
+fn physics_labelled_training_writes_weights_a_task_can_load() {
+    let dir = tempfile::tempdir().unwrap();
+    let scenarios = workspace().join("scenarios");
+    // A small suite: 5 training settings, 2 extrapolation settings, 4 Theta each.
+    let suite_text = std::fs::read_to_string(scenarios.join("suite.toml")).unwrap();
+    let small = suite_text
+        .replace("training = 60", "training = 5")
+        .replace("extrapolation = 20", "extrapolation = 2")
+        .replace(
+            "base = \"peg.toml\"",
+            &format!("base = {:?}", scenarios.join("peg.toml")),
+        )
+        .replace(
+            "base = \"push.toml\"",
+            &format!("base = {:?}", scenarios.join("push.toml")),
+        );
+    let suite = dir.path().join("suite.toml");
+    std::fs::write(&suite, small).unwrap();
+    let weights = dir.path().join("peg-physics.safetensors");
+    let out = Command::new(env!("CARGO_BIN_EXE_xtask"))
+        .current_dir(workspace())
+        .args([
+            "train",
+            "peg",
+            "--labels",
+            "physics",
+            "--suite",
+            suite.to_str().unwrap(),
+            "--thetas",
+            "4",
+            "--epochs",
+            "2",
+            "--out",
+            weights.to_str().unwrap(),
+            "--json",
+        ])
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let report: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(report["labels"], "physics");
+    assert_eq!(report["runs"]["training"], 20);
+    assert!(report["triplets"]["train"].as_u64().unwrap() > 0);
+    let meta: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(dir.path().join("peg-physics.safetensors.json")).unwrap(),
+    )
+    .unwrap();
+    assert_eq!(meta["config"]["dim"], 3);
+
+    // The weights drive a task: `sim peg` tunes with them.
+    let sim = Command::new(env!("CARGO_BIN_EXE_xtask"))
+        .current_dir(workspace())
+        .args([
+            "sim",
+            "peg",
+            "--metric",
+            "learned",
+            "--iters",
+            "12",
+            "--weights",
+            weights.to_str().unwrap(),
+            "--json",
+        ])
+        .output()
+        .unwrap();
+    assert!(
+        sim.status.success(),
+        "{}",
+        String::from_utf8_lossy(&sim.stderr)
+    );
+
+    let no_labels = Command::new(env!("CARGO_BIN_EXE_xtask"))
+        .args(["train", "peg"])
+        .output()
+        .unwrap();
+    assert!(!no_labels.status.success());
+    assert!(String::from_utf8_lossy(&no_labels.stderr).contains("--labels physics"));
 }

@@ -65,8 +65,9 @@ pub struct EncoderMetadata {
     pub data_hash: String,
     /// Triplet accuracy on held-out letters.
     pub validation_accuracy: f64,
-    /// Triplet accuracy on the held-out constraint region.
-    pub extrapolation_accuracy: f64,
+    /// Triplet accuracy in the extrapolation region (`None` when no triplet could be made there).
+    #[serde(default)]
+    pub extrapolation_accuracy: Option<f64>,
     /// Letters trained on.
     pub train_letters: String,
     /// Letters held out for validation.
@@ -246,6 +247,12 @@ impl Encoder {
     /// Loads weights and checks their metadata against `expect` (dimension and points), the
     /// format and the normalisation this build uses.
     pub fn load(path: &Path, expect_dim: usize) -> Result<(Encoder, EncoderMetadata)> {
+        Self::load_accepting(path, &[expect_dim])
+    }
+
+    /// [`Encoder::load`] for a task that can use weights of any of `dims` (a 3-D task takes
+    /// 3-D weights, or 2-D ones scored over the coordinate planes).
+    pub fn load_accepting(path: &Path, dims: &[usize]) -> Result<(Encoder, EncoderMetadata)> {
         let meta_path = metadata_path(path);
         let text = std::fs::read_to_string(&meta_path).map_err(|source| SiameseError::Io {
             path: meta_path.clone(),
@@ -263,11 +270,13 @@ impl Encoder {
                 meta.format
             )));
         }
-        if meta.config.dim != expect_dim {
+        if !dims.contains(&meta.config.dim) {
+            let wanted: Vec<String> = dims.iter().map(|d| format!("{d}-D")).collect();
             return Err(bad(format!(
-                "weights were trained on {}-D trajectories, this task is {expect_dim}-D; train weights for it \
+                "weights were trained on {}-D trajectories, this task takes {}; train weights for it \
                  (`cargo xtask train …`)",
-                meta.config.dim
+                meta.config.dim,
+                wanted.join(" or ")
             )));
         }
         if meta.normalisation != Normalisation::current() {

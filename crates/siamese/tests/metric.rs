@@ -131,7 +131,7 @@ fn weights_round_trip_and_mismatches_are_rejected() {
         seed: 9,
         data_hash: "test".into(),
         validation_accuracy: 0.0,
-        extrapolation_accuracy: 0.0,
+        extrapolation_accuracy: Some(0.0),
         train_letters: "BC".into(),
         heldout_letters: "AG".into(),
         triplets: 0,

@@ -13,6 +13,7 @@ pub mod ik;
 pub mod peg;
 pub mod peg_demo;
 pub mod peg_run;
+pub mod physics_labels;
 pub mod push;
 pub mod push_demo;
 pub mod push_run;

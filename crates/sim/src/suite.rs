@@ -26,6 +26,12 @@ pub enum SetKind {
     Full,
     /// Constraints outside the region the encoder's training triplets covered (E7).
     Extrapolation,
+    /// Settings a physics-labelled encoder is trained on (drawn like quick and full, other
+    /// draws).
+    Training,
+    /// Extrapolation-region settings a physics-labelled encoder's extrapolation accuracy is
+    /// measured on (other draws than the extrapolation set).
+    TrainingExtrapolation,
 }
 
 impl SetKind {
@@ -35,7 +41,17 @@ impl SetKind {
             SetKind::Quick => "quick",
             SetKind::Full => "full",
             SetKind::Extrapolation => "extrapolation",
+            SetKind::Training => "training",
+            SetKind::TrainingExtrapolation => "training_extrapolation",
         }
+    }
+
+    /// Whether the set draws from the extrapolation distributions.
+    pub fn extrapolates(self) -> bool {
+        matches!(
+            self,
+            SetKind::Extrapolation | SetKind::TrainingExtrapolation
+        )
     }
 }
 
@@ -52,6 +68,8 @@ pub struct SetSizes {
     pub full: usize,
     /// Settings per task in the extrapolation set.
     pub extrapolation: usize,
+    /// Settings per task a physics-labelled encoder trains on.
+    pub training: usize,
 }
 
 /// An axis-aligned box (m, world).
@@ -213,16 +231,18 @@ impl Suite {
         match set {
             SetKind::Quick => self.sets.quick,
             SetKind::Full => self.sets.full,
-            SetKind::Extrapolation => self.sets.extrapolation,
+            SetKind::Extrapolation | SetKind::TrainingExtrapolation => self.sets.extrapolation,
+            SetKind::Training => self.sets.training,
         }
     }
 
     /// The peg scenario of `set`: the base's demonstration and geometry with drawn settings.
     pub fn peg_scenario(&self, set: SetKind, demo: &Trajectory) -> Result<PegScenario> {
         let mut scenario = PegScenario::load(&self.peg.base)?;
-        let shifts = match set {
-            SetKind::Extrapolation => self.peg.extrapolation,
-            _ => self.peg.shifts,
+        let shifts = if set.extrapolates() {
+            self.peg.extrapolation
+        } else {
+            self.peg.shifts
         };
         let extent = demo.extent();
         let mut rng = ChaCha8Rng::seed_from_u64(self.seed ^ set_salt(set) ^ 0x9e9);
@@ -261,9 +281,10 @@ impl Suite {
     /// their block, and push strokes turned and stretched from theirs (block centre to target).
     pub fn push_scenario(&self, set: SetKind) -> Result<PushScenario> {
         let mut scenario = PushScenario::load(&self.push.base)?;
-        let shifts = match set {
-            SetKind::Extrapolation => self.push.extrapolation,
-            _ => self.push.shifts,
+        let shifts = if set.extrapolates() {
+            self.push.extrapolation
+        } else {
+            self.push.shifts
         };
         let demo_start = scenario.demo.start;
         let block = scenario.block.centre;
@@ -324,6 +345,8 @@ fn set_salt(set: SetKind) -> u64 {
         // The full set's first settings are not the quick set's: different draws.
         SetKind::Full => 0x2000,
         SetKind::Extrapolation => 0x3000,
+        SetKind::Training => 0x4000,
+        SetKind::TrainingExtrapolation => 0x5000,
     }
 }
 
