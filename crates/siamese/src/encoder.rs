@@ -180,6 +180,21 @@ impl Encoder {
         Ok(())
     }
 
+    /// Every variable with its name (`conv1.weight`, `fc2.bias` …), sorted by name.
+    pub fn named_tensors(&self) -> Result<Vec<(String, Tensor)>> {
+        let data = self
+            .varmap
+            .data()
+            .lock()
+            .map_err(|_| SiameseError::Invalid("variable map poisoned".into()))?;
+        let mut out: Vec<(String, Tensor)> = data
+            .iter()
+            .map(|(n, v)| (n.clone(), v.as_tensor().clone()))
+            .collect();
+        out.sort_by(|a, b| a.0.cmp(&b.0));
+        Ok(out)
+    }
+
     /// The trainable variables.
     pub fn vars(&self) -> Vec<Var> {
         self.varmap.all_vars()

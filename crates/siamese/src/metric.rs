@@ -8,7 +8,6 @@
 //! adaptation as almost the reference (L = 0.13 against 6.3 for a smooth one on G). The training
 //! triplets' velocities are central differences too, so this is what the encoder was trained on.
 
-use candle_core::{D, Var};
 use lfd_core::Trajectory;
 use lfd_core::trajectory::central_differences_adjoint;
 use nalgebra::DMatrix;
@@ -16,6 +15,7 @@ use nalgebra::DMatrix;
 use crate::encoder::Encoder;
 use crate::error::{Result, SiameseError};
 use crate::frame::DemoFrame;
+use crate::frozen::FrozenEncoder;
 
 /// `L` for one demonstration: the demo's frame and embedding are computed once.
 ///
@@ -25,6 +25,8 @@ use crate::frame::DemoFrame;
 /// letter encoder knows shapes, not which plane matters for a task.
 pub struct LearnedMetric<'a> {
     encoder: &'a Encoder,
+    /// The same weights in plain Rust: scoring one trajectory without candle's overhead.
+    frozen: FrozenEncoder,
     planes: Vec<Plane>,
 }
 
@@ -60,13 +62,14 @@ impl<'a> LearnedMetric<'a> {
                 demo.dim()
             )));
         };
+        let frozen = FrozenEncoder::of(encoder)?;
         let planes = row_sets
             .into_iter()
             .map(|rows| {
                 let projected = project(demo, &rows)?;
                 let frame = DemoFrame::of(&projected)?;
                 let demo_embedding =
-                    encoder.embed(&frame.encode(&projected, encoder.config.n_points)?)?;
+                    frozen.embed(&frame.encode(&projected, encoder.config.n_points)?)?;
                 Ok(Plane {
                     rows,
                     frame,
@@ -74,7 +77,11 @@ impl<'a> LearnedMetric<'a> {
                 })
             })
             .collect::<Result<Vec<_>>>()?;
-        Ok(LearnedMetric { encoder, planes })
+        Ok(LearnedMetric {
+            encoder,
+            frozen,
+            planes,
+        })
     }
 
     fn check_dim(&self, adapted: &Trajectory) -> Result<()> {
@@ -99,7 +106,7 @@ impl<'a> LearnedMetric<'a> {
         let mut total = 0.0;
         for plane in &self.planes {
             let projected = project(adapted, &plane.rows)?;
-            let e = self.encoder.embed(
+            let e = self.frozen.embed(
                 &plane
                     .frame
                     .encode(&projected, self.encoder.config.n_points)?,
@@ -128,29 +135,16 @@ impl<'a> LearnedMetric<'a> {
         for plane in &self.planes {
             let projected = project(adapted, &plane.rows)?;
             let input = plane.frame.encode(&projected, n)?;
-            let x = Var::from_tensor(&self.encoder.batch(&[&input])?)?;
-            let e = self.encoder.forward(x.as_tensor())?;
-            let target = candle_core::Tensor::from_vec(
-                plane.demo_embedding.clone(),
-                (1, plane.demo_embedding.len()),
-                self.encoder.device(),
-            )?;
-            let l = ((e - target)?.sqr()?.sum(D::Minus1)? + 1e-12)?
-                .sqrt()?
-                .sum_all()?;
-            let grads = l.backward()?;
-            let g = grads
-                .get(x.as_tensor())
-                .ok_or_else(|| SiameseError::Invalid("no gradient reached the input".into()))?
-                .flatten_all()?
-                .to_vec1::<f32>()?;
+            let (l, g) = self
+                .frozen
+                .distance_and_gradient(&input, &plane.demo_embedding)?;
             let (gp, gv) = plane.frame.pull_back(&projected, n, &g);
             let gp = gp + central_differences_adjoint(adapted.times(), &gv);
             for (k, row) in plane.rows.iter().enumerate() {
                 let mut p = grad_positions.row_mut(*row);
                 p += gp.row(k);
             }
-            total += l.to_scalar::<f32>()? as f64;
+            total += l as f64;
         }
         Ok((total, grad_positions, grad_velocities))
     }

@@ -251,3 +251,51 @@ fn a_position_spike_counts_even_when_the_velocities_hide_it() {
         "spiky KMP L = {spiky} should exceed the smooth KMP's L = {smooth}"
     );
 }
+
+/// The plain-Rust scoring path computes what candle computes: embedding and input gradient.
+#[test]
+fn frozen_encoder_matches_candle_forward_and_autograd() {
+    use candle_core::{D, Tensor, Var};
+    use siamese::frozen::FrozenEncoder;
+    for dim in [2, 3] {
+        let config = EncoderConfig {
+            dim,
+            ..EncoderConfig::letters()
+        };
+        let enc = Encoder::new(config.clone(), 11).unwrap();
+        let frozen = FrozenEncoder::of(&enc).unwrap();
+        let len = 2 * dim * config.n_points;
+        let input: Vec<f32> = (0..len).map(|k| ((k as f32) * 0.37).sin()).collect();
+        let target: Vec<f32> = (0..config.embedding)
+            .map(|k| (k as f32 * 0.1).cos())
+            .collect();
+        let candle_embedding = enc.embed(&input).unwrap();
+        let plain = frozen.embed(&input).unwrap();
+        for (a, b) in candle_embedding.iter().zip(&plain) {
+            assert!((a - b).abs() < 1e-4 * a.abs().max(1.0), "{a} vs {b}");
+        }
+        let x = Var::from_tensor(&enc.batch(&[&input]).unwrap()).unwrap();
+        let e = enc.forward(x.as_tensor()).unwrap();
+        let t = Tensor::from_vec(target.clone(), (1, config.embedding), enc.device()).unwrap();
+        let l = ((e - t).unwrap().sqr().unwrap().sum(D::Minus1).unwrap() + 1e-12)
+            .unwrap()
+            .sqrt()
+            .unwrap()
+            .sum_all()
+            .unwrap();
+        let g = l.backward().unwrap();
+        let g = g
+            .get(x.as_tensor())
+            .unwrap()
+            .flatten_all()
+            .unwrap()
+            .to_vec1::<f32>()
+            .unwrap();
+        let (d, g_plain) = frozen.distance_and_gradient(&input, &target).unwrap();
+        assert!((d - l.to_scalar::<f32>().unwrap()).abs() < 1e-4);
+        let scale = g.iter().fold(0.0f32, |m, v| m.max(v.abs()));
+        for (a, b) in g.iter().zip(&g_plain) {
+            assert!((a - b).abs() < 1e-4 * scale, "{a} vs {b}");
+        }
+    }
+}
