@@ -105,6 +105,12 @@ impl Default for BoConfig {
     }
 }
 
+/// Multistarts of the expected-improvement search per iteration (egobox's default: 20).
+const BO_INFILL_STARTS: usize = 5;
+/// Multistarts of the surrogate's hyperparameter fit (egobox's default: 10). Not 1: with a
+/// single start egobox 0.42 no longer repeats a run for the same seed (measured).
+const BO_GP_STARTS: usize = 3;
+
 /// Minimises `objective` with egobox's EGO: a Matérn 5/2 Gaussian process with a constant
 /// trend, expected improvement, a seeded LHS initial design, in log space within `bounds`. A
 /// `Theta` at which the adapter fails is scored at a large finite penalty so the surrogate
@@ -147,9 +153,11 @@ pub fn bayesian_optimisation(
                 .max_iters(config.evaluations - config.initial)
                 .seed(config.seed)
                 .infill_strategy(InfillStrategy::EI)
+                .n_start(BO_INFILL_STARTS)
                 .configure_gp(|gp| {
                     gp.regression_spec(RegressionSpec::CONSTANT)
                         .correlation_spec(CorrelationSpec::MATERN52)
+                        .n_start(BO_GP_STARTS)
                 })
         })
         .min_within(&xlimits)
