@@ -52,6 +52,26 @@ fn keyed(records: &serde_json::Value) -> Vec<(String, bool, String)> {
     out
 }
 
+/// `scenarios/suite.toml` with `replacements` applied and base scenarios made absolute, written
+/// into `dir`.
+fn suite_variant(dir: &Path, replacements: &[(&str, &str)]) -> PathBuf {
+    let scenarios = workspace().join("scenarios");
+    let mut text = std::fs::read_to_string(scenarios.join("suite.toml")).unwrap();
+    for (from, to) in replacements {
+        assert!(text.contains(from), "suite.toml no longer has `{from}`");
+        text = text.replace(from, to);
+    }
+    for base in ["peg.toml", "push.toml"] {
+        text = text.replace(
+            &format!("base = \"{base}\""),
+            &format!("base = {:?}", scenarios.join(base)),
+        );
+    }
+    let path = dir.join("suite.toml");
+    std::fs::write(&path, text).unwrap();
+    path
+}
+
 #[test]
 fn quick_set_meets_the_floors_and_shards_merge_into_the_same_records() {
     let dir = tempfile::tempdir().unwrap();
@@ -90,20 +110,7 @@ fn quick_set_meets_the_floors_and_shards_merge_into_the_same_records() {
 
     // A one-setting suite with the same distributions draws the quick set's first setting;
     // run it in two shards and merge.
-    let suite_text = std::fs::read_to_string(workspace().join("scenarios/suite.toml")).unwrap();
-    let scenarios = workspace().join("scenarios");
-    let small = suite_text
-        .replace("quick = 10", "quick = 1")
-        .replace(
-            "base = \"peg.toml\"",
-            &format!("base = {:?}", scenarios.join("peg.toml")),
-        )
-        .replace(
-            "base = \"push.toml\"",
-            &format!("base = {:?}", scenarios.join("push.toml")),
-        );
-    let small_path = dir.path().join("suite.toml");
-    std::fs::write(&small_path, small).unwrap();
+    let small_path = suite_variant(dir.path(), &[("quick = 10", "quick = 1")]);
     let mut shards = Vec::new();
     for shard in ["0/2", "1/2"] {
         let path = dir.path().join(format!("shard{}.json", &shard[..1]));
@@ -150,22 +157,14 @@ fn quick_set_meets_the_floors_and_shards_merge_into_the_same_records() {
 #[test]
 fn physics_labelled_training_writes_weights_a_task_can_load() {
     let dir = tempfile::tempdir().unwrap();
-    let scenarios = workspace().join("scenarios");
     // A small suite: 5 training settings, 2 extrapolation settings, 4 Theta each.
-    let suite_text = std::fs::read_to_string(scenarios.join("suite.toml")).unwrap();
-    let small = suite_text
-        .replace("training = 60", "training = 5")
-        .replace("extrapolation = 20", "extrapolation = 2")
-        .replace(
-            "base = \"peg.toml\"",
-            &format!("base = {:?}", scenarios.join("peg.toml")),
-        )
-        .replace(
-            "base = \"push.toml\"",
-            &format!("base = {:?}", scenarios.join("push.toml")),
-        );
-    let suite = dir.path().join("suite.toml");
-    std::fs::write(&suite, small).unwrap();
+    let suite = suite_variant(
+        dir.path(),
+        &[
+            ("training = 60", "training = 5"),
+            ("extrapolation = 20", "extrapolation = 2"),
+        ],
+    );
     let weights = dir.path().join("peg-physics.safetensors");
     let out = Command::new(env!("CARGO_BIN_EXE_xtask"))
         .current_dir(workspace())

@@ -283,6 +283,15 @@ fn check_times(times: &[f64]) -> Result<()> {
     Ok(())
 }
 
+/// The samples the difference at `k` of `n` is taken between: neighbours, one-sided at the ends.
+fn difference_pair(k: usize, n: usize) -> (usize, usize) {
+    match k {
+        0 => (0, 1),
+        k if k == n - 1 => (n - 2, n - 1),
+        k => (k - 1, k + 1),
+    }
+}
+
 /// Central differences of `values` (`O x N`) with respect to `times`, one-sided at the ends.
 pub fn central_differences(times: &[f64], values: &DMatrix<f64>) -> DMatrix<f64> {
     let n = times.len();
@@ -291,11 +300,7 @@ pub fn central_differences(times: &[f64], values: &DMatrix<f64>) -> DMatrix<f64>
         return out;
     }
     for k in 0..n {
-        let (a, b) = match k {
-            0 => (0, 1),
-            k if k == n - 1 => (n - 2, n - 1),
-            k => (k - 1, k + 1),
-        };
+        let (a, b) = difference_pair(k, n);
         let dt = times[b] - times[a];
         for d in 0..values.nrows() {
             out[(d, k)] = (values[(d, b)] - values[(d, a)]) / dt;
@@ -313,11 +318,7 @@ pub fn central_differences_adjoint(times: &[f64], grad: &DMatrix<f64>) -> DMatri
         return out;
     }
     for k in 0..n {
-        let (a, b) = match k {
-            0 => (0, 1),
-            k if k == n - 1 => (n - 2, n - 1),
-            k => (k - 1, k + 1),
-        };
+        let (a, b) = difference_pair(k, n);
         let dt = times[b] - times[a];
         for d in 0..grad.nrows() {
             let g = grad[(d, k)] / dt;
