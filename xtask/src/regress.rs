@@ -287,9 +287,7 @@ pub(crate) struct Scenarios {
 impl Scenarios {
     /// Draws `set` of `suite`.
     pub(crate) fn draw(suite: &Suite, set: SetKind) -> Result<Self> {
-        let base_demo = sim::peg_run::scenario_demo(&PegScenario::load(&suite.peg.base)?)?;
-        let peg = suite.peg_scenario(set, &base_demo)?;
-        let peg_demo = sim::peg_run::scenario_demo(&peg)?;
+        let (peg, peg_demo) = suite.peg_scenario(set)?;
         let push = suite.push_scenario(set)?;
         let (_, push_reference) = sim::push_run::scenario_reference(&push)?;
         Ok(Scenarios {
@@ -478,54 +476,68 @@ fn execute(scenarios: &Scenarios, job: &Job, encoders: &Encoders) -> Result<Exec
     let encoder = encoders
         .get(job.task, job.weights)
         .context("no physics-labelled weights for this task")?;
-    let (setting, optimizer, theta, success, class, baseline, adapted) = match job.task {
-        Task::Peg => {
-            let setting = &scenarios.peg.settings[job.setting];
-            let run = sim::peg_run::run_setting(
-                &scenarios.peg,
-                &scenarios.peg_demo,
-                setting,
-                job.metric,
-                &job.optimiser,
-                Some(encoder),
-                |_| {},
-            )
-            .with_context(|| format!("peg setting {}", setting.name))?;
-            (
-                setting.name.clone(),
-                run.optimizer,
-                run.tuning.best_theta,
-                run.outcome.success,
-                run.outcome.class.name(),
-                run.mse_cost,
-                run.adapted,
-            )
-        }
-        Task::Push => {
-            let setting = &scenarios.push.settings[job.setting];
-            let run = sim::push_run::run_setting(
-                &scenarios.push,
-                &scenarios.push_reference,
-                setting,
-                job.metric,
-                &job.optimiser,
-                Some(encoder),
-                |_| {},
-            )
-            .with_context(|| format!("push setting {}", setting.name))?;
-            (
-                setting.name.clone(),
-                run.optimizer,
-                run.tuning.best_theta,
-                run.outcome.success,
-                run.outcome.class.name(),
-                run.mle_cost,
-                run.adapted,
-            )
-        }
-    };
+    let (setting, optimizer, theta, success, class, baseline, tuned_learned, adapted) =
+        match job.task {
+            Task::Peg => {
+                let setting = &scenarios.peg.settings[job.setting];
+                let run = sim::peg_run::run_setting(
+                    &scenarios.peg,
+                    &scenarios.peg_demo,
+                    setting,
+                    job.metric,
+                    &job.optimiser,
+                    Some(encoder),
+                    |_| {},
+                )
+                .with_context(|| format!("peg setting {}", setting.name))?;
+                (
+                    setting.name.clone(),
+                    run.optimizer,
+                    run.tuning.best_theta,
+                    run.outcome.success,
+                    run.outcome.class.name(),
+                    run.mse_cost,
+                    run.learned_cost,
+                    run.adapted,
+                )
+            }
+            Task::Push => {
+                let setting = &scenarios.push.settings[job.setting];
+                let run = sim::push_run::run_setting(
+                    &scenarios.push,
+                    &scenarios.push_reference,
+                    setting,
+                    job.metric,
+                    &job.optimiser,
+                    Some(encoder),
+                    |_| {},
+                )
+                .with_context(|| format!("push setting {}", setting.name))?;
+                (
+                    setting.name.clone(),
+                    run.optimizer,
+                    run.tuning.best_theta,
+                    run.outcome.success,
+                    run.outcome.class.name(),
+                    run.mle_cost,
+                    run.learned_cost,
+                    run.adapted,
+                )
+            }
+        };
     let adapted = adapted.context("the run kept no trajectory")?;
     let reference = scenarios.reference(job.task);
+    // The run already scored the trajectory with the job's own weights; score it with the other.
+    let (learned, learned_physics) = match job.weights {
+        Weights::Letters => (
+            tuned_learned,
+            learned_cost(encoders.physics(job.task), reference, &adapted)?,
+        ),
+        Weights::Physics => (
+            learned_cost(Some(&encoders.letters), reference, &adapted)?,
+            tuned_learned,
+        ),
+    };
     let record = Record {
         task: job.task,
         set: scenarios.set,
@@ -544,8 +556,8 @@ fn execute(scenarios: &Scenarios, job: &Job, encoders: &Encoders) -> Result<Exec
         theta,
         success,
         class: class.into(),
-        learned: learned_cost(Some(&encoders.letters), reference, &adapted)?,
-        learned_physics: learned_cost(encoders.physics(job.task), reference, &adapted)?,
+        learned,
+        learned_physics,
         baseline,
         frechet: metrics::frechet(&adapted, reference)?,
         wall_seconds: started.elapsed().as_secs_f64(),

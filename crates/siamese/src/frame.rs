@@ -4,6 +4,7 @@
 //! learned cost unchanged, and units (cm or m) do not matter.
 
 use lfd_core::Trajectory;
+use lfd_core::trajectory::{central_differences, central_differences_adjoint};
 use nalgebra::DVector;
 use serde::{Deserialize, Serialize};
 
@@ -42,7 +43,11 @@ impl DemoFrame {
     }
 
     /// `trajectory` resampled to `n` points in this frame: a `2·O x n` row-major buffer,
-    /// positions then velocities, as the encoder's input channels. Each output point averages
+    /// positions then velocities, as the encoder's input channels. The velocities are always the
+    /// positions' central differences, never the trajectory's own velocity channel: KMP predicts
+    /// velocities separately from positions, and where it meets a desired point with a
+    /// one-sample spike its velocities stay smooth (a metric reading them scored such a spiky G
+    /// at L = 0.13 against 6.3 for a smooth one). Each output point averages
     /// the input samples nearest to it (linear interpolation where none is), so a narrow spike in
     /// a finely sampled trajectory still shows instead of falling between output points.
     pub fn encode(&self, trajectory: &Trajectory, n: usize) -> Result<Vec<f32>> {
@@ -60,7 +65,8 @@ impl DemoFrame {
         }
         let o = trajectory.dim();
         let vscale = VELOCITY_WEIGHT * self.duration / self.scale;
-        let (p, v) = (trajectory.positions(), trajectory.velocities());
+        let p = trajectory.positions();
+        let v = central_differences(trajectory.times(), p);
         let mut out = vec![0.0f32; 2 * o * n];
         for (k, src) in sources(trajectory.times(), n).iter().enumerate() {
             for d in 0..o {
@@ -85,13 +91,14 @@ impl DemoFrame {
     }
 
     /// Chain rule for [`DemoFrame::encode`]: maps a gradient with respect to the encoded input
-    /// (`2·O x n`) back to positions and velocities of `trajectory` (`O x N` each).
+    /// (`2·O x n`) back to the positions of `trajectory` (`O x N`; the velocities it encodes are
+    /// the positions' differences, so they carry no gradient of their own).
     pub fn pull_back(
         &self,
         trajectory: &Trajectory,
         n: usize,
         grad: &[f32],
-    ) -> (nalgebra::DMatrix<f64>, nalgebra::DMatrix<f64>) {
+    ) -> nalgebra::DMatrix<f64> {
         let (o, m) = (trajectory.dim(), trajectory.len());
         let mut gp = nalgebra::DMatrix::zeros(o, m);
         let mut gv = nalgebra::DMatrix::zeros(o, m);
@@ -117,7 +124,7 @@ impl DemoFrame {
                 }
             }
         }
-        (gp, gv)
+        gp + central_differences_adjoint(trajectory.times(), &gv)
     }
 }
 

@@ -1,15 +1,9 @@
 //! The learned generalisation metric `L = ||S(demo) - S(adapted)||` and its exact gradient with
-//! respect to the adapted trajectory's positions and velocities (candle's autograd through the
-//! encoder, then the chain rule through the demo-frame normalisation and resampling).
-//!
-//! The encoder sees the velocities *of the positions* (central differences), never a model's own
-//! velocity output: KMP predicts velocities separately from positions, and at a desired point met
-//! by a one-sample spike its velocities stay smooth, so a metric reading them scored the spiky
-//! adaptation as almost the reference (L = 0.13 against 6.3 for a smooth one on G). The training
-//! triplets' velocities are central differences too, so this is what the encoder was trained on.
+//! respect to the adapted trajectory's positions (the encoder's hand-written input gradient, see
+//! [`crate::frozen`], then the chain rule through the demo-frame normalisation, resampling and
+//! the differencing that gives the encoder its velocities).
 
 use lfd_core::Trajectory;
-use lfd_core::trajectory::central_differences_adjoint;
 use nalgebra::DMatrix;
 
 use crate::encoder::Encoder;
@@ -38,12 +32,15 @@ struct Plane {
     demo_embedding: Vec<f32>,
 }
 
-/// The rows of `trajectory` as a trajectory of their own, with the positions' central
-/// differences as velocities.
+/// The rows of `trajectory` as a trajectory of their own.
 fn project(trajectory: &Trajectory, rows: &[usize]) -> Result<Trajectory> {
-    Ok(Trajectory::from_positions(
+    if rows.len() == trajectory.dim() {
+        return Ok(trajectory.clone());
+    }
+    Ok(Trajectory::new(
         trajectory.times().to_vec(),
         trajectory.positions().select_rows(rows),
+        trajectory.velocities().select_rows(rows),
     )?)
 }
 
@@ -138,8 +135,7 @@ impl<'a> LearnedMetric<'a> {
             let (l, g) = self
                 .frozen
                 .distance_and_gradient(&input, &plane.demo_embedding)?;
-            let (gp, gv) = plane.frame.pull_back(&projected, n, &g);
-            let gp = gp + central_differences_adjoint(adapted.times(), &gv);
+            let gp = plane.frame.pull_back(&projected, n, &g);
             for (k, row) in plane.rows.iter().enumerate() {
                 let mut p = grad_positions.row_mut(*row);
                 p += gp.row(k);

@@ -34,12 +34,8 @@ pub fn triplets(
     task: char,
     seed: u64,
 ) -> Result<TripletSet> {
-    // The encoder reads velocities as the positions' central differences (as the metric does).
-    let encode = |frame: &DemoFrame, t: &Trajectory| -> Result<Vec<f32>> {
-        Ok(frame.encode(&t.with_differenced_velocities()?, n_points)?)
-    };
     let frame = DemoFrame::of(demo)?;
-    let anchor = encode(&frame, demo)?;
+    let anchor = frame.encode(demo, n_points)?;
     let mut settings: Vec<usize> = runs.iter().map(|r| r.setting).collect();
     settings.sort_unstable();
     settings.dedup();
@@ -62,8 +58,8 @@ pub fn triplets(
         for (g, b) in pairs {
             out.push(Triplet {
                 anchor: anchor.clone(),
-                positive: encode(&frame, &good[g].adapted)?,
-                negative: encode(&frame, &bad[b].adapted)?,
+                positive: frame.encode(&good[g].adapted, n_points)?,
+                negative: frame.encode(&bad[b].adapted, n_points)?,
                 positive_kind: "physics_success",
                 negative_kind: bad[b].class,
                 letter: task,

@@ -4,7 +4,9 @@
 //! Displacements are fractions of the demonstration's extent (its largest coordinate range), in
 //! a uniformly random direction, as the letter triplets' constraints were drawn (0–25 % of the
 //! letter's size in training; the extrapolation set, E7, draws 30–60 %, outside that region).
-//! Points that leave the documented workspace are redrawn.
+//! Points that leave the documented workspace are redrawn. For pushing, the extent is that of
+//! the scripted motion's endpoints: the largest of the start-to-target ranges in x and y and the
+//! start's height above the table.
 
 use std::path::{Path, PathBuf};
 
@@ -236,9 +238,11 @@ impl Suite {
         }
     }
 
-    /// The peg scenario of `set`: the base's demonstration and geometry with drawn settings.
-    pub fn peg_scenario(&self, set: SetKind, demo: &Trajectory) -> Result<PegScenario> {
+    /// The peg scenario of `set` (the base's demonstration and geometry with drawn settings)
+    /// and its demonstration, which the settings are drawn around.
+    pub fn peg_scenario(&self, set: SetKind) -> Result<(PegScenario, Trajectory)> {
         let mut scenario = PegScenario::load(&self.peg.base)?;
+        let demo = crate::peg_run::scenario_demo(&scenario)?;
         let shifts = if set.extrapolates() {
             self.peg.extrapolation
         } else {
@@ -246,7 +250,7 @@ impl Suite {
         };
         let extent = demo.extent();
         let mut rng = ChaCha8Rng::seed_from_u64(self.seed ^ set_salt(set) ^ 0x9e9);
-        let demo_start = column(demo, 0);
+        let demo_start = column(&demo, 0);
         let base_hole = scenario.hole.centre;
         let mut settings = Vec::new();
         for k in 0..self.size(set) {
@@ -274,7 +278,7 @@ impl Suite {
             });
         }
         scenario.settings = settings;
-        Ok(scenario)
+        Ok((scenario, demo))
     }
 
     /// The pushing scenario of `set`: starts moved from the demonstrations' start, blocks from
@@ -289,6 +293,7 @@ impl Suite {
         let demo_start = scenario.demo.start;
         let block = scenario.block.centre;
         let target = scenario.demo.target;
+        // The scripted motion's extent: start to target in the plane, start height to the table.
         let extent = [
             (demo_start[0] - target[0]).abs(),
             (demo_start[1] - target[1]).abs(),
