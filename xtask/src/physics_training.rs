@@ -21,7 +21,7 @@ use crate::regress::{
     Encoders, Job, Scenarios, Task, Weights, execute_all, physics_weights_name, random_thetas,
 };
 use crate::simulate::{progress, resolve};
-use crate::train::{TrainArgs, train_with_progress};
+use crate::train::{TrainArgs, train_with_progress, write_report};
 
 /// Executes `thetas` random adaptations of every setting of `set`; returns the scenarios' demo
 /// (or reference mean) and the labelled runs.
@@ -117,13 +117,13 @@ pub fn run(args: &TrainArgs, task: Task) -> Result<()> {
         val_set.triplets.len(),
         extra_set.as_ref().map_or(0, |s| s.triplets.len())
     );
-    let encoder = Encoder::new(config, args.seed)?;
+    let mut encoder = Encoder::new(config, args.seed)?;
     let train_config = TrainConfig {
         epochs: args.epochs,
         seed: args.seed,
         ..Default::default()
     };
-    let (reports, best) = train_with_progress(&encoder, &train_set, &val_set, &train_config)?;
+    let (reports, best) = train_with_progress(&mut encoder, &train_set, &val_set, &train_config)?;
     let extrapolation = extra_set
         .as_ref()
         .map(|s| train::accuracy(&encoder, &s.triplets))
@@ -165,6 +165,7 @@ pub fn run(args: &TrainArgs, task: Task) -> Result<()> {
         "epochs": reports,
         "seconds": {"simulate": simulated, "total": started.elapsed().as_secs_f64()},
     });
+    write_report(&out, &report)?;
     if args.json {
         println!("{}", serde_json::to_string_pretty(&report)?);
     } else {
@@ -176,7 +177,7 @@ pub fn run(args: &TrainArgs, task: Task) -> Result<()> {
             )
         );
         println!(
-            "wrote {} in {:.0} s",
+            "wrote {} (and its .json metadata and .train-report.json) in {:.0} s",
             out.display(),
             started.elapsed().as_secs_f64()
         );

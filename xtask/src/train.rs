@@ -42,7 +42,7 @@ pub struct TrainArgs {
     #[arg(long, default_value_t = 20)]
     pub pairs_per_setting: usize,
     /// Training triplets.
-    #[arg(long, default_value_t = 24000)]
+    #[arg(long, default_value_t = 60000)]
     pub triplets: usize,
     /// Upper bound on epochs (early stopping usually ends sooner).
     #[arg(long, default_value_t = 20)]
@@ -86,13 +86,13 @@ pub fn run(args: &TrainArgs) -> Result<()> {
     let extra_set = triplets::generate(&extra_cfg, &letters)?;
     let generated = started.elapsed().as_secs_f64();
 
-    let encoder = Encoder::new(EncoderConfig::letters(), args.seed)?;
+    let mut encoder = Encoder::new(EncoderConfig::letters(), args.seed)?;
     let config = TrainConfig {
         epochs: args.epochs,
         seed: args.seed,
         ..Default::default()
     };
-    let (reports, best) = train_with_progress(&encoder, &train_set, &val_set, &config)?;
+    let (reports, best) = train_with_progress(&mut encoder, &train_set, &val_set, &config)?;
     let extrapolation = train::accuracy(&encoder, &extra_set.triplets)?;
     let per_kind = per_kind_accuracy(&encoder, &val_set)?;
     let meta = EncoderMetadata {
@@ -120,6 +120,7 @@ pub fn run(args: &TrainArgs) -> Result<()> {
         "epochs": reports,
         "seconds": {"generate": generated, "total": started.elapsed().as_secs_f64()},
     });
+    write_report(&out, &report)?;
     if args.json {
         println!("{}", serde_json::to_string_pretty(&report)?);
     } else {
@@ -130,7 +131,7 @@ pub fn run(args: &TrainArgs) -> Result<()> {
             println!("  {k:>22}: {a:.3} ({n})");
         }
         println!(
-            "wrote {} in {:.0} s",
+            "wrote {} (and its .json metadata and .train-report.json) in {:.0} s",
             out.display(),
             started.elapsed().as_secs_f64()
         );
@@ -165,9 +166,17 @@ fn per_kind_accuracy(
         .collect())
 }
 
+/// Writes the training report beside the weights (`letters.safetensors` ->
+/// `letters.train-report.json`).
+pub fn write_report(weights: &std::path::Path, report: &serde_json::Value) -> Result<()> {
+    let path = weights.with_extension("train-report.json");
+    lfd_core::io::write_atomic(&path, serde_json::to_string_pretty(report)?.as_bytes())?;
+    Ok(())
+}
+
 /// Trains with a progress bar of steps per epoch and a line per epoch.
 pub fn train_with_progress(
-    encoder: &Encoder,
+    encoder: &mut Encoder,
     train_set: &siamese::TripletSet,
     val_set: &siamese::TripletSet,
     config: &TrainConfig,

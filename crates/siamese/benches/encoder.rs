@@ -1,11 +1,11 @@
 //! `encoder_forward` (one trajectory, learned cost) and `train_step_200` (one AdamW step on a
 //! 200-triplet batch). Peer: `../shared/anchors/python/bench_siamese.py` (PyTorch CPU).
 
-use candle_nn::{AdamW, Optimizer, ParamsAdamW};
 use criterion::{Criterion, criterion_group, criterion_main};
 use lfd_core::letters::letter_demos;
+use siamese::train::Trainer;
 use siamese::triplets::{TripletConfig, generate};
-use siamese::{Encoder, EncoderConfig, LearnedMetric};
+use siamese::{Encoder, EncoderConfig, LearnedMetric, Triplet};
 use std::hint::black_box;
 
 fn bench(c: &mut Criterion) {
@@ -27,48 +27,14 @@ fn bench(c: &mut Criterion) {
         &['B', 'C', 'S'],
     )
     .expect("triplets");
-    let mut opt = AdamW::new(enc.vars(), ParamsAdamW::default()).expect("adamw");
+    let mut trained = enc.clone();
+    let mut trainer = Trainer::new(&trained, 5e-4, 1e-4);
+    let batch: Vec<&Triplet> = set.triplets.iter().collect();
     c.bench_function("train_step_200", |b| {
         b.iter(|| {
-            let inputs: Vec<&[f32]> = set
-                .triplets
-                .iter()
-                .map(|t| t.anchor.as_slice())
-                .chain(set.triplets.iter().map(|t| t.positive.as_slice()))
-                .chain(set.triplets.iter().map(|t| t.negative.as_slice()))
-                .collect();
-            let e = enc
-                .forward(&enc.batch(&inputs).expect("batch"))
-                .expect("forward");
-            let n = set.triplets.len();
-            let (a, p, q) = (
-                e.narrow(0, 0, n).unwrap(),
-                e.narrow(0, n, n).unwrap(),
-                e.narrow(0, 2 * n, n).unwrap(),
-            );
-            let dp = (&a - &p)
-                .unwrap()
-                .sqr()
-                .unwrap()
-                .sum(1)
-                .unwrap()
-                .sqrt()
-                .unwrap();
-            let dn = (&a - &q)
-                .unwrap()
-                .sqr()
-                .unwrap()
-                .sum(1)
-                .unwrap()
-                .sqrt()
-                .unwrap();
-            let loss = ((dp - dn).unwrap() + 0.5)
-                .unwrap()
-                .relu()
-                .unwrap()
-                .mean_all()
-                .unwrap();
-            opt.backward_step(&loss).expect("step");
+            trainer
+                .step(&mut trained, black_box(&batch), 0.5)
+                .expect("step")
         })
     });
 }

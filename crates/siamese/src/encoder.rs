@@ -1,18 +1,24 @@
 //! The trajectory encoder `S`: three 1-D convolutions (kernel 5, stride 2, 32/64/64 channels)
 //! over the `2·O x N` input, flatten, 128, a 16-d embedding; SiLU activations (smooth, so the
-//! learned cost has a continuous gradient for the tuner). Weights initialised from a seed.
+//! learned cost has a continuous gradient for the tuner). Weights initialised from a seed, stored
+//! as safetensors in PyTorch's layout; the arithmetic is in [`crate::network`].
 
+use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 
-use candle_core::{DType, Device, Module, Tensor, Var};
-use candle_nn::{Conv1d, Conv1dConfig, Linear, VarBuilder, VarMap};
+use gemm::Parallelism;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, Normal};
+use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use crate::error::{Result, SiameseError};
 use crate::frame::VELOCITY_WEIGHT;
+use crate::network::{self, Cache, Geometry, PARAMETER_NAMES, Wrt};
+
+/// Trajectories a batched forward pass hands each thread.
+const EMBED_CHUNK: usize = 150;
 
 /// Format tag of the metadata file.
 pub const FORMAT: &str = "autolfd-trajectory-encoder-v1";
@@ -42,11 +48,6 @@ impl EncoderConfig {
             hidden: 128,
             embedding: 16,
         }
-    }
-
-    fn conv_len(&self) -> usize {
-        // kernel 5, stride 2, padding 2: L -> ceil(L / 2)
-        (0..3).fold(self.n_points, |l, _| (l + 2 * 2 - 5) / 2 + 1)
     }
 }
 
@@ -106,156 +107,205 @@ impl Normalisation {
     }
 }
 
-/// The network and its variables.
+/// The network's parameters and shape.
+#[derive(Clone, Debug)]
 pub struct Encoder {
     /// Architecture.
     pub config: EncoderConfig,
-    varmap: VarMap,
-    convs: [Conv1d; 3],
-    fc1: Linear,
-    fc2: Linear,
-    device: Device,
+    geometry: Geometry,
+    /// In [`PARAMETER_NAMES`] order, each in the network's layout (see [`crate::network`]).
+    parameters: Vec<Vec<f32>>,
 }
 
 impl Encoder {
     /// A new encoder with weights drawn from `seed` (Kaiming-normal weights, zero biases).
     pub fn new(config: EncoderConfig, seed: u64) -> Result<Self> {
-        let device = Device::Cpu;
-        let varmap = VarMap::new();
-        let vb = VarBuilder::from_varmap(&varmap, DType::F32, &device);
-        let cfg = Conv1dConfig {
-            padding: 2,
-            stride: 2,
-            ..Default::default()
-        };
-        let c = config.channels;
-        let convs = [
-            candle_nn::conv1d(2 * config.dim, c[0], 5, cfg, vb.pp("conv1"))?,
-            candle_nn::conv1d(c[0], c[1], 5, cfg, vb.pp("conv2"))?,
-            candle_nn::conv1d(c[1], c[2], 5, cfg, vb.pp("conv3"))?,
-        ];
-        let flat = c[2] * config.conv_len();
-        let fc1 = candle_nn::linear(flat, config.hidden, vb.pp("fc1"))?;
-        let fc2 = candle_nn::linear(config.hidden, config.embedding, vb.pp("fc2"))?;
-        let enc = Encoder {
-            config,
-            varmap,
-            convs,
-            fc1,
-            fc2,
-            device,
-        };
-        enc.reseed(seed)?;
-        Ok(enc)
-    }
-
-    /// candle's CPU initialisers are not seedable; overwrite every variable, in name order, from
-    /// a seeded generator.
-    fn reseed(&self, seed: u64) -> Result<()> {
+        if config.dim == 0
+            || config.n_points == 0
+            || config.hidden == 0
+            || config.embedding == 0
+            || config.channels.contains(&0)
+        {
+            return Err(SiameseError::Invalid(format!(
+                "encoder configuration {config:?} has a zero size"
+            )));
+        }
+        let geometry = Geometry::of(&config);
         let mut rng = ChaCha8Rng::seed_from_u64(seed);
-        let data = self
-            .varmap
-            .data()
-            .lock()
-            .map_err(|_| SiameseError::Invalid("variable map poisoned".into()))?;
-        let mut names: Vec<&String> = data.keys().collect();
-        names.sort();
-        for name in names {
-            let var = &data[name];
-            let shape = var.shape().clone();
-            let dims = shape.dims();
-            let values: Vec<f32> = if name.ends_with("bias") {
-                vec![0.0; shape.elem_count()]
-            } else {
-                let fan_in: usize = dims[1..].iter().product();
+        // drawn in the file's layout, name by name, so a seed means the same weights as before
+        // the network kept its own layout
+        let parameters = PARAMETER_NAMES
+            .iter()
+            .zip(geometry.shapes())
+            .enumerate()
+            .map(|(index, (name, shape))| {
+                let count: usize = shape.iter().product();
+                if name.ends_with("bias") {
+                    return Ok(vec![0.0; count]);
+                }
+                let fan_in: usize = shape[1..].iter().product();
                 let sd = (2.0 / fan_in.max(1) as f64).sqrt();
                 let normal =
                     Normal::new(0.0, sd).map_err(|e| SiameseError::Invalid(e.to_string()))?;
-                (0..shape.elem_count())
-                    .map(|_| normal.sample(&mut rng) as f32)
-                    .collect()
-            };
-            var.set(&Tensor::from_vec(values, shape, &self.device)?)?;
-        }
-        Ok(())
+                let drawn: Vec<f32> = (0..count).map(|_| normal.sample(&mut rng) as f32).collect();
+                Ok(network::from_file_layout(&geometry, index, &drawn))
+            })
+            .collect::<Result<Vec<_>>>()?;
+        Ok(Encoder {
+            config,
+            geometry,
+            parameters,
+        })
     }
 
-    /// Every variable with its name (`conv1.weight`, `fc2.bias` …), sorted by name.
-    pub fn named_tensors(&self) -> Result<Vec<(String, Tensor)>> {
-        let data = self
-            .varmap
-            .data()
-            .lock()
-            .map_err(|_| SiameseError::Invalid("variable map poisoned".into()))?;
-        let mut out: Vec<(String, Tensor)> = data
+    /// Every parameter with its name (`conv1.weight`, `fc2.bias` …) and shape, sorted by name,
+    /// in the weights file's (PyTorch's) layout.
+    pub fn named_parameters(&self) -> Vec<(&'static str, Vec<usize>, Vec<f32>)> {
+        PARAMETER_NAMES
             .iter()
-            .map(|(n, v)| (n.clone(), v.as_tensor().clone()))
-            .collect();
-        out.sort_by(|a, b| a.0.cmp(&b.0));
-        Ok(out)
+            .zip(self.geometry.shapes())
+            .zip(&self.parameters)
+            .enumerate()
+            .map(|(index, ((name, shape), values))| {
+                (
+                    *name,
+                    shape,
+                    network::to_file_layout(&self.geometry, index, values),
+                )
+            })
+            .collect()
     }
 
-    /// The trainable variables.
-    pub fn vars(&self) -> Vec<Var> {
-        self.varmap.all_vars()
+    /// The parameters in [`PARAMETER_NAMES`] order, in the network's layout.
+    pub fn parameters(&self) -> &[Vec<f32>] {
+        &self.parameters
     }
 
-    /// The device (CPU).
-    pub fn device(&self) -> &Device {
-        &self.device
+    /// The parameters in [`PARAMETER_NAMES`] order, in the network's layout (for an optimiser).
+    pub fn parameters_mut(&mut self) -> &mut [Vec<f32>] {
+        &mut self.parameters
     }
 
-    /// Embeddings of a batch `[B, 2·O, N]` -> `[B, h]`.
-    pub fn forward(&self, x: &Tensor) -> Result<Tensor> {
-        let mut h = x.clone();
-        for c in &self.convs {
-            h = c.forward(&h)?.silu()?;
-        }
-        let h = h.flatten_from(1)?;
-        let h = self.fc1.forward(&h)?.silu()?;
-        Ok(self.fc2.forward(&h)?)
+    /// Layer sizes.
+    pub fn geometry(&self) -> &Geometry {
+        &self.geometry
     }
 
-    /// Input tensor `[B, 2·O, N]` from encoded trajectories.
-    pub fn batch(&self, inputs: &[&[f32]]) -> Result<Tensor> {
-        let c = 2 * self.config.dim;
-        let n = self.config.n_points;
-        let mut flat = Vec::with_capacity(inputs.len() * c * n);
+    /// Encoded trajectories laid end to end, checked against the input size.
+    fn stack(&self, inputs: &[&[f32]]) -> Result<Vec<f32>> {
+        let expected = self.geometry.input_len();
+        let mut flat = Vec::with_capacity(inputs.len() * expected);
         for x in inputs {
-            if x.len() != c * n {
+            if x.len() != expected {
                 return Err(SiameseError::Invalid(format!(
-                    "encoder input of {} values, expected {c} x {n}",
-                    x.len()
+                    "encoder input of {} values, expected {} x {}",
+                    x.len(),
+                    2 * self.config.dim,
+                    self.config.n_points
                 )));
             }
             flat.extend_from_slice(x);
         }
-        Ok(Tensor::from_vec(flat, (inputs.len(), c, n), &self.device)?)
+        Ok(flat)
+    }
+
+    /// Embeddings `[B][h]`, laid end to end, of a batch of encoded trajectories (`2·O x N`
+    /// each, row-major).
+    pub fn embed_batch(&self, inputs: &[&[f32]]) -> Result<Vec<f32>> {
+        // fixed-size chunks in parallel: the numbers do not depend on the thread count
+        let chunks: Vec<Vec<f32>> = inputs
+            .chunks(EMBED_CHUNK)
+            .collect::<Vec<_>>()
+            .par_iter()
+            .map(|chunk| {
+                let x = self.stack(chunk)?;
+                Ok(network::forward(
+                    &self.geometry,
+                    &self.parameters,
+                    &x,
+                    chunk.len(),
+                    Parallelism::None,
+                    &mut Cache::default(),
+                ))
+            })
+            .collect::<Result<_>>()?;
+        Ok(chunks.concat())
     }
 
     /// Embedding of one encoded trajectory.
     pub fn embed(&self, input: &[f32]) -> Result<Vec<f32>> {
-        let e = self.forward(&self.batch(&[input])?)?;
-        Ok(e.flatten_all()?.to_vec1::<f32>()?)
+        let x = self.stack(&[input])?;
+        Ok(network::forward(
+            &self.geometry,
+            &self.parameters,
+            &x,
+            1,
+            Parallelism::None,
+            &mut Cache::default(),
+        ))
+    }
+
+    /// `||S(input) - target||` (with `1e-12` inside the root) and its gradient with respect to
+    /// `input`.
+    pub fn distance_and_gradient(&self, input: &[f32], target: &[f32]) -> Result<(f32, Vec<f32>)> {
+        if target.len() != self.config.embedding {
+            return Err(SiameseError::Invalid(format!(
+                "target embedding of {} values, expected {}",
+                target.len(),
+                self.config.embedding
+            )));
+        }
+        let x = self.stack(&[input])?;
+        let mut cache = Cache::default();
+        let e = network::forward(
+            &self.geometry,
+            &self.parameters,
+            &x,
+            1,
+            Parallelism::None,
+            &mut cache,
+        );
+        let squared: f32 = e.iter().zip(target).map(|(a, b)| (a - b) * (a - b)).sum();
+        let distance = (squared + 1e-12).sqrt();
+        let g: Vec<f32> = e
+            .iter()
+            .zip(target)
+            .map(|(a, b)| (a - b) / distance)
+            .collect();
+        let mut grads = network::backward(
+            &self.geometry,
+            &self.parameters,
+            &mut cache,
+            &g,
+            Wrt::Input,
+            Parallelism::None,
+        );
+        Ok((distance, grads.swap_remove(0)))
     }
 
     /// Writes `<path>` (safetensors) and `<path>.json` (metadata), each to a temporary file
     /// renamed into place.
     pub fn save(&self, path: &Path, metadata: &EncoderMetadata) -> Result<()> {
-        let io = |p: &Path| {
-            let p = p.to_path_buf();
-            move |source| SiameseError::Io { path: p, source }
-        };
-        if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
-            std::fs::create_dir_all(dir).map_err(io(dir))?;
-        }
-        let tmp = path.with_extension("safetensors.tmp");
-        self.varmap.save(&tmp)?;
-        let meta = metadata_path(path);
+        let named = self.named_parameters();
+        let bytes: Vec<Vec<u8>> = named
+            .iter()
+            .map(|(_, _, v)| v.iter().flat_map(|x| x.to_le_bytes()).collect())
+            .collect();
+        let views = named
+            .iter()
+            .zip(&bytes)
+            .map(|((name, shape, _), b)| {
+                safetensors::tensor::TensorView::new(safetensors::Dtype::F32, shape.clone(), b)
+                    .map(|v| (name.to_string(), v))
+            })
+            .collect::<std::result::Result<Vec<_>, _>>()
+            .map_err(|e| SiameseError::Invalid(format!("cannot lay out the weights: {e}")))?;
+        let file = safetensors::serialize(views, None)
+            .map_err(|e| SiameseError::Invalid(format!("cannot serialise the weights: {e}")))?;
         let json = serde_json::to_string_pretty(metadata)
             .map_err(|e| SiameseError::Invalid(e.to_string()))?;
-        lfd_core::io::write_atomic(&meta, json.as_bytes())?;
-        std::fs::rename(&tmp, path).map_err(io(path))?;
+        lfd_core::io::write_atomic(&metadata_path(path), json.as_bytes())?;
+        lfd_core::io::write_atomic(path, &file)?;
         Ok(())
     }
 
@@ -302,10 +352,51 @@ impl Encoder {
             )));
         }
         let mut enc = Encoder::new(meta.config.clone(), 0)?;
-        enc.varmap.load(path).map_err(|e| SiameseError::Metadata {
+        let bytes = std::fs::read(path).map_err(|source| SiameseError::Io {
             path: path.to_path_buf(),
-            message: format!("weights do not fit the architecture in the metadata: {e}"),
+            source,
         })?;
+        let misfit = |m: String| SiameseError::Metadata {
+            path: path.to_path_buf(),
+            message: format!("weights do not fit the architecture in the metadata: {m}"),
+        };
+        let file = safetensors::SafeTensors::deserialize(&bytes)
+            .map_err(|e| misfit(format!("not a safetensors file ({e})")))?;
+        let stored: HashMap<String, _> = file.tensors().into_iter().collect();
+        let geometry = enc.geometry;
+        for (index, ((name, shape), values)) in PARAMETER_NAMES
+            .iter()
+            .zip(geometry.shapes())
+            .zip(enc.parameters.iter_mut())
+            .enumerate()
+        {
+            let view = stored
+                .get(*name)
+                .ok_or_else(|| misfit(format!("no tensor `{name}`")))?;
+            if view.dtype() != safetensors::Dtype::F32 || view.shape() != shape.as_slice() {
+                return Err(misfit(format!(
+                    "`{name}` is {:?} {:?}, expected F32 {shape:?}",
+                    view.dtype(),
+                    view.shape()
+                )));
+            }
+            let file_values: Vec<f32> = view
+                .data()
+                .chunks_exact(4)
+                .map(|c| f32::from_le_bytes([c[0], c[1], c[2], c[3]]))
+                .collect();
+            if file_values.iter().any(|v| !v.is_finite()) {
+                return Err(misfit(format!("`{name}` holds NaN or infinite values")));
+            }
+            *values = network::from_file_layout(&geometry, index, &file_values);
+        }
+        if stored.len() != PARAMETER_NAMES.len() {
+            return Err(misfit(format!(
+                "{} tensors, the architecture has {}",
+                stored.len(),
+                PARAMETER_NAMES.len()
+            )));
+        }
         Ok((enc, meta))
     }
 }

@@ -8,9 +8,6 @@ pub enum SiameseError {
     /// An error from lfd-core (bad trajectory, dimension, …).
     #[error(transparent)]
     Core(#[from] lfd_core::LfdError),
-    /// A tensor operation failed.
-    #[error("tensor operation failed: {0}")]
-    Tensor(#[from] candle_core::Error),
     /// Weights whose metadata does not fit what is asked of them.
     #[error("{}: {message}", path.display())]
     Metadata {

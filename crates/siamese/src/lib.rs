@@ -2,7 +2,7 @@
 //!
 //! [`triplets`] generates `<demo, positive, negative>` from the project's handwriting with labels
 //! from how each sample was made ([`shape`] holds the operations); [`encoder`] is the trajectory
-//! encoder `S` (candle; [`frozen`] is its plain-Rust forward and input gradient for scoring),
+//! encoder `S` ([`network`] holds its arithmetic: batched forward, backward to weights and input),
 //! [`train`] fits it with the triplet loss, [`metric`] is
 //! `L = ||S(demo) - S(adapted)||` with its gradient. [`judge`] evaluates adaptations for
 //! experiments and is never used for labels or tuning.
@@ -13,9 +13,9 @@
 pub mod encoder;
 pub mod error;
 pub mod frame;
-pub mod frozen;
 pub mod judge;
 pub mod metric;
+pub mod network;
 pub mod shape;
 pub mod train;
 pub mod triplets;

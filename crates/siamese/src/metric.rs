@@ -1,6 +1,6 @@
 //! The learned generalisation metric `L = ||S(demo) - S(adapted)||` and its exact gradient with
 //! respect to the adapted trajectory's positions (the encoder's hand-written input gradient, see
-//! [`crate::frozen`], then the chain rule through the demo-frame normalisation, resampling and
+//! [`crate::network`], then the chain rule through the demo-frame normalisation, resampling and
 //! the differencing that gives the encoder its velocities).
 
 use lfd_core::Trajectory;
@@ -9,7 +9,6 @@ use nalgebra::DMatrix;
 use crate::encoder::Encoder;
 use crate::error::{Result, SiameseError};
 use crate::frame::DemoFrame;
-use crate::frozen::FrozenEncoder;
 
 /// `L` for one demonstration: the demo's frame and embedding are computed once.
 ///
@@ -19,8 +18,6 @@ use crate::frozen::FrozenEncoder;
 /// letter encoder knows shapes, not which plane matters for a task.
 pub struct LearnedMetric<'a> {
     encoder: &'a Encoder,
-    /// The same weights in plain Rust: scoring one trajectory without candle's overhead.
-    frozen: FrozenEncoder,
     planes: Vec<Plane>,
 }
 
@@ -59,14 +56,13 @@ impl<'a> LearnedMetric<'a> {
                 demo.dim()
             )));
         };
-        let frozen = FrozenEncoder::of(encoder)?;
         let planes = row_sets
             .into_iter()
             .map(|rows| {
                 let projected = project(demo, &rows)?;
                 let frame = DemoFrame::of(&projected)?;
                 let demo_embedding =
-                    frozen.embed(&frame.encode(&projected, encoder.config.n_points)?)?;
+                    encoder.embed(&frame.encode(&projected, encoder.config.n_points)?)?;
                 Ok(Plane {
                     rows,
                     frame,
@@ -74,11 +70,7 @@ impl<'a> LearnedMetric<'a> {
                 })
             })
             .collect::<Result<Vec<_>>>()?;
-        Ok(LearnedMetric {
-            encoder,
-            frozen,
-            planes,
-        })
+        Ok(LearnedMetric { encoder, planes })
     }
 
     fn check_dim(&self, adapted: &Trajectory) -> Result<()> {
@@ -103,7 +95,7 @@ impl<'a> LearnedMetric<'a> {
         let mut total = 0.0;
         for plane in &self.planes {
             let projected = project(adapted, &plane.rows)?;
-            let e = self.frozen.embed(
+            let e = self.encoder.embed(
                 &plane
                     .frame
                     .encode(&projected, self.encoder.config.n_points)?,
@@ -133,7 +125,7 @@ impl<'a> LearnedMetric<'a> {
             let projected = project(adapted, &plane.rows)?;
             let input = plane.frame.encode(&projected, n)?;
             let (l, g) = self
-                .frozen
+                .encoder
                 .distance_and_gradient(&input, &plane.demo_embedding)?;
             let gp = plane.frame.pull_back(&projected, n, &g);
             for (k, row) in plane.rows.iter().enumerate() {

@@ -2,15 +2,16 @@
 //! AdamW, seeded shuffling, early stopping on validation triplet accuracy (the best epoch's
 //! weights are kept).
 
-use candle_core::{D, Tensor};
-use candle_nn::{AdamW, Optimizer, ParamsAdamW};
+use gemm::Parallelism;
 use rand::SeedableRng;
 use rand::seq::SliceRandom;
 use rand_chacha::ChaCha8Rng;
+use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use crate::encoder::Encoder;
 use crate::error::Result;
+use crate::network::{self, Cache, Wrt};
 use crate::triplets::{Triplet, TripletSet};
 
 /// Optimiser and schedule.
@@ -64,13 +65,220 @@ pub enum Progress<'a> {
     Epoch(&'a EpochReport),
 }
 
+/// AdamW with decoupled weight decay and bias-corrected moments (Loshchilov & Hutter).
+pub struct AdamW {
+    /// Step size.
+    pub learning_rate: f64,
+    /// Decoupled weight decay per unit learning rate.
+    pub weight_decay: f64,
+    beta1: f64,
+    beta2: f64,
+    eps: f64,
+    step: i32,
+    first: Vec<Vec<f32>>,
+    second: Vec<Vec<f32>>,
+}
+
+impl AdamW {
+    /// Moments for parameters shaped like `parameters`; betas 0.9 / 0.999, eps 1e-8.
+    pub fn new(parameters: &[Vec<f32>], learning_rate: f64, weight_decay: f64) -> Self {
+        let zeros: Vec<Vec<f32>> = parameters.iter().map(|p| vec![0.0; p.len()]).collect();
+        AdamW {
+            learning_rate,
+            weight_decay,
+            beta1: 0.9,
+            beta2: 0.999,
+            eps: 1e-8,
+            step: 0,
+            first: zeros.clone(),
+            second: zeros,
+        }
+    }
+
+    /// One update of `parameters` from their gradients.
+    pub fn step(&mut self, parameters: &mut [Vec<f32>], gradients: &[Vec<f32>]) {
+        self.step += 1;
+        let (b1, b2) = (self.beta1 as f32, self.beta2 as f32);
+        let scale_m = (1.0 / (1.0 - self.beta1.powi(self.step))) as f32;
+        let scale_v = (1.0 / (1.0 - self.beta2.powi(self.step))) as f32;
+        let decay = (1.0 - self.learning_rate * self.weight_decay) as f32;
+        let (lr, eps) = (self.learning_rate as f32, self.eps as f32);
+        for (((theta, g), m), v) in parameters
+            .iter_mut()
+            .zip(gradients)
+            .zip(&mut self.first)
+            .zip(&mut self.second)
+        {
+            for (((t, g), m), v) in theta.iter_mut().zip(g).zip(m.iter_mut()).zip(v.iter_mut()) {
+                *m = b1 * *m + (1.0 - b1) * g;
+                *v = b2 * *v + (1.0 - b2) * g * g;
+                *t = *t * decay - lr * (*m * scale_m) / ((*v * scale_v).sqrt() + eps);
+            }
+        }
+    }
+}
+
+/// Anchors, positives and negatives of `chunk`, laid end to end in that order.
+fn stack<'a>(chunk: &[&'a Triplet]) -> Vec<&'a [f32]> {
+    chunk
+        .iter()
+        .map(|t| t.anchor.as_slice())
+        .chain(chunk.iter().map(|t| t.positive.as_slice()))
+        .chain(chunk.iter().map(|t| t.negative.as_slice()))
+        .collect()
+}
+
+/// Anchor–positive and anchor–negative distances of the `b` triplets in `embeddings`
+/// (`[3b][h]`: anchors, positives, negatives).
+fn distances(embeddings: &[f32], b: usize, h: usize) -> (Vec<f32>, Vec<f32>) {
+    let row = |k: usize| &embeddings[k * h..(k + 1) * h];
+    let dist = |x: &[f32], y: &[f32]| {
+        (x.iter().zip(y).map(|(a, b)| (a - b) * (a - b)).sum::<f32>() + 1e-9).sqrt()
+    };
+    (0..b)
+        .map(|i| (dist(row(i), row(b + i)), dist(row(i), row(2 * b + i))))
+        .unzip()
+}
+
+/// `weight ·` the summed triplet loss of `b` triplets and its gradient with respect to the
+/// embeddings.
+fn triplet_loss(
+    embeddings: &[f32],
+    b: usize,
+    h: usize,
+    margin: f32,
+    weight: f32,
+) -> (f32, Vec<f32>) {
+    let (dp, dn) = distances(embeddings, b, h);
+    let mut grad = vec![0.0f32; embeddings.len()];
+    let mut total = 0.0f32;
+    for i in 0..b {
+        let violation = dp[i] - dn[i] + margin;
+        if violation <= 0.0 {
+            continue;
+        }
+        total += violation;
+        for j in 0..h {
+            let (a, p, n) = (
+                embeddings[i * h + j],
+                embeddings[(b + i) * h + j],
+                embeddings[(2 * b + i) * h + j],
+            );
+            let (gp, gn) = (weight * (a - p) / dp[i], weight * (a - n) / dn[i]);
+            grad[i * h + j] += gp - gn;
+            grad[(b + i) * h + j] -= gp;
+            grad[(2 * b + i) * h + j] += gn;
+        }
+    }
+    (total * weight, grad)
+}
+
+/// Triplets a batch is split into for the parallel backward pass: a fixed size, so the sum of
+/// the parts — and so the trained weights — do not depend on how many threads run them.
+pub const CHUNK: usize = 50;
+
+/// The mean triplet loss of `batch` and its gradient with respect to every parameter (in
+/// [`crate::network::PARAMETER_NAMES`] order, the network's layout).
+pub fn loss_and_gradients(
+    encoder: &Encoder,
+    batch: &[&Triplet],
+    margin: f64,
+) -> Result<(f32, Vec<Vec<f32>>)> {
+    batch_gradients(encoder, batch, margin, &mut Vec::new())
+}
+
+/// [`loss_and_gradients`] with one reusable [`Cache`] per chunk of [`CHUNK`] triplets; chunks run
+/// in parallel and their gradients are summed in chunk order.
+fn batch_gradients(
+    encoder: &Encoder,
+    batch: &[&Triplet],
+    margin: f64,
+    caches: &mut Vec<Cache>,
+) -> Result<(f32, Vec<Vec<f32>>)> {
+    let geometry = *encoder.geometry();
+    if let Some(t) = batch.iter().find(|t| {
+        [&t.anchor, &t.positive, &t.negative]
+            .iter()
+            .any(|x| x.len() != geometry.input_len())
+    }) {
+        return Err(crate::SiameseError::Invalid(format!(
+            "a triplet of letter {} does not fit the encoder's {} x {} input",
+            t.letter,
+            2 * encoder.config.dim,
+            encoder.config.n_points
+        )));
+    }
+    let chunks: Vec<&[&Triplet]> = batch.chunks(CHUNK).collect();
+    caches.resize_with(chunks.len().max(caches.len()), Cache::default);
+    let weight = 1.0 / batch.len().max(1) as f32;
+    let h = encoder.config.embedding;
+    let params = encoder.parameters();
+    let parts: Vec<(f32, Vec<Vec<f32>>)> = chunks
+        .par_iter()
+        .zip(caches.par_iter_mut())
+        .map(|(chunk, cache)| {
+            let x: Vec<f32> = stack(chunk).concat();
+            let n = 3 * chunk.len();
+            let e = network::forward(&geometry, params, &x, n, Parallelism::None, cache);
+            let (loss, g) = triplet_loss(&e, chunk.len(), h, margin as f32, weight);
+            let grads = network::backward(
+                &geometry,
+                params,
+                cache,
+                &g,
+                Wrt::Parameters,
+                Parallelism::None,
+            );
+            (loss, grads)
+        })
+        .collect();
+    let mut parts = parts.into_iter();
+    let (mut loss, mut grads) = parts.next().unwrap_or_default();
+    for (l, g) in parts {
+        loss += l;
+        for (total, part) in grads.iter_mut().zip(&g) {
+            for (t, p) in total.iter_mut().zip(part) {
+                *t += p;
+            }
+        }
+    }
+    Ok((loss, grads))
+}
+
+/// An optimiser with the buffers its steps reuse.
+pub struct Trainer {
+    /// The optimiser (its learning rate follows the schedule).
+    pub optimiser: AdamW,
+    caches: Vec<Cache>,
+}
+
+impl Trainer {
+    /// A trainer for `encoder`'s parameters.
+    pub fn new(encoder: &Encoder, learning_rate: f64, weight_decay: f64) -> Self {
+        Trainer {
+            optimiser: AdamW::new(encoder.parameters(), learning_rate, weight_decay),
+            caches: Vec::new(),
+        }
+    }
+
+    /// One optimiser step on a batch of triplets; returns the batch's loss before the step.
+    pub fn step(&mut self, encoder: &mut Encoder, batch: &[&Triplet], margin: f64) -> Result<f32> {
+        let (loss, grads) = batch_gradients(encoder, batch, margin, &mut self.caches)?;
+        if grads.is_empty() {
+            return Ok(loss);
+        }
+        self.optimiser.step(encoder.parameters_mut(), &grads);
+        Ok(loss)
+    }
+}
+
 /// Embedding-distance gaps `d(a, n) - d(a, p)` of every triplet (positive means correct).
 pub fn gaps(encoder: &Encoder, set: &[Triplet]) -> Result<Vec<f64>> {
     let mut out = Vec::with_capacity(set.len());
     for chunk in set.chunks(500) {
-        let (dp, dn) = distances(encoder, chunk)?;
-        let dp = dp.to_vec1::<f32>()?;
-        let dn = dn.to_vec1::<f32>()?;
+        let refs: Vec<&Triplet> = chunk.iter().collect();
+        let e = encoder.embed_batch(&stack(&refs))?;
+        let (dp, dn) = distances(&e, chunk.len(), encoder.config.embedding);
         out.extend(dp.iter().zip(&dn).map(|(p, n)| (*n - *p) as f64));
     }
     Ok(out)
@@ -82,61 +290,31 @@ pub fn accuracy(encoder: &Encoder, set: &[Triplet]) -> Result<f64> {
     Ok(g.iter().filter(|&&x| x > 0.0).count() as f64 / g.len().max(1) as f64)
 }
 
-fn distances(encoder: &Encoder, chunk: &[Triplet]) -> Result<(Tensor, Tensor)> {
-    let b = chunk.len();
-    let inputs: Vec<&[f32]> = chunk
-        .iter()
-        .map(|t| t.anchor.as_slice())
-        .chain(chunk.iter().map(|t| t.positive.as_slice()))
-        .chain(chunk.iter().map(|t| t.negative.as_slice()))
-        .collect();
-    let e = encoder.forward(&encoder.batch(&inputs)?)?;
-    let (a, p, n) = (
-        e.narrow(0, 0, b)?,
-        e.narrow(0, b, b)?,
-        e.narrow(0, 2 * b, b)?,
-    );
-    let dist = |x: &Tensor, y: &Tensor| -> Result<Tensor> {
-        Ok(((x - y)?.sqr()?.sum(D::Minus1)? + 1e-9)?.sqrt()?)
-    };
-    Ok((dist(&a, &p)?, dist(&a, &n)?))
-}
-
 /// Trains `encoder` in place; returns the per-epoch reports and the best validation accuracy.
 pub fn train(
-    encoder: &Encoder,
+    encoder: &mut Encoder,
     train: &TripletSet,
     validation: &TripletSet,
     config: &TrainConfig,
     progress: &mut dyn FnMut(Progress),
 ) -> Result<(Vec<EpochReport>, f64)> {
-    let mut opt = AdamW::new(
-        encoder.vars(),
-        ParamsAdamW {
-            lr: config.learning_rate,
-            weight_decay: 1e-4,
-            ..Default::default()
-        },
-    )?;
+    let mut trainer = Trainer::new(encoder, config.learning_rate, 1e-4);
     let mut rng = ChaCha8Rng::seed_from_u64(config.seed);
     let mut order: Vec<usize> = (0..train.triplets.len()).collect();
     let probe: Vec<Triplet> = train.triplets.iter().take(2000).cloned().collect();
     let mut reports = Vec::new();
     let mut best = (f64::NEG_INFINITY, 0usize);
-    let mut best_weights: Vec<Tensor> = Vec::new();
+    let mut best_weights = encoder.clone();
     let steps = order.len().div_ceil(config.batch);
     for epoch in 1..=config.epochs {
         let progress_frac = (epoch - 1) as f64 / config.epochs.max(1) as f64;
         let cosine = 0.5 * (1.0 + (std::f64::consts::PI * progress_frac).cos());
-        opt.set_learning_rate(config.learning_rate * (0.05 + 0.95 * cosine));
+        trainer.optimiser.learning_rate = config.learning_rate * (0.05 + 0.95 * cosine);
         order.shuffle(&mut rng);
         let mut total = 0.0;
         for (s, idx) in order.chunks(config.batch).enumerate() {
-            let chunk: Vec<Triplet> = idx.iter().map(|&i| train.triplets[i].clone()).collect();
-            let (dp, dn) = distances(encoder, &chunk)?;
-            let loss = ((dp - dn)? + config.margin)?.relu()?.mean_all()?;
-            opt.backward_step(&loss)?;
-            total += loss.to_scalar::<f32>()? as f64;
+            let chunk: Vec<&Triplet> = idx.iter().map(|&i| &train.triplets[i]).collect();
+            total += trainer.step(encoder, &chunk, config.margin)? as f64;
             progress(Progress::Step(s + 1, steps));
         }
         let report = EpochReport {
@@ -148,19 +326,13 @@ pub fn train(
         progress(Progress::Epoch(&report));
         if report.validation_accuracy > best.0 {
             best = (report.validation_accuracy, epoch);
-            best_weights = encoder
-                .vars()
-                .iter()
-                .map(|v| v.as_tensor().copy())
-                .collect::<candle_core::Result<_>>()?;
+            best_weights = encoder.clone();
         }
         reports.push(report);
         if epoch - best.1 >= config.patience {
             break;
         }
     }
-    for (v, w) in encoder.vars().iter().zip(&best_weights) {
-        v.set(w)?;
-    }
+    *encoder = best_weights;
     Ok((reports, best.0))
 }
