@@ -676,6 +676,7 @@ fn check_floors(rates: &[Rate], floors: &[Floor]) -> Vec<String> {
                 r.task == f.task
                     && r.set == f.set
                     && r.metric == f.metric
+                    && (r.metric != MetricKind::Learned || r.weights == f.weights)
                     && r.optimizer == f.optimizer
             })?;
             (rate.rate < f.min_success).then(|| {
@@ -765,4 +766,47 @@ fn write_atomically(path: &Path, bytes: &[u8]) -> Result<()> {
         std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
     }
     lfd_core::io::write_atomic(path, bytes).with_context(|| format!("writing {}", path.display()))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn rate(weights: &str, value: f64) -> Rate {
+        Rate {
+            task: Task::Peg,
+            set: SetKind::Quick,
+            metric: MetricKind::Learned,
+            weights: weights.into(),
+            optimizer: "gd".into(),
+            runs: 10,
+            successes: (10.0 * value) as usize,
+            rate: value,
+            wilson95: (0.0, 1.0),
+            classes: BTreeMap::new(),
+            median_learned: 0.0,
+            median_baseline: 0.0,
+            median_wall_seconds: 0.0,
+        }
+    }
+
+    fn floor(weights: &str, min_success: f64) -> Floor {
+        Floor {
+            task: Task::Peg,
+            set: SetKind::Quick,
+            metric: MetricKind::Learned,
+            weights: weights.into(),
+            optimizer: "gd".into(),
+            min_success,
+        }
+    }
+
+    #[test]
+    fn a_floor_checks_the_rate_of_its_own_weights() {
+        let rates = [rate("letters", 0.0), rate("physics", 1.0)];
+        assert!(check_floors(&rates, &[floor("physics", 0.8)]).is_empty());
+        let breaches = check_floors(&rates, &[floor("letters", 0.5)]);
+        assert_eq!(breaches.len(), 1, "{breaches:?}");
+        assert!(breaches[0].contains("0 % < floor 50 %"), "{breaches:?}");
+    }
 }

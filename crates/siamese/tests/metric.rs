@@ -184,6 +184,18 @@ fn weights_round_trip_and_mismatches_are_rejected() {
         Encoder::load(&path, 2),
         Err(SiameseError::Metadata { .. })
     ));
+    // a weights file that is not safetensors names the file
+    std::fs::write(
+        siamese::encoder::metadata_path(&path),
+        serde_json::to_string(&meta).unwrap(),
+    )
+    .unwrap();
+    std::fs::write(&path, b"not a tensor file").unwrap();
+    let msg = Encoder::load(&path, 2).err().unwrap().to_string();
+    assert!(
+        msg.contains("not a safetensors file") && msg.contains("enc.safetensors"),
+        "{msg}"
+    );
     std::fs::write(siamese::encoder::metadata_path(&path), "{").unwrap();
     assert!(
         Encoder::load(&path, 2)
