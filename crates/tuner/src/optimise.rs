@@ -110,6 +110,9 @@ const BO_INFILL_STARTS: usize = 5;
 /// Multistarts of the surrogate's hyperparameter fit (egobox's default: 10). Not 1: with a
 /// single start egobox 0.42 no longer repeats a run for the same seed (measured).
 const BO_GP_STARTS: usize = 3;
+/// Likelihood evaluations of each hyperparameter-fit start (egobox's default: 50); the
+/// surrogate over the 2-D log Theta has two length scales to fit.
+const BO_GP_LIKELIHOOD_EVALUATIONS: usize = 20;
 
 /// Minimises `objective` with egobox's EGO: a Matérn 5/2 Gaussian process with a constant
 /// trend, expected improvement, a seeded LHS initial design, in log space within `bounds`. A
@@ -158,6 +161,7 @@ pub fn bayesian_optimisation(
                     gp.regression_spec(RegressionSpec::CONSTANT)
                         .correlation_spec(CorrelationSpec::MATERN52)
                         .n_start(BO_GP_STARTS)
+                        .max_eval(BO_GP_LIKELIHOOD_EVALUATIONS)
                 })
         })
         .min_within(&xlimits)
