@@ -165,10 +165,8 @@ pub fn run(args: &TrainArgs, task: Task) -> Result<()> {
         "epochs": reports,
         "seconds": {"simulate": simulated, "total": started.elapsed().as_secs_f64()},
     });
-    write_report(&out, &report)?;
-    if args.json {
-        println!("{}", serde_json::to_string_pretty(&report)?);
-    } else {
+    write_report(&out, &report, args.json)?;
+    if !args.json {
         println!(
             "held-out-setting triplet accuracy {best:.3}, extrapolation-region accuracy {}",
             extrapolation.map_or(

@@ -120,10 +120,8 @@ pub fn run(args: &TrainArgs) -> Result<()> {
         "epochs": reports,
         "seconds": {"generate": generated, "total": started.elapsed().as_secs_f64()},
     });
-    write_report(&out, &report)?;
-    if args.json {
-        println!("{}", serde_json::to_string_pretty(&report)?);
-    } else {
+    write_report(&out, &report, args.json)?;
+    if !args.json {
         println!(
             "held-out-letter triplet accuracy {best:.3}, extrapolation-region accuracy {extrapolation:.3}"
         );
@@ -167,10 +165,20 @@ fn per_kind_accuracy(
 }
 
 /// Writes the training report beside the weights (`letters.safetensors` ->
-/// `letters.train-report.json`).
-pub fn write_report(weights: &std::path::Path, report: &serde_json::Value) -> Result<()> {
-    let path = weights.with_extension("train-report.json");
-    lfd_core::io::write_atomic(&path, serde_json::to_string_pretty(report)?.as_bytes())?;
+/// `letters.train-report.json`) and prints it when `print` (`--json`).
+pub fn write_report(
+    weights: &std::path::Path,
+    report: &serde_json::Value,
+    print: bool,
+) -> Result<()> {
+    let text = serde_json::to_string_pretty(report)?;
+    lfd_core::io::write_atomic(
+        &weights.with_extension("train-report.json"),
+        text.as_bytes(),
+    )?;
+    if print {
+        println!("{text}");
+    }
     Ok(())
 }
 

@@ -373,33 +373,6 @@ fn col2im(
     }
 }
 
-/// A convolution weight `[out][in][kernel]` reordered to `[out][kernel][in]`, the column order
-/// of [`im2col`].
-fn kernel_major(weight: &[f32], out: usize, channels: usize) -> Vec<f32> {
-    let mut w = vec![0.0f32; weight.len()];
-    for o in 0..out {
-        for c in 0..channels {
-            for k in 0..KERNEL {
-                w[(o * KERNEL + k) * channels + c] = weight[(o * channels + c) * KERNEL + k];
-            }
-        }
-    }
-    w
-}
-
-/// The inverse of [`kernel_major`].
-fn channel_major_weight(w: &[f32], out: usize, channels: usize) -> Vec<f32> {
-    let mut weight = vec![0.0f32; w.len()];
-    for o in 0..out {
-        for c in 0..channels {
-            for k in 0..KERNEL {
-                weight[(o * channels + c) * KERNEL + k] = w[(o * KERNEL + k) * channels + c];
-            }
-        }
-    }
-    weight
-}
-
 /// Columns of a `rows x (a·b)` matrix, read as `[a][b]`, reordered to `[b][a]`.
 fn swap_column_blocks(m: &[f32], rows: usize, a: usize, b: usize) -> Vec<f32> {
     let mut out = vec![0.0f32; m.len()];
@@ -417,38 +390,34 @@ fn swap_column_blocks(m: &[f32], rows: usize, a: usize, b: usize) -> Vec<f32> {
     out
 }
 
-/// Parameter `index` (of [`PARAMETER_NAMES`]) from the network's layout to the file's.
-pub fn to_file_layout(geometry: &Geometry, index: usize, values: &[f32]) -> Vec<f32> {
+/// How parameter `index` (of [`PARAMETER_NAMES`]) is laid out in the network: `(rows, a, b)`
+/// when the file's columns, read as `[a][b]`, are `[b][a]` in the network (a convolution's
+/// `[in][kernel]` becomes `[kernel][in]`, `fc1`'s `[channel][t]` becomes `[t][channel]`); `None`
+/// where both layouts agree.
+fn column_blocks(geometry: &Geometry, index: usize) -> Option<(usize, usize, usize)> {
     match index {
         1 | 3 | 5 => {
             let k = index / 2;
-            channel_major_weight(values, geometry.conv_out[k], geometry.conv_in[k])
+            Some((geometry.conv_out[k], geometry.conv_in[k], KERNEL))
         }
-        // network columns [t][c] -> file columns [c][t]
-        FC1_WEIGHT => swap_column_blocks(
-            values,
-            geometry.hidden,
-            geometry.lens[3],
-            geometry.conv_out[2],
-        ),
-        _ => values.to_vec(),
+        FC1_WEIGHT => Some((geometry.hidden, geometry.conv_out[2], geometry.lens[3])),
+        _ => None,
+    }
+}
+
+/// Parameter `index` (of [`PARAMETER_NAMES`]) from the network's layout to the file's.
+pub fn to_file_layout(geometry: &Geometry, index: usize, values: &[f32]) -> Vec<f32> {
+    match column_blocks(geometry, index) {
+        Some((rows, a, b)) => swap_column_blocks(values, rows, b, a),
+        None => values.to_vec(),
     }
 }
 
 /// Parameter `index` (of [`PARAMETER_NAMES`]) from the file's layout to the network's.
 pub fn from_file_layout(geometry: &Geometry, index: usize, values: &[f32]) -> Vec<f32> {
-    match index {
-        1 | 3 | 5 => {
-            let k = index / 2;
-            kernel_major(values, geometry.conv_out[k], geometry.conv_in[k])
-        }
-        FC1_WEIGHT => swap_column_blocks(
-            values,
-            geometry.hidden,
-            geometry.conv_out[2],
-            geometry.lens[3],
-        ),
-        _ => values.to_vec(),
+    match column_blocks(geometry, index) {
+        Some((rows, a, b)) => swap_column_blocks(values, rows, a, b),
+        None => values.to_vec(),
     }
 }
 
