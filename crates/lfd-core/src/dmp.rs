@@ -190,6 +190,12 @@ impl GpDmp {
         &self.phase
     }
 
+    /// The forcing-term values the demonstration implies at every phase sample (the GP's
+    /// training targets), `O x (N-1)`.
+    pub fn forcing_targets(&self) -> DMatrix<f64> {
+        to_nalgebra_transposed(&self.targets)
+    }
+
     /// The forcing term predicted by the GP at every phase sample, `O x (N-1)`.
     pub fn forcing(&self, theta: Theta) -> Result<DMatrix<f64>> {
         theta.check(&self.bounds)?;

@@ -361,7 +361,10 @@ impl Kmp {
         let size = m * w2;
         let table = self.lag_table(theta.k_h);
         let blocks = self.blocks(theta.k_h, &table);
-        let mut a = Mat::<f64>::zeros(size, size);
+        let mut a = crate::linalg::square_buffer(size);
+        for j in 0..size {
+            a.col_mut(j).subrows_mut(j, size - j).fill(0.0);
+        }
         let mut dk = if with_derivatives {
             Mat::<f64>::zeros(size, size)
         } else {
@@ -395,7 +398,7 @@ impl Kmp {
                 }
             }
         }
-        let factor = SpdFactor::new(&a, "KMP system K + lambda·Sigma_hat")?;
+        let factor = SpdFactor::factor(a, "KMP system K + lambda·Sigma_hat")?;
 
         let mu = Mat::<f64>::from_fn(size, 1, |r, _| self.means[r / w2][r % w2]);
         let w = factor.solve(&mu);

@@ -2,49 +2,103 @@
 //! nalgebra's at the sizes used here (measured in BENCHMARKS.md), so the heavy solves go through
 //! this one module; nalgebra stays the public currency.
 
-use faer::linalg::solvers::{Llt, Solve};
-use faer::{Mat, Side};
+use std::cell::RefCell;
+
+use faer::dyn_stack::{MemBuffer, MemStack};
+use faer::linalg::cholesky::llt;
+use faer::{Conj, Mat, Par};
 
 use crate::error::{LfdError, Result};
 
-/// A Cholesky factor `A = L Lᵀ` of an SPD matrix.
+thread_local! {
+    /// Square buffers of finished factors, reused so that repeated solves of one size (a tuner
+    /// evaluating a KMP a hundred times) neither allocate nor fault in fresh pages.
+    static SQUARE_BUFFERS: RefCell<Vec<Mat<f64>>> = const { RefCell::new(Vec::new()) };
+}
+
+/// A `size x size` matrix for [`SpdFactor::factor`]; its contents are unspecified (a reused
+/// buffer), so the caller writes every entry of the lower triangle.
+pub fn square_buffer(size: usize) -> Mat<f64> {
+    SQUARE_BUFFERS
+        .with(|pool| {
+            let mut pool = pool.borrow_mut();
+            let i = pool.iter().position(|m| m.nrows() == size)?;
+            Some(pool.swap_remove(i))
+        })
+        .unwrap_or_else(|| Mat::zeros(size, size))
+}
+
+/// A Cholesky factor `A = L Lᵀ` of an SPD matrix, held in the matrix's own storage.
 pub struct SpdFactor {
-    llt: Llt<f64>,
+    /// `L` in the lower triangle; the strict upper triangle is not meaningful.
+    l: Mat<f64>,
 }
 
 impl SpdFactor {
     /// Factors `a` (only its lower triangle is read). `what` names the matrix in the error.
     pub fn new(a: &Mat<f64>, what: &str) -> Result<Self> {
+        let mut buffer = square_buffer(a.nrows());
+        buffer.copy_from(a);
+        Self::factor(buffer, what)
+    }
+
+    /// Factors `a` in place (only its lower triangle is read), without a copy.
+    pub fn factor(mut a: Mat<f64>, what: &str) -> Result<Self> {
         let _ftz = FlushSubnormals::enable();
-        a.llt(Side::Lower)
-            .map(|llt| SpdFactor { llt })
-            .map_err(|_| LfdError::NotPositiveDefinite {
+        let n = a.nrows();
+        let mut scratch = MemBuffer::new(llt::factor::cholesky_in_place_scratch::<f64>(
+            n,
+            Par::Seq,
+            Default::default(),
+        ));
+        let factored = llt::factor::cholesky_in_place(
+            a.as_mut(),
+            Default::default(),
+            Par::Seq,
+            MemStack::new(&mut scratch),
+            Default::default(),
+        );
+        let factor = SpdFactor { l: a };
+        match factored {
+            Ok(_) => Ok(factor),
+            Err(_) => Err(LfdError::NotPositiveDefinite {
                 what: what.to_string(),
                 hint: " (Cholesky failed; raise lambda or regularise the covariances)".into(),
-            })
+            }),
+        }
     }
 
     /// `A^-1 rhs`.
     pub fn solve(&self, rhs: &Mat<f64>) -> Mat<f64> {
-        let _ftz = FlushSubnormals::enable();
-        self.llt.solve(rhs)
+        let mut x = rhs.clone();
+        self.solve_in_place(&mut x);
+        x
     }
 
     /// `A^-1 rhs` in place.
     pub fn solve_in_place(&self, rhs: &mut Mat<f64>) {
         let _ftz = FlushSubnormals::enable();
-        self.llt.solve_in_place(rhs.as_mut());
-    }
-
-    /// The lower-triangular factor `L`.
-    pub fn l(&self) -> faer::MatRef<'_, f64> {
-        self.llt.L()
+        llt::solve::solve_in_place_with_conj(
+            self.l.as_ref(),
+            Conj::No,
+            rhs.as_mut(),
+            Par::Seq,
+            MemStack::new(&mut []),
+        );
     }
 }
 
-/// `a b` for faer matrices.
-pub fn matmul(a: &Mat<f64>, b: &Mat<f64>) -> Mat<f64> {
-    a * b
+impl Drop for SpdFactor {
+    fn drop(&mut self) {
+        let l = std::mem::replace(&mut self.l, Mat::new());
+        // A few buffers per thread cover nested solves; more would only hold memory.
+        let _ = SQUARE_BUFFERS.try_with(|pool| {
+            let mut pool = pool.borrow_mut();
+            if pool.len() < 4 {
+                pool.push(l);
+            }
+        });
+    }
 }
 
 /// While alive, the current thread treats subnormal floats (below 2.2e-308) as zero.

@@ -4,11 +4,12 @@
 //! result with a [`MetricKind`] — the learned metric, MSE, MLE or Fréchet — with its exact
 //! gradient where one exists (`dL/dmu*` times `dmu*/dTheta`, no finite differences). Tuning runs
 //! in log space inside [`lfd_core::ThetaBounds`] by [`gradient_descent`] or
-//! [`bayesian_optimisation`] (egobox: Matérn 5/2 GP, expected improvement).
+//! [`bayesian_optimisation`] (Matérn 5/2 GP, expected improvement; [`bo`]).
 
 // Numerical code indexes several arrays with one loop variable; ranges read clearer there.
 #![allow(clippy::needless_range_loop)]
 
+pub mod bo;
 mod optimise;
 
 use lfd_core::kmp::Kmp;

@@ -1,8 +1,6 @@
 //! Gradient descent and Bayesian optimisation over `[ln k_h, ln lambda]`.
 
-use egobox_ego::{CorrelationSpec, EgorBuilder, InfillStrategy, RegressionSpec};
 use lfd_core::{Theta, ThetaBounds};
-use ndarray::{Array2, ArrayView2};
 use serde::{Deserialize, Serialize};
 
 use crate::{Evaluation, Objective, Result, TuneError, TuneReport};
@@ -105,19 +103,10 @@ impl Default for BoConfig {
     }
 }
 
-/// Multistarts of the expected-improvement search per iteration (egobox's default: 20).
-const BO_INFILL_STARTS: usize = 5;
-/// Multistarts of the surrogate's hyperparameter fit (egobox's default: 10). Not 1: with a
-/// single start egobox 0.42 no longer repeats a run for the same seed (measured).
-const BO_GP_STARTS: usize = 3;
-/// Likelihood evaluations of each hyperparameter-fit start (egobox's default: 50); the
-/// surrogate over the 2-D log Theta has two length scales to fit.
-const BO_GP_LIKELIHOOD_EVALUATIONS: usize = 20;
-
-/// Minimises `objective` with egobox's EGO: a Matérn 5/2 Gaussian process with a constant
-/// trend, expected improvement, a seeded LHS initial design, in log space within `bounds`. A
-/// `Theta` at which the adapter fails is scored at a large finite penalty so the surrogate
-/// avoids it.
+/// Minimises `objective` by Bayesian optimisation ([`crate::bo`]): a Matérn 5/2 Gaussian
+/// process with a constant mean, expected improvement, a seeded Latin-hypercube initial design,
+/// in log space within `bounds`. A `Theta` at which the adapter fails is recorded with a NaN
+/// cost and modelled at the worst cost seen, so the surrogate avoids it.
 pub fn bayesian_optimisation(
     objective: &Objective,
     bounds: &ThetaBounds,
@@ -130,50 +119,37 @@ pub fn bayesian_optimisation(
         )));
     }
     let lb = bounds.log_box();
-    let history = std::cell::RefCell::new(Vec::with_capacity(config.evaluations));
-    let failure = std::cell::RefCell::new(None::<String>);
-    let f = |x: &ArrayView2<f64>| -> Array2<f64> {
-        let mut y = Array2::zeros((x.nrows(), 1));
-        for (i, row) in x.rows().into_iter().enumerate() {
-            let theta = Theta::from_log([row[0], row[1]]);
-            let cost = match objective.value(theta) {
+    let mut failure = None::<String>;
+    let evaluated = crate::bo::minimise(
+        |x| {
+            // exp(ln b) may round past the bound b
+            let theta = bounds.clamp(Theta::from_log(x));
+            match objective.value(theta) {
                 Ok(c) if c.is_finite() => c,
                 Ok(_) => f64::NAN,
                 Err(e) => {
-                    failure.borrow_mut().get_or_insert(e.to_string());
+                    failure.get_or_insert(e.to_string());
                     f64::NAN
                 }
-            };
-            history.borrow_mut().push(Evaluation { theta, cost });
-            y[[i, 0]] = if cost.is_finite() { cost } else { 1e6 };
-        }
-        y
-    };
-    let xlimits = ndarray::array![[lb[0].0, lb[0].1], [lb[1].0, lb[1].1]];
-    EgorBuilder::optimize(f)
-        .configure(|c| {
-            c.n_doe(config.initial)
-                .max_iters(config.evaluations - config.initial)
-                .seed(config.seed)
-                .infill_strategy(InfillStrategy::EI)
-                .n_start(BO_INFILL_STARTS)
-                .configure_gp(|gp| {
-                    gp.regression_spec(RegressionSpec::CONSTANT)
-                        .correlation_spec(CorrelationSpec::MATERN52)
-                        .n_start(BO_GP_STARTS)
-                        .max_eval(BO_GP_LIKELIHOOD_EVALUATIONS)
-                })
+            }
+        },
+        lb,
+        crate::bo::Settings {
+            evaluations: config.evaluations,
+            initial: config.initial,
+            seed: config.seed,
+        },
+    );
+    let history: Vec<Evaluation> = evaluated
+        .into_iter()
+        .map(|(x, cost)| Evaluation {
+            theta: bounds.clamp(Theta::from_log(x)),
+            cost,
         })
-        .min_within(&xlimits)
-        .map_err(|e| TuneError::Bo(e.to_string()))?
-        .run()
-        .map_err(|e| TuneError::Bo(e.to_string()))?;
-    let history = history.into_inner();
+        .collect();
     if history.iter().all(|e| !e.cost.is_finite()) {
         return Err(TuneError::Bo(
-            failure
-                .into_inner()
-                .unwrap_or_else(|| "every evaluation failed".into()),
+            failure.unwrap_or_else(|| "every evaluation failed".into()),
         ));
     }
     TuneReport::from_history("bo", objective.kind(), history)
