@@ -185,6 +185,9 @@ struct SweepSummary {
     case: String,
     spearman: serde_json::Value,
     argmin_judge_rank: serde_json::Value,
+    /// `(J(argmin) - J_best) / (J_worst - J_best)` over the sweep: 0 when the metric's minimum is
+    /// the judge's best, small when it sits on a plateau of near-equal good adaptations.
+    argmin_judge_regret: serde_json::Value,
     points: Vec<SweepPoint>,
     pair: Option<(usize, usize)>,
 }
@@ -232,6 +235,10 @@ fn metric(args: &ExperimentArgs) -> Result<()> {
             let judge_rank = ranks(&j);
             let mut corr = serde_json::Map::new();
             let mut rank = serde_json::Map::new();
+            let mut regret = serde_json::Map::new();
+            let (j_best, j_worst) = j
+                .iter()
+                .fold((f64::MAX, f64::MIN), |(lo, hi), &v| (lo.min(v), hi.max(v)));
             let mut metrics_list: Vec<(&str, Vec<f64>)> = vec![
                 ("learned", col(&|p| p.learned)),
                 ("mse", col(&|p| p.mse)),
@@ -243,6 +250,10 @@ fn metric(args: &ExperimentArgs) -> Result<()> {
             for (name, v) in &metrics_list {
                 corr.insert(name.to_string(), json!(spearman(v, &j)));
                 rank.insert(name.to_string(), json!(judge_rank[argmin(v)]));
+                regret.insert(
+                    name.to_string(),
+                    json!((j[argmin(v)] - j_best) / (j_worst - j_best).max(1e-300)),
+                );
             }
             // a pair where the classic metric prefers the worse adaptation and the learned one the better
             let classic = if case.precisions.is_some() {
@@ -304,6 +315,7 @@ fn metric(args: &ExperimentArgs) -> Result<()> {
                 case: case.name.clone(),
                 spearman: corr.into(),
                 argmin_judge_rank: rank.into(),
+                argmin_judge_regret: regret.into(),
                 points: pts,
                 pair,
             });
@@ -348,6 +360,41 @@ fn metric(args: &ExperimentArgs) -> Result<()> {
             g(&s.argmin_judge_rank, "mle"),
             g(&s.argmin_judge_rank, "frechet")
         );
+    }
+    let _ = writeln!(
+        md,
+        "\nOver the {} draws: mean Spearman, how often the metric's minimum is in the judge's best fifth (rank <= 5), and the judge regret of the minimum, `(J(argmin) - J_best) / (J_worst - J_best)` (0 = the judge's best; the judge's top ranks are often a plateau of near-equal adaptations, where a rank says little and the regret says how much worse the chosen adaptation is).\n\n| cases | metric | mean Spearman | min in best fifth | median regret | largest regret |\n|---|---|---|---|---|---|",
+        args.seeds
+    );
+    for family in ["A-dmp", "G-kmp"] {
+        for metric in ["learned", "mse", "mle", "frechet"] {
+            let of = |v: &serde_json::Value| v.get(metric).and_then(|x| x.as_f64());
+            let rows: Vec<&SweepSummary> = summaries
+                .iter()
+                .filter(|s| s.case.starts_with(family) && of(&s.spearman).is_some())
+                .collect();
+            if rows.is_empty() {
+                continue;
+            }
+            let n = rows.len() as f64;
+            let mean_rho = rows.iter().filter_map(|s| of(&s.spearman)).sum::<f64>() / n;
+            let fifth = rows
+                .iter()
+                .filter(|s| of(&s.argmin_judge_rank).is_some_and(|r| r <= 5.0))
+                .count();
+            let mut regrets: Vec<f64> = rows
+                .iter()
+                .filter_map(|s| of(&s.argmin_judge_regret))
+                .collect();
+            regrets.sort_by(f64::total_cmp);
+            let _ = writeln!(
+                md,
+                "| {family} | {metric} | {mean_rho:.2} | {fifth}/{} | {:.3} | {:.3} |",
+                rows.len(),
+                regrets[regrets.len() / 2],
+                regrets[regrets.len() - 1]
+            );
+        }
     }
     let _ = writeln!(
         md,

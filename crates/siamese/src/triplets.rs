@@ -308,7 +308,14 @@ pub fn generate(config: &TripletConfig, other_letters: &[char]) -> Result<Triple
                     (setting.through_via(&w, 0.15), "low_frequency_warp")
                 }
             };
-            let (n, nk) = negative(&base, &anchor, &setting, letter, &pools, &prep, &mut rng);
+            let dmp_input = DmpInput {
+                demo: &demos[i],
+                centre: &centre,
+                angle,
+            };
+            let (n, nk) = negative(
+                &base, &anchor, &setting, letter, &pools, &prep, &dmp_input, &mut rng,
+            );
             (p, pk, n, nk)
         };
         let demo_traj = Trajectory::from_positions(times.clone(), anchor.clone())?;
@@ -334,6 +341,48 @@ pub fn generate(config: &TripletConfig, other_letters: &[char]) -> Result<Triple
     })
 }
 
+/// The unrotated demonstration a triplet's anchor was made from, and its rotation.
+struct DmpInput<'a> {
+    demo: &'a Trajectory,
+    centre: &'a DVector<f64>,
+    angle: f64,
+}
+
+/// Relative error of the forcing term below which a DMP counts as still carrying its demo's
+/// shape; a negative needs more.
+const FORCING_LOST: f64 = 0.6;
+
+/// The DMP's own failure: the GP-DMP of the demo adapted to the setting's endpoints at a
+/// `Theta` drawn log-uniformly over the bounds and kept only where the GP no longer reproduces
+/// the demo's forcing term (relative error above [`FORCING_LOST`]: averaged away by a large
+/// `lambda` or smoothed away by a small `k_h`). The label comes from the primitive's own
+/// forcing term, not from comparing the result with the demo. `None` if no draw qualifies.
+fn dmp_forcing_lost(input: &DmpInput, s: &Setting, rng: &mut ChaCha8Rng) -> Option<DMatrix<f64>> {
+    let dmp = lfd_core::GpDmp::fit(input.demo).ok()?;
+    let targets = dmp.forcing_targets();
+    let unrotate = |p: &DVector<f64>| {
+        let m = DMatrix::from_column_slice(p.len(), 1, p.as_slice());
+        shape::rotate(&m, input.centre, -input.angle)
+            .column(0)
+            .into_owned()
+    };
+    let (start, goal) = (unrotate(&s.s1), unrotate(&s.e1));
+    let b = dmp.bounds();
+    for _ in 0..6 {
+        let log_uniform =
+            |rng: &mut ChaCha8Rng, (lo, hi): (f64, f64)| rng.random_range(lo.ln()..hi.ln()).exp();
+        let theta = lfd_core::Theta::new(log_uniform(rng, b.k_h), log_uniform(rng, b.lambda));
+        let forcing = dmp.forcing(theta).ok()?;
+        if (&forcing - &targets).norm() <= FORCING_LOST * targets.norm() {
+            continue;
+        }
+        let adapted = dmp.adapt(theta, &start, &goal).ok()?;
+        let path = shape::rotate(adapted.positions(), input.centre, input.angle);
+        return Some(s.through_via(&path, 0.15));
+    }
+    None
+}
+
 fn graded_kind(kind: &str) -> &'static str {
     match kind {
         "flattened" => "graded_flattened",
@@ -354,10 +403,11 @@ fn negative(
     letter: char,
     pools: &Pools,
     prep: &dyn Fn(&Trajectory) -> DMatrix<f64>,
+    dmp_input: &DmpInput,
     rng: &mut ChaCha8Rng,
 ) -> (DMatrix<f64>, &'static str) {
     loop {
-        match rng.random_range(0..12) {
+        match rng.random_range(0..13) {
             0 | 1 => {
                 let others: Vec<char> = pools
                     .demos
@@ -396,6 +446,11 @@ fn negative(
                     shape::snap_from_start(&reached, &s.s1, frac),
                     "abrupt_start",
                 );
+            }
+            12 => {
+                if let Some(p) = dmp_forcing_lost(dmp_input, s, rng) {
+                    return (p, "dmp_forcing_lost");
+                }
             }
             11 => {
                 // the demo's shape kept as it is, every desired point reached by a spike one to
