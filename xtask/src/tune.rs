@@ -76,6 +76,9 @@ pub struct TuneArgs {
     /// GD updates (default 30) or BO evaluations (default 100).
     #[arg(long)]
     pub iters: Option<usize>,
+    /// BO points proposed together and evaluated in parallel (1: sequential BO).
+    #[arg(long, default_value_t = 2)]
+    pub batch: usize,
     /// Initial KH,LAMBDA for GD (default 6,1).
     #[arg(long)]
     pub init: Option<String>,
@@ -197,6 +200,7 @@ pub fn run(args: &TuneArgs) -> Result<()> {
             &BoConfig {
                 evaluations: args.iters.unwrap_or(100),
                 seed: args.seed,
+                batch: args.batch,
                 ..Default::default()
             },
         )?,

@@ -73,6 +73,16 @@ fn bench(c: &mut Criterion) {
                 tuner::bayesian_optimisation(&obj, &bounds, &BoConfig::default()).expect("bo")
             })
         });
+        if n == 200 {
+            // one evaluation at a time: what the default batch of two buys on two cores
+            let sequential = BoConfig {
+                batch: 1,
+                ..BoConfig::default()
+            };
+            c.bench_function("auto_kmp_bo_100_n200_sequential", |b| {
+                b.iter(|| tuner::bayesian_optimisation(&obj, &bounds, &sequential).expect("bo"))
+            });
+        }
     }
 }
 
@@ -87,6 +97,7 @@ const BRANIN_SETTINGS: tuner::bo::Settings = tuner::bo::Settings {
     evaluations: 100,
     initial: 10,
     seed: 0,
+    batch: 1,
 };
 
 /// egobox with the settings the tuner used (5 EI starts, 3 fit starts of 20 evaluations).

@@ -14,11 +14,15 @@
 //!   between.
 //! - Expected improvement is maximised over seeded uniform candidates plus candidates around
 //!   the incumbent, the best few refined by a compass search on EI.
+//! - A batch of points (default 2) is proposed at once — each further point after the previous
+//!   ones were added at the surrogate's mean — and evaluated in parallel. The proposals depend
+//!   on the seed alone, so results do not change with the thread count.
 
 use nalgebra::{DMatrix, DVector};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, StandardNormal};
+use rayon::prelude::*;
 
 /// Relative nugget added to the correlation matrix's diagonal (a deterministic objective
 /// still needs one for conditioning). Raised tenfold while a factorisation fails.
@@ -158,12 +162,23 @@ impl Surrogate {
     }
 }
 
-/// Fits the surrogate: the grid when `grid`, then a compass search from the best start.
+/// How the surrogate's length scales are chosen for one fit.
+#[derive(Clone, Copy, PartialEq)]
+enum Search {
+    /// A grid over both log length scales, then a compass search.
+    Grid,
+    /// A compass search from the previous optimum.
+    Compass,
+    /// The previous optimum as it is (a batch's fantasised points).
+    Fixed,
+}
+
+/// Fits the surrogate with length scales chosen by `search`, starting from `start`.
 fn fit_surrogate(
     design: &Design,
     y: &[f64],
     start: [f64; 2],
-    grid: bool,
+    search: Search,
 ) -> Option<(Surrogate, [f64; 2])> {
     let (lo, hi) = LOG_LENGTH_BOUNDS;
     let mut best: Option<(Surrogate, f64, [f64; 2])> = None;
@@ -174,7 +189,10 @@ fn fit_surrogate(
             *best = Some((s, ll, theta));
         }
     };
-    if grid {
+    if search == Search::Fixed {
+        return Surrogate::fit(design, y, start).map(|(s, _)| (s, start));
+    }
+    if search == Search::Grid {
         for i in 0..GRID_POINTS {
             for j in 0..GRID_POINTS {
                 let at = |k: usize| lo + (hi - lo) * k as f64 / (GRID_POINTS - 1) as f64;
@@ -184,7 +202,7 @@ fn fit_surrogate(
     }
     consider(start, &mut best);
     // from a warm start the optimum moves little between iterations
-    let mut step = if grid { 0.4 } else { 0.2 };
+    let mut step = if search == Search::Grid { 0.4 } else { 0.2 };
     while step >= 0.1 {
         let centre = best.as_ref()?.2;
         let mut moved = false;
@@ -230,12 +248,17 @@ pub struct Settings {
     pub initial: usize,
     /// Seed of every random draw.
     pub seed: u64,
+    /// Points proposed together and evaluated in parallel: the first by expected improvement,
+    /// each further one after the previous ones were added at the surrogate's mean (the
+    /// "kriging believer"). 1 is plain sequential BO.
+    pub batch: usize,
 }
 
 /// Minimises `f` over the box `bounds` (`[(lo, hi); 2]`) and returns every evaluated point with
-/// its value, in order. `f` returns NaN where it cannot be evaluated.
+/// its value, in order. `f` returns NaN where it cannot be evaluated. The proposals depend on
+/// the seed only, never on the thread count, so a seed repeats a run on any machine.
 pub fn minimise(
-    mut f: impl FnMut([f64; 2]) -> f64,
+    f: impl Fn([f64; 2]) -> f64 + Sync,
     bounds: [(f64, f64); 2],
     settings: Settings,
 ) -> Vec<([f64; 2], f64)> {
@@ -246,13 +269,41 @@ pub fn minimise(
             bounds[1].0 + u[1] * (bounds[1].1 - bounds[1].0),
         ]
     };
+    let evaluate =
+        |batch: &[[f64; 2]]| -> Vec<f64> { batch.par_iter().map(|u| f(to_box(u))).collect() };
     let mut points: Vec<[f64; 2]> = latin_hypercube(settings.initial, &mut rng);
-    let mut values: Vec<f64> = points.iter().map(|u| f(to_box(u))).collect();
+    let mut values: Vec<f64> = evaluate(&points);
     let mut log_length = [-1.0, -1.0];
-    for iteration in 0..settings.evaluations.saturating_sub(settings.initial) {
-        let next = propose(&points, &values, &mut log_length, iteration, &mut rng);
-        values.push(f(to_box(&next)));
-        points.push(next);
+    let mut iteration: usize = 0;
+    while points.len() < settings.evaluations {
+        let size = settings
+            .batch
+            .max(1)
+            .min(settings.evaluations - points.len());
+        let (mut with_fantasies, mut fantasised) = (points.clone(), values.clone());
+        let mut batch = Vec::with_capacity(size);
+        for slot in 0..size {
+            let search = if slot > 0 {
+                Search::Fixed
+            } else if iteration.is_multiple_of(GRID_REFIT_EVERY) {
+                Search::Grid
+            } else {
+                Search::Compass
+            };
+            let (next, mean) = propose(
+                &with_fantasies,
+                &fantasised,
+                &mut log_length,
+                search,
+                &mut rng,
+            );
+            with_fantasies.push(next);
+            fantasised.push(mean);
+            batch.push(next);
+        }
+        values.extend(evaluate(&batch));
+        points.extend(batch);
+        iteration += 1;
     }
     points.iter().map(to_box).zip(values).collect()
 }
@@ -275,14 +326,15 @@ fn latin_hypercube(n: usize, rng: &mut ChaCha8Rng) -> Vec<[f64; 2]> {
         .collect()
 }
 
-/// The next point to evaluate: the EI maximiser of a surrogate fitted to `points`.
+/// The next point to evaluate, the EI maximiser of a surrogate fitted to `points`, and the
+/// surrogate's mean there (NaN where no surrogate could be fitted).
 fn propose(
     points: &[[f64; 2]],
     values: &[f64],
     log_length: &mut [f64; 2],
-    iteration: usize,
+    search: Search,
     rng: &mut ChaCha8Rng,
-) -> [f64; 2] {
+) -> ([f64; 2], f64) {
     let random_point = |rng: &mut ChaCha8Rng| [rng.random::<f64>(), rng.random::<f64>()];
     let finite: Vec<f64> = values.iter().copied().filter(|v| v.is_finite()).collect();
     // The candidates are drawn before any early return so that the stream does not depend on
@@ -306,7 +358,7 @@ fn propose(
     }
     let fallback = candidates[0];
     if finite.len() < 2 {
-        return fallback;
+        return (fallback, f64::NAN);
     }
     let mean = finite.iter().sum::<f64>() / finite.len() as f64;
     let sd = (finite.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / finite.len() as f64)
@@ -318,14 +370,11 @@ fn propose(
         .map(|v| ((if v.is_finite() { *v } else { worst }) - mean) / sd)
         .collect();
     let best = y.iter().copied().fold(f64::MAX, f64::min);
-    let Some((surrogate, fitted)) = fit_surrogate(
-        &Design::new(points),
-        &y,
-        *log_length,
-        iteration.is_multiple_of(GRID_REFIT_EVERY),
-    ) else {
-        return fallback;
+    let Some((surrogate, fitted)) = fit_surrogate(&Design::new(points), &y, *log_length, search)
+    else {
+        return (fallback, f64::NAN);
     };
+    let mean_at = |u: [f64; 2]| (u, mean + sd * surrogate.predict(&u).0);
     *log_length = fitted;
     let far_enough = |u: &[f64; 2]| {
         points
@@ -362,7 +411,7 @@ fn propose(
     if let Some((u, e)) = chosen
         && e > 0.0
     {
-        return u;
+        return mean_at(u);
     }
     // No improvement expected anywhere (or only at evaluated points): explore where the
     // surrogate is least certain.
@@ -371,7 +420,7 @@ fn propose(
         .filter(|u| far_enough(u))
         .max_by(|a, b| surrogate.predict(a).1.total_cmp(&surrogate.predict(b).1))
         .copied()
-        .unwrap_or(fallback)
+        .map_or((fallback, f64::NAN), mean_at)
 }
 
 #[cfg(test)]
@@ -396,6 +445,7 @@ mod tests {
                     evaluations: 60,
                     initial: 10,
                     seed,
+                    batch: 1 + seed as usize % 2,
                 },
             );
             let best = history.iter().map(|h| h.1).fold(f64::MAX, f64::min);
@@ -410,6 +460,7 @@ mod tests {
             evaluations: 25,
             initial: 8,
             seed,
+            batch: 2,
         };
         assert_eq!(
             minimise(branin, BRANIN_BOX, s(4)),
@@ -438,6 +489,7 @@ mod tests {
                 evaluations: 40,
                 initial: 8,
                 seed: 1,
+                batch: 2,
             },
         );
         let best = history

@@ -91,6 +91,14 @@ pub struct BoConfig {
     pub initial: usize,
     /// Seed.
     pub seed: u64,
+    /// Points proposed together and evaluated in parallel (default 2: one per core here;
+    /// 1 is sequential BO). See [`crate::bo::Settings::batch`].
+    #[serde(default = "default_batch")]
+    pub batch: usize,
+}
+
+fn default_batch() -> usize {
+    2
 }
 
 impl Default for BoConfig {
@@ -99,6 +107,7 @@ impl Default for BoConfig {
             evaluations: 100,
             initial: 10,
             seed: 0,
+            batch: default_batch(),
         }
     }
 }
@@ -119,7 +128,7 @@ pub fn bayesian_optimisation(
         )));
     }
     let lb = bounds.log_box();
-    let mut failure = None::<String>;
+    let failure = std::sync::Mutex::new(None::<String>);
     let evaluated = crate::bo::minimise(
         |x| {
             // exp(ln b) may round past the bound b
@@ -128,7 +137,9 @@ pub fn bayesian_optimisation(
                 Ok(c) if c.is_finite() => c,
                 Ok(_) => f64::NAN,
                 Err(e) => {
-                    failure.get_or_insert(e.to_string());
+                    if let Ok(mut first) = failure.lock() {
+                        first.get_or_insert(e.to_string());
+                    }
                     f64::NAN
                 }
             }
@@ -138,6 +149,7 @@ pub fn bayesian_optimisation(
             evaluations: config.evaluations,
             initial: config.initial,
             seed: config.seed,
+            batch: config.batch,
         },
     );
     let history: Vec<Evaluation> = evaluated
@@ -149,7 +161,11 @@ pub fn bayesian_optimisation(
         .collect();
     if history.iter().all(|e| !e.cost.is_finite()) {
         return Err(TuneError::Bo(
-            failure.unwrap_or_else(|| "every evaluation failed".into()),
+            failure
+                .into_inner()
+                .ok()
+                .flatten()
+                .unwrap_or_else(|| "every evaluation failed".into()),
         ));
     }
     TuneReport::from_history("bo", objective.kind(), history)
