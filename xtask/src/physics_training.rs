@@ -147,6 +147,7 @@ pub fn run(args: &TrainArgs, task: Task) -> Result<()> {
         heldout_letters: format!("training settings {split}..{n_settings}"),
         triplets: train_set.triplets.len(),
         epochs: reports.len(),
+        members: 1,
     };
     encoder.save(&out, &meta)?;
     let report = json!({

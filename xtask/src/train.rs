@@ -50,6 +50,11 @@ pub struct TrainArgs {
     /// Print the report as JSON.
     #[arg(long)]
     pub json: bool,
+    /// Encoders trained (letters), member `k` from seed `seed + k` (its triplets,
+    /// initialisation and shuffling; validation and extrapolation sets are shared) and saved as
+    /// one ensemble whose embedding is the members' end to end.
+    #[arg(long, default_value_t = 1)]
+    pub members: usize,
 }
 
 /// Runs `cargo xtask train`.
@@ -81,18 +86,41 @@ pub fn run(args: &TrainArgs) -> Result<()> {
         "generating {} training, {} validation (held-out letters {:?}) and {} extrapolation triplets …",
         train_cfg.count, val_cfg.count, HELDOUT_LETTERS, extra_cfg.count
     );
-    let train_set = triplets::generate(&train_cfg, &letters)?;
+    if args.members == 0 {
+        bail!("--members must be at least 1");
+    }
     let val_set = triplets::generate(&val_cfg, &all)?;
     let extra_set = triplets::generate(&extra_cfg, &letters)?;
-    let generated = started.elapsed().as_secs_f64();
-
-    let mut encoder = Encoder::new(EncoderConfig::letters(), args.seed)?;
-    let config = TrainConfig {
-        epochs: args.epochs,
-        seed: args.seed,
-        ..Default::default()
-    };
-    let (reports, best) = train_with_progress(&mut encoder, &train_set, &val_set, &config)?;
+    let mut generated = started.elapsed().as_secs_f64();
+    let mut members = Vec::with_capacity(args.members);
+    let mut member_reports = Vec::with_capacity(args.members);
+    let mut train_set = None;
+    for k in 0..args.members as u64 {
+        let seed = args.seed.wrapping_add(k);
+        train_cfg.seed = seed;
+        let t = Instant::now();
+        let set = triplets::generate(&train_cfg, &letters)?;
+        generated += t.elapsed().as_secs_f64();
+        let mut encoder = Encoder::new(EncoderConfig::letters(), seed)?;
+        let config = TrainConfig {
+            epochs: args.epochs,
+            seed,
+            ..Default::default()
+        };
+        if args.members > 1 {
+            eprintln!("member {} of {} (seed {seed})", k + 1, args.members);
+        }
+        let (reports, best) = train_with_progress(&mut encoder, &set, &val_set, &config)?;
+        members.push(encoder);
+        member_reports.push(json!({"seed": seed, "validation_accuracy": best, "epochs": reports}));
+        train_set.get_or_insert(set);
+    }
+    let train_set = train_set.expect("at least one member");
+    let reports = member_reports[0]["epochs"]
+        .as_array()
+        .map_or(0, |e| e.len());
+    let encoder = Encoder::ensemble(members)?;
+    let best = train::accuracy(&encoder, &val_set.triplets)?;
     let extrapolation = train::accuracy(&encoder, &extra_set.triplets)?;
     let per_kind = per_kind_accuracy(&encoder, &val_set)?;
     let meta = EncoderMetadata {
@@ -106,7 +134,8 @@ pub fn run(args: &TrainArgs) -> Result<()> {
         train_letters: letters.iter().collect(),
         heldout_letters: HELDOUT_LETTERS.iter().collect(),
         triplets: train_set.triplets.len(),
-        epochs: reports.len(),
+        epochs: reports,
+        members: args.members,
     };
     encoder.save(&out, &meta)?;
     let report = json!({
@@ -117,7 +146,7 @@ pub fn run(args: &TrainArgs) -> Result<()> {
         "validation_accuracy": best,
         "extrapolation_accuracy": extrapolation,
         "validation_accuracy_by_negative_kind": per_kind,
-        "epochs": reports,
+        "members": member_reports,
         "seconds": {"generate": generated, "total": started.elapsed().as_secs_f64()},
     });
     write_report(&out, &report, args.json)?;

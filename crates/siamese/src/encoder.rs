@@ -75,8 +75,16 @@ pub struct EncoderMetadata {
     pub heldout_letters: String,
     /// Number of training triplets.
     pub triplets: usize,
-    /// Epochs run.
+    /// Epochs run (of the first member).
     pub epochs: usize,
+    /// Encoders in the file, each trained from its own seed (`seed`, `seed + 1`, …); their
+    /// embeddings are concatenated, so `L` is the root of the members' squared distances.
+    #[serde(default = "one_member")]
+    pub members: usize,
+}
+
+fn one_member() -> usize {
+    1
 }
 
 /// Input normalisation declared in the metadata.
@@ -115,6 +123,8 @@ pub struct Encoder {
     geometry: Geometry,
     /// In [`PARAMETER_NAMES`] order, each in the network's layout (see [`crate::network`]).
     parameters: Vec<Vec<f32>>,
+    /// Further members of an ensemble, laid out like `parameters`.
+    others: Vec<Vec<Vec<f32>>>,
 }
 
 impl Encoder {
@@ -155,23 +165,92 @@ impl Encoder {
             config,
             geometry,
             parameters,
+            others: Vec::new(),
         })
     }
 
-    /// Every parameter with its name (`conv1.weight`, `fc2.bias` …) and shape, sorted by name,
-    /// in the weights file's (PyTorch's) layout.
-    pub fn named_parameters(&self) -> Vec<(&'static str, Vec<usize>, Vec<f32>)> {
-        PARAMETER_NAMES
-            .iter()
-            .zip(self.geometry.shapes())
-            .zip(&self.parameters)
+    /// One encoder whose embedding is the concatenation of `members`' (same architecture).
+    pub fn ensemble(members: Vec<Encoder>) -> Result<Encoder> {
+        let mut members = members.into_iter();
+        let mut first = members
+            .next()
+            .ok_or_else(|| SiameseError::Invalid("an ensemble needs a member".into()))?;
+        for m in members {
+            if m.config != first.config {
+                return Err(SiameseError::Invalid(format!(
+                    "ensemble members differ: {:?} vs {:?}",
+                    m.config, first.config
+                )));
+            }
+            first.others.push(m.parameters);
+            first.others.extend(m.others);
+        }
+        Ok(first)
+    }
+
+    /// Number of member networks.
+    pub fn members(&self) -> usize {
+        1 + self.others.len()
+    }
+
+    /// Length of an embedding: the members' embeddings end to end.
+    pub fn embedding_len(&self) -> usize {
+        self.config.embedding * self.members()
+    }
+
+    fn member_parameters(&self) -> impl Iterator<Item = &Vec<Vec<f32>>> {
+        std::iter::once(&self.parameters).chain(&self.others)
+    }
+
+    /// Embeddings of `batch` stacked inputs `x` by every member, interleaved per trajectory.
+    fn forward_members(&self, x: &[f32], batch: usize) -> Vec<f32> {
+        let h = self.config.embedding;
+        let k = self.members();
+        if k == 1 {
+            return network::forward(
+                &self.geometry,
+                &self.parameters,
+                x,
+                batch,
+                Parallelism::None,
+                &mut Cache::default(),
+            );
+        }
+        let mut out = vec![0.0; batch * h * k];
+        for (m, params) in self.member_parameters().enumerate() {
+            let e = network::forward(
+                &self.geometry,
+                params,
+                x,
+                batch,
+                Parallelism::None,
+                &mut Cache::default(),
+            );
+            for b in 0..batch {
+                out[(b * k + m) * h..(b * k + m + 1) * h].copy_from_slice(&e[b * h..(b + 1) * h]);
+            }
+        }
+        out
+    }
+
+    /// Every parameter with its name (`conv1.weight`, `fc2.bias` …; a further ensemble member's
+    /// prefixed `member1.` …) and shape, in the weights file's (PyTorch's) layout.
+    pub fn named_parameters(&self) -> Vec<(String, Vec<usize>, Vec<f32>)> {
+        self.member_parameters()
             .enumerate()
-            .map(|(index, ((name, shape), values))| {
-                (
-                    *name,
-                    shape,
-                    network::to_file_layout(&self.geometry, index, values),
-                )
+            .flat_map(|(m, params)| {
+                PARAMETER_NAMES
+                    .iter()
+                    .zip(self.geometry.shapes())
+                    .zip(params)
+                    .enumerate()
+                    .map(move |(index, ((name, shape), values))| {
+                        (
+                            member_name(m, name),
+                            shape,
+                            network::to_file_layout(&self.geometry, index, values),
+                        )
+                    })
             })
             .collect()
     }
@@ -219,14 +298,7 @@ impl Encoder {
             .par_iter()
             .map(|chunk| {
                 let x = self.stack(chunk)?;
-                Ok(network::forward(
-                    &self.geometry,
-                    &self.parameters,
-                    &x,
-                    chunk.len(),
-                    Parallelism::None,
-                    &mut Cache::default(),
-                ))
+                Ok(self.forward_members(&x, chunk.len()))
             })
             .collect::<Result<_>>()?;
         Ok(chunks.concat())
@@ -235,36 +307,35 @@ impl Encoder {
     /// Embedding of one encoded trajectory.
     pub fn embed(&self, input: &[f32]) -> Result<Vec<f32>> {
         let x = self.stack(&[input])?;
-        Ok(network::forward(
-            &self.geometry,
-            &self.parameters,
-            &x,
-            1,
-            Parallelism::None,
-            &mut Cache::default(),
-        ))
+        Ok(self.forward_members(&x, 1))
     }
 
     /// `||S(input) - target||` (with `1e-12` inside the root) and its gradient with respect to
     /// `input`.
     pub fn distance_and_gradient(&self, input: &[f32], target: &[f32]) -> Result<(f32, Vec<f32>)> {
-        if target.len() != self.config.embedding {
+        if target.len() != self.embedding_len() {
             return Err(SiameseError::Invalid(format!(
                 "target embedding of {} values, expected {}",
                 target.len(),
-                self.config.embedding
+                self.embedding_len()
             )));
         }
         let x = self.stack(&[input])?;
-        let mut cache = Cache::default();
-        let e = network::forward(
-            &self.geometry,
-            &self.parameters,
-            &x,
-            1,
-            Parallelism::None,
-            &mut cache,
-        );
+        let h = self.config.embedding;
+        let mut caches: Vec<Cache> = Vec::with_capacity(self.members());
+        let mut e = Vec::with_capacity(self.embedding_len());
+        for params in self.member_parameters() {
+            let mut cache = Cache::default();
+            e.extend(network::forward(
+                &self.geometry,
+                params,
+                &x,
+                1,
+                Parallelism::None,
+                &mut cache,
+            ));
+            caches.push(cache);
+        }
         let squared: f32 = e.iter().zip(target).map(|(a, b)| (a - b) * (a - b)).sum();
         let distance = (squared + 1e-12).sqrt();
         let g: Vec<f32> = e
@@ -272,20 +343,33 @@ impl Encoder {
             .zip(target)
             .map(|(a, b)| (a - b) / distance)
             .collect();
-        let mut grads = network::backward(
-            &self.geometry,
-            &self.parameters,
-            &mut cache,
-            &g,
-            Wrt::Input,
-            Parallelism::None,
-        );
-        Ok((distance, grads.swap_remove(0)))
+        let mut gradient = vec![0.0f32; x.len()];
+        for (m, (params, cache)) in self.member_parameters().zip(&mut caches).enumerate() {
+            let mut grads = network::backward(
+                &self.geometry,
+                params,
+                cache,
+                &g[m * h..(m + 1) * h],
+                Wrt::Input,
+                Parallelism::None,
+            );
+            for (acc, v) in gradient.iter_mut().zip(grads.swap_remove(0)) {
+                *acc += v;
+            }
+        }
+        Ok((distance, gradient))
     }
 
     /// Writes `<path>` (safetensors) and `<path>.json` (metadata), each to a temporary file
     /// renamed into place.
     pub fn save(&self, path: &Path, metadata: &EncoderMetadata) -> Result<()> {
+        if metadata.members != self.members() {
+            return Err(SiameseError::Invalid(format!(
+                "metadata declares {} member(s), the encoder has {}",
+                metadata.members,
+                self.members()
+            )));
+        }
         let named = self.named_parameters();
         let bytes: Vec<Vec<u8>> = named
             .iter()
@@ -296,7 +380,7 @@ impl Encoder {
             .zip(&bytes)
             .map(|((name, shape, _), b)| {
                 safetensors::tensor::TensorView::new(safetensors::Dtype::F32, shape.clone(), b)
-                    .map(|v| (name.to_string(), v))
+                    .map(|v| (name.clone(), v))
             })
             .collect::<std::result::Result<Vec<_>, _>>()
             .map_err(|e| SiameseError::Invalid(format!("cannot lay out the weights: {e}")))?;
@@ -364,14 +448,26 @@ impl Encoder {
             .map_err(|e| misfit(format!("not a safetensors file ({e})")))?;
         let stored: HashMap<String, _> = file.tensors().into_iter().collect();
         let geometry = enc.geometry;
-        for (index, ((name, shape), values)) in PARAMETER_NAMES
-            .iter()
-            .zip(geometry.shapes())
-            .zip(enc.parameters.iter_mut())
+        if meta.members == 0 {
+            return Err(bad("`members` is 0".into()));
+        }
+        enc.others = vec![enc.parameters.clone(); meta.members - 1];
+        let slots = std::iter::once(&mut enc.parameters)
+            .chain(enc.others.iter_mut())
             .enumerate()
-        {
+            .flat_map(|(m, params)| {
+                PARAMETER_NAMES
+                    .iter()
+                    .zip(geometry.shapes())
+                    .zip(params.iter_mut())
+                    .enumerate()
+                    .map(move |(index, ((name, shape), values))| {
+                        (index, member_name(m, name), shape, values)
+                    })
+            });
+        for (index, name, shape, values) in slots {
             let view = stored
-                .get(*name)
+                .get(&name)
                 .ok_or_else(|| misfit(format!("no tensor `{name}`")))?;
             if view.dtype() != safetensors::Dtype::F32 || view.shape() != shape.as_slice() {
                 return Err(misfit(format!(
@@ -390,14 +486,24 @@ impl Encoder {
             }
             *values = network::from_file_layout(&geometry, index, &file_values);
         }
-        if stored.len() != PARAMETER_NAMES.len() {
+        if stored.len() != PARAMETER_NAMES.len() * meta.members {
             return Err(misfit(format!(
-                "{} tensors, the architecture has {}",
+                "{} tensors, the architecture has {} ({} member(s))",
                 stored.len(),
-                PARAMETER_NAMES.len()
+                PARAMETER_NAMES.len() * meta.members,
+                meta.members
             )));
         }
         Ok((enc, meta))
+    }
+}
+
+/// A parameter's name in the file: member 0 unprefixed (files of one encoder are unchanged).
+fn member_name(member: usize, name: &str) -> String {
+    if member == 0 {
+        name.to_string()
+    } else {
+        format!("member{member}.{name}")
     }
 }
 

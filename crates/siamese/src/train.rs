@@ -278,7 +278,7 @@ pub fn gaps(encoder: &Encoder, set: &[Triplet]) -> Result<Vec<f64>> {
     for chunk in set.chunks(500) {
         let refs: Vec<&Triplet> = chunk.iter().collect();
         let e = encoder.embed_batch(&stack(&refs))?;
-        let (dp, dn) = distances(&e, chunk.len(), encoder.config.embedding);
+        let (dp, dn) = distances(&e, chunk.len(), encoder.embedding_len());
         out.extend(dp.iter().zip(&dn).map(|(p, n)| (*n - *p) as f64));
     }
     Ok(out)

@@ -136,6 +136,7 @@ fn weights_round_trip_and_mismatches_are_rejected() {
         heldout_letters: "AG".into(),
         triplets: 0,
         epochs: 0,
+        members: 1,
     };
     enc.save(&path, &meta).unwrap();
     let (back, m2) = Encoder::load(&path, 2).unwrap();
@@ -262,4 +263,62 @@ fn a_position_spike_counts_even_when_the_velocities_hide_it() {
         spiky > smooth,
         "spiky KMP L = {spiky} should exceed the smooth KMP's L = {smooth}"
     );
+}
+
+#[test]
+fn an_ensemble_scores_the_root_of_its_members_squared_costs_with_exact_gradients() {
+    let members = [5u64, 6, 7].map(|s| Encoder::new(EncoderConfig::letters(), s).unwrap());
+    let (demo, out) = adapted();
+    let single: Vec<f64> = members
+        .iter()
+        .map(|e| LearnedMetric::new(e, &demo).unwrap().cost(&out).unwrap())
+        .collect();
+    let ensemble = Encoder::ensemble(members.to_vec()).unwrap();
+    assert_eq!((ensemble.members(), ensemble.embedding_len()), (3, 48));
+    let m = LearnedMetric::new(&ensemble, &demo).unwrap();
+    let l = m.cost(&out).unwrap();
+    let root = single.iter().map(|c| c * c).sum::<f64>().sqrt();
+    assert!((l - root).abs() < 1e-4 * root, "{l} vs {root}");
+    let (l2, gp, gv) = m.cost_and_gradient(&out).unwrap();
+    assert!((l2 - l).abs() < 1e-4);
+    let n = out.len();
+    let dp = DMatrix::from_fn(2, n, |d, k| ((k as f64 / 20.0) + d as f64).sin());
+    let dv = DMatrix::from_fn(2, n, |d, k| ((k as f64 / 15.0) - d as f64).cos());
+    assert_directional_derivative(&m, &out, (&gp, &gv), (&dp, &dv));
+
+    // saved and loaded as one file; a file declaring fewer members than it holds is rejected
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("ensemble.safetensors");
+    let mut meta = EncoderMetadata {
+        format: FORMAT.into(),
+        config: EncoderConfig::letters(),
+        normalisation: Normalisation::current(),
+        seed: 5,
+        data_hash: "test".into(),
+        validation_accuracy: 0.0,
+        extrapolation_accuracy: None,
+        train_letters: "BC".into(),
+        heldout_letters: "AG".into(),
+        triplets: 0,
+        epochs: 0,
+        members: 3,
+    };
+    ensemble.save(&path, &meta).unwrap();
+    let (back, _) = Encoder::load(&path, 2).unwrap();
+    assert_eq!(
+        LearnedMetric::new(&back, &demo)
+            .unwrap()
+            .cost(&out)
+            .unwrap(),
+        l
+    );
+    meta.members = 2;
+    assert!(ensemble.save(&path, &meta).is_err());
+    std::fs::write(
+        siamese::encoder::metadata_path(&path),
+        serde_json::to_string(&meta).unwrap(),
+    )
+    .unwrap();
+    let msg = Encoder::load(&path, 2).err().unwrap().to_string();
+    assert!(msg.contains("tensors"), "{msg}");
 }

@@ -39,7 +39,7 @@ impl Reference {
             let data = varmap.data().lock().unwrap();
             for (name, shape, values) in enc.named_parameters() {
                 let t = Tensor::from_vec(values, shape, &Device::Cpu).unwrap();
-                data[name].set(&t).unwrap();
+                data[name.as_str()].set(&t).unwrap();
             }
         }
         Reference {
