@@ -32,7 +32,7 @@ pub struct ExperimentArgs {
     /// Output folder for the report, JSON and figures.
     #[arg(long, default_value = "out/experiments")]
     pub out: PathBuf,
-    /// Number of constraint draws per letter.
+    /// Number of constraint draws per letter (E1 sweeps; E2/E3 draw summary).
     #[arg(long, default_value_t = 3)]
     pub seeds: u64,
     /// Encoder weights (default: the shipped letters weights).

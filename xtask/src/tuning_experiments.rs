@@ -163,6 +163,19 @@ struct Spread {
     final_costs: Vec<f64>,
 }
 
+/// E2/E3 outcomes of one case family and optimiser over constraint draws.
+#[derive(Serialize, Default)]
+struct DrawTally {
+    family: String,
+    optimizer: String,
+    /// Learned-cost reduction from (6, 1), per draw.
+    cuts: Vec<f64>,
+    /// Draws whose learned result meets every desired point.
+    met: usize,
+    /// Draws where the judge prefers the learned result over the MSE/MLE-tuned one.
+    preferred: usize,
+}
+
 fn quantile(sorted: &[f64], q: f64) -> f64 {
     if sorted.is_empty() {
         return f64::NAN;
@@ -302,12 +315,57 @@ pub fn run(args: &ExperimentArgs) -> Result<()> {
         }
     }
 
+    // E2/E3 over several constraint draws: one draw says little (the learned metric's landscape
+    // changes with the draw and with the training run).
+    let mut draws: Vec<DrawTally> = Vec::new();
+    for seed in 0..args.seeds {
+        for (f, case) in [
+            dmp_case('A', seed)?,
+            dmp_case('G', seed)?,
+            kmp_case('A', seed)?,
+            kmp_case('G', seed)?,
+        ]
+        .iter()
+        .enumerate()
+        {
+            for (o, optimizer) in ["gd", "bo"].into_iter().enumerate() {
+                eprintln!("E2/E3 draws: {} {optimizer}", case.name);
+                let (learned, _, _) = tuned_run(
+                    case,
+                    MetricKind::Learned,
+                    optimizer,
+                    Theta::DEFAULT,
+                    0,
+                    &encoder,
+                )?;
+                let (classic, _, _) =
+                    tuned_run(case, baseline(case), optimizer, Theta::DEFAULT, 0, &encoder)?;
+                let index = f * 2 + o;
+                if draws.len() <= index {
+                    draws.push(DrawTally {
+                        family: case
+                            .name
+                            .rsplit_once("-seed")
+                            .map_or(case.name.clone(), |(a, _)| a.to_string()),
+                        optimizer: optimizer.into(),
+                        ..DrawTally::default()
+                    });
+                }
+                let t = &mut draws[index];
+                t.cuts.push(learned.reduction);
+                t.met += !learned.verdict.misses as usize;
+                t.preferred += (learned.verdict.judge.total < classic.verdict.judge.total) as usize;
+            }
+        }
+    }
+
     lfd_core::io::write_atomic(
         &args.out.join("e2-e4-letters.json"),
         serde_json::to_string_pretty(&json!({
             "thresholds": {"abrupt_jerk_ratio": ABRUPT_JERK_RATIO, "distorted_shape": DISTORTED_SHAPE, "missed_constraint": MISSED_CONSTRAINT},
             "tuned": runs,
             "e4": spreads,
+            "e23_draws": draws,
         }))?
         .as_bytes(),
     )?;
@@ -384,6 +442,27 @@ pub fn run(args: &ExperimentArgs) -> Result<()> {
                 );
             }
         }
+    }
+    let _ = writeln!(
+        md,
+        "\n## E2/E3 over {} constraint draws (seeds 0–{}), learned metric from (6, 1)\n\n| cases | optimizer | median cut | cut >= 50 % | constraints met | judge prefers learned over MSE/MLE |\n|---|---|---|---|---|---|",
+        args.seeds,
+        args.seeds.saturating_sub(1)
+    );
+    for t in &draws {
+        let mut sorted = t.cuts.clone();
+        sorted.sort_by(f64::total_cmp);
+        let n = t.cuts.len();
+        let _ = writeln!(
+            md,
+            "| {} | {} | {:.0} % | {}/{n} | {}/{n} | {}/{n} |",
+            t.family,
+            t.optimizer,
+            100.0 * quantile(&sorted, 0.5),
+            t.cuts.iter().filter(|&&c| c >= 0.5).count(),
+            t.met,
+            t.preferred
+        );
     }
     let _ = writeln!(
         md,
