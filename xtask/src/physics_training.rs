@@ -66,6 +66,11 @@ fn labelled_runs(
 /// Runs `cargo xtask train peg|push --labels physics`.
 pub fn run(args: &TrainArgs, task: Task) -> Result<()> {
     let started = Instant::now();
+    let out = args
+        .out
+        .clone()
+        .unwrap_or_else(|| PathBuf::from("assets/models").join(physics_weights_name(task)));
+    crate::train::create_parent(&out)?;
     let suite = Suite::load(&resolve(&args.suite))?;
     if suite.size(SetKind::Training) < 5 {
         bail!(
@@ -128,10 +133,6 @@ pub fn run(args: &TrainArgs, task: Task) -> Result<()> {
         .as_ref()
         .map(|s| train::accuracy(&encoder, &s.triplets))
         .transpose()?;
-    let out = args
-        .out
-        .clone()
-        .unwrap_or_else(|| PathBuf::from("assets/models").join(physics_weights_name(task)));
     let meta = EncoderMetadata {
         format: FORMAT.into(),
         config: encoder.config.clone(),

@@ -4,7 +4,7 @@
 use std::path::PathBuf;
 use std::time::Instant;
 
-use anyhow::{Result, bail};
+use anyhow::{Context, Result, bail};
 use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
 use serde_json::json;
@@ -72,6 +72,7 @@ pub fn run(args: &TrainArgs) -> Result<()> {
         .out
         .clone()
         .unwrap_or_else(|| PathBuf::from(LETTERS_WEIGHTS));
+    create_parent(&out)?;
     let started = Instant::now();
     let letters = train_letters();
     let all = lfd_core::letters::available_letters();
@@ -94,7 +95,7 @@ pub fn run(args: &TrainArgs) -> Result<()> {
     let mut generated = started.elapsed().as_secs_f64();
     let mut members = Vec::with_capacity(args.members);
     let mut member_reports = Vec::with_capacity(args.members);
-    let mut train_set = None;
+    let mut first: Option<(siamese::TripletSet, usize)> = None;
     for k in 0..args.members as u64 {
         let seed = args.seed.wrapping_add(k);
         train_cfg.seed = seed;
@@ -112,13 +113,11 @@ pub fn run(args: &TrainArgs) -> Result<()> {
         }
         let (reports, best) = train_with_progress(&mut encoder, &set, &val_set, &config)?;
         members.push(encoder);
+        let epochs = reports.len();
         member_reports.push(json!({"seed": seed, "validation_accuracy": best, "epochs": reports}));
-        train_set.get_or_insert(set);
+        first.get_or_insert((set, epochs));
     }
-    let train_set = train_set.expect("at least one member");
-    let reports = member_reports[0]["epochs"]
-        .as_array()
-        .map_or(0, |e| e.len());
+    let (train_set, epochs) = first.expect("at least one member");
     let encoder = Encoder::ensemble(members)?;
     let best = train::accuracy(&encoder, &val_set.triplets)?;
     let extrapolation = train::accuracy(&encoder, &extra_set.triplets)?;
@@ -134,7 +133,7 @@ pub fn run(args: &TrainArgs) -> Result<()> {
         train_letters: letters.iter().collect(),
         heldout_letters: HELDOUT_LETTERS.iter().collect(),
         triplets: train_set.triplets.len(),
-        epochs: reports,
+        epochs,
         members: args.members,
     };
     encoder.save(&out, &meta)?;
@@ -191,6 +190,16 @@ fn per_kind_accuracy(
             )
         })
         .collect())
+}
+
+/// Creates the directory `weights` will be written to, before any training, so that a bad
+/// `--out` fails at once rather than after minutes of work.
+pub fn create_parent(weights: &std::path::Path) -> Result<()> {
+    match weights.parent() {
+        Some(dir) if !dir.as_os_str().is_empty() => std::fs::create_dir_all(dir)
+            .with_context(|| format!("cannot create {} for the weights", dir.display())),
+        _ => Ok(()),
+    }
 }
 
 /// Writes the training report beside the weights (`letters.safetensors` ->

@@ -62,7 +62,8 @@ pub struct EncoderMetadata {
     pub normalisation: Normalisation,
     /// Seed of training (initialisation, triplets, shuffling).
     pub seed: u64,
-    /// SHA-256 of the training triplets.
+    /// SHA-256 of the training triplets (of the first member; member `k`'s follow from
+    /// `seed + k`).
     pub data_hash: String,
     /// Triplet accuracy on held-out letters.
     pub validation_accuracy: f64,
@@ -206,16 +207,6 @@ impl Encoder {
     fn forward_members(&self, x: &[f32], batch: usize) -> Vec<f32> {
         let h = self.config.embedding;
         let k = self.members();
-        if k == 1 {
-            return network::forward(
-                &self.geometry,
-                &self.parameters,
-                x,
-                batch,
-                Parallelism::None,
-                &mut Cache::default(),
-            );
-        }
         let mut out = vec![0.0; batch * h * k];
         for (m, params) in self.member_parameters().enumerate() {
             let e = network::forward(

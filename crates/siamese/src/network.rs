@@ -527,6 +527,26 @@ pub fn forward(
     out
 }
 
+/// Weight and bias gradients of a linear map `output = input Wᵀ + b` (a dense layer, or a
+/// convolution on its im2col patches) from the gradient of its output: `(g_outᵀ input, column
+/// sums of g_out)`, with `g_out` `[rows][outputs]` and `input` `[rows][inputs]`.
+fn linear_parameter_gradients(
+    g_out: &[f32],
+    input: &[f32],
+    (rows, outputs, inputs): (usize, usize, usize),
+    parallelism: Parallelism,
+) -> (Vec<f32>, Vec<f32>) {
+    let mut gw = vec![0.0f32; outputs * inputs];
+    matmul(
+        &mut gw,
+        Mat::row_major(g_out, rows, outputs).t(),
+        Mat::row_major(input, rows, inputs),
+        false,
+        parallelism,
+    );
+    (gw, column_sums(g_out, outputs))
+}
+
 /// Backward pass from `g_embedding` (`[batch][embedding]`) through the pass [`forward`] left in
 /// `cache`: the gradient of every parameter (in [`PARAMETER_NAMES`] order) for
 /// [`Wrt::Parameters`], or of the input (its layout) for [`Wrt::Input`].
@@ -545,16 +565,12 @@ pub fn backward(
     let mut grads: Vec<Vec<f32>> = vec![Vec::new(); PARAMETER_NAMES.len()];
     let g_e = Mat::row_major(g_embedding, batch, embedding);
     if weights {
-        let mut gw = vec![0.0f32; embedding * hidden_width];
-        matmul(
-            &mut gw,
-            g_e.t(),
-            Mat::row_major(&cache.hidden, batch, hidden_width),
-            false,
+        (grads[FC2_WEIGHT], grads[FC2_BIAS]) = linear_parameter_gradients(
+            g_embedding,
+            &cache.hidden,
+            (batch, embedding, hidden_width),
             parallelism,
         );
-        grads[FC2_WEIGHT] = gw;
-        grads[FC2_BIAS] = column_sums(g_embedding, embedding);
     }
     let mut g_hidden = vec![0.0f32; batch * hidden_width];
     matmul(
@@ -567,16 +583,12 @@ pub fn backward(
     silu_backward(&mut g_hidden, &cache.hidden_pre, &cache.hidden_sigmoid);
     let g_h = Mat::row_major(&g_hidden, batch, hidden_width);
     if weights {
-        let mut gw = vec![0.0f32; hidden_width * flat_len];
-        matmul(
-            &mut gw,
-            g_h.t(),
-            Mat::row_major(&cache.flat, batch, flat_len),
-            false,
+        (grads[FC1_WEIGHT], grads[FC1_BIAS]) = linear_parameter_gradients(
+            &g_hidden,
+            &cache.flat,
+            (batch, hidden_width, flat_len),
             parallelism,
         );
-        grads[FC1_WEIGHT] = gw;
-        grads[FC1_BIAS] = column_sums(&g_hidden, hidden_width);
     }
     let mut g = std::mem::take(&mut cache.g_activation);
     matmul(
@@ -594,16 +606,12 @@ pub fn backward(
         silu_backward(&mut g, &cache.conv_pre[k], &cache.conv_sigmoid[k]);
         let g_z = Mat::row_major(&g, rows, c_out);
         if weights {
-            let mut gw = vec![0.0f32; c_out * width];
-            matmul(
-                &mut gw,
-                g_z.t(),
-                Mat::row_major(&cache.patches[k], rows, width),
-                false,
+            (grads[conv_weight(k)], grads[conv_bias(k)]) = linear_parameter_gradients(
+                &g,
+                &cache.patches[k],
+                (rows, c_out, width),
                 parallelism,
             );
-            grads[conv_weight(k)] = gw;
-            grads[conv_bias(k)] = column_sums(&g, c_out);
         }
         if k == 0 && weights {
             break;

@@ -15,6 +15,24 @@ fn transformed(t: &Trajectory, scale: f64, shift: [f64; 2]) -> Trajectory {
     Trajectory::new(t.times().to_vec(), p, t.velocities() * scale).unwrap()
 }
 
+/// Metadata of the letters architecture for weights that were not trained.
+fn metadata(seed: u64, members: usize) -> EncoderMetadata {
+    EncoderMetadata {
+        format: FORMAT.into(),
+        config: EncoderConfig::letters(),
+        normalisation: Normalisation::current(),
+        seed,
+        data_hash: "test".into(),
+        validation_accuracy: 0.0,
+        extrapolation_accuracy: Some(0.0),
+        train_letters: "BC".into(),
+        heldout_letters: "AG".into(),
+        triplets: 0,
+        epochs: 0,
+        members,
+    }
+}
+
 fn adapted() -> (Trajectory, Trajectory) {
     let demo = letter_demos('G', 1, 3).unwrap().remove(0);
     let dmp = GpDmp::fit(&demo).unwrap();
@@ -124,20 +142,7 @@ fn weights_round_trip_and_mismatches_are_rejected() {
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("enc.safetensors");
     let enc = Encoder::new(EncoderConfig::letters(), 9).unwrap();
-    let meta = EncoderMetadata {
-        format: FORMAT.into(),
-        config: EncoderConfig::letters(),
-        normalisation: Normalisation::current(),
-        seed: 9,
-        data_hash: "test".into(),
-        validation_accuracy: 0.0,
-        extrapolation_accuracy: Some(0.0),
-        train_letters: "BC".into(),
-        heldout_letters: "AG".into(),
-        triplets: 0,
-        epochs: 0,
-        members: 1,
-    };
+    let meta = metadata(9, 1);
     enc.save(&path, &meta).unwrap();
     let (back, m2) = Encoder::load(&path, 2).unwrap();
     assert_eq!(m2, meta);
@@ -289,20 +294,7 @@ fn an_ensemble_scores_the_root_of_its_members_squared_costs_with_exact_gradients
     // saved and loaded as one file; a file declaring fewer members than it holds is rejected
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("ensemble.safetensors");
-    let mut meta = EncoderMetadata {
-        format: FORMAT.into(),
-        config: EncoderConfig::letters(),
-        normalisation: Normalisation::current(),
-        seed: 5,
-        data_hash: "test".into(),
-        validation_accuracy: 0.0,
-        extrapolation_accuracy: None,
-        train_letters: "BC".into(),
-        heldout_letters: "AG".into(),
-        triplets: 0,
-        epochs: 0,
-        members: 3,
-    };
+    let mut meta = metadata(5, 3);
     ensemble.save(&path, &meta).unwrap();
     let (back, _) = Encoder::load(&path, 2).unwrap();
     assert_eq!(

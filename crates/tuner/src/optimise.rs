@@ -128,11 +128,12 @@ pub fn bayesian_optimisation(
         )));
     }
     let lb = bounds.log_box();
+    // exp(ln b) may round past the bound b
+    let theta_at = |x: [f64; 2]| bounds.clamp(Theta::from_log(x));
     let failure = std::sync::Mutex::new(None::<String>);
     let evaluated = crate::bo::minimise(
         |x| {
-            // exp(ln b) may round past the bound b
-            let theta = bounds.clamp(Theta::from_log(x));
+            let theta = theta_at(x);
             match objective.value(theta) {
                 Ok(c) if c.is_finite() => c,
                 Ok(_) => f64::NAN,
@@ -155,7 +156,7 @@ pub fn bayesian_optimisation(
     let history: Vec<Evaluation> = evaluated
         .into_iter()
         .map(|(x, cost)| Evaluation {
-            theta: bounds.clamp(Theta::from_log(x)),
+            theta: theta_at(x),
             cost,
         })
         .collect();
