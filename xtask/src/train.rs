@@ -55,6 +55,10 @@ pub struct TrainArgs {
     /// one ensemble whose embedding is the members' end to end.
     #[arg(long, default_value_t = 1)]
     pub members: usize,
+    /// Fraction of the graded letter triplets that are graded GP-DMP pairs (two `Theta`s, the
+    /// one reproducing its own demo better as positive); default the recipe's.
+    #[arg(long)]
+    pub dmp_pairs: Option<f64>,
 }
 
 /// Runs `cargo xtask train`.
@@ -83,6 +87,14 @@ pub fn run(args: &TrainArgs) -> Result<()> {
     // extrapolation: start and end moved 30–60 % of the letter's size, beyond training's 0–25 %
     let mut extra_cfg = TripletConfig::letters(&letters, 3000, args.seed.wrapping_add(2));
     extra_cfg.offset = (0.3, 0.6);
+    if let Some(f) = args.dmp_pairs {
+        if !(0.0..=1.0).contains(&f) {
+            bail!("--dmp-pairs must be a fraction in [0, 1], got {f}");
+        }
+        for cfg in [&mut train_cfg, &mut val_cfg, &mut extra_cfg] {
+            cfg.dmp_graded_fraction = f;
+        }
+    }
     eprintln!(
         "generating {} training, {} validation (held-out letters {:?}) and {} extrapolation triplets …",
         train_cfg.count, val_cfg.count, HELDOUT_LETTERS, extra_cfg.count

@@ -36,6 +36,9 @@ pub struct TripletConfig {
     pub via_probability: f64,
     /// Fraction of graded triplets (the same distortion, milder as positive, stronger as negative).
     pub graded_fraction: f64,
+    /// Fraction of the graded triplets that are graded GP-DMP pairs instead (two `Theta`s; the
+    /// one whose DMP reproduces its own demonstration better is the positive).
+    pub dmp_graded_fraction: f64,
     /// Rotate each whole triplet by a random angle (the encoder then ignores orientation).
     pub rotate: bool,
     /// Seed of this split.
@@ -44,7 +47,8 @@ pub struct TripletConfig {
 
 impl TripletConfig {
     /// The defaults for letters: 100 points, 10 demos a letter, offsets up to 25 % of the size,
-    /// half the triplets with a via-point, a quarter graded, rotated.
+    /// half the triplets with a via-point, a quarter graded, no graded GP-DMP pairs (measured,
+    /// not in the shipped recipe: see the crate README), rotated.
     pub fn letters(letters: &[char], count: usize, seed: u64) -> Self {
         TripletConfig {
             letters: letters.to_vec(),
@@ -55,6 +59,7 @@ impl TripletConfig {
             offset: (0.0, 0.25),
             via_probability: 0.5,
             graded_fraction: 0.25,
+            dmp_graded_fraction: 0.0,
             rotate: true,
             seed,
         }
@@ -281,13 +286,25 @@ pub fn generate(config: &TripletConfig, other_letters: &[char]) -> Result<Triple
         let setting = Setting::draw(&anchor, config, &mut rng);
         let base = setting.map(&anchor, &mut rng);
 
+        let dmp_input = DmpInput {
+            demo: &demos[i],
+            centre: &centre,
+            angle,
+        };
         let graded = rng.random_bool(config.graded_fraction);
+        let dmp_pair = if graded && rng.random_bool(config.dmp_graded_fraction) {
+            DmpFamily::new(&dmp_input).and_then(|f| f.graded_pair(&setting, &mut rng))
+        } else {
+            None
+        };
         let (pos, pos_kind, neg, neg_kind): (
             DMatrix<f64>,
             &'static str,
             DMatrix<f64>,
             &'static str,
-        ) = if graded {
+        ) = if let Some((p, n)) = dmp_pair {
+            (p, "dmp_milder", n, "graded_dmp")
+        } else if graded {
             let kind = *DISTORTIONS.choose(&mut rng).expect("non-empty");
             let a = rng.random_range(0.0..0.45);
             let b = rng.random_range((a + 0.35)..1.0);
@@ -307,11 +324,6 @@ pub fn generate(config: &TripletConfig, other_letters: &[char]) -> Result<Triple
                     let w = shape::low_frequency_warp(&base, 0.03 * setting.size, &mut rng);
                     (setting.through_via(&w, 0.15), "low_frequency_warp")
                 }
-            };
-            let dmp_input = DmpInput {
-                demo: &demos[i],
-                centre: &centre,
-                angle,
             };
             let (n, nk) = negative(
                 &base, &anchor, &setting, letter, &pools, &prep, &dmp_input, &mut rng,
@@ -348,39 +360,116 @@ struct DmpInput<'a> {
     angle: f64,
 }
 
-/// Relative error of the forcing term below which a DMP counts as still carrying its demo's
-/// shape; a negative needs more.
-const FORCING_LOST: f64 = 0.6;
+/// RMS distance, as a fraction of the demo's RMS radius, by which a GP-DMP at some `Theta` may
+/// miss its own demonstration (reproduced with the demo's own start and goal) and still count
+/// as carrying the demo's shape; a `dmp_shape_lost` negative misses by more.
+const SHAPE_LOST: f64 = 0.15;
 
-/// The DMP's own failure: the GP-DMP of the demo adapted to the setting's endpoints at a
-/// `Theta` drawn log-uniformly over the bounds and kept only where the GP no longer reproduces
-/// the demo's forcing term (relative error above [`FORCING_LOST`]: averaged away by a large
-/// `lambda` or smoothed away by a small `k_h`). The label comes from the primitive's own
-/// forcing term, not from comparing the result with the demo. `None` if no draw qualifies.
-fn dmp_forcing_lost(input: &DmpInput, s: &Setting, rng: &mut ChaCha8Rng) -> Option<DMatrix<f64>> {
-    let dmp = lfd_core::GpDmp::fit(input.demo).ok()?;
-    let targets = dmp.forcing_targets();
-    let unrotate = |p: &DVector<f64>| {
-        let m = DMatrix::from_column_slice(p.len(), 1, p.as_slice());
-        shape::rotate(&m, input.centre, -input.angle)
-            .column(0)
-            .into_owned()
-    };
-    let (start, goal) = (unrotate(&s.s1), unrotate(&s.e1));
-    let b = dmp.bounds();
-    for _ in 0..6 {
+/// A graded DMP pair needs the negative's reproduction error at least this many times the
+/// positive's, and at least [`GRADED_DMP_GAP`] above it.
+const GRADED_DMP_RATIO: f64 = 2.0;
+/// See [`GRADED_DMP_RATIO`] (a fraction of the demo's RMS radius).
+const GRADED_DMP_GAP: f64 = 0.02;
+
+/// The GP-DMP of a triplet's demonstration, as a family of adaptations indexed by `Theta`.
+///
+/// Its labels come from how well the primitive at a `Theta` reproduces *its own demonstration*
+/// (with the demo's own start and goal: a property of the fitted primitive, the "DMP
+/// reproduction" of the crate README), never from comparing an adapted sample with the demo.
+struct DmpFamily<'a> {
+    input: &'a DmpInput<'a>,
+    dmp: lfd_core::GpDmp,
+    radius: f64,
+}
+
+impl<'a> DmpFamily<'a> {
+    fn new(input: &'a DmpInput<'a>) -> Option<Self> {
+        let dmp = lfd_core::GpDmp::fit(input.demo).ok()?;
+        let p = input.demo.positions();
+        let n = p.ncols();
+        let centre = p.column_sum() / n as f64;
+        let radius = (p
+            .column_iter()
+            .map(|c| (c - &centre).norm_squared())
+            .sum::<f64>()
+            / n as f64)
+            .sqrt();
+        (radius > 0.0).then_some(DmpFamily { input, dmp, radius })
+    }
+
+    /// A `Theta` drawn log-uniformly over the primitive's bounds.
+    fn draw(&self, rng: &mut ChaCha8Rng) -> lfd_core::Theta {
+        let b = self.dmp.bounds();
         let log_uniform =
             |rng: &mut ChaCha8Rng, (lo, hi): (f64, f64)| rng.random_range(lo.ln()..hi.ln()).exp();
-        let theta = lfd_core::Theta::new(log_uniform(rng, b.k_h), log_uniform(rng, b.lambda));
-        let forcing = dmp.forcing(theta).ok()?;
-        if (&forcing - &targets).norm() <= FORCING_LOST * targets.norm() {
-            continue;
-        }
-        let adapted = dmp.adapt(theta, &start, &goal).ok()?;
-        let path = shape::rotate(adapted.positions(), input.centre, input.angle);
-        return Some(s.through_via(&path, 0.15));
+        lfd_core::Theta::new(log_uniform(rng, b.k_h), log_uniform(rng, b.lambda))
     }
-    None
+
+    /// RMS distance between the demo and its own reproduction at `theta`, over the RMS radius.
+    fn reproduction_error(&self, theta: lfd_core::Theta) -> Option<f64> {
+        let demo = self.input.demo.positions();
+        let n = demo.ncols();
+        let (start, goal) = (demo.column(0).into_owned(), demo.column(n - 1).into_owned());
+        let reproduced = self.dmp.adapt(theta, &start, &goal).ok()?;
+        let q = reproduced.positions();
+        if q.shape() != demo.shape() {
+            return None;
+        }
+        let e = ((q - demo).norm_squared() / n as f64).sqrt() / self.radius;
+        e.is_finite().then_some(e)
+    }
+
+    /// The primitive at `theta` adapted to the setting's endpoints (and warped through its via).
+    fn adapted(&self, theta: lfd_core::Theta, s: &Setting) -> Option<DMatrix<f64>> {
+        let input = self.input;
+        let unrotate = |p: &DVector<f64>| {
+            let m = DMatrix::from_column_slice(p.len(), 1, p.as_slice());
+            shape::rotate(&m, input.centre, -input.angle)
+                .column(0)
+                .into_owned()
+        };
+        let adapted = self
+            .dmp
+            .adapt(theta, &unrotate(&s.s1), &unrotate(&s.e1))
+            .ok()?;
+        let path = shape::rotate(adapted.positions(), input.centre, input.angle);
+        Some(s.through_via(&path, 0.15))
+    }
+
+    /// The DMP's own failure: an adaptation at a `Theta` whose reproduction of the demo misses
+    /// by more than [`SHAPE_LOST`] (averaged away by a large `lambda`, smoothed away by a small
+    /// `k_h`). `None` if no draw qualifies.
+    fn shape_lost(&self, s: &Setting, rng: &mut ChaCha8Rng) -> Option<DMatrix<f64>> {
+        for _ in 0..6 {
+            let theta = self.draw(rng);
+            if self.reproduction_error(theta)? > SHAPE_LOST {
+                return self.adapted(theta, s);
+            }
+        }
+        None
+    }
+
+    /// Two adaptations to the same setting at two `Theta`s, the one that reproduces the demo
+    /// better first; only where the other misses clearly more (ratio and gap above).
+    fn graded_pair(
+        &self,
+        s: &Setting,
+        rng: &mut ChaCha8Rng,
+    ) -> Option<(DMatrix<f64>, DMatrix<f64>)> {
+        for _ in 0..6 {
+            let (a, b) = (self.draw(rng), self.draw(rng));
+            let (ea, eb) = (self.reproduction_error(a)?, self.reproduction_error(b)?);
+            let ((better, e_better), (worse, e_worse)) = if ea <= eb {
+                ((a, ea), (b, eb))
+            } else {
+                ((b, eb), (a, ea))
+            };
+            if e_worse >= GRADED_DMP_RATIO * e_better && e_worse - e_better >= GRADED_DMP_GAP {
+                return Some((self.adapted(better, s)?, self.adapted(worse, s)?));
+            }
+        }
+        None
+    }
 }
 
 fn graded_kind(kind: &str) -> &'static str {
@@ -448,8 +537,8 @@ fn negative(
                 );
             }
             12 => {
-                if let Some(p) = dmp_forcing_lost(dmp_input, s, rng) {
-                    return (p, "dmp_forcing_lost");
+                if let Some(p) = DmpFamily::new(dmp_input).and_then(|f| f.shape_lost(s, rng)) {
+                    return (p, "dmp_shape_lost");
                 }
             }
             11 => {
