@@ -385,15 +385,7 @@ struct DmpFamily<'a> {
 impl<'a> DmpFamily<'a> {
     fn new(input: &'a DmpInput<'a>) -> Option<Self> {
         let dmp = lfd_core::GpDmp::fit(input.demo).ok()?;
-        let p = input.demo.positions();
-        let n = p.ncols();
-        let centre = p.column_sum() / n as f64;
-        let radius = (p
-            .column_iter()
-            .map(|c| (c - &centre).norm_squared())
-            .sum::<f64>()
-            / n as f64)
-            .sqrt();
+        let radius = input.demo.rms_radius();
         (radius > 0.0).then_some(DmpFamily { input, dmp, radius })
     }
 
