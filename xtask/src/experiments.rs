@@ -23,6 +23,7 @@ use tuner::Adapter;
 use crate::models::load_encoder;
 use crate::plot::{self, Curve};
 use crate::stats::{argmin, ranks, spearman};
+use crate::tuning_experiments::ABRUPT_JERK_RATIO;
 
 /// Flags of `cargo xtask experiments`.
 #[derive(Args, Debug)]
@@ -178,6 +179,8 @@ struct SweepPoint {
     mle: Option<f64>,
     frechet: f64,
     judge: f64,
+    /// The judge's verdict: an abrupt change (jerk ratio above the E2/E3 threshold).
+    abrupt: bool,
 }
 
 #[derive(Serialize)]
@@ -216,6 +219,7 @@ fn metric(args: &ExperimentArgs) -> Result<()> {
             let mut trajs = Vec::new();
             for theta in sweep_grid(case.precisions.is_some()) {
                 let t = case.adapt(theta)?;
+                let verdict = judge(&case.reference, &t, &case.constraints)?;
                 pts.push(SweepPoint {
                     theta,
                     learned: learned.cost(&t)?,
@@ -226,7 +230,8 @@ fn metric(args: &ExperimentArgs) -> Result<()> {
                         .map(|p| metrics::mle(&t, &case.reference, p))
                         .transpose()?,
                     frechet: metrics::frechet(&t, &case.reference)?,
-                    judge: judge(&case.reference, &t, &case.constraints)?.total,
+                    judge: verdict.total,
+                    abrupt: verdict.jerk_ratio > ABRUPT_JERK_RATIO,
                 });
                 trajs.push(t);
             }
@@ -255,7 +260,8 @@ fn metric(args: &ExperimentArgs) -> Result<()> {
                     json!((j[argmin(v)] - j_best) / (j_worst - j_best).max(1e-300)),
                 );
             }
-            // a pair where the classic metric prefers the worse adaptation and the learned one the better
+            // a pair where the classic metric prefers the worse adaptation and the learned one the
+            // better, the better one free of abrupt changes (a spiky "better" shows nothing)
             let classic = if case.precisions.is_some() {
                 col(&|p| p.mle.unwrap_or(f64::NAN))
             } else {
@@ -267,6 +273,7 @@ fn metric(args: &ExperimentArgs) -> Result<()> {
             for a in 0..pts.len() {
                 for b in 0..pts.len() {
                     if j[a] < j[b]
+                        && !pts[a].abrupt
                         && classic[a] > classic[b]
                         && lc[a] < lc[b]
                         && j[b] - j[a] > best_gap
@@ -398,7 +405,7 @@ fn metric(args: &ExperimentArgs) -> Result<()> {
     }
     let _ = writeln!(
         md,
-        "\nFigures `e1-<case>-pair.png` show, where one exists, the pair with the largest judge gap on which MSE (DMP) or MLE (KMP) prefers the worse adaptation and the learned metric the better one."
+        "\nFigures `e1-<case>-pair.png` show, where one exists, the pair with the largest judge gap on which MSE (DMP) or MLE (KMP) prefers the worse adaptation and the learned metric the better one, the better one without an abrupt change (jerk ratio <= {ABRUPT_JERK_RATIO})."
     );
     lfd_core::io::write_atomic(&args.out.join("e1-metric.md"), md.as_bytes())?;
     print!("{md}");

@@ -25,7 +25,7 @@ use crate::models::load_encoder;
 use crate::plot::{self, Curve};
 
 /// Jerk ratio above which an adaptation has an abrupt change.
-const ABRUPT_JERK_RATIO: f64 = 3.0;
+pub(crate) const ABRUPT_JERK_RATIO: f64 = 3.0;
 /// Shape residual (fraction of the demo's RMS radius) above which it is distorted.
 const DISTORTED_SHAPE: f64 = 0.10;
 /// Constraint error (fraction of the letter's size) above which a desired point is missed.
