@@ -174,6 +174,8 @@ struct DrawTally {
     met: usize,
     /// Draws where the judge prefers the learned result over the MSE/MLE-tuned one.
     preferred: usize,
+    /// Draws whose learned / MSE-MLE result has an abrupt change (the judge's verdict).
+    abrupt: (usize, usize),
 }
 
 fn quantile(sorted: &[f64], q: f64) -> f64 {
@@ -355,6 +357,8 @@ pub fn run(args: &ExperimentArgs) -> Result<()> {
                 t.cuts.push(learned.reduction);
                 t.met += !learned.verdict.misses as usize;
                 t.preferred += (learned.verdict.judge.total < classic.verdict.judge.total) as usize;
+                t.abrupt.0 += learned.verdict.abrupt as usize;
+                t.abrupt.1 += classic.verdict.abrupt as usize;
             }
         }
     }
@@ -429,7 +433,7 @@ pub fn run(args: &ExperimentArgs) -> Result<()> {
             if let (Some(l), Some(b)) = (find(MetricKind::Learned), find(baseline(case))) {
                 let _ = writeln!(
                     md,
-                    "- {} {optimizer}: judge learned {:.3} vs {} {:.3} — {}",
+                    "- {} {optimizer}: judge learned {:.3} vs {} {:.3} — {}{}",
                     case.name,
                     l.verdict.judge.total,
                     b.metric.name(),
@@ -438,6 +442,12 @@ pub fn run(args: &ExperimentArgs) -> Result<()> {
                         "learned preferred"
                     } else {
                         "**baseline preferred**"
+                    },
+                    match (l.verdict.abrupt, b.verdict.abrupt) {
+                        (false, true) => " (the baseline's result is abrupt)",
+                        (true, false) => " (the learned result is abrupt)",
+                        (true, true) => " (both results are abrupt)",
+                        (false, false) => "",
                     }
                 );
             }
@@ -445,7 +455,7 @@ pub fn run(args: &ExperimentArgs) -> Result<()> {
     }
     let _ = writeln!(
         md,
-        "\n## E2/E3 over {} constraint draws (seeds 0–{}), learned metric from (6, 1)\n\n| cases | optimizer | median cut | cut >= 50 % | constraints met | judge prefers learned over MSE/MLE |\n|---|---|---|---|---|---|",
+        "\n## E2/E3 over {} constraint draws (seeds 0–{}), learned metric from (6, 1)\n\n| cases | optimizer | median cut | cut >= 50 % | constraints met | judge prefers learned over MSE/MLE | abrupt: learned / MSE-MLE |\n|---|---|---|---|---|---|---|",
         args.seeds,
         args.seeds.saturating_sub(1)
     );
@@ -455,13 +465,15 @@ pub fn run(args: &ExperimentArgs) -> Result<()> {
         let n = t.cuts.len();
         let _ = writeln!(
             md,
-            "| {} | {} | {:.0} % | {}/{n} | {}/{n} | {}/{n} |",
+            "| {} | {} | {:.0} % | {}/{n} | {}/{n} | {}/{n} | {} / {} |",
             t.family,
             t.optimizer,
             100.0 * quantile(&sorted, 0.5),
             t.cuts.iter().filter(|&&c| c >= 0.5).count(),
             t.met,
-            t.preferred
+            t.preferred,
+            t.abrupt.0,
+            t.abrupt.1
         );
     }
     let _ = writeln!(
