@@ -17,13 +17,12 @@ use rand_chacha::ChaCha8Rng;
 use serde::Serialize;
 use serde_json::json;
 use siamese::LearnedMetric;
-use siamese::judge::judge;
 use tuner::Adapter;
 
 use crate::models::load_encoder;
 use crate::plot::{self, Curve};
 use crate::stats::{argmin, ranks, spearman};
-use crate::tuning_experiments::ABRUPT_JERK_RATIO;
+use crate::tuning_experiments::{ABRUPT_JERK_RATIO, verdict};
 
 /// Flags of `cargo xtask experiments`.
 #[derive(Args, Debug)]
@@ -219,7 +218,7 @@ fn metric(args: &ExperimentArgs) -> Result<()> {
             let mut trajs = Vec::new();
             for theta in sweep_grid(case.precisions.is_some()) {
                 let t = case.adapt(theta)?;
-                let verdict = judge(&case.reference, &t, &case.constraints)?;
+                let verdict = verdict(&case, &t)?;
                 pts.push(SweepPoint {
                     theta,
                     learned: learned.cost(&t)?,
@@ -230,8 +229,8 @@ fn metric(args: &ExperimentArgs) -> Result<()> {
                         .map(|p| metrics::mle(&t, &case.reference, p))
                         .transpose()?,
                     frechet: metrics::frechet(&t, &case.reference)?,
-                    judge: verdict.total,
-                    abrupt: verdict.jerk_ratio > ABRUPT_JERK_RATIO,
+                    judge: verdict.judge.total,
+                    abrupt: verdict.abrupt,
                 });
                 trajs.push(t);
             }

@@ -80,8 +80,8 @@ pub fn run(args: &TrainArgs) -> Result<()> {
     let started = Instant::now();
     let letters = train_letters();
     let all = lfd_core::letters::available_letters();
+    // the seed is set per member below
     let mut train_cfg = TripletConfig::letters(&letters, args.triplets, args.seed);
-    train_cfg.seed = args.seed;
     let mut val_cfg = TripletConfig::letters(&HELDOUT_LETTERS, 3000, args.seed + 1);
     val_cfg.seed = args.seed.wrapping_add(1);
     // extrapolation: start and end moved 30–60 % of the letter's size, beyond training's 0–25 %

@@ -23,6 +23,7 @@ use tuner::{
 use crate::experiments::{Case, ExperimentArgs, dmp_case, kmp_case};
 use crate::models::load_encoder;
 use crate::plot::{self, Curve};
+use crate::stats::median;
 
 /// Jerk ratio above which an adaptation has an abrupt change.
 pub(crate) const ABRUPT_JERK_RATIO: f64 = 3.0;
@@ -32,16 +33,16 @@ const DISTORTED_SHAPE: f64 = 0.10;
 const MISSED_CONSTRAINT: f64 = 0.02;
 
 #[derive(Serialize, Clone)]
-struct Verdict {
-    judge: Judgement,
+pub(crate) struct Verdict {
+    pub(crate) judge: Judgement,
     /// Largest desired-point error / letter size.
     constraint_error: f64,
-    abrupt: bool,
+    pub(crate) abrupt: bool,
     distorted: bool,
     misses: bool,
 }
 
-fn verdict(case: &Case, adapted: &Trajectory) -> Result<Verdict> {
+pub(crate) fn verdict(case: &Case, adapted: &Trajectory) -> Result<Verdict> {
     let j = judge(&case.reference, adapted, &case.constraints)?;
     let constraint_error = case.constraints.errors(adapted).max() / case.reference.extent();
     Ok(Verdict {
@@ -331,17 +332,44 @@ pub fn run(args: &ExperimentArgs) -> Result<()> {
         .enumerate()
         {
             for (o, optimizer) in ["gd", "bo"].into_iter().enumerate() {
-                eprintln!("E2/E3 draws: {} {optimizer}", case.name);
-                let (learned, _, _) = tuned_run(
-                    case,
-                    MetricKind::Learned,
-                    optimizer,
-                    Theta::DEFAULT,
-                    0,
-                    &encoder,
-                )?;
-                let (classic, _, _) =
-                    tuned_run(case, baseline(case), optimizer, Theta::DEFAULT, 0, &encoder)?;
+                // draw 0's runs are the E2/E3 runs above
+                let earlier = |kind: MetricKind| {
+                    runs.iter().find(|r| {
+                        r.case == case.name && r.optimizer == optimizer && r.metric == kind
+                    })
+                };
+                let (learned_run, classic_run);
+                let learned = match earlier(MetricKind::Learned) {
+                    Some(r) => r,
+                    None => {
+                        eprintln!("E2/E3 draws: {} {optimizer}", case.name);
+                        learned_run = tuned_run(
+                            case,
+                            MetricKind::Learned,
+                            optimizer,
+                            Theta::DEFAULT,
+                            0,
+                            &encoder,
+                        )?
+                        .0;
+                        &learned_run
+                    }
+                };
+                let classic = match earlier(baseline(case)) {
+                    Some(r) => r,
+                    None => {
+                        classic_run = tuned_run(
+                            case,
+                            baseline(case),
+                            optimizer,
+                            Theta::DEFAULT,
+                            0,
+                            &encoder,
+                        )?
+                        .0;
+                        &classic_run
+                    }
+                };
                 let index = f * 2 + o;
                 if draws.len() <= index {
                     draws.push(DrawTally {
@@ -460,15 +488,13 @@ pub fn run(args: &ExperimentArgs) -> Result<()> {
         args.seeds.saturating_sub(1)
     );
     for t in &draws {
-        let mut sorted = t.cuts.clone();
-        sorted.sort_by(f64::total_cmp);
         let n = t.cuts.len();
         let _ = writeln!(
             md,
             "| {} | {} | {:.0} % | {}/{n} | {}/{n} | {}/{n} | {} / {} |",
             t.family,
             t.optimizer,
-            100.0 * quantile(&sorted, 0.5),
+            100.0 * median(&t.cuts),
             t.cuts.iter().filter(|&&c| c >= 0.5).count(),
             t.met,
             t.preferred,
