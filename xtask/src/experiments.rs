@@ -21,7 +21,7 @@ use tuner::Adapter;
 
 use crate::models::load_encoder;
 use crate::plot::{self, Curve};
-use crate::stats::{argmin, ranks, spearman};
+use crate::stats::{argmin, median, ranks, spearman};
 use crate::tuning_experiments::{ABRUPT_JERK_RATIO, verdict};
 
 /// Flags of `cargo xtask experiments`.
@@ -76,6 +76,28 @@ impl Case {
             CaseModel::Dmp(dmp, start, goal) => dmp.adapt(theta, start, goal),
             CaseModel::Kmp(kmp) => kmp.predict(theta),
         }
+    }
+
+    /// The reference mapped onto the new start and end by the similarity transform: the shape
+    /// an ideal adaptation keeps (via-points ignored), so its learned cost is the floor a tuner
+    /// can hope to reach. `None` when the constraints lack a start or end.
+    pub fn shape_preserving(&self) -> Result<Option<Trajectory>> {
+        let (Some(start), Some(end)) = (&self.constraints.start, &self.constraints.end) else {
+            return Ok(None);
+        };
+        let r = &self.reference;
+        let Some(mapped) = siamese::shape::similarity_map(
+            r.positions(),
+            (&r.start(), &r.end()),
+            (&start.position, &end.position),
+            f64::INFINITY,
+        ) else {
+            return Ok(None);
+        };
+        Ok(Some(Trajectory::from_positions(
+            r.times().to_vec(),
+            mapped,
+        )?))
     }
 
     /// The tuner's view of the model.
@@ -388,17 +410,16 @@ fn metric(args: &ExperimentArgs) -> Result<()> {
                 .iter()
                 .filter(|s| of(&s.argmin_judge_rank).is_some_and(|r| r <= 5.0))
                 .count();
-            let mut regrets: Vec<f64> = rows
+            let regrets: Vec<f64> = rows
                 .iter()
                 .filter_map(|s| of(&s.argmin_judge_regret))
                 .collect();
-            regrets.sort_by(f64::total_cmp);
             let _ = writeln!(
                 md,
                 "| {family} | {metric} | {mean_rho:.2} | {fifth}/{} | {:.3} | {:.3} |",
                 rows.len(),
-                regrets[regrets.len() / 2],
-                regrets[regrets.len() - 1]
+                median(&regrets),
+                regrets.iter().copied().fold(f64::NAN, f64::max)
             );
         }
     }

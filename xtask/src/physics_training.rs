@@ -136,7 +136,7 @@ pub fn run(args: &TrainArgs, task: Task) -> Result<()> {
     let meta = EncoderMetadata {
         format: FORMAT.into(),
         config: encoder.config.clone(),
-        normalisation: Normalisation::current(),
+        normalisation: Normalisation::current(siamese::FrameKind::Demo),
         seed: args.seed,
         data_hash: train_set.hash(),
         validation_accuracy: best,

@@ -11,7 +11,7 @@ use serde_json::json;
 use siamese::encoder::{EncoderMetadata, FORMAT, Normalisation};
 use siamese::train::{self, Progress, TrainConfig};
 use siamese::triplets::{self, TripletConfig};
-use siamese::{Encoder, EncoderConfig, HELDOUT_LETTERS, train_letters};
+use siamese::{Encoder, EncoderConfig, FrameKind, HELDOUT_LETTERS, train_letters};
 
 /// Default location of the shipped letter encoder.
 pub const LETTERS_WEIGHTS: &str = "assets/models/letters.safetensors";
@@ -59,6 +59,11 @@ pub struct TrainArgs {
     /// one reproducing its own demo better as positive); default the recipe's.
     #[arg(long)]
     pub dmp_pairs: Option<f64>,
+    /// How letter trajectories are placed before encoding: `demo` (the demo's frame, the
+    /// recipe) or `endpoints` (first aligned by their own start and end onto the demo's;
+    /// measured, not shipped: see crates/siamese/README.md).
+    #[arg(long, default_value = "demo")]
+    pub frame: String,
 }
 
 /// Runs `cargo xtask train`.
@@ -87,6 +92,14 @@ pub fn run(args: &TrainArgs) -> Result<()> {
     // extrapolation: start and end moved 30–60 % of the letter's size, beyond training's 0–25 %
     let mut extra_cfg = TripletConfig::letters(&letters, 3000, args.seed.wrapping_add(2));
     extra_cfg.offset = (0.3, 0.6);
+    let frame = match args.frame.as_str() {
+        "endpoints" => FrameKind::EndpointAligned,
+        "demo" => FrameKind::Demo,
+        other => bail!("--frame must be `endpoints` or `demo`, got `{other}`"),
+    };
+    for cfg in [&mut train_cfg, &mut val_cfg, &mut extra_cfg] {
+        cfg.frame = frame;
+    }
     if let Some(f) = args.dmp_pairs {
         if !(0.0..=1.0).contains(&f) {
             bail!("--dmp-pairs must be a fraction in [0, 1], got {f}");
@@ -115,6 +128,7 @@ pub fn run(args: &TrainArgs) -> Result<()> {
         let set = triplets::generate(&train_cfg, &letters)?;
         generated += t.elapsed().as_secs_f64();
         let mut encoder = Encoder::new(EncoderConfig::letters(), seed)?;
+        encoder.frame = frame;
         let config = TrainConfig {
             epochs: args.epochs,
             seed,
@@ -137,7 +151,7 @@ pub fn run(args: &TrainArgs) -> Result<()> {
     let meta = EncoderMetadata {
         format: FORMAT.into(),
         config: encoder.config.clone(),
-        normalisation: Normalisation::current(),
+        normalisation: Normalisation::current(frame),
         seed: args.seed,
         data_hash: train_set.hash(),
         validation_accuracy: best,

@@ -67,6 +67,9 @@ struct TunedRun {
     best_theta: Theta,
     /// Learned cost of the result (also for the baseline-tuned one).
     learned_cost: f64,
+    /// Learned cost of the reference similarity-mapped onto the new start and end
+    /// ([`Case::shape_preserving`]): what an ideal adaptation would score.
+    shape_preserving_learned: Option<f64>,
     verdict: Verdict,
     evaluations: usize,
     seconds: f64,
@@ -129,7 +132,12 @@ fn tuned_run(
     let report = tune(&objective, optimizer, init, seed)?;
     let default_cost = objective.value(Theta::DEFAULT)?;
     let best = case.adapt(report.best_theta)?;
-    let learned = siamese::LearnedMetric::new(encoder, &case.reference)?.cost(&best)?;
+    let metric = siamese::LearnedMetric::new(encoder, &case.reference)?;
+    let learned = metric.cost(&best)?;
+    let shape_preserving_learned = match case.shape_preserving()? {
+        Some(ideal) => Some(metric.cost(&ideal)?),
+        None => None,
+    };
     let run = TunedRun {
         case: case.name.clone(),
         optimizer: optimizer.into(),
@@ -139,6 +147,7 @@ fn tuned_run(
         reduction: 1.0 - report.best_cost / default_cost,
         best_theta: report.best_theta,
         learned_cost: learned,
+        shape_preserving_learned,
         verdict: verdict(case, &best)?,
         evaluations: report.history.len(),
         seconds: started.elapsed().as_secs_f64(),
@@ -171,6 +180,8 @@ struct DrawTally {
     optimizer: String,
     /// Learned-cost reduction from (6, 1), per draw.
     cuts: Vec<f64>,
+    /// The reduction the shape-preserving map would show, per draw: what an ideal adaptation cuts.
+    ideal_cuts: Vec<f64>,
     /// Draws whose learned result meets every desired point.
     met: usize,
     /// Draws where the judge prefers the learned result over the MSE/MLE-tuned one.
@@ -383,6 +394,9 @@ pub fn run(args: &ExperimentArgs) -> Result<()> {
                 }
                 let t = &mut draws[index];
                 t.cuts.push(learned.reduction);
+                if let Some(ideal) = learned.shape_preserving_learned {
+                    t.ideal_cuts.push(1.0 - ideal / learned.default_cost);
+                }
                 t.met += !learned.verdict.misses as usize;
                 t.preferred += (learned.verdict.judge.total < classic.verdict.judge.total) as usize;
                 t.abrupt.0 += learned.verdict.abrupt as usize;
@@ -413,7 +427,7 @@ pub fn run(args: &ExperimentArgs) -> Result<()> {
     );
     let _ = writeln!(
         md,
-        "| case | optimizer | metric | cost at (6, 1) | best | cut | best Theta (k_h, lambda) | learned L of result | judge | constraint err | verdict |\n|---|---|---|---|---|---|---|---|---|---|---|"
+        "| case | optimizer | metric | cost at (6, 1) | best | cut | best Theta (k_h, lambda) | learned L of result | L of shape-preserving map | judge | constraint err | verdict |\n|---|---|---|---|---|---|---|---|---|---|---|---|"
     );
     for r in &runs {
         let v = &r.verdict;
@@ -429,7 +443,7 @@ pub fn run(args: &ExperimentArgs) -> Result<()> {
         }
         let _ = writeln!(
             md,
-            "| {} | {} | {} | {:.3} | {:.3} | {:.0} % | ({:.3e}, {:.3e}) | {:.2} | {:.3} | {:.2} % | {} |",
+            "| {} | {} | {} | {:.3} | {:.3} | {:.0} % | ({:.3e}, {:.3e}) | {:.2} | {} | {:.3} | {:.2} % | {} |",
             r.case,
             r.optimizer,
             r.metric.name(),
@@ -439,6 +453,8 @@ pub fn run(args: &ExperimentArgs) -> Result<()> {
             r.best_theta.k_h,
             r.best_theta.lambda,
             r.learned_cost,
+            r.shape_preserving_learned
+                .map_or("–".to_string(), |l| format!("{l:.2}")),
             v.judge.total,
             v.constraint_error * 100.0,
             if flags.is_empty() {
@@ -483,7 +499,7 @@ pub fn run(args: &ExperimentArgs) -> Result<()> {
     }
     let _ = writeln!(
         md,
-        "\n## E2/E3 over {} constraint draws (seeds 0–{}), learned metric from (6, 1)\n\n| cases | optimizer | median cut | cut >= 50 % | constraints met | judge prefers learned over MSE/MLE | abrupt: learned / MSE-MLE |\n|---|---|---|---|---|---|---|",
+        "\n## E2/E3 over {} constraint draws (seeds 0–{}), learned metric from (6, 1)\n\nThe shape-preserving map is the reference moved onto the new start and end by the similarity transform (the judge's ideal shape, via-points ignored); its cut is what the check's 50 % asks of a metric: where it is below 50 %, even an ideal adaptation would not pass.\n\n| cases | optimizer | median cut | cut >= 50 % | shape-preserving map's cut (median) | constraints met | judge prefers learned over MSE/MLE | abrupt: learned / MSE-MLE |\n|---|---|---|---|---|---|---|---|",
         args.seeds,
         args.seeds.saturating_sub(1)
     );
@@ -491,11 +507,12 @@ pub fn run(args: &ExperimentArgs) -> Result<()> {
         let n = t.cuts.len();
         let _ = writeln!(
             md,
-            "| {} | {} | {:.0} % | {}/{n} | {}/{n} | {}/{n} | {} / {} |",
+            "| {} | {} | {:.0} % | {}/{n} | {:.0} % | {}/{n} | {}/{n} | {} / {} |",
             t.family,
             t.optimizer,
             100.0 * median(&t.cuts),
             t.cuts.iter().filter(|&&c| c >= 0.5).count(),
+            100.0 * median(&t.ideal_cuts),
             t.met,
             t.preferred,
             t.abrupt.0,

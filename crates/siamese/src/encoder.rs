@@ -14,7 +14,7 @@ use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use crate::error::{Result, SiameseError};
-use crate::frame::VELOCITY_WEIGHT;
+use crate::frame::{FrameKind, VELOCITY_WEIGHT};
 use crate::network::{self, Cache, Geometry, PARAMETER_NAMES, Wrt};
 
 /// Trajectories a batched forward pass hands each thread.
@@ -91,7 +91,9 @@ fn one_member() -> usize {
 /// Input normalisation declared in the metadata.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Normalisation {
-    /// Always `demo_frame`: centre and RMS radius of the demonstration.
+    /// `demo_frame` (centre and RMS radius of the demonstration) or `endpoint_aligned` (first
+    /// the similarity that puts a trajectory's start and end on the demo's); see
+    /// [`FrameKind`].
     pub frame: String,
     /// Multiplier of normalised velocities.
     pub velocity_weight: f64,
@@ -106,13 +108,18 @@ fn linear_resampling() -> String {
 }
 
 impl Normalisation {
-    /// What this build of the crate does.
-    pub fn current() -> Self {
+    /// What this build of the crate does with trajectories placed by `frame`.
+    pub fn current(frame: FrameKind) -> Self {
         Normalisation {
-            frame: "demo_frame".into(),
+            frame: frame.name().into(),
             velocity_weight: VELOCITY_WEIGHT,
             resampling: "bin_average".into(),
         }
+    }
+
+    /// The frame these weights expect, if this build knows it and does the rest the same way.
+    pub fn frame_kind(&self) -> Option<FrameKind> {
+        FrameKind::from_name(&self.frame).filter(|&k| *self == Normalisation::current(k))
     }
 }
 
@@ -126,6 +133,8 @@ pub struct Encoder {
     parameters: Vec<Vec<f32>>,
     /// Further members of an ensemble, laid out like `parameters`.
     others: Vec<Vec<Vec<f32>>>,
+    /// How trajectories are placed before they are encoded (from the metadata on load).
+    pub frame: FrameKind,
 }
 
 impl Encoder {
@@ -167,6 +176,7 @@ impl Encoder {
             geometry,
             parameters,
             others: Vec::new(),
+            frame: FrameKind::Demo,
         })
     }
 
@@ -177,10 +187,10 @@ impl Encoder {
             .next()
             .ok_or_else(|| SiameseError::Invalid("an ensemble needs a member".into()))?;
         for m in members {
-            if m.config != first.config {
+            if m.config != first.config || m.frame != first.frame {
                 return Err(SiameseError::Invalid(format!(
-                    "ensemble members differ: {:?} vs {:?}",
-                    m.config, first.config
+                    "ensemble members differ: {:?} ({:?}) vs {:?} ({:?})",
+                    m.config, m.frame, first.config, first.frame
                 )));
             }
             first.others.push(m.parameters);
@@ -419,14 +429,16 @@ impl Encoder {
                 wanted.join(" or ")
             )));
         }
-        if meta.normalisation != Normalisation::current() {
+        let Some(frame) = meta.normalisation.frame_kind() else {
             return Err(bad(format!(
-                "normalisation {:?} differs from this build's {:?}; retrain the weights",
+                "normalisation {:?} differs from this build's {:?} (or its `endpoint_aligned` \
+                 variant); retrain the weights",
                 meta.normalisation,
-                Normalisation::current()
+                Normalisation::current(FrameKind::Demo)
             )));
-        }
+        };
         let mut enc = Encoder::new(meta.config.clone(), 0)?;
+        enc.frame = frame;
         let bytes = std::fs::read(path).map_err(|source| SiameseError::Io {
             path: path.to_path_buf(),
             source,

@@ -2,10 +2,15 @@
 //! expressed relative to the *demo's* centre, scale and duration, so the same similarity
 //! transform (translation and uniform scale) applied to demo and adapted trajectory leaves the
 //! learned cost unchanged, and units (cm or m) do not matter.
+//!
+//! With [`FrameKind::EndpointAligned`] (2-D) a trajectory is first moved by the similarity
+//! transform (rotation, uniform scale, translation) that puts its own start and end on the
+//! demo's: a similarity-mapped demo then encodes exactly as the demo (`L = 0`), so what the
+//! encoder compares is shape, not where the constraints moved the trajectory to.
 
 use lfd_core::Trajectory;
 use lfd_core::trajectory::{central_differences, central_differences_adjoint};
-use nalgebra::DVector;
+use nalgebra::{DMatrix, DVector};
 use serde::{Deserialize, Serialize};
 
 use crate::error::{Result, SiameseError};
@@ -13,6 +18,39 @@ use crate::error::{Result, SiameseError};
 /// Velocities are multiplied by this after normalisation so that positions and velocities have
 /// comparable magnitudes (a letter traced in unit time has speeds of about 3–5 of its radii).
 pub const VELOCITY_WEIGHT: f64 = 0.25;
+
+/// A demo whose start and end are closer than this fraction of its RMS radius is not aligned
+/// by its endpoints (the rotation they define would swing with every small endpoint move).
+pub const MIN_ENDPOINT_SEPARATION: f64 = 0.15;
+
+/// How a trajectory is placed before it is encoded; named in the weights' metadata.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub enum FrameKind {
+    /// The demo's centre, RMS radius and duration only.
+    #[default]
+    #[serde(rename = "demo_frame")]
+    Demo,
+    /// Aligned by its own start and end onto the demo's first (2-D), then the demo frame.
+    #[serde(rename = "endpoint_aligned")]
+    EndpointAligned,
+}
+
+impl FrameKind {
+    /// The name the metadata uses.
+    pub fn name(self) -> &'static str {
+        match self {
+            FrameKind::Demo => "demo_frame",
+            FrameKind::EndpointAligned => "endpoint_aligned",
+        }
+    }
+
+    /// Parses a metadata name.
+    pub fn from_name(name: &str) -> Option<Self> {
+        [FrameKind::Demo, FrameKind::EndpointAligned]
+            .into_iter()
+            .find(|k| k.name() == name)
+    }
+}
 
 /// Centre, scale and duration of a demonstration.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -23,10 +61,96 @@ pub struct DemoFrame {
     pub scale: f64,
     /// The demo's duration in seconds.
     pub duration: f64,
+    /// The demo's start and end when trajectories are aligned onto them before encoding.
+    #[serde(default)]
+    pub endpoints: Option<([f64; 2], [f64; 2])>,
+}
+
+/// The 2-D similarity `w = p0 + c (q - q0)` (complex numbers) sending a trajectory's start `q0`
+/// and end `q1` onto the demo's `p0` and `p1`.
+struct EndpointAlignment {
+    q0: (f64, f64),
+    p0: (f64, f64),
+    /// `q1 - q0`.
+    base: (f64, f64),
+    /// `(p1 - p0) / (q1 - q0)`.
+    c: (f64, f64),
+}
+
+fn cmul(a: (f64, f64), b: (f64, f64)) -> (f64, f64) {
+    (a.0 * b.0 - a.1 * b.1, a.0 * b.1 + a.1 * b.0)
+}
+
+fn cdiv(a: (f64, f64), b: (f64, f64)) -> (f64, f64) {
+    let d = b.0 * b.0 + b.1 * b.1;
+    ((a.0 * b.0 + a.1 * b.1) / d, (a.1 * b.0 - a.0 * b.1) / d)
+}
+
+fn conj(a: (f64, f64)) -> (f64, f64) {
+    (a.0, -a.1)
+}
+
+impl EndpointAlignment {
+    fn apply(&self, p: &DMatrix<f64>) -> DMatrix<f64> {
+        let mut out = p.clone();
+        for mut col in out.column_iter_mut() {
+            let w = cmul(self.c, (col[0] - self.q0.0, col[1] - self.q0.1));
+            col[0] = self.p0.0 + w.0;
+            col[1] = self.p0.1 + w.1;
+        }
+        out
+    }
+
+    /// Adjoint of [`EndpointAlignment::apply`] for positions `p`: `grad` (with respect to the
+    /// aligned positions) to the gradient with respect to `p`, including how the transform
+    /// itself moves with the first and last point.
+    fn pull_back(&self, p: &DMatrix<f64>, grad: &DMatrix<f64>) -> DMatrix<f64> {
+        let m = p.ncols();
+        let mut out = DMatrix::zeros(2, m);
+        let (mut to_start, mut to_end) = ((0.0, 0.0), (0.0, 0.0));
+        for k in 0..m {
+            let g = (grad[(0, k)], grad[(1, k)]);
+            let direct = cmul(conj(self.c), g);
+            out[(0, k)] += direct.0;
+            out[(1, k)] += direct.1;
+            // t = (q_k - q0) / (q1 - q0); dw_k/dq0 = c (t - 1), dw_k/dq1 = -c t
+            let t = cdiv((p[(0, k)] - self.q0.0, p[(1, k)] - self.q0.1), self.base);
+            let ct = cmul(self.c, t);
+            let a = cmul(conj((ct.0 - self.c.0, ct.1 - self.c.1)), g);
+            let b = cmul(conj(ct), g);
+            to_start = (to_start.0 + a.0, to_start.1 + a.1);
+            to_end = (to_end.0 - b.0, to_end.1 - b.1);
+        }
+        out[(0, 0)] += to_start.0;
+        out[(1, 0)] += to_start.1;
+        out[(0, m - 1)] += to_end.0;
+        out[(1, m - 1)] += to_end.1;
+        out
+    }
 }
 
 impl DemoFrame {
-    /// The frame of `demo`.
+    /// The frame of `demo` for weights of `kind`. Endpoint alignment needs a 2-D demo; a demo
+    /// whose start and end are closer than [`MIN_ENDPOINT_SEPARATION`] of its radius keeps the
+    /// plain demo frame.
+    pub fn new(demo: &Trajectory, kind: FrameKind) -> Result<Self> {
+        let mut frame = Self::of(demo)?;
+        if kind == FrameKind::EndpointAligned {
+            if demo.dim() != 2 {
+                return Err(SiameseError::Invalid(format!(
+                    "endpoint-aligned weights take 2-D trajectories, the demonstration is {}-D",
+                    demo.dim()
+                )));
+            }
+            let (s, e) = (demo.start(), demo.end());
+            if (&e - &s).norm() >= MIN_ENDPOINT_SEPARATION * frame.scale {
+                frame.endpoints = Some(([s[0], s[1]], [e[0], e[1]]));
+            }
+        }
+        Ok(frame)
+    }
+
+    /// The plain demo frame of `demo` ([`FrameKind::Demo`]).
     pub fn of(demo: &Trajectory) -> Result<Self> {
         let centre = demo.positions().column_mean();
         let scale = demo.rms_radius();
@@ -39,7 +163,32 @@ impl DemoFrame {
             centre,
             scale,
             duration: demo.duration(),
+            endpoints: None,
         })
+    }
+
+    /// The alignment of `positions` onto the demo's endpoints, if this frame aligns.
+    fn alignment(&self, positions: &DMatrix<f64>) -> Result<Option<EndpointAlignment>> {
+        let Some((p0, p1)) = self.endpoints else {
+            return Ok(None);
+        };
+        let m = positions.ncols();
+        let q0 = (positions[(0, 0)], positions[(1, 0)]);
+        let base = (positions[(0, m - 1)] - q0.0, positions[(1, m - 1)] - q0.1);
+        let d = (p1[0] - p0[0], p1[1] - p0[1]);
+        if base.0.hypot(base.1) <= 1e-6 * d.0.hypot(d.1) {
+            return Err(SiameseError::Invalid(
+                "the trajectory's start and end coincide, so endpoint-aligned weights cannot \
+                 place it; move the end away from the start"
+                    .into(),
+            ));
+        }
+        Ok(Some(EndpointAlignment {
+            q0,
+            p0: (p0[0], p0[1]),
+            base,
+            c: cdiv(d, base),
+        }))
     }
 
     /// `trajectory` resampled to `n` points in this frame: a `2·O x n` row-major buffer,
@@ -65,7 +214,10 @@ impl DemoFrame {
         }
         let o = trajectory.dim();
         let vscale = VELOCITY_WEIGHT * self.duration / self.scale;
-        let p = trajectory.positions();
+        let aligned = self
+            .alignment(trajectory.positions())?
+            .map(|a| a.apply(trajectory.positions()));
+        let p = aligned.as_ref().unwrap_or(trajectory.positions());
         let v = central_differences(trajectory.times(), p);
         let mut out = vec![0.0f32; 2 * o * n];
         for (k, src) in sources(trajectory.times(), n).iter().enumerate() {
@@ -98,10 +250,19 @@ impl DemoFrame {
         trajectory: &Trajectory,
         n: usize,
         grad: &[f32],
-    ) -> nalgebra::DMatrix<f64> {
+    ) -> Result<DMatrix<f64>> {
+        let placed = self.pull_back_placed(trajectory, n, grad);
+        Ok(match self.alignment(trajectory.positions())? {
+            Some(a) => a.pull_back(trajectory.positions(), &placed),
+            None => placed,
+        })
+    }
+
+    /// [`DemoFrame::pull_back`] to the positions after endpoint alignment.
+    fn pull_back_placed(&self, trajectory: &Trajectory, n: usize, grad: &[f32]) -> DMatrix<f64> {
         let (o, m) = (trajectory.dim(), trajectory.len());
-        let mut gp = nalgebra::DMatrix::zeros(o, m);
-        let mut gv = nalgebra::DMatrix::zeros(o, m);
+        let mut gp = DMatrix::zeros(o, m);
+        let mut gv = DMatrix::zeros(o, m);
         let vscale = VELOCITY_WEIGHT * self.duration / self.scale;
         for (k, src) in sources(trajectory.times(), n).iter().enumerate() {
             for d in 0..o {

@@ -22,7 +22,7 @@ pub mod triplets;
 
 pub use encoder::{Encoder, EncoderConfig, EncoderMetadata};
 pub use error::{Result, SiameseError};
-pub use frame::DemoFrame;
+pub use frame::{DemoFrame, FrameKind};
 pub use metric::LearnedMetric;
 pub use triplets::{Triplet, TripletConfig, TripletSet};
 

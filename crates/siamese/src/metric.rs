@@ -60,7 +60,7 @@ impl<'a> LearnedMetric<'a> {
             .into_iter()
             .map(|rows| {
                 let projected = project(demo, &rows)?;
-                let frame = DemoFrame::of(&projected)?;
+                let frame = DemoFrame::new(&projected, encoder.frame)?;
                 let demo_embedding =
                     encoder.embed(&frame.encode(&projected, encoder.config.n_points)?)?;
                 Ok(Plane {
@@ -127,7 +127,7 @@ impl<'a> LearnedMetric<'a> {
             let (l, g) = self
                 .encoder
                 .distance_and_gradient(&input, &plane.demo_embedding)?;
-            let gp = plane.frame.pull_back(&projected, n, &g);
+            let gp = plane.frame.pull_back(&projected, n, &g)?;
             for (k, row) in plane.rows.iter().enumerate() {
                 let mut p = grad_positions.row_mut(*row);
                 p += gp.row(k);

@@ -14,7 +14,7 @@ use serde::{Deserialize, Serialize};
 use sha2::{Digest, Sha256};
 
 use crate::error::{Result, SiameseError};
-use crate::frame::DemoFrame;
+use crate::frame::{DemoFrame, FrameKind};
 use crate::shape;
 
 /// How a split's triplets are drawn.
@@ -41,6 +41,9 @@ pub struct TripletConfig {
     pub dmp_graded_fraction: f64,
     /// Rotate each whole triplet by a random angle (the encoder then ignores orientation).
     pub rotate: bool,
+    /// How members are placed before encoding (weights trained on the set must use the same).
+    #[serde(default)]
+    pub frame: FrameKind,
     /// Seed of this split.
     pub seed: u64,
 }
@@ -48,7 +51,8 @@ pub struct TripletConfig {
 impl TripletConfig {
     /// The defaults for letters: 100 points, 10 demos a letter, offsets up to 25 % of the size,
     /// half the triplets with a via-point, a quarter graded, no graded GP-DMP pairs (measured,
-    /// not in the shipped recipe: see the crate README), rotated.
+    /// not in the shipped recipe: see the crate README), rotated, in the plain demo frame
+    /// (endpoint alignment was measured and not shipped: see the crate README).
     pub fn letters(letters: &[char], count: usize, seed: u64) -> Self {
         TripletConfig {
             letters: letters.to_vec(),
@@ -61,6 +65,7 @@ impl TripletConfig {
             graded_fraction: 0.25,
             dmp_graded_fraction: 0.0,
             rotate: true,
+            frame: FrameKind::Demo,
             seed,
         }
     }
@@ -92,6 +97,8 @@ pub struct TripletSet {
     pub n_points: usize,
     /// Position dimension.
     pub dim: usize,
+    /// How members were placed before encoding.
+    pub frame: FrameKind,
 }
 
 impl TripletSet {
@@ -331,7 +338,7 @@ pub fn generate(config: &TripletConfig, other_letters: &[char]) -> Result<Triple
             (p, pk, n, nk)
         };
         let demo_traj = Trajectory::from_positions(times.clone(), anchor.clone())?;
-        let frame = DemoFrame::of(&demo_traj)?;
+        let frame = DemoFrame::new(&demo_traj, config.frame)?;
         let enc = |p: DMatrix<f64>| -> Result<Vec<f32>> {
             let t = Trajectory::from_positions(times.clone(), p)?;
             frame.encode(&t, config.n_points)
@@ -350,6 +357,7 @@ pub fn generate(config: &TripletConfig, other_letters: &[char]) -> Result<Triple
         triplets,
         n_points: config.n_points,
         dim,
+        frame: config.frame,
     })
 }
 

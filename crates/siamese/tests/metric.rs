@@ -8,7 +8,7 @@ use lfd_core::letters::letter_demos;
 use lfd_core::{Constraints, GpDmp, Theta, Trajectory, ViaPoint, Waypoint};
 use nalgebra::{DMatrix, dvector};
 use siamese::encoder::{EncoderMetadata, FORMAT, Normalisation};
-use siamese::{Encoder, EncoderConfig, LearnedMetric, SiameseError};
+use siamese::{Encoder, EncoderConfig, FrameKind, LearnedMetric, SiameseError};
 
 fn transformed(t: &Trajectory, scale: f64, shift: [f64; 2]) -> Trajectory {
     let p = DMatrix::from_fn(2, t.len(), |d, k| t.positions()[(d, k)] * scale + shift[d]);
@@ -20,7 +20,7 @@ fn metadata(seed: u64, members: usize) -> EncoderMetadata {
     EncoderMetadata {
         format: FORMAT.into(),
         config: EncoderConfig::letters(),
-        normalisation: Normalisation::current(),
+        normalisation: Normalisation::current(siamese::FrameKind::Demo),
         seed,
         data_hash: "test".into(),
         validation_accuracy: 0.0,
@@ -313,4 +313,108 @@ fn an_ensemble_scores_the_root_of_its_members_squared_costs_with_exact_gradients
     .unwrap();
     let msg = Encoder::load(&path, 2).err().unwrap().to_string();
     assert!(msg.contains("tensors"), "{msg}");
+}
+
+/// `p` rotated by `angle`, scaled by `scale` about the origin and shifted.
+fn similarity(t: &Trajectory, angle: f64, scale: f64, shift: [f64; 2]) -> Trajectory {
+    let (c, s) = (angle.cos() * scale, angle.sin() * scale);
+    let p = t.positions();
+    let q = DMatrix::from_fn(2, t.len(), |d, k| {
+        let (x, y) = (p[(0, k)], p[(1, k)]);
+        if d == 0 {
+            c * x - s * y + shift[0]
+        } else {
+            s * x + c * y + shift[1]
+        }
+    });
+    Trajectory::from_positions(t.times().to_vec(), q).unwrap()
+}
+
+fn endpoint_aligned(seed: u64) -> Encoder {
+    let mut enc = Encoder::new(EncoderConfig::letters(), seed).unwrap();
+    enc.frame = FrameKind::EndpointAligned;
+    enc
+}
+
+#[test]
+fn endpoint_aligned_weights_ignore_where_the_adapted_trajectory_is_placed() {
+    let enc = endpoint_aligned(5);
+    let (demo, out) = adapted();
+    let m = LearnedMetric::new(&enc, &demo).unwrap();
+    // a similarity-mapped demo is the demo once aligned
+    let moved = similarity(&demo, 0.7, 1.8, [4.0, -3.0]);
+    assert!(
+        m.cost(&moved).unwrap() < 1e-3,
+        "{}",
+        m.cost(&moved).unwrap()
+    );
+    // any trajectory scores the same wherever a similarity puts it
+    let l = m.cost(&out).unwrap();
+    let l2 = m.cost(&similarity(&out, -1.1, 0.6, [-2.0, 5.0])).unwrap();
+    assert!((l - l2).abs() < 1e-3 * l.max(1.0), "{l} vs {l2}");
+    // the demo frame's encoder sees the move
+    let plain = Encoder::new(EncoderConfig::letters(), 5).unwrap();
+    let lp = LearnedMetric::new(&plain, &demo).unwrap();
+    assert!(lp.cost(&moved).unwrap() > 10.0 * m.cost(&moved).unwrap().max(1e-4));
+    // a trajectory whose start and end coincide cannot be placed
+    let mut p = out.positions().clone();
+    let start = p.column(0).into_owned();
+    p.column_mut(out.len() - 1).copy_from(&start);
+    let closed = Trajectory::from_positions(out.times().to_vec(), p).unwrap();
+    let msg = m.cost(&closed).err().unwrap().to_string();
+    assert!(msg.contains("start and end coincide"), "{msg}");
+}
+
+#[test]
+fn endpoint_aligned_gradient_matches_finite_differences() {
+    let enc = endpoint_aligned(6);
+    let (demo, out) = adapted();
+    let m = LearnedMetric::new(&enc, &demo).unwrap();
+    let (l, gp, gv) = m.cost_and_gradient(&out).unwrap();
+    assert!((l - m.cost(&out).unwrap()).abs() < 1e-4);
+    let n = out.len();
+    let dv = DMatrix::zeros(2, n);
+    // a smooth perturbation, and one that moves only the endpoints (the alignment's inputs)
+    let smooth = DMatrix::from_fn(2, n, |d, k| ((k as f64 / 20.0) + d as f64).sin());
+    let ends = DMatrix::from_fn(2, n, |d, k| match (d, k) {
+        (0, 0) => 1.0,
+        (1, 0) => -0.5,
+        (0, k) if k == n - 1 => 0.3,
+        (1, k) if k == n - 1 => 0.8,
+        _ => 0.0,
+    });
+    for dp in [&smooth, &ends] {
+        assert_directional_derivative(&m, &out, (&gp, &gv), (dp, &dv));
+    }
+}
+
+#[test]
+fn the_frame_is_read_from_the_metadata_and_an_unknown_one_rejected() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("enc.safetensors");
+    let enc = endpoint_aligned(3);
+    let mut meta = metadata(3, 1);
+    meta.normalisation = Normalisation::current(FrameKind::EndpointAligned);
+    enc.save(&path, &meta).unwrap();
+    let (back, _) = Encoder::load(&path, 2).unwrap();
+    assert_eq!(back.frame, FrameKind::EndpointAligned);
+    let (demo, out) = adapted();
+    assert_eq!(
+        LearnedMetric::new(&back, &demo)
+            .unwrap()
+            .cost(&out)
+            .unwrap(),
+        LearnedMetric::new(&enc, &demo).unwrap().cost(&out).unwrap()
+    );
+    meta.normalisation.frame = "procrustes".into();
+    std::fs::write(
+        siamese::encoder::metadata_path(&path),
+        serde_json::to_string(&meta).unwrap(),
+    )
+    .unwrap();
+    let msg = Encoder::load(&path, 2).err().unwrap().to_string();
+    assert!(
+        msg.contains("procrustes") && msg.contains("retrain"),
+        "{msg}"
+    );
 }

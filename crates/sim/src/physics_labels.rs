@@ -77,6 +77,7 @@ pub fn triplets(
         triplets: out,
         n_points,
         dim: demo.dim(),
+        frame: siamese::FrameKind::Demo,
     })
 }
 
