@@ -78,9 +78,10 @@ impl Case {
         }
     }
 
-    /// The reference mapped onto the new start and end by the similarity transform: the shape
-    /// an ideal adaptation keeps (via-points ignored), so its learned cost is the floor a tuner
-    /// can hope to reach. `None` when the constraints lack a start or end.
+    /// The reference mapped onto the new start and end by the similarity transform: with only
+    /// a start and end to meet, the judge's ideal adaptation (via-points are ignored, so for
+    /// KMP cases it is a reference, not a target). `None` when the constraints lack a start or
+    /// end.
     pub fn shape_preserving(&self) -> Result<Option<Trajectory>> {
         let (Some(start), Some(end)) = (&self.constraints.start, &self.constraints.end) else {
             return Ok(None);

@@ -68,7 +68,8 @@ struct TunedRun {
     /// Learned cost of the result (also for the baseline-tuned one).
     learned_cost: f64,
     /// Learned cost of the reference similarity-mapped onto the new start and end
-    /// ([`Case::shape_preserving`]): what an ideal adaptation would score.
+    /// ([`Case::shape_preserving`]): what an ideal adaptation would score (DMP cases; KMP ones
+    /// have a via-point the map ignores).
     shape_preserving_learned: Option<f64>,
     verdict: Verdict,
     evaluations: usize,
@@ -263,6 +264,17 @@ pub fn run(args: &ExperimentArgs) -> Result<()> {
                 }
                 runs.push(run);
             }
+        }
+        if let Some(ideal) = case.shape_preserving()? {
+            let l = siamese::LearnedMetric::new(&encoder, &case.reference)?.cost(&ideal)?;
+            curves_data.insert(
+                0,
+                (
+                    format!("shape-preserving map (L = {l:.2})"),
+                    ideal,
+                    plotters::style::RGBColor(140, 86, 75),
+                ),
+            );
         }
         let mut curves = plot::demo_curves(&case.demos);
         for (label, t, color) in &curves_data {
@@ -499,7 +511,7 @@ pub fn run(args: &ExperimentArgs) -> Result<()> {
     }
     let _ = writeln!(
         md,
-        "\n## E2/E3 over {} constraint draws (seeds 0–{}), learned metric from (6, 1)\n\nThe shape-preserving map is the reference moved onto the new start and end by the similarity transform (the judge's ideal shape, via-points ignored); its cut is what the check's 50 % asks of a metric: where it is below 50 %, even an ideal adaptation would not pass.\n\n| cases | optimizer | median cut | cut >= 50 % | shape-preserving map's cut (median) | constraints met | judge prefers learned over MSE/MLE | abrupt: learned / MSE-MLE |\n|---|---|---|---|---|---|---|---|",
+        "\n## E2/E3 over {} constraint draws (seeds 0–{}), learned metric from (6, 1)\n\nThe shape-preserving map is the reference moved onto the new start and end by the similarity transform. For DMP cases (start and end only) it meets every constraint with the judge's ideal shape, so its cut is what the check's 50 % asks of a metric for an ideal adaptation; for KMP cases it ignores the via-point (and a short start–end baseline can rotate and enlarge it strongly), so there it is a reference, not a target.\n\n| cases | optimizer | median cut | cut >= 50 % | shape-preserving map's cut (median) | constraints met | judge prefers learned over MSE/MLE | abrupt: learned / MSE-MLE |\n|---|---|---|---|---|---|---|---|",
         args.seeds,
         args.seeds.saturating_sub(1)
     );
@@ -548,7 +560,7 @@ pub fn run(args: &ExperimentArgs) -> Result<()> {
     }
     let _ = writeln!(
         md,
-        "\nFigures: `e23-<case>-adapted.png` (demonstrations, GD iterations 0, n/6, n/3 and the GD and BO results, the MSE/MLE-tuned BO result), `e23-<case>-<optimizer>-cost.png`."
+        "\nFigures: `e23-<case>-adapted.png` (demonstrations, the shape-preserving map, GD iterations 0, n/6, n/3 and the GD and BO results, the MSE/MLE-tuned BO result), `e23-<case>-<optimizer>-cost.png`."
     );
     lfd_core::io::write_atomic(&args.out.join("e2-e4-letters.md"), md.as_bytes())?;
     print!("{md}");

@@ -696,6 +696,39 @@ mod tests {
     }
 
     #[test]
+    fn long_inner_dimensions_are_summed_block_by_block_correctly() {
+        // k = 1100 is three blocks; a transposed `a` exercises the column offset by `cs`
+        let (m, k, n) = (3, 1100, 2);
+        let at: Vec<f32> = (0..k * m)
+            .map(|i| ((i * 7 % 13) as f32 - 6.0) / 8.0)
+            .collect();
+        let b: Vec<f32> = (0..k * n)
+            .map(|i| ((i * 5 % 11) as f32 - 5.0) / 4.0)
+            .collect();
+        let mut c = vec![1.0f32; m * n];
+        matmul(
+            &mut c,
+            Mat::row_major(&at, k, m).t(),
+            Mat::row_major(&b, k, n),
+            true,
+            Parallelism::None,
+        );
+        for i in 0..m {
+            for j in 0..n {
+                let exact: f64 = (0..k)
+                    .map(|p| at[p * m + i] as f64 * b[p * n + j] as f64)
+                    .sum::<f64>()
+                    + 1.0;
+                assert!(
+                    (c[i * n + j] as f64 - exact).abs() < 1e-3,
+                    "({i}, {j}): {} vs {exact}",
+                    c[i * n + j]
+                );
+            }
+        }
+    }
+
+    #[test]
     fn matmul_handles_transposed_views() {
         let a = [1.0, 2.0, 3.0, 4.0, 5.0, 6.0]; // 2 x 3
         let b = [1.0, 0.0, 2.0, 1.0, 0.0, 3.0]; // 3 x 2
