@@ -64,6 +64,18 @@ pub struct TrainArgs {
     /// measured, not shipped: see crates/siamese/README.md).
     #[arg(long, default_value = "demo")]
     pub frame: String,
+    /// Fraction of letter triplets whose anchor is a GMR reference mean of five demos (what
+    /// KMP cases compare with) instead of one demo; default the recipe's.
+    #[arg(long)]
+    pub gmr_anchors: Option<f64>,
+    /// Fraction of plain letter positives that are wide endpoint warps of the demo left in place
+    /// (how KMP with a wide kernel adapts); default the recipe's.
+    #[arg(long)]
+    pub endpoint_warps: Option<f64>,
+    /// Fraction of plain letter negatives that are the demo shrunk in place with its desired
+    /// points met (how KMP with a large lambda fails); default the recipe's.
+    #[arg(long)]
+    pub shrunk: Option<f64>,
 }
 
 /// Runs `cargo xtask train`.
@@ -100,12 +112,27 @@ pub fn run(args: &TrainArgs) -> Result<()> {
     for cfg in [&mut train_cfg, &mut val_cfg, &mut extra_cfg] {
         cfg.frame = frame;
     }
-    if let Some(f) = args.dmp_pairs {
+    // Recipe fractions: each flag, when given, sets one field of every split's config.
+    type SetFraction = fn(&mut TripletConfig, f64);
+    let fractions: [(&str, Option<f64>, SetFraction); 4] = [
+        ("--dmp-pairs", args.dmp_pairs, |c, f| {
+            c.dmp_graded_fraction = f
+        }),
+        ("--gmr-anchors", args.gmr_anchors, |c, f| {
+            c.gmr_anchor_fraction = f
+        }),
+        ("--endpoint-warps", args.endpoint_warps, |c, f| {
+            c.endpoint_warp_fraction = f
+        }),
+        ("--shrunk", args.shrunk, |c, f| c.shrunk_fraction = f),
+    ];
+    for (flag, value, set) in fractions {
+        let Some(f) = value else { continue };
         if !(0.0..=1.0).contains(&f) {
-            bail!("--dmp-pairs must be a fraction in [0, 1], got {f}");
+            bail!("{flag} must be a fraction in [0, 1], got {f}");
         }
         for cfg in [&mut train_cfg, &mut val_cfg, &mut extra_cfg] {
-            cfg.dmp_graded_fraction = f;
+            set(cfg, f);
         }
     }
     eprintln!(
@@ -167,6 +194,7 @@ pub fn run(args: &TrainArgs) -> Result<()> {
         "weights": out.display().to_string(),
         "seed": args.seed,
         "triplets": {"train": train_set.triplets.len(), "validation": val_set.triplets.len(), "extrapolation": extra_set.triplets.len()},
+        "recipe": &train_cfg,
         "negative_kinds": train_set.negative_kinds(),
         "validation_accuracy": best,
         "extrapolation_accuracy": extrapolation,

@@ -71,6 +71,8 @@ struct TunedRun {
     /// ([`Case::shape_preserving`]): what an ideal adaptation would score (DMP cases; KMP ones
     /// have a via-point the map ignores).
     shape_preserving_learned: Option<f64>,
+    /// The judge's total for the adaptation at (6, 1): how much a tuner could improve at all.
+    default_judge: f64,
     verdict: Verdict,
     evaluations: usize,
     seconds: f64,
@@ -149,6 +151,7 @@ fn tuned_run(
         best_theta: report.best_theta,
         learned_cost: learned,
         shape_preserving_learned,
+        default_judge: verdict(case, &case.adapt(Theta::DEFAULT)?)?.judge.total,
         verdict: verdict(case, &best)?,
         evaluations: report.history.len(),
         seconds: started.elapsed().as_secs_f64(),
@@ -183,6 +186,8 @@ struct DrawTally {
     cuts: Vec<f64>,
     /// The reduction the shape-preserving map would show, per draw: what an ideal adaptation cuts.
     ideal_cuts: Vec<f64>,
+    /// The judge's total at (6, 1) and of the learned result, per draw.
+    judges: Vec<(f64, f64)>,
     /// Draws whose learned result meets every desired point.
     met: usize,
     /// Draws where the judge prefers the learned result over the MSE/MLE-tuned one.
@@ -265,8 +270,12 @@ pub fn run(args: &ExperimentArgs) -> Result<()> {
                 runs.push(run);
             }
         }
-        if let Some(ideal) = case.shape_preserving()? {
-            let l = siamese::LearnedMetric::new(&encoder, &case.reference)?.cost(&ideal)?;
+        // Every run of this case scored the map with the same encoder; take that score.
+        let scored = runs
+            .iter()
+            .rev()
+            .find_map(|r: &TunedRun| r.shape_preserving_learned);
+        if let (Some(ideal), Some(l)) = (case.shape_preserving()?, scored) {
             curves_data.insert(
                 0,
                 (
@@ -409,6 +418,8 @@ pub fn run(args: &ExperimentArgs) -> Result<()> {
                 if let Some(ideal) = learned.shape_preserving_learned {
                     t.ideal_cuts.push(1.0 - ideal / learned.default_cost);
                 }
+                t.judges
+                    .push((learned.default_judge, learned.verdict.judge.total));
                 t.met += !learned.verdict.misses as usize;
                 t.preferred += (learned.verdict.judge.total < classic.verdict.judge.total) as usize;
                 t.abrupt.0 += learned.verdict.abrupt as usize;
@@ -439,7 +450,7 @@ pub fn run(args: &ExperimentArgs) -> Result<()> {
     );
     let _ = writeln!(
         md,
-        "| case | optimizer | metric | cost at (6, 1) | best | cut | best Theta (k_h, lambda) | learned L of result | L of shape-preserving map | judge | constraint err | verdict |\n|---|---|---|---|---|---|---|---|---|---|---|---|"
+        "| case | optimizer | metric | cost at (6, 1) | best | cut | best Theta (k_h, lambda) | learned L of result | L of shape-preserving map | judge at (6, 1) | judge | constraint err | verdict |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|"
     );
     for r in &runs {
         let v = &r.verdict;
@@ -455,7 +466,7 @@ pub fn run(args: &ExperimentArgs) -> Result<()> {
         }
         let _ = writeln!(
             md,
-            "| {} | {} | {} | {:.3} | {:.3} | {:.0} % | ({:.3e}, {:.3e}) | {:.2} | {} | {:.3} | {:.2} % | {} |",
+            "| {} | {} | {} | {:.3} | {:.3} | {:.0} % | ({:.3e}, {:.3e}) | {:.2} | {} | {:.3} | {:.3} | {:.2} % | {} |",
             r.case,
             r.optimizer,
             r.metric.name(),
@@ -467,6 +478,7 @@ pub fn run(args: &ExperimentArgs) -> Result<()> {
             r.learned_cost,
             r.shape_preserving_learned
                 .map_or("–".to_string(), |l| format!("{l:.2}")),
+            r.default_judge,
             v.judge.total,
             v.constraint_error * 100.0,
             if flags.is_empty() {
@@ -511,7 +523,7 @@ pub fn run(args: &ExperimentArgs) -> Result<()> {
     }
     let _ = writeln!(
         md,
-        "\n## E2/E3 over {} constraint draws (seeds 0–{}), learned metric from (6, 1)\n\nThe shape-preserving map is the reference moved onto the new start and end by the similarity transform. For DMP cases (start and end only) it meets every constraint with the judge's ideal shape, so its cut is what the check's 50 % asks of a metric for an ideal adaptation; for KMP cases it ignores the via-point (and a short start–end baseline can rotate and enlarge it strongly), so there it is a reference, not a target.\n\n| cases | optimizer | median cut | cut >= 50 % | shape-preserving map's cut (median) | constraints met | judge prefers learned over MSE/MLE | abrupt: learned / MSE-MLE |\n|---|---|---|---|---|---|---|---|",
+        "\n## E2/E3 over {} constraint draws (seeds 0–{}), learned metric from (6, 1)\n\nThe shape-preserving map is the reference moved onto the new start and end by the similarity transform. For DMP cases (start and end only) it meets every constraint with the judge's ideal shape, so its cut is what the check's 50 % asks of a metric for an ideal adaptation; for KMP cases it ignores the via-point (and a short start–end baseline can rotate and enlarge it strongly), so there it is a reference, not a target.\n\n| cases | optimizer | median cut | cut >= 50 % | shape-preserving map's cut (median) | judge at (6, 1) -> learned result (medians) | judge: learned result better than (6, 1) | constraints met | judge prefers learned over MSE/MLE | abrupt: learned / MSE-MLE |\n|---|---|---|---|---|---|---|---|---|---|",
         args.seeds,
         args.seeds.saturating_sub(1)
     );
@@ -519,12 +531,18 @@ pub fn run(args: &ExperimentArgs) -> Result<()> {
         let n = t.cuts.len();
         let _ = writeln!(
             md,
-            "| {} | {} | {:.0} % | {}/{n} | {:.0} % | {}/{n} | {}/{n} | {} / {} |",
+            "| {} | {} | {:.0} % | {}/{n} | {:.0} % | {:.3} -> {:.3} | {}/{n} | {}/{n} | {}/{n} | {} / {} |",
             t.family,
             t.optimizer,
             100.0 * median(&t.cuts),
             t.cuts.iter().filter(|&&c| c >= 0.5).count(),
             100.0 * median(&t.ideal_cuts),
+            median(&t.judges.iter().map(|j| j.0).collect::<Vec<_>>()),
+            median(&t.judges.iter().map(|j| j.1).collect::<Vec<_>>()),
+            t.judges
+                .iter()
+                .filter(|(at_default, result)| result < at_default)
+                .count(),
             t.met,
             t.preferred,
             t.abrupt.0,

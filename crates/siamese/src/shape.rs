@@ -183,6 +183,16 @@ pub fn flatten(path: &DMatrix<f64>, alpha: f64) -> DMatrix<f64> {
     out
 }
 
+/// `path` scaled by `factor` about `centre` (every point pulled toward it).
+pub fn shrink_toward(path: &DMatrix<f64>, centre: &DVector<f64>, factor: f64) -> DMatrix<f64> {
+    let mut out = path.clone();
+    for mut c in out.column_iter_mut() {
+        let p = c.clone_owned();
+        c.copy_from(&(centre + (p - centre) * factor));
+    }
+    out
+}
+
 /// Gaussian smoothing in time over `width` (fraction of the duration), endpoints re-pinned.
 pub fn oversmooth(path: &DMatrix<f64>, width: f64) -> DMatrix<f64> {
     let (o, n) = path.shape();

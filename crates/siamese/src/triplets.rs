@@ -44,6 +44,20 @@ pub struct TripletConfig {
     /// How members are placed before encoding (weights trained on the set must use the same).
     #[serde(default)]
     pub frame: FrameKind,
+    /// Fraction of triplets whose anchor is a GMR reference mean of [`GMR_DEMOS`] of the
+    /// letter's demos instead of one demo (what a KMP case compares with).
+    #[serde(default)]
+    pub gmr_anchor_fraction: f64,
+    /// Fraction of the plain positives that are `endpoint_warp`s: the demo left in place, its
+    /// start and end moved onto the new ones by tapers over 35–70 % of the duration (how KMP
+    /// with a wide kernel adapts).
+    #[serde(default)]
+    pub endpoint_warp_fraction: f64,
+    /// Fraction of the plain negatives that are `shrunk`: the demo left in place, pulled toward
+    /// a point near its centre by 20–60 %, the desired points then met (how KMP with a large
+    /// `lambda` fails: the reference pulled toward the prior mean, the pinned points kept).
+    #[serde(default)]
+    pub shrunk_fraction: f64,
     /// Seed of this split.
     pub seed: u64,
 }
@@ -66,6 +80,9 @@ impl TripletConfig {
             dmp_graded_fraction: 0.0,
             rotate: true,
             frame: FrameKind::Demo,
+            gmr_anchor_fraction: 0.0,
+            endpoint_warp_fraction: 0.0,
+            shrunk_fraction: 0.0,
             seed,
         }
     }
@@ -236,8 +253,14 @@ fn distort(
     s.through_via(&out, 0.15)
 }
 
+/// Demonstrations behind one GMR reference anchor (as in the letters' KMP experiments).
+pub const GMR_DEMOS: usize = 5;
+
 struct Pools {
     demos: BTreeMap<char, Vec<Trajectory>>,
+    /// GMR reference means of consecutive runs of [`GMR_DEMOS`] demos, per letter (only when
+    /// the config asks for such anchors).
+    means: BTreeMap<char, Vec<Trajectory>>,
 }
 
 impl Pools {
@@ -251,7 +274,24 @@ impl Pools {
             )?;
             demos.insert(c, d);
         }
-        Ok(Pools { demos })
+        let mut means = BTreeMap::new();
+        if config.gmr_anchor_fraction > 0.0 {
+            for &c in &config.letters {
+                let d: &Vec<Trajectory> = &demos[&c];
+                let h = GMR_DEMOS.min(d.len());
+                let mut m = Vec::new();
+                for k in 0..=(d.len() - h) {
+                    let reference = lfd_core::gmr::reference_from_demos(
+                        &d[k..k + h],
+                        &lfd_core::gmm::GmmConfig::default(),
+                        lfd_core::gmr::DEFAULT_REFERENCE_POINTS,
+                    )?;
+                    m.push(reference.mean);
+                }
+                means.insert(c, m);
+            }
+        }
+        Ok(Pools { demos, means })
     }
 }
 
@@ -275,13 +315,23 @@ pub fn generate(config: &TripletConfig, other_letters: &[char]) -> Result<Triple
         if j >= i {
             j += 1;
         }
-        let times = demos[i].times().to_vec();
+        // Drawn only when asked for, so that recipes without such anchors keep their triplets.
+        let source = if config.gmr_anchor_fraction > 0.0
+            && rng.random_bool(config.gmr_anchor_fraction.min(1.0))
+        {
+            pools.means[&letter]
+                .choose(&mut rng)
+                .expect("at least one reference")
+        } else {
+            &demos[i]
+        };
+        let times = source.times().to_vec();
         let angle = if config.rotate {
             rng.random_range(-std::f64::consts::PI..std::f64::consts::PI)
         } else {
             0.0
         };
-        let centre = demos[i].positions().column_sum() / demos[i].len() as f64;
+        let centre = source.positions().column_sum() / source.len() as f64;
         let prep = |t: &Trajectory| -> DMatrix<f64> {
             let r = t
                 .resample(times.len())
@@ -289,12 +339,12 @@ pub fn generate(config: &TripletConfig, other_letters: &[char]) -> Result<Triple
                 .unwrap_or_else(|_| t.positions().clone());
             shape::rotate(&r, &centre, angle)
         };
-        let anchor = prep(&demos[i]);
+        let anchor = prep(source);
         let setting = Setting::draw(&anchor, config, &mut rng);
         let base = setting.map(&anchor, &mut rng);
 
         let dmp_input = DmpInput {
-            demo: &demos[i],
+            demo: source,
             centre: &centre,
             angle,
         };
@@ -321,19 +371,41 @@ pub fn generate(config: &TripletConfig, other_letters: &[char]) -> Result<Triple
             let n = distort(kind, b, &base, &setting, &mut r2);
             (p, "graded_milder", n, graded_kind(kind))
         } else {
-            let (p, pk) = match rng.random_range(0..3) {
+            // Drawn only when asked for, so that recipes without them keep their triplets.
+            let endpoint_warp = config.endpoint_warp_fraction > 0.0
+                && rng.random_bool(config.endpoint_warp_fraction.min(1.0));
+            let (p, pk) = match if endpoint_warp {
+                3
+            } else {
+                rng.random_range(0..3)
+            } {
                 0 => (
                     shape::time_warp(&base, rng.random_range(-0.15..0.15)),
                     "mapped_demo",
                 ),
                 1 => (setting.map(&prep(&demos[j]), &mut rng), "other_demo"),
+                3 => {
+                    // wide tapers (the abrupt negatives jump within 1–12 % of the time)
+                    let p =
+                        shape::snap_from_start(&anchor, &setting.s1, rng.random_range(0.35..0.7));
+                    let p = shape::snap_to_end(&p, &setting.e1, rng.random_range(0.35..0.7));
+                    (setting.through_via(&p, 0.15), "endpoint_warp")
+                }
                 _ => {
                     let w = shape::low_frequency_warp(&base, 0.03 * setting.size, &mut rng);
                     (setting.through_via(&w, 0.15), "low_frequency_warp")
                 }
             };
             let (n, nk) = negative(
-                &base, &anchor, &setting, letter, &pools, &prep, &dmp_input, &mut rng,
+                &base,
+                &anchor,
+                &setting,
+                letter,
+                &pools,
+                &prep,
+                &dmp_input,
+                config.shrunk_fraction,
+                &mut rng,
             );
             (p, pk, n, nk)
         };
@@ -493,8 +565,26 @@ fn negative(
     pools: &Pools,
     prep: &dyn Fn(&Trajectory) -> DMatrix<f64>,
     dmp_input: &DmpInput,
+    shrunk_fraction: f64,
     rng: &mut ChaCha8Rng,
 ) -> (DMatrix<f64>, &'static str) {
+    // Drawn only when asked for, so that recipes without them keep their triplets.
+    while shrunk_fraction > 0.0 && rng.random_bool(shrunk_fraction.min(1.0)) {
+        let o = anchor.nrows();
+        let centre =
+            anchor.column_sum() / anchor.ncols() as f64 + random_offset(rng, o, 0.0, 0.5 * s.size);
+        let shrunk = shape::shrink_toward(anchor, &centre, rng.random_range(0.4..0.8));
+        let n = shrunk.ncols();
+        // where the shrunk letter's ends already sit near the new ones it is close to a
+        // similarity map (a positive), not this failure
+        let correction = (&s.s1 - shrunk.column(0))
+            .norm()
+            .max((&s.e1 - shrunk.column(n - 1)).norm());
+        if correction >= 0.15 * s.size {
+            let pinned = shape::repin(&shrunk, &s.s1, &s.e1);
+            return (s.through_via(&pinned, 0.15), "shrunk");
+        }
+    }
     loop {
         match rng.random_range(0..13) {
             0 | 1 => {

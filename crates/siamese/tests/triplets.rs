@@ -67,3 +67,66 @@ fn graded_dmp_pairs_appear_when_asked_for_and_stay_seeded() {
     assert!(pairs.iter().all(|t| t.positive_kind == "dmp_milder"));
     assert!(pairs.iter().all(|t| t.positive != t.negative));
 }
+
+#[test]
+fn gmr_reference_anchors_are_seeded_and_smoother_than_single_demos() {
+    let letters = ['B', 'C', 'S'];
+    let plain = TripletConfig::letters(&letters, 200, 9);
+    let mut cfg = plain.clone();
+    cfg.gmr_anchor_fraction = 1.0;
+    let a = generate(&cfg, &letters).unwrap();
+    assert_eq!(a.hash(), generate(&cfg, &letters).unwrap().hash());
+    let single = generate(&plain, &letters).unwrap();
+    assert_ne!(a.hash(), single.hash());
+    // A GMR mean averages five demos' wobble away: its encoded accelerations (second
+    // differences of the velocity rows) are smaller than a single demo's.
+    let roughness = |set: &siamese::TripletSet| -> f64 {
+        let n = set.n_points;
+        let mut sum = 0.0;
+        for t in &set.triplets {
+            for row in 2..4 {
+                let v = &t.anchor[row * n..(row + 1) * n];
+                sum += v
+                    .windows(3)
+                    .map(|w| f64::from(w[0] - 2.0 * w[1] + w[2]).powi(2))
+                    .sum::<f64>();
+            }
+        }
+        sum / set.triplets.len() as f64
+    };
+    let (r_mean, r_single) = (roughness(&a), roughness(&single));
+    assert!(
+        r_mean < r_single,
+        "GMR anchors {r_mean:.4} vs single demos {r_single:.4}"
+    );
+}
+
+#[test]
+fn endpoint_warps_and_shrunk_negatives_appear_when_asked_for() {
+    let letters = ['B', 'C', 'S'];
+    let mut cfg = TripletConfig::letters(&letters, 300, 11);
+    cfg.endpoint_warp_fraction = 0.5;
+    cfg.shrunk_fraction = 0.5;
+    let a = generate(&cfg, &letters).unwrap();
+    assert_eq!(a.hash(), generate(&cfg, &letters).unwrap().hash());
+    let warps = a
+        .triplets
+        .iter()
+        .filter(|t| t.positive_kind == "endpoint_warp")
+        .count();
+    let shrunk = a
+        .triplets
+        .iter()
+        .filter(|t| t.negative_kind == "shrunk")
+        .count();
+    // about half of the ~225 plain triplets each; a shrunk draw can be refused and redrawn
+    assert!((60..170).contains(&warps), "{warps} endpoint warps");
+    assert!((40..170).contains(&shrunk), "{shrunk} shrunk negatives");
+    let plain = generate(&TripletConfig::letters(&letters, 300, 11), &letters).unwrap();
+    assert!(
+        plain
+            .triplets
+            .iter()
+            .all(|t| t.positive_kind != "endpoint_warp" && t.negative_kind != "shrunk")
+    );
+}
