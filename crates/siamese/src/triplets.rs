@@ -374,11 +374,12 @@ pub fn generate(config: &TripletConfig, other_letters: &[char]) -> Result<Triple
             // Drawn only when asked for, so that recipes without them keep their triplets.
             let endpoint_warp = config.endpoint_warp_fraction > 0.0
                 && rng.random_bool(config.endpoint_warp_fraction.min(1.0));
-            let (p, pk) = match if endpoint_warp {
+            let kind = if endpoint_warp {
                 3
             } else {
                 rng.random_range(0..3)
-            } {
+            };
+            let (p, pk) = match kind {
                 0 => (
                     shape::time_warp(&base, rng.random_range(-0.15..0.15)),
                     "mapped_demo",
