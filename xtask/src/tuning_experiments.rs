@@ -273,8 +273,8 @@ pub fn run(args: &ExperimentArgs) -> Result<()> {
         // Every run of this case scored the map with the same encoder; take that score.
         let scored = runs
             .iter()
-            .rev()
-            .find_map(|r: &TunedRun| r.shape_preserving_learned);
+            .find(|r: &&TunedRun| r.case == case.name)
+            .and_then(|r| r.shape_preserving_learned);
         if let (Some(ideal), Some(l)) = (case.shape_preserving()?, scored) {
             curves_data.insert(
                 0,

@@ -253,6 +253,12 @@ fn distort(
     s.through_via(&out, 0.15)
 }
 
+/// True with probability `fraction`, for an optional part of the recipe: the random stream is
+/// only touched when `fraction > 0`, so recipes without that part keep their triplets.
+fn optional_draw(rng: &mut ChaCha8Rng, fraction: f64) -> bool {
+    fraction > 0.0 && rng.random_bool(fraction.min(1.0))
+}
+
 /// Demonstrations behind one GMR reference anchor (as in the letters' KMP experiments).
 pub const GMR_DEMOS: usize = 5;
 
@@ -315,10 +321,7 @@ pub fn generate(config: &TripletConfig, other_letters: &[char]) -> Result<Triple
         if j >= i {
             j += 1;
         }
-        // Drawn only when asked for, so that recipes without such anchors keep their triplets.
-        let source = if config.gmr_anchor_fraction > 0.0
-            && rng.random_bool(config.gmr_anchor_fraction.min(1.0))
-        {
+        let source = if optional_draw(&mut rng, config.gmr_anchor_fraction) {
             pools.means[&letter]
                 .choose(&mut rng)
                 .expect("at least one reference")
@@ -371,10 +374,7 @@ pub fn generate(config: &TripletConfig, other_letters: &[char]) -> Result<Triple
             let n = distort(kind, b, &base, &setting, &mut r2);
             (p, "graded_milder", n, graded_kind(kind))
         } else {
-            // Drawn only when asked for, so that recipes without them keep their triplets.
-            let endpoint_warp = config.endpoint_warp_fraction > 0.0
-                && rng.random_bool(config.endpoint_warp_fraction.min(1.0));
-            let kind = if endpoint_warp {
+            let kind = if optional_draw(&mut rng, config.endpoint_warp_fraction) {
                 3
             } else {
                 rng.random_range(0..3)
@@ -569,8 +569,7 @@ fn negative(
     shrunk_fraction: f64,
     rng: &mut ChaCha8Rng,
 ) -> (DMatrix<f64>, &'static str) {
-    // Drawn only when asked for, so that recipes without them keep their triplets.
-    while shrunk_fraction > 0.0 && rng.random_bool(shrunk_fraction.min(1.0)) {
+    while optional_draw(rng, shrunk_fraction) {
         let o = anchor.nrows();
         let centre =
             anchor.column_sum() / anchor.ncols() as f64 + random_offset(rng, o, 0.0, 0.5 * s.size);
