@@ -76,6 +76,11 @@ pub struct TrainArgs {
     /// points met (how KMP with a large lambda fails); default the recipe's.
     #[arg(long)]
     pub shrunk: Option<f64>,
+    /// Fraction of plain letter negatives that are KMP on a GMR reference of five demos adapted
+    /// at a Theta whose KMP cannot reproduce that reference (KMP's own failure); default the
+    /// recipe's.
+    #[arg(long)]
+    pub kmp_lost: Option<f64>,
 }
 
 /// Runs `cargo xtask train`.
@@ -114,7 +119,7 @@ pub fn run(args: &TrainArgs) -> Result<()> {
     }
     // Recipe fractions: each flag, when given, sets one field of every split's config.
     type SetFraction = fn(&mut TripletConfig, f64);
-    let fractions: [(&str, Option<f64>, SetFraction); 4] = [
+    let fractions: [(&str, Option<f64>, SetFraction); 5] = [
         ("--dmp-pairs", args.dmp_pairs, |c, f| {
             c.dmp_graded_fraction = f
         }),
@@ -125,6 +130,7 @@ pub fn run(args: &TrainArgs) -> Result<()> {
             c.endpoint_warp_fraction = f
         }),
         ("--shrunk", args.shrunk, |c, f| c.shrunk_fraction = f),
+        ("--kmp-lost", args.kmp_lost, |c, f| c.kmp_lost_fraction = f),
     ];
     for (flag, value, set) in fractions {
         let Some(f) = value else { continue };

@@ -10,6 +10,7 @@ use nalgebra::{DMatrix, DVector};
 use rand::seq::IndexedRandom;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
+use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use sha2::{Digest, Sha256};
 
@@ -58,6 +59,12 @@ pub struct TripletConfig {
     /// `lambda` fails: the reference pulled toward the prior mean, the pinned points kept).
     #[serde(default)]
     pub shrunk_fraction: f64,
+    /// Fraction of the plain negatives that are `kmp_shape_lost`: KMP on a GMR reference of
+    /// [`GMR_DEMOS`] demos (the anchor's own, or a run holding the anchor's demo) adapted at a
+    /// `Theta` whose KMP cannot reproduce that reference (KMP's own failure, as
+    /// `dmp_shape_lost` is the DMP's).
+    #[serde(default)]
+    pub kmp_lost_fraction: f64,
     /// Seed of this split.
     pub seed: u64,
 }
@@ -83,6 +90,7 @@ impl TripletConfig {
             gmr_anchor_fraction: 0.0,
             endpoint_warp_fraction: 0.0,
             shrunk_fraction: 0.0,
+            kmp_lost_fraction: 0.0,
             seed,
         }
     }
@@ -262,11 +270,23 @@ fn optional_draw(rng: &mut ChaCha8Rng, fraction: f64) -> bool {
 /// Demonstrations behind one GMR reference anchor (as in the letters' KMP experiments).
 pub const GMR_DEMOS: usize = 5;
 
+/// `Theta`s drawn log-uniformly per GMR run, to find where KMP loses its own reference.
+const KMP_THETA_DRAWS: usize = 8;
+
+/// One GMR reference of [`GMR_DEMOS`] consecutive demos of a letter.
+struct GmrRun {
+    /// The reference at [`lfd_core::gmr::DEFAULT_REFERENCE_POINTS`], as the KMP cases use.
+    reference: lfd_core::gmr::Reference,
+    /// Of [`KMP_THETA_DRAWS`] seeded draws, the `Theta`s at which KMP's reproduction of this
+    /// reference misses by more than [`SHAPE_LOST`] (only when the recipe has KMP negatives).
+    lost: Vec<lfd_core::Theta>,
+}
+
 struct Pools {
     demos: BTreeMap<char, Vec<Trajectory>>,
-    /// GMR reference means of consecutive runs of [`GMR_DEMOS`] demos, per letter (only when
-    /// the config asks for such anchors).
-    means: BTreeMap<char, Vec<Trajectory>>,
+    /// GMR references of consecutive runs of [`GMR_DEMOS`] demos, per letter (only when the
+    /// config asks for GMR anchors or KMP negatives); run `k` holds demos `k .. k + GMR_DEMOS`.
+    runs: BTreeMap<char, Vec<GmrRun>>,
 }
 
 impl Pools {
@@ -280,24 +300,41 @@ impl Pools {
             )?;
             demos.insert(c, d);
         }
-        let mut means = BTreeMap::new();
-        if config.gmr_anchor_fraction > 0.0 {
+        let mut runs = BTreeMap::new();
+        if config.gmr_anchor_fraction > 0.0 || config.kmp_lost_fraction > 0.0 {
             for &c in &config.letters {
                 let d: &Vec<Trajectory> = &demos[&c];
                 let h = GMR_DEMOS.min(d.len());
-                let mut m = Vec::new();
-                for k in 0..=(d.len() - h) {
-                    let reference = lfd_core::gmr::reference_from_demos(
-                        &d[k..k + h],
-                        &lfd_core::gmm::GmmConfig::default(),
-                        lfd_core::gmr::DEFAULT_REFERENCE_POINTS,
-                    )?;
-                    m.push(reference.mean);
-                }
-                means.insert(c, m);
+                let references = (0..=(d.len() - h))
+                    .map(|k| {
+                        lfd_core::gmr::reference_from_demos(
+                            &d[k..k + h],
+                            &lfd_core::gmm::GmmConfig::default(),
+                            lfd_core::gmr::DEFAULT_REFERENCE_POINTS,
+                        )
+                    })
+                    .collect::<lfd_core::Result<Vec<_>>>()?;
+                let lost: Vec<Vec<lfd_core::Theta>> = if config.kmp_lost_fraction > 0.0 {
+                    references
+                        .par_iter()
+                        .enumerate()
+                        .map(|(k, r)| {
+                            let seed = config.seed ^ (u64::from(c) << 32) ^ k as u64;
+                            kmp_lost_thetas(r, &mut ChaCha8Rng::seed_from_u64(seed))
+                        })
+                        .collect()
+                } else {
+                    vec![Vec::new(); references.len()]
+                };
+                let m = references
+                    .into_iter()
+                    .zip(lost)
+                    .map(|(reference, lost)| GmrRun { reference, lost })
+                    .collect();
+                runs.insert(c, m);
             }
         }
-        Ok(Pools { demos, means })
+        Ok(Pools { demos, runs })
     }
 }
 
@@ -312,6 +349,7 @@ pub fn generate(config: &TripletConfig, other_letters: &[char]) -> Result<Triple
     let pools = Pools::new(config, other_letters)?;
     let mut rng = ChaCha8Rng::seed_from_u64(config.seed);
     let mut triplets = Vec::with_capacity(config.count);
+    let mut deferred: Vec<KmpNegative> = Vec::new();
     let mut dim = 0;
     while triplets.len() < config.count {
         let letter = *config.letters.choose(&mut rng).expect("non-empty");
@@ -321,12 +359,17 @@ pub fn generate(config: &TripletConfig, other_letters: &[char]) -> Result<Triple
         if j >= i {
             j += 1;
         }
-        let source = if optional_draw(&mut rng, config.gmr_anchor_fraction) {
-            pools.means[&letter]
-                .choose(&mut rng)
-                .expect("at least one reference")
+        let runs = pools
+            .runs
+            .get(&letter)
+            .map(Vec::as_slice)
+            .unwrap_or_default();
+        let (source, run) = if optional_draw(&mut rng, config.gmr_anchor_fraction) {
+            let run = runs.choose(&mut rng).expect("at least one reference");
+            (&run.reference.mean, Some(run))
         } else {
-            &demos[i]
+            // the run whose first demo is the anchor's, or the last one (it holds the anchor)
+            (&demos[i], runs.get(i.min(runs.len().saturating_sub(1))))
         };
         let times = source.times().to_vec();
         let angle = if config.rotate {
@@ -357,13 +400,14 @@ pub fn generate(config: &TripletConfig, other_letters: &[char]) -> Result<Triple
         } else {
             None
         };
+        let mut lost_theta = None;
         let (pos, pos_kind, neg, neg_kind): (
             DMatrix<f64>,
             &'static str,
-            DMatrix<f64>,
+            Option<DMatrix<f64>>,
             &'static str,
         ) = if let Some((p, n)) = dmp_pair {
-            (p, "dmp_milder", n, "graded_dmp")
+            (p, "dmp_milder", Some(n), "graded_dmp")
         } else if graded {
             let kind = *DISTORTIONS.choose(&mut rng).expect("non-empty");
             let a = rng.random_range(0.0..0.45);
@@ -372,7 +416,7 @@ pub fn generate(config: &TripletConfig, other_letters: &[char]) -> Result<Triple
             let p = distort(kind, a, &base, &setting, &mut rng);
             // the same random placement at both severities
             let n = distort(kind, b, &base, &setting, &mut r2);
-            (p, "graded_milder", n, graded_kind(kind))
+            (p, "graded_milder", Some(n), graded_kind(kind))
         } else {
             let kind = if optional_draw(&mut rng, config.endpoint_warp_fraction) {
                 3
@@ -397,18 +441,20 @@ pub fn generate(config: &TripletConfig, other_letters: &[char]) -> Result<Triple
                     (setting.through_via(&w, 0.15), "low_frequency_warp")
                 }
             };
-            let (n, nk) = negative(
-                &base,
-                &anchor,
-                &setting,
-                letter,
-                &pools,
-                &prep,
-                &dmp_input,
-                config.shrunk_fraction,
-                &mut rng,
-            );
-            (p, pk, n, nk)
+            lost_theta = match run {
+                Some(r) if optional_draw(&mut rng, config.kmp_lost_fraction) => {
+                    r.lost.choose(&mut rng).copied()
+                }
+                _ => None,
+            };
+            if lost_theta.is_some() {
+                (p, pk, None, "kmp_shape_lost")
+            } else {
+                let (n, nk) = negative(
+                    &base, &anchor, &setting, letter, &pools, &prep, &dmp_input, config, &mut rng,
+                );
+                (p, pk, Some(n), nk)
+            }
         };
         let demo_traj = Trajectory::from_positions(times.clone(), anchor.clone())?;
         let frame = DemoFrame::new(&demo_traj, config.frame)?;
@@ -417,14 +463,32 @@ pub fn generate(config: &TripletConfig, other_letters: &[char]) -> Result<Triple
             frame.encode(&t, config.n_points)
         };
         dim = anchor.nrows();
+        let negative = match (neg, run, lost_theta) {
+            (Some(n), _, _) => enc(n)?,
+            (None, Some(run), Some(theta)) => {
+                let at = (&centre, angle);
+                let job =
+                    KmpNegative::new(triplets.len(), run, theta, &setting, at, &times, &frame);
+                deferred.push(job);
+                Vec::new()
+            }
+            (None, _, _) => unreachable!("only KMP negatives are deferred"),
+        };
         triplets.push(Triplet {
             anchor: frame.encode(&demo_traj, config.n_points)?,
             positive: enc(pos)?,
-            negative: enc(neg)?,
+            negative,
             positive_kind: pos_kind,
             negative_kind: neg_kind,
             letter,
         });
+    }
+    let encoded = deferred
+        .par_iter()
+        .map(|job| job.encode(config.n_points))
+        .collect::<Result<Vec<_>>>()?;
+    for (job, negative) in deferred.iter().zip(encoded) {
+        triplets[job.index].negative = negative;
     }
     Ok(TripletSet {
         triplets,
@@ -439,6 +503,26 @@ struct DmpInput<'a> {
     demo: &'a Trajectory,
     centre: &'a DVector<f64>,
     angle: f64,
+}
+
+/// A point of a triplet rotated by `angle` about `centre`, back in the demo's own frame.
+fn unrotate(p: &DVector<f64>, centre: &DVector<f64>, angle: f64) -> DVector<f64> {
+    let m = DMatrix::from_column_slice(p.len(), 1, p.as_slice());
+    shape::rotate(&m, centre, -angle).column(0).into_owned()
+}
+
+impl DmpInput<'_> {
+    /// A point of the rotated triplet back in the demo's own frame.
+    fn unrotate(&self, p: &DVector<f64>) -> DVector<f64> {
+        unrotate(p, self.centre, self.angle)
+    }
+}
+
+/// A `Theta` drawn log-uniformly over `bounds`.
+fn log_uniform_theta(bounds: &lfd_core::ThetaBounds, rng: &mut ChaCha8Rng) -> lfd_core::Theta {
+    let draw =
+        |rng: &mut ChaCha8Rng, (lo, hi): (f64, f64)| rng.random_range(lo.ln()..hi.ln()).exp();
+    lfd_core::Theta::new(draw(rng, bounds.k_h), draw(rng, bounds.lambda))
 }
 
 /// RMS distance, as a fraction of the demo's RMS radius, by which a GP-DMP at some `Theta` may
@@ -472,10 +556,7 @@ impl<'a> DmpFamily<'a> {
 
     /// A `Theta` drawn log-uniformly over the primitive's bounds.
     fn draw(&self, rng: &mut ChaCha8Rng) -> lfd_core::Theta {
-        let b = self.dmp.bounds();
-        let log_uniform =
-            |rng: &mut ChaCha8Rng, (lo, hi): (f64, f64)| rng.random_range(lo.ln()..hi.ln()).exp();
-        lfd_core::Theta::new(log_uniform(rng, b.k_h), log_uniform(rng, b.lambda))
+        log_uniform_theta(&self.dmp.bounds(), rng)
     }
 
     /// RMS distance between the demo and its own reproduction at `theta`, over the RMS radius.
@@ -495,15 +576,9 @@ impl<'a> DmpFamily<'a> {
     /// The primitive at `theta` adapted to the setting's endpoints (and warped through its via).
     fn adapted(&self, theta: lfd_core::Theta, s: &Setting) -> Option<DMatrix<f64>> {
         let input = self.input;
-        let unrotate = |p: &DVector<f64>| {
-            let m = DMatrix::from_column_slice(p.len(), 1, p.as_slice());
-            shape::rotate(&m, input.centre, -input.angle)
-                .column(0)
-                .into_owned()
-        };
         let adapted = self
             .dmp
-            .adapt(theta, &unrotate(&s.s1), &unrotate(&s.e1))
+            .adapt(theta, &input.unrotate(&s.s1), &input.unrotate(&s.e1))
             .ok()?;
         let path = shape::rotate(adapted.positions(), input.centre, input.angle);
         Some(s.through_via(&path, 0.15))
@@ -545,6 +620,104 @@ impl<'a> DmpFamily<'a> {
     }
 }
 
+/// RMS distance between `reference`'s mean and KMP's reproduction of it at `theta` (pinned at
+/// the reference's own start and end), over the mean's RMS radius.
+///
+/// As with [`DmpFamily`], this is a property of the primitive at a `Theta` (a large `lambda`
+/// pulls the reference toward KMP's zero prior mean, a small `k_h` smooths it away), never a
+/// comparison of an adapted sample with the demo.
+fn kmp_reproduction_error(
+    reference: &lfd_core::gmr::Reference,
+    theta: lfd_core::Theta,
+) -> Option<f64> {
+    let mean = &reference.mean;
+    let own_points = lfd_core::Constraints::start_end(mean.start(), mean.end());
+    let own = lfd_core::kmp::Kmp::new(reference, &own_points, Default::default()).ok()?;
+    let reproduced = own.predict(theta).ok()?;
+    let (q, m) = (reproduced.positions(), mean.positions());
+    if q.shape() != m.shape() {
+        return None;
+    }
+    let e = ((q - m).norm_squared() / m.ncols() as f64).sqrt() / mean.rms_radius();
+    e.is_finite().then_some(e)
+}
+
+/// The `Theta`s, of [`KMP_THETA_DRAWS`] log-uniform draws, at which KMP loses `reference`.
+fn kmp_lost_thetas(
+    reference: &lfd_core::gmr::Reference,
+    rng: &mut ChaCha8Rng,
+) -> Vec<lfd_core::Theta> {
+    let draws: Vec<lfd_core::Theta> = (0..KMP_THETA_DRAWS)
+        .map(|_| log_uniform_theta(&lfd_core::ThetaBounds::DEFAULT, rng))
+        .collect();
+    draws
+        .into_iter()
+        .filter(|&t| kmp_reproduction_error(reference, t).is_some_and(|e| e > SHAPE_LOST))
+        .collect()
+}
+
+/// A `kmp_shape_lost` negative still to be computed: KMP solves are the slow part of a split,
+/// so they run in parallel after the (sequential, seeded) draws.
+struct KmpNegative<'a> {
+    /// Index of its triplet.
+    index: usize,
+    reference: &'a lfd_core::gmr::Reference,
+    theta: lfd_core::Theta,
+    /// The setting's desired points in the reference's (unrotated) frame.
+    points: lfd_core::Constraints,
+    centre: DVector<f64>,
+    angle: f64,
+    /// The triplet's times and frame, to encode the result like the other members.
+    times: Vec<f64>,
+    frame: DemoFrame,
+}
+
+impl<'a> KmpNegative<'a> {
+    fn new(
+        index: usize,
+        run: &'a GmrRun,
+        theta: lfd_core::Theta,
+        s: &Setting,
+        (centre, angle): (&DVector<f64>, f64),
+        times: &[f64],
+        frame: &DemoFrame,
+    ) -> Self {
+        let mean = &run.reference.mean;
+        let via = s.via.iter().map(|(u, p)| lfd_core::ViaPoint {
+            t: mean.start_time() + u * mean.duration(),
+            point: lfd_core::Waypoint::position(unrotate(p, centre, angle)),
+        });
+        let points = lfd_core::Constraints {
+            start: Some(lfd_core::Waypoint::position(unrotate(&s.s1, centre, angle))),
+            via: via.collect(),
+            end: Some(lfd_core::Waypoint::position(unrotate(&s.e1, centre, angle))),
+        };
+        KmpNegative {
+            index,
+            reference: &run.reference,
+            theta,
+            points,
+            centre: centre.clone(),
+            angle,
+            times: times.to_vec(),
+            frame: frame.clone(),
+        }
+    }
+
+    /// KMP at `theta` through the desired points, rotated like the triplet, at the triplet's
+    /// times.
+    fn path(&self) -> Result<DMatrix<f64>> {
+        let kmp = lfd_core::kmp::Kmp::new(self.reference, &self.points, Default::default())?;
+        let adapted = kmp.predict(self.theta)?.resample(self.times.len())?;
+        Ok(shape::rotate(adapted.positions(), &self.centre, self.angle))
+    }
+
+    fn encode(&self, n_points: usize) -> Result<Vec<f32>> {
+        let t = Trajectory::from_positions(self.times.clone(), self.path()?)?;
+        self.frame.encode(&t, n_points)
+    }
+}
+
 fn graded_kind(kind: &str) -> &'static str {
     match kind {
         "flattened" => "graded_flattened",
@@ -566,10 +739,10 @@ fn negative(
     pools: &Pools,
     prep: &dyn Fn(&Trajectory) -> DMatrix<f64>,
     dmp_input: &DmpInput,
-    shrunk_fraction: f64,
+    config: &TripletConfig,
     rng: &mut ChaCha8Rng,
 ) -> (DMatrix<f64>, &'static str) {
-    while optional_draw(rng, shrunk_fraction) {
+    while optional_draw(rng, config.shrunk_fraction) {
         let o = anchor.nrows();
         let centre =
             anchor.column_sum() / anchor.ncols() as f64 + random_offset(rng, o, 0.0, 0.5 * s.size);
@@ -676,6 +849,55 @@ fn negative(
                 };
                 return (distort(kind, sev, base, s, rng), name);
             }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn kmp_negatives_are_labelled_by_kmp_s_own_reproduction_and_meet_the_desired_points() {
+        let demos = Handwriting::default().demos('B', 10, 1000).unwrap();
+        let reference = lfd_core::gmr::reference_from_demos(
+            &demos[..GMR_DEMOS],
+            &Default::default(),
+            lfd_core::gmr::DEFAULT_REFERENCE_POINTS,
+        )
+        .unwrap();
+        // a narrow kernel with a tiny lambda interpolates the reference; a wide kernel with a
+        // large lambda pulls it toward the zero prior mean
+        let kept = kmp_reproduction_error(&reference, lfd_core::Theta::new(1e6, 1e-6)).unwrap();
+        let lost = kmp_reproduction_error(&reference, lfd_core::Theta::new(1.0, 1e3)).unwrap();
+        assert!(kept < SHAPE_LOST && lost > SHAPE_LOST, "{kept} vs {lost}");
+        let run = GmrRun {
+            lost: kmp_lost_thetas(&reference, &mut ChaCha8Rng::seed_from_u64(1)),
+            reference,
+        };
+        assert!(!run.lost.is_empty());
+
+        let mean = run.reference.mean.positions().clone();
+        let (centre, angle) = (mean.column_sum() / mean.ncols() as f64, 0.7);
+        let anchor = shape::rotate(&mean, &centre, angle);
+        let times = run.reference.mean.times().to_vec();
+        let demo = Trajectory::from_positions(times.clone(), anchor.clone()).unwrap();
+        let frame = DemoFrame::new(&demo, FrameKind::Demo).unwrap();
+        let config = TripletConfig::letters(&['B'], 1, 0);
+        let mut rng = ChaCha8Rng::seed_from_u64(3);
+        for k in 0..4 {
+            let s = Setting::draw(&anchor, &config, &mut rng);
+            let theta = run.lost[k % run.lost.len()];
+            let job = KmpNegative::new(0, &run, theta, &s, (&centre, angle), &times, &frame);
+            let p = job.path().unwrap();
+            let n = p.ncols();
+            let tol = 1e-3 * s.size;
+            assert!((p.column(0) - &s.s1).norm() < tol, "start");
+            assert!((p.column(n - 1) - &s.e1).norm() < tol, "end");
+            if let Some((u, target)) = &s.via {
+                assert!((shape::at(&p, *u) - target).norm() < 0.02 * s.size, "via");
+            }
+            assert_eq!(job.encode(100).unwrap().len(), 4 * 100);
         }
     }
 }

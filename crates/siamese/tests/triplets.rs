@@ -130,3 +130,32 @@ fn endpoint_warps_and_shrunk_negatives_appear_when_asked_for() {
             .all(|t| t.positive_kind != "endpoint_warp" && t.negative_kind != "shrunk")
     );
 }
+
+#[test]
+fn kmp_shape_lost_negatives_appear_when_asked_for() {
+    let letters = ['B', 'C', 'S'];
+    let plain = TripletConfig::letters(&letters, 200, 13);
+    let mut cfg = plain.clone();
+    cfg.kmp_lost_fraction = 0.5;
+    let a = generate(&cfg, &letters).unwrap();
+    assert_eq!(a.hash(), generate(&cfg, &letters).unwrap().hash());
+    let lost: Vec<_> = a
+        .triplets
+        .iter()
+        .filter(|t| t.negative_kind == "kmp_shape_lost")
+        .collect();
+    // about half of the ~150 plain triplets; a draw with no lost Theta falls back
+    assert!(
+        (30..120).contains(&lost.len()),
+        "{} KMP negatives",
+        lost.len()
+    );
+    assert!(lost.iter().all(|t| t.negative != t.positive));
+    let without = generate(&plain, &letters).unwrap();
+    assert!(
+        without
+            .triplets
+            .iter()
+            .all(|t| t.negative_kind != "kmp_shape_lost")
+    );
+}
