@@ -81,6 +81,10 @@ pub struct TrainArgs {
     /// recipe's.
     #[arg(long)]
     pub kmp_lost: Option<f64>,
+    /// Largest scale factor of the start–end map behind letter settings (new endpoints are
+    /// redrawn until the map scales the demo by at most S and at least 1/S); off by default.
+    #[arg(long)]
+    pub max_map_scale: Option<f64>,
 }
 
 /// Runs `cargo xtask train`.
@@ -116,6 +120,14 @@ pub fn run(args: &TrainArgs) -> Result<()> {
     };
     for cfg in [&mut train_cfg, &mut val_cfg, &mut extra_cfg] {
         cfg.frame = frame;
+    }
+    if let Some(scale) = args.max_map_scale {
+        if !(scale.is_finite() && scale > 1.0) {
+            bail!("--max-map-scale must be a factor above 1, got {scale}");
+        }
+        for cfg in [&mut train_cfg, &mut val_cfg, &mut extra_cfg] {
+            cfg.max_map_scale = scale;
+        }
     }
     // Recipe fractions: each flag, when given, sets one field of every split's config.
     type SetFraction = fn(&mut TripletConfig, f64);

@@ -65,6 +65,12 @@ pub struct TripletConfig {
     /// `dmp_shape_lost` is the DMP's).
     #[serde(default)]
     pub kmp_lost_fraction: f64,
+    /// Largest factor by which the start–end map may scale the demo (and its inverse the
+    /// smallest): new endpoints are redrawn, up to [`SETTING_DRAWS`] times, until the map
+    /// scales within it. `0` leaves every draw (a short start–end baseline, as in B, D or O,
+    /// then gives similarity-map positives scaled 0.4–3 times).
+    #[serde(default)]
+    pub max_map_scale: f64,
     /// Seed of this split.
     pub seed: u64,
 }
@@ -91,6 +97,7 @@ impl TripletConfig {
             endpoint_warp_fraction: 0.0,
             shrunk_fraction: 0.0,
             kmp_lost_fraction: 0.0,
+            max_map_scale: 0.0,
             seed,
         }
     }
@@ -160,6 +167,10 @@ struct Setting {
     size: f64,
 }
 
+/// Draws of new endpoints a setting makes to respect [`TripletConfig::max_map_scale`] before it
+/// keeps the last one.
+pub const SETTING_DRAWS: usize = 64;
+
 fn random_offset(rng: &mut ChaCha8Rng, o: usize, lo: f64, hi: f64) -> DVector<f64> {
     let dir = DVector::from_fn(o, |_, _| rng.random_range(-1.0..1.0));
     let dir = if dir.norm() < 1e-6 {
@@ -180,8 +191,22 @@ impl Setting {
             .map(|r| r.max() - r.min())
             .fold(0.0, f64::max);
         let (lo, hi) = (config.offset.0 * size, config.offset.1 * size);
-        let s1 = &s0 + random_offset(rng, o, lo, hi);
-        let e1 = &e0 + random_offset(rng, o, lo, hi);
+        let mut s1 = &s0 + random_offset(rng, o, lo, hi);
+        let mut e1 = &e0 + random_offset(rng, o, lo, hi);
+        if config.max_map_scale > 0.0 {
+            let base = (&e0 - &s0).norm();
+            let bounded = |s1: &DVector<f64>, e1: &DVector<f64>| {
+                let scale = (e1 - s1).norm() / base;
+                scale <= config.max_map_scale && scale * config.max_map_scale >= 1.0
+            };
+            for _ in 1..SETTING_DRAWS {
+                if bounded(&s1, &e1) {
+                    break;
+                }
+                s1 = &s0 + random_offset(rng, o, lo, hi);
+                e1 = &e0 + random_offset(rng, o, lo, hi);
+            }
+        }
         let via = rng.random_bool(config.via_probability).then(|| {
             let u = rng.random_range(0.3..0.7);
             let mapped = shape::endpoint_map(anchor, (&s0, &e0), (&s1, &e1));
@@ -898,6 +923,33 @@ mod tests {
                 assert!((shape::at(&p, *u) - target).norm() < 0.02 * s.size, "via");
             }
             assert_eq!(job.encode(100).unwrap().len(), 4 * 100);
+        }
+    }
+
+    #[test]
+    fn a_bounded_map_scale_redraws_endpoints_that_would_rescale_the_letter() {
+        let scale_of = |s: &Setting| (&s.e1 - &s.s1).norm() / (&s.e0 - &s.s0).norm();
+        for letter in ['B', 'O'] {
+            let demo = Handwriting::default().demos(letter, 1, 1000).unwrap();
+            let anchor = demo[0].positions().clone();
+            let mut config = TripletConfig::letters(&[letter], 1, 0);
+            let within = |config: &TripletConfig| {
+                let mut rng = ChaCha8Rng::seed_from_u64(2);
+                (0..200)
+                    .filter(|_| {
+                        let scale = scale_of(&Setting::draw(&anchor, config, &mut rng));
+                        (1.0 / 1.5..=1.5).contains(&scale)
+                    })
+                    .count()
+            };
+            let free = within(&config);
+            config.max_map_scale = 1.5;
+            let bounded = within(&config);
+            // a short start–end baseline: most free draws rescale the letter by more
+            assert!(
+                free < 120 && bounded >= 198,
+                "{letter}: {free} vs {bounded} of 200"
+            );
         }
     }
 }
