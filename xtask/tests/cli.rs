@@ -125,6 +125,34 @@ fn bad_inputs_fail_with_a_clear_message() {
     assert!(!out.status.success());
     assert!(String::from_utf8_lossy(&out.stderr).contains("k_h"));
     assert!(!csv.exists(), "no output file after a failure");
+
+    // recipe options are checked before any triplet is generated
+    for (flag, value, message) in [
+        (
+            "--kmp-lost",
+            "1.5",
+            "--kmp-lost must be a fraction in [0, 1], got 1.5",
+        ),
+        (
+            "--max-map-scale",
+            "0.5",
+            "--max-map-scale must be a factor above 1",
+        ),
+    ] {
+        let weights = dir.path().join("never.safetensors");
+        let out = xtask(&[
+            "train",
+            "letters",
+            flag,
+            value,
+            "--out",
+            weights.to_str().unwrap(),
+        ]);
+        assert!(!out.status.success());
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(err.contains(message), "{err}");
+        assert!(!weights.exists());
+    }
 }
 
 /// `sim peg` end to end: both metrics on both settings, JSON with the documented fields, and a
