@@ -85,6 +85,10 @@ pub struct TrainArgs {
     /// redrawn until the map scales the demo by at most S and at least 1/S); off by default.
     #[arg(long)]
     pub max_map_scale: Option<f64>,
+    /// Keep the average of the weights of this many epochs ending at the best one (1: the best
+    /// epoch's own, the recipe).
+    #[arg(long, default_value_t = 1)]
+    pub average_epochs: usize,
 }
 
 /// Runs `cargo xtask train`.
@@ -176,6 +180,7 @@ pub fn run(args: &TrainArgs) -> Result<()> {
         encoder.frame = frame;
         let config = TrainConfig {
             epochs: args.epochs,
+            average_epochs: args.average_epochs,
             seed,
             ..Default::default()
         };
@@ -213,6 +218,7 @@ pub fn run(args: &TrainArgs) -> Result<()> {
         "seed": args.seed,
         "triplets": {"train": train_set.triplets.len(), "validation": val_set.triplets.len(), "extrapolation": extra_set.triplets.len()},
         "recipe": &train_cfg,
+        "average_epochs": args.average_epochs,
         "negative_kinds": train_set.negative_kinds(),
         "validation_accuracy": best,
         "extrapolation_accuracy": extrapolation,

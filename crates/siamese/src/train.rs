@@ -27,6 +27,10 @@ pub struct TrainConfig {
     pub margin: f64,
     /// Stop after this many epochs without a better validation accuracy.
     pub patience: usize,
+    /// Weights kept are the average of this many epochs' weights ending at the best epoch
+    /// (0 or 1: the best epoch's own). The network has no normalisation layers, so an average
+    /// of weights is a network like any other.
+    pub average_epochs: usize,
     /// Seed of the shuffling.
     pub seed: u64,
 }
@@ -39,6 +43,7 @@ impl Default for TrainConfig {
             learning_rate: 5e-4,
             margin: 0.5,
             patience: 5,
+            average_epochs: 1,
             seed: 0,
         }
     }
@@ -305,6 +310,7 @@ pub fn train(
     let mut reports = Vec::new();
     let mut best = (f64::NEG_INFINITY, 0usize);
     let mut best_weights = encoder.clone();
+    let mut recent: std::collections::VecDeque<Encoder> = std::collections::VecDeque::new();
     let steps = order.len().div_ceil(config.batch);
     for epoch in 1..=config.epochs {
         let progress_frac = (epoch - 1) as f64 / config.epochs.max(1) as f64;
@@ -324,15 +330,66 @@ pub fn train(
             validation_accuracy: accuracy(encoder, &validation.triplets)?,
         };
         progress(Progress::Epoch(&report));
+        recent.push_back(encoder.clone());
+        if recent.len() > config.average_epochs.max(1) {
+            recent.pop_front();
+        }
         if report.validation_accuracy > best.0 {
             best = (report.validation_accuracy, epoch);
-            best_weights = encoder.clone();
+            best_weights = average_weights(&recent);
         }
         reports.push(report);
         if epoch - best.1 >= config.patience {
             break;
         }
     }
+    let averaged = recent.len() > 1 && config.average_epochs > 1;
     *encoder = best_weights;
-    Ok((reports, best.0))
+    // the average is a different network from the best epoch's: report its own accuracy
+    let best_accuracy = if averaged {
+        accuracy(encoder, &validation.triplets)?
+    } else {
+        best.0
+    };
+    Ok((reports, best_accuracy))
+}
+
+/// The element-wise mean of the encoders' parameters (all of one architecture).
+fn average_weights(encoders: &std::collections::VecDeque<Encoder>) -> Encoder {
+    let mut mean = encoders.back().expect("at least one encoder").clone();
+    if encoders.len() > 1 {
+        let w = 1.0 / encoders.len() as f32;
+        for (k, p) in mean.parameters_mut().iter_mut().enumerate() {
+            for (i, v) in p.iter_mut().enumerate() {
+                *v = encoders.iter().map(|e| e.parameters()[k][i]).sum::<f32>() * w;
+            }
+        }
+    }
+    mean
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::EncoderConfig;
+
+    #[test]
+    fn averaged_weights_are_the_element_wise_mean() {
+        let a = Encoder::new(EncoderConfig::letters(), 1).unwrap();
+        let b = Encoder::new(EncoderConfig::letters(), 2).unwrap();
+        let one = average_weights(&[a.clone()].into());
+        assert_eq!(one.parameters(), a.parameters());
+        let mean = average_weights(&[a.clone(), b.clone()].into());
+        for ((m, x), y) in mean
+            .parameters()
+            .iter()
+            .zip(a.parameters())
+            .zip(b.parameters())
+        {
+            for ((&m, &x), &y) in m.iter().zip(x).zip(y) {
+                assert!((m - 0.5 * (x + y)).abs() <= 1e-6 * (1.0 + x.abs() + y.abs()));
+            }
+        }
+        assert_ne!(mean.parameters(), a.parameters());
+    }
 }
