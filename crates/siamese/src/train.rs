@@ -343,10 +343,9 @@ pub fn train(
             break;
         }
     }
-    let averaged = recent.len() > 1 && config.average_epochs > 1;
     *encoder = best_weights;
-    // the average is a different network from the best epoch's: report its own accuracy
-    let best_accuracy = if averaged {
+    // an average is a different network from the best epoch's: report its own accuracy
+    let best_accuracy = if config.average_epochs > 1 {
         accuracy(encoder, &validation.triplets)?
     } else {
         best.0

@@ -425,62 +425,61 @@ pub fn generate(config: &TripletConfig, other_letters: &[char]) -> Result<Triple
         } else {
             None
         };
-        let mut lost_theta = None;
-        let (pos, pos_kind, neg, neg_kind): (
-            DMatrix<f64>,
-            &'static str,
-            Option<DMatrix<f64>>,
-            &'static str,
-        ) = if let Some((p, n)) = dmp_pair {
-            (p, "dmp_milder", Some(n), "graded_dmp")
-        } else if graded {
-            let kind = *DISTORTIONS.choose(&mut rng).expect("non-empty");
-            let a = rng.random_range(0.0..0.45);
-            let b = rng.random_range((a + 0.35)..1.0);
-            let mut r2 = rng.clone();
-            let p = distort(kind, a, &base, &setting, &mut rng);
-            // the same random placement at both severities
-            let n = distort(kind, b, &base, &setting, &mut r2);
-            (p, "graded_milder", Some(n), graded_kind(kind))
-        } else {
-            let kind = if optional_draw(&mut rng, config.endpoint_warp_fraction) {
-                3
+        let (pos, pos_kind, neg, neg_kind): (DMatrix<f64>, &'static str, Negative, &'static str) =
+            if let Some((p, n)) = dmp_pair {
+                (p, "dmp_milder", Negative::Path(n), "graded_dmp")
+            } else if graded {
+                let kind = *DISTORTIONS.choose(&mut rng).expect("non-empty");
+                let a = rng.random_range(0.0..0.45);
+                let b = rng.random_range((a + 0.35)..1.0);
+                let mut r2 = rng.clone();
+                let p = distort(kind, a, &base, &setting, &mut rng);
+                // the same random placement at both severities
+                let n = distort(kind, b, &base, &setting, &mut r2);
+                (p, "graded_milder", Negative::Path(n), graded_kind(kind))
             } else {
-                rng.random_range(0..3)
-            };
-            let (p, pk) = match kind {
-                0 => (
-                    shape::time_warp(&base, rng.random_range(-0.15..0.15)),
-                    "mapped_demo",
-                ),
-                1 => (setting.map(&prep(&demos[j]), &mut rng), "other_demo"),
-                3 => {
-                    // wide tapers (the abrupt negatives jump within 1–12 % of the time)
-                    let p =
-                        shape::snap_from_start(&anchor, &setting.s1, rng.random_range(0.35..0.7));
-                    let p = shape::snap_to_end(&p, &setting.e1, rng.random_range(0.35..0.7));
-                    (setting.through_via(&p, 0.15), "endpoint_warp")
+                let kind = if optional_draw(&mut rng, config.endpoint_warp_fraction) {
+                    3
+                } else {
+                    rng.random_range(0..3)
+                };
+                let (p, pk) = match kind {
+                    0 => (
+                        shape::time_warp(&base, rng.random_range(-0.15..0.15)),
+                        "mapped_demo",
+                    ),
+                    1 => (setting.map(&prep(&demos[j]), &mut rng), "other_demo"),
+                    3 => {
+                        // wide tapers (the abrupt negatives jump within 1–12 % of the time)
+                        let p = shape::snap_from_start(
+                            &anchor,
+                            &setting.s1,
+                            rng.random_range(0.35..0.7),
+                        );
+                        let p = shape::snap_to_end(&p, &setting.e1, rng.random_range(0.35..0.7));
+                        (setting.through_via(&p, 0.15), "endpoint_warp")
+                    }
+                    _ => {
+                        let w = shape::low_frequency_warp(&base, 0.03 * setting.size, &mut rng);
+                        (setting.through_via(&w, 0.15), "low_frequency_warp")
+                    }
+                };
+                let lost_theta = match run {
+                    Some(r) if optional_draw(&mut rng, config.kmp_lost_fraction) => {
+                        r.lost.choose(&mut rng).copied()
+                    }
+                    _ => None,
+                };
+                if let (Some(run), Some(theta)) = (run, lost_theta) {
+                    (p, pk, Negative::Kmp(run, theta), "kmp_shape_lost")
+                } else {
+                    let (n, nk) = negative(
+                        &base, &anchor, &setting, letter, &pools, &prep, &dmp_input, config,
+                        &mut rng,
+                    );
+                    (p, pk, Negative::Path(n), nk)
                 }
-                _ => {
-                    let w = shape::low_frequency_warp(&base, 0.03 * setting.size, &mut rng);
-                    (setting.through_via(&w, 0.15), "low_frequency_warp")
-                }
             };
-            lost_theta = match run {
-                Some(r) if optional_draw(&mut rng, config.kmp_lost_fraction) => {
-                    r.lost.choose(&mut rng).copied()
-                }
-                _ => None,
-            };
-            if lost_theta.is_some() {
-                (p, pk, None, "kmp_shape_lost")
-            } else {
-                let (n, nk) = negative(
-                    &base, &anchor, &setting, letter, &pools, &prep, &dmp_input, config, &mut rng,
-                );
-                (p, pk, Some(n), nk)
-            }
-        };
         let demo_traj = Trajectory::from_positions(times.clone(), anchor.clone())?;
         let frame = DemoFrame::new(&demo_traj, config.frame)?;
         let enc = |p: DMatrix<f64>| -> Result<Vec<f32>> {
@@ -488,16 +487,15 @@ pub fn generate(config: &TripletConfig, other_letters: &[char]) -> Result<Triple
             frame.encode(&t, config.n_points)
         };
         dim = anchor.nrows();
-        let negative = match (neg, run, lost_theta) {
-            (Some(n), _, _) => enc(n)?,
-            (None, Some(run), Some(theta)) => {
+        let negative = match neg {
+            Negative::Path(n) => enc(n)?,
+            Negative::Kmp(run, theta) => {
                 let at = (&centre, angle);
                 let job =
                     KmpNegative::new(triplets.len(), run, theta, &setting, at, &times, &frame);
                 deferred.push(job);
                 Vec::new()
             }
-            (None, _, _) => unreachable!("only KMP negatives are deferred"),
         };
         triplets.push(Triplet {
             anchor: frame.encode(&demo_traj, config.n_points)?,
@@ -672,13 +670,17 @@ fn kmp_lost_thetas(
     reference: &lfd_core::gmr::Reference,
     rng: &mut ChaCha8Rng,
 ) -> Vec<lfd_core::Theta> {
-    let draws: Vec<lfd_core::Theta> = (0..KMP_THETA_DRAWS)
+    (0..KMP_THETA_DRAWS)
         .map(|_| log_uniform_theta(&lfd_core::ThetaBounds::DEFAULT, rng))
-        .collect();
-    draws
-        .into_iter()
         .filter(|&t| kmp_reproduction_error(reference, t).is_some_and(|e| e > SHAPE_LOST))
         .collect()
+}
+
+/// A triplet's negative as drawn: a path, or KMP on a GMR run at a `Theta`, solved later as a
+/// [`KmpNegative`].
+enum Negative<'a> {
+    Path(DMatrix<f64>),
+    Kmp(&'a GmrRun, lfd_core::Theta),
 }
 
 /// A `kmp_shape_lost` negative still to be computed: KMP solves are the slow part of a split,
