@@ -41,6 +41,10 @@ pub struct ExperimentArgs {
     /// Random initialisations (GD) and seeds (BO) of E4.
     #[arg(long, default_value_t = 20)]
     pub inits: usize,
+    /// Gradient descent with a backtracking line search (`gd-ls`) instead of the paper's
+    /// fixed step (`gd`) in E2–E4.
+    #[arg(long)]
+    pub line_search: bool,
 }
 
 /// A model adapted to fixed constraints, as a function of Theta.

@@ -81,12 +81,15 @@ pub struct RunFlags {
 }
 
 /// Optimiser flag.
-#[derive(Clone, Copy, Debug, ValueEnum)]
+#[derive(Clone, Copy, Debug, ValueEnum, PartialEq, Eq)]
 pub enum OptimizerArg {
     /// Bayesian optimisation (100 evaluations unless --iters).
     Bo,
     /// Gradient descent with exact gradients (30 updates unless --iters).
     Gd,
+    /// Gradient descent with a backtracking line search (30 updates unless --iters).
+    #[value(name = "gd-ls")]
+    GdLs,
 }
 
 /// Metric flag (DMP task: learned or MSE).
@@ -158,8 +161,9 @@ pub(crate) fn optimiser_for(arg: OptimizerArg, iters: Option<usize>, seed: u64) 
             seed,
             ..BoConfig::default()
         }),
-        OptimizerArg::Gd => Optimiser::Gd(GdConfig {
+        OptimizerArg::Gd | OptimizerArg::GdLs => Optimiser::Gd(GdConfig {
             iterations: iters.unwrap_or(30),
+            line_search: arg == OptimizerArg::GdLs,
             ..GdConfig::default()
         }),
     }

@@ -89,6 +89,10 @@ pub struct TrainArgs {
     /// epoch's own, the recipe).
     #[arg(long, default_value_t = 1)]
     pub average_epochs: usize,
+    /// Weight of the positive pull `B · d(anchor, positive)` added to the triplet loss (0: the
+    /// paper's loss, the recipe).
+    #[arg(long, default_value_t = 0.0)]
+    pub positive_pull: f64,
 }
 
 /// Runs `cargo xtask train`.
@@ -132,6 +136,12 @@ pub fn run(args: &TrainArgs) -> Result<()> {
         for cfg in [&mut train_cfg, &mut val_cfg, &mut extra_cfg] {
             cfg.max_map_scale = scale;
         }
+    }
+    if !(args.positive_pull.is_finite() && args.positive_pull >= 0.0) {
+        bail!(
+            "--positive-pull must be a weight of 0 or more, got {}",
+            args.positive_pull
+        );
     }
     // Recipe fractions: each flag, when given, sets one field of every split's config.
     type SetFraction = fn(&mut TripletConfig, f64);
@@ -181,6 +191,7 @@ pub fn run(args: &TrainArgs) -> Result<()> {
         let config = TrainConfig {
             epochs: args.epochs,
             average_epochs: args.average_epochs,
+            positive_pull: args.positive_pull,
             seed,
             ..Default::default()
         };
@@ -198,6 +209,7 @@ pub fn run(args: &TrainArgs) -> Result<()> {
     let best = train::accuracy(&encoder, &val_set.triplets)?;
     let extrapolation = train::accuracy(&encoder, &extra_set.triplets)?;
     let per_kind = per_kind_accuracy(&encoder, &val_set)?;
+    let (positive_distance, distance_ratio) = train::distance_medians(&encoder, &val_set.triplets)?;
     let meta = EncoderMetadata {
         format: FORMAT.into(),
         config: encoder.config.clone(),
@@ -219,6 +231,9 @@ pub fn run(args: &TrainArgs) -> Result<()> {
         "triplets": {"train": train_set.triplets.len(), "validation": val_set.triplets.len(), "extrapolation": extra_set.triplets.len()},
         "recipe": &train_cfg,
         "average_epochs": args.average_epochs,
+        "positive_pull": args.positive_pull,
+        "validation_median_positive_distance": positive_distance,
+        "validation_median_distance_ratio": distance_ratio,
         "negative_kinds": train_set.negative_kinds(),
         "validation_accuracy": best,
         "extrapolation_accuracy": extrapolation,
@@ -230,6 +245,9 @@ pub fn run(args: &TrainArgs) -> Result<()> {
     if !args.json {
         println!(
             "held-out-letter triplet accuracy {best:.3}, extrapolation-region accuracy {extrapolation:.3}"
+        );
+        println!(
+            "held-out medians: d(demo, positive) {positive_distance:.2}, d(demo, negative) / d(demo, positive) {distance_ratio:.2}"
         );
         for (k, a, n) in &per_kind {
             println!("  {k:>22}: {a:.3} ({n})");

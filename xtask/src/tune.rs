@@ -24,6 +24,9 @@ use crate::plot::{self, Curve};
 pub enum Optimizer {
     /// Plain gradient descent with exact gradients.
     Gd,
+    /// Gradient descent with a backtracking (Armijo) line search: only descending steps.
+    #[value(name = "gd-ls")]
+    GdLs,
     /// Adam with exact gradients.
     Adam,
     /// Bayesian optimisation (Matérn 5/2, expected improvement).
@@ -67,7 +70,7 @@ pub struct TuneArgs {
     pub source: DemoSource,
     #[command(flatten)]
     pub points: PointArgs,
-    /// gd, adam or bo.
+    /// gd, gd-ls, adam or bo.
     #[arg(long, value_enum, default_value = "bo")]
     pub optimizer: Optimizer,
     /// learned, mse, mle or frechet.
@@ -183,13 +186,14 @@ pub fn run(args: &TuneArgs) -> Result<()> {
     ));
     bar.enable_steady_tick(std::time::Duration::from_millis(120));
     let report: TuneReport = match args.optimizer {
-        Optimizer::Gd | Optimizer::Adam => tuner::gradient_descent(
+        Optimizer::Gd | Optimizer::GdLs | Optimizer::Adam => tuner::gradient_descent(
             &objective,
             &bounds,
             &GdConfig {
                 iterations: args.iters.unwrap_or(30),
                 learning_rate: args.learning_rate,
                 adam: args.optimizer == Optimizer::Adam,
+                line_search: args.optimizer == Optimizer::GdLs,
                 init,
                 ..Default::default()
             },

@@ -103,11 +103,12 @@ fn objective<'a>(
 fn tune(objective: &Objective, optimizer: &str, init: Theta, seed: u64) -> Result<TuneReport> {
     let bounds = ThetaBounds::DEFAULT;
     Ok(match optimizer {
-        "gd" => gradient_descent(
+        "gd" | "gd-ls" => gradient_descent(
             objective,
             &bounds,
             &GdConfig {
                 init,
+                line_search: optimizer == "gd-ls",
                 ..GdConfig::default()
             },
         )?,
@@ -209,6 +210,7 @@ fn quantile(sorted: &[f64], q: f64) -> f64 {
 pub fn run(args: &ExperimentArgs) -> Result<()> {
     std::fs::create_dir_all(&args.out)?;
     let (encoder, _) = load_encoder(args.weights.as_deref(), 2)?;
+    let gd = if args.line_search { "gd-ls" } else { "gd" };
     let cases = [
         dmp_case('A', 0)?,
         dmp_case('G', 0)?,
@@ -218,7 +220,7 @@ pub fn run(args: &ExperimentArgs) -> Result<()> {
     let mut runs = Vec::new();
     for case in &cases {
         let mut curves_data: Vec<(String, Trajectory, plotters::style::RGBColor)> = Vec::new();
-        for optimizer in ["gd", "bo"] {
+        for optimizer in [gd, "bo"] {
             for kind in [MetricKind::Learned, baseline(case)] {
                 eprintln!("E2/E3 {} {optimizer} {}", case.name, kind.name());
                 let (run, report, best) =
@@ -231,7 +233,7 @@ pub fn run(args: &ExperimentArgs) -> Result<()> {
                         &format!("{} {optimizer}: learned cost per evaluation", case.name),
                         &report.history.iter().map(|e| e.cost).collect::<Vec<_>>(),
                     )?;
-                    if optimizer == "gd" {
+                    if optimizer != "bo" {
                         // The paper's row of GD iterations: the start, two intermediate, the end.
                         let n = report.history.len();
                         for (i, color) in [
@@ -254,7 +256,7 @@ pub fn run(args: &ExperimentArgs) -> Result<()> {
                             report.best_cost
                         ),
                         best,
-                        if optimizer == "gd" {
+                        if optimizer != "bo" {
                             plot::ADAPTED
                         } else {
                             plotters::style::RGBColor(148, 103, 189)
@@ -305,7 +307,7 @@ pub fn run(args: &ExperimentArgs) -> Result<()> {
     // E4: GD from random initial Theta (log-uniform in the bounds) vs BO with different seeds.
     let mut spreads = Vec::new();
     for case in [&cases[0], &cases[3]] {
-        for optimizer in ["gd", "bo"] {
+        for optimizer in [gd, "bo"] {
             let mut rng = ChaCha8Rng::seed_from_u64(4);
             let lb = ThetaBounds::DEFAULT.log_box();
             let mut finals = Vec::new();
@@ -363,7 +365,7 @@ pub fn run(args: &ExperimentArgs) -> Result<()> {
         .iter()
         .enumerate()
         {
-            for (o, optimizer) in ["gd", "bo"].into_iter().enumerate() {
+            for (o, optimizer) in [gd, "bo"].into_iter().enumerate() {
                 // draw 0's runs are the E2/E3 runs above
                 let earlier = |kind: MetricKind| {
                     runs.iter().find(|r| {
@@ -493,7 +495,7 @@ pub fn run(args: &ExperimentArgs) -> Result<()> {
         "\nDoes the judge prefer the learned-metric result over the MSE/MLE-tuned one (same optimiser)?\n"
     );
     for case in &cases {
-        for optimizer in ["gd", "bo"] {
+        for optimizer in [gd, "bo"] {
             let find = |k: MetricKind| {
                 runs.iter()
                     .find(|r| r.case == case.name && r.optimizer == optimizer && r.metric == k)

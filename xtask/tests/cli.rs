@@ -138,6 +138,11 @@ fn bad_inputs_fail_with_a_clear_message() {
             "0.5",
             "--max-map-scale must be a factor above 1",
         ),
+        (
+            "--positive-pull",
+            "nan",
+            "--positive-pull must be a weight of 0 or more, got NaN",
+        ),
     ] {
         let weights = dir.path().join("never.safetensors");
         let out = xtask(&[
@@ -315,4 +320,31 @@ fn recorded_entities(rrd: &std::path::Path) -> std::collections::BTreeSet<String
         }
     }
     entities
+}
+
+/// `tune --optimizer gd-ls`: the line-search descent runs from the default Theta, says which
+/// optimiser it was and never ends above where it started.
+#[test]
+fn tune_with_line_search_json() {
+    let v = json(&[
+        "tune",
+        "--model",
+        "dmp",
+        "--letter",
+        "A",
+        "--start=-5,-12",
+        "--end=1,-1",
+        "--optimizer",
+        "gd-ls",
+        "--iters",
+        "10",
+        "--json",
+    ]);
+    assert_eq!(v["optimizer"], "gd-ls");
+    let (initial, best) = (
+        v["initial_cost"].as_f64().unwrap(),
+        v["best_cost"].as_f64().unwrap(),
+    );
+    assert!(best < initial, "{initial} -> {best}");
+    assert!(v["history"].as_array().unwrap().len() >= 11);
 }

@@ -3,7 +3,7 @@
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use lfd_core::letters::letter_demos;
-use siamese::train::Trainer;
+use siamese::train::{Trainer, TripletLoss};
 use siamese::triplets::{TripletConfig, generate};
 use siamese::{Encoder, EncoderConfig, LearnedMetric, Triplet};
 use std::hint::black_box;
@@ -33,7 +33,7 @@ fn bench(c: &mut Criterion) {
     c.bench_function("train_step_200", |b| {
         b.iter(|| {
             trainer
-                .step(&mut trained, black_box(&batch), 0.5)
+                .step(&mut trained, black_box(&batch), TripletLoss::PAPER)
                 .expect("step")
         })
     });

@@ -1,5 +1,5 @@
-//! Training with the triplet loss `Σ max(0, margin + ||S(a) - S(p)|| - ||S(a) - S(n)||)`,
-//! AdamW, seeded shuffling, early stopping on validation triplet accuracy (the best epoch's
+//! Training with the triplet loss `Σ max(0, margin + ||S(a) - S(p)|| - ||S(a) - S(n)||)`
+//! (optionally plus `pull · ||S(a) - S(p)||`, see [`TripletLoss`]), AdamW, seeded shuffling, early stopping on validation triplet accuracy (the best epoch's
 //! weights are kept).
 
 use gemm::Parallelism;
@@ -25,6 +25,10 @@ pub struct TrainConfig {
     pub learning_rate: f64,
     /// Triplet-loss margin (the paper: 0.5).
     pub margin: f64,
+    /// Weight of the positive pull `pull · ||S(a) - S(p)||` added to every triplet's loss
+    /// (0: the paper's loss). See [`TripletLoss`].
+    #[serde(default)]
+    pub positive_pull: f64,
     /// Stop after this many epochs without a better validation accuracy.
     pub patience: usize,
     /// Weights kept are the average of this many epochs' weights ending at the best epoch
@@ -42,11 +46,44 @@ impl Default for TrainConfig {
             batch: 200,
             learning_rate: 5e-4,
             margin: 0.5,
+            positive_pull: 0.0,
             patience: 5,
             average_epochs: 1,
             seed: 0,
         }
     }
+}
+
+impl TrainConfig {
+    /// The loss this configuration trains with.
+    pub fn loss(&self) -> TripletLoss {
+        TripletLoss {
+            margin: self.margin,
+            positive_pull: self.positive_pull,
+        }
+    }
+}
+
+/// The loss of one triplet, `max(0, margin + d(a, p) - d(a, n)) + positive_pull · d(a, p)`.
+///
+/// The hinge alone stops caring once a negative is `margin` farther than the positive, so the
+/// distance of a good adaptation from its demo — the floor a tuner can reach — is whatever the
+/// network left it at; the pull keeps drawing positives in after the margin is met, which
+/// widens the ratio `d(a, n) / d(a, p)` that a tuner's relative cut measures.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct TripletLoss {
+    /// Hinge margin (the paper: 0.5).
+    pub margin: f64,
+    /// Weight of `d(a, p)`, applied to every triplet (0: the paper's loss).
+    pub positive_pull: f64,
+}
+
+impl TripletLoss {
+    /// The paper's loss: margin 0.5, no pull.
+    pub const PAPER: TripletLoss = TripletLoss {
+        margin: 0.5,
+        positive_pull: 0.0,
+    };
 }
 
 /// What one epoch gave.
@@ -145,31 +182,40 @@ fn distances(embeddings: &[f32], b: usize, h: usize) -> (Vec<f32>, Vec<f32>) {
         .unzip()
 }
 
-/// `weight ·` the summed triplet loss of `b` triplets and its gradient with respect to the
+/// `weight ·` the summed [`TripletLoss`] of `b` triplets and its gradient with respect to the
 /// embeddings.
 fn triplet_loss(
     embeddings: &[f32],
     b: usize,
     h: usize,
-    margin: f32,
+    loss: TripletLoss,
     weight: f32,
 ) -> (f32, Vec<f32>) {
     let (dp, dn) = distances(embeddings, b, h);
+    let (margin, pull) = (loss.margin as f32, loss.positive_pull as f32);
     let mut grad = vec![0.0f32; embeddings.len()];
     let mut total = 0.0f32;
     for i in 0..b {
         let violation = dp[i] - dn[i] + margin;
-        if violation <= 0.0 {
+        let active = violation > 0.0;
+        if !active && pull == 0.0 {
             continue;
         }
-        total += violation;
+        // d(loss)/d(dp) and d(loss)/d(dn)
+        let (wp, wn) = if active {
+            total += violation;
+            (1.0 + pull, 1.0)
+        } else {
+            (pull, 0.0)
+        };
+        total += pull * dp[i];
         for j in 0..h {
             let (a, p, n) = (
                 embeddings[i * h + j],
                 embeddings[(b + i) * h + j],
                 embeddings[(2 * b + i) * h + j],
             );
-            let (gp, gn) = (weight * (a - p) / dp[i], weight * (a - n) / dn[i]);
+            let (gp, gn) = (weight * wp * (a - p) / dp[i], weight * wn * (a - n) / dn[i]);
             grad[i * h + j] += gp - gn;
             grad[(b + i) * h + j] -= gp;
             grad[(2 * b + i) * h + j] += gn;
@@ -182,14 +228,14 @@ fn triplet_loss(
 /// the parts — and so the trained weights — do not depend on how many threads run them.
 pub const CHUNK: usize = 50;
 
-/// The mean triplet loss of `batch` and its gradient with respect to every parameter (in
+/// The mean `loss` of `batch` and its gradient with respect to every parameter (in
 /// [`crate::network::PARAMETER_NAMES`] order, the network's layout).
 pub fn loss_and_gradients(
     encoder: &Encoder,
     batch: &[&Triplet],
-    margin: f64,
+    loss: TripletLoss,
 ) -> Result<(f32, Vec<Vec<f32>>)> {
-    batch_gradients(encoder, batch, margin, &mut Vec::new())
+    batch_gradients(encoder, batch, loss, &mut Vec::new())
 }
 
 /// [`loss_and_gradients`] with one reusable [`Cache`] per chunk of [`CHUNK`] triplets; chunks run
@@ -197,7 +243,7 @@ pub fn loss_and_gradients(
 fn batch_gradients(
     encoder: &Encoder,
     batch: &[&Triplet],
-    margin: f64,
+    loss: TripletLoss,
     caches: &mut Vec<Cache>,
 ) -> Result<(f32, Vec<Vec<f32>>)> {
     let geometry = *encoder.geometry();
@@ -225,7 +271,7 @@ fn batch_gradients(
             let x: Vec<f32> = stack(chunk).concat();
             let n = 3 * chunk.len();
             let e = network::forward(&geometry, params, &x, n, Parallelism::None, cache);
-            let (loss, g) = triplet_loss(&e, chunk.len(), h, margin as f32, weight);
+            let (loss, g) = triplet_loss(&e, chunk.len(), h, loss, weight);
             let grads = network::backward(
                 &geometry,
                 params,
@@ -267,8 +313,13 @@ impl Trainer {
     }
 
     /// One optimiser step on a batch of triplets; returns the batch's loss before the step.
-    pub fn step(&mut self, encoder: &mut Encoder, batch: &[&Triplet], margin: f64) -> Result<f32> {
-        let (loss, grads) = batch_gradients(encoder, batch, margin, &mut self.caches)?;
+    pub fn step(
+        &mut self,
+        encoder: &mut Encoder,
+        batch: &[&Triplet],
+        loss: TripletLoss,
+    ) -> Result<f32> {
+        let (loss, grads) = batch_gradients(encoder, batch, loss, &mut self.caches)?;
         if grads.is_empty() {
             return Ok(loss);
         }
@@ -287,6 +338,24 @@ pub fn gaps(encoder: &Encoder, set: &[Triplet]) -> Result<Vec<f64>> {
         out.extend(dp.iter().zip(&dn).map(|(p, n)| (*n - *p) as f64));
     }
     Ok(out)
+}
+
+/// Medians over `set` of the anchor–positive distance and of the ratio `d(a, n) / d(a, p)`:
+/// how far a good adaptation sits from its demo, and how many times farther a bad one does.
+pub fn distance_medians(encoder: &Encoder, set: &[Triplet]) -> Result<(f64, f64)> {
+    let (mut positive, mut ratio) = (Vec::with_capacity(set.len()), Vec::with_capacity(set.len()));
+    for chunk in set.chunks(500) {
+        let refs: Vec<&Triplet> = chunk.iter().collect();
+        let e = encoder.embed_batch(&stack(&refs))?;
+        let (dp, dn) = distances(&e, chunk.len(), encoder.embedding_len());
+        positive.extend(dp.iter().map(|&p| p as f64));
+        ratio.extend(dp.iter().zip(&dn).map(|(p, n)| (*n / *p) as f64));
+    }
+    let median = |v: &mut Vec<f64>| {
+        v.sort_by(f64::total_cmp);
+        v.get(v.len() / 2).copied().unwrap_or(f64::NAN)
+    };
+    Ok((median(&mut positive), median(&mut ratio)))
 }
 
 /// Fraction of triplets whose positive is closer to the anchor than the negative.
@@ -320,7 +389,7 @@ pub fn train(
         let mut total = 0.0;
         for (s, idx) in order.chunks(config.batch).enumerate() {
             let chunk: Vec<&Triplet> = idx.iter().map(|&i| &train.triplets[i]).collect();
-            total += trainer.step(encoder, &chunk, config.margin)? as f64;
+            total += trainer.step(encoder, &chunk, config.loss())? as f64;
             progress(Progress::Step(s + 1, steps));
         }
         let report = EpochReport {

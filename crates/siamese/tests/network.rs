@@ -5,7 +5,7 @@
 use candle_core::{D, DType, Device, Module, Tensor, Var};
 use candle_nn::{Conv1dConfig, VarBuilder, VarMap};
 use siamese::network::to_file_layout;
-use siamese::train::loss_and_gradients;
+use siamese::train::{TripletLoss, loss_and_gradients};
 use siamese::{Encoder, EncoderConfig, Triplet};
 
 /// candle's version of the encoder, with its variables set to `enc`'s parameters.
@@ -202,8 +202,32 @@ fn every_parameter_gradient_matches_finite_differences() {
     let enc = Encoder::new(EncoderConfig::letters(), 4).unwrap();
     let triplets = test_triplets(&enc);
     let refs: Vec<&Triplet> = triplets.iter().collect();
-    let loss = |e: &Encoder| loss_and_gradients(e, &refs, 0.5).unwrap().0;
-    let (_, grads) = loss_and_gradients(&enc, &refs, 0.5).unwrap();
+    gradients_match_finite_differences(&enc, &refs, TripletLoss::PAPER);
+}
+
+/// With a positive pull, also on triplets that already meet the margin (where only the pull
+/// acts): the gradient again against central differences.
+#[test]
+fn positive_pull_gradient_matches_finite_differences() {
+    let enc = Encoder::new(EncoderConfig::letters(), 4).unwrap();
+    let mut triplets = test_triplets(&enc);
+    for t in triplets.iter_mut().step_by(2) {
+        std::mem::swap(&mut t.positive, &mut t.negative);
+    }
+    let refs: Vec<&Triplet> = triplets.iter().collect();
+    let pull = TripletLoss {
+        margin: 0.5,
+        positive_pull: 0.3,
+    };
+    let (with_pull, _) = loss_and_gradients(&enc, &refs, pull).unwrap();
+    let (without, _) = loss_and_gradients(&enc, &refs, TripletLoss::PAPER).unwrap();
+    assert!(with_pull > without, "the pull adds to the loss");
+    gradients_match_finite_differences(&enc, &refs, pull);
+}
+
+fn gradients_match_finite_differences(enc: &Encoder, refs: &[&Triplet], triplet_loss: TripletLoss) {
+    let loss = |e: &Encoder| loss_and_gradients(e, refs, triplet_loss).unwrap().0;
+    let (_, grads) = loss_and_gradients(enc, refs, triplet_loss).unwrap();
     for (p, g) in grads.iter().enumerate() {
         let scale = g.iter().fold(0.0f32, |m, v| m.max(v.abs()));
         for j in 0..8 {
@@ -231,7 +255,15 @@ fn bias_and_dense_gradients_match_candle_autograd() {
     let triplets = test_triplets(&enc);
     let refs: Vec<&Triplet> = triplets.iter().collect();
     let margin = 0.5;
-    let (loss, grads) = loss_and_gradients(&enc, &refs, margin).unwrap();
+    let (loss, grads) = loss_and_gradients(
+        &enc,
+        &refs,
+        TripletLoss {
+            margin,
+            positive_pull: 0.0,
+        },
+    )
+    .unwrap();
     let expected_loss = candle_loss(&enc, &reference, &triplets, margin);
     let store = expected_loss.backward().unwrap();
     let expected_loss = expected_loss.to_scalar::<f32>().unwrap();

@@ -25,6 +25,7 @@ impl Optimiser {
     /// `gd` or `bo`.
     pub fn name(&self) -> &'static str {
         match self {
+            Optimiser::Gd(c) if c.line_search => "gd-ls",
             Optimiser::Gd(_) => "gd",
             Optimiser::Bo(_) => "bo",
             Optimiser::Fixed(_) => "fixed",

@@ -16,6 +16,11 @@ pub struct GdConfig {
     pub max_step: f64,
     /// Adam instead of plain gradient descent (then `learning_rate` is Adam's step size).
     pub adam: bool,
+    /// Backtracking (Armijo) line search: a step that does not lower the cost enough is halved,
+    /// up to [`MAX_HALVINGS`] times, and only a descending step is taken; every trial is an
+    /// evaluation in the history. Off: the paper's fixed-step descent.
+    #[serde(default)]
+    pub line_search: bool,
     /// Where to start.
     pub init: Theta,
 }
@@ -27,10 +32,17 @@ impl Default for GdConfig {
             learning_rate: 0.5,
             max_step: 1.0,
             adam: false,
+            line_search: false,
             init: Theta::DEFAULT,
         }
     }
 }
+
+/// Halvings of one step a line search tries before it stops at a point no step lowers.
+pub const MAX_HALVINGS: usize = 8;
+
+/// Fraction of the descent the gradient predicts that a line-search step must achieve.
+const ARMIJO: f64 = 1e-4;
 
 /// Minimises `objective` by gradient descent from `config.init`, in log space, clamped to
 /// `bounds`. Every evaluation is recorded.
@@ -40,14 +52,19 @@ pub fn gradient_descent(
     config: &GdConfig,
 ) -> Result<TuneReport> {
     let lb = bounds.log_box();
-    let mut x = bounds.clamp(config.init).to_log();
-    let (mut m, mut v) = ([0.0; 2], [0.0; 2]);
+    let clamp = |x: [f64; 2]| [x[0].clamp(lb[0].0, lb[0].1), x[1].clamp(lb[1].0, lb[1].1)];
     let mut history = Vec::with_capacity(config.iterations + 1);
-    for it in 0..=config.iterations {
+    let mut evaluate = |x: [f64; 2]| -> Result<(f64, [f64; 2])> {
         let theta = Theta::from_log(x);
         let (cost, g) = objective.value_and_log_gradient(theta)?;
         history.push(Evaluation { theta, cost });
-        if it == config.iterations || !g.iter().all(|v| v.is_finite()) {
+        Ok((cost, g))
+    };
+    let mut x = bounds.clamp(config.init).to_log();
+    let (mut cost, mut g) = evaluate(x)?;
+    let (mut m, mut v) = ([0.0; 2], [0.0; 2]);
+    for it in 0..config.iterations {
+        if !g.iter().all(|v| v.is_finite()) {
             break;
         }
         let mut step = if config.adam {
@@ -71,15 +88,36 @@ pub fn gradient_descent(
                 step[1] * config.max_step / norm,
             ];
         }
-        for i in 0..2 {
-            x[i] = (x[i] + step[i]).clamp(lb[i].0, lb[i].1);
+        if !config.line_search {
+            x = clamp([x[0] + step[0], x[1] + step[1]]);
+            (cost, g) = evaluate(x)?;
+            continue;
+        }
+        let mut descended = false;
+        for _ in 0..=MAX_HALVINGS {
+            let trial = clamp([x[0] + step[0], x[1] + step[1]]);
+            let predicted = g[0] * (trial[0] - x[0]) + g[1] * (trial[1] - x[1]);
+            if trial == x || predicted >= 0.0 {
+                break;
+            }
+            let (c, gt) = evaluate(trial)?;
+            if c <= cost + ARMIJO * predicted {
+                (x, cost, g, descended) = (trial, c, gt, true);
+                break;
+            }
+            step = [0.5 * step[0], 0.5 * step[1]];
+        }
+        if !descended {
+            break;
         }
     }
-    TuneReport::from_history(
-        if config.adam { "adam" } else { "gd" },
-        objective.kind(),
-        history,
-    )
+    let name = match (config.adam, config.line_search) {
+        (false, false) => "gd",
+        (true, false) => "adam",
+        (false, true) => "gd-ls",
+        (true, true) => "adam-ls",
+    };
+    TuneReport::from_history(name, objective.kind(), history)
 }
 
 /// Bayesian optimisation settings.

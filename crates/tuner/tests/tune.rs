@@ -163,3 +163,52 @@ fn gd_and_bo_lower_the_learned_cost_of_a_dmp_adaptation() {
         .unwrap();
     assert!((best.end() - &g).norm() < 0.05 * demo.extent());
 }
+
+/// With a step far too large for the valley, the fixed-step descent climbs out of it while the
+/// line search halves its steps until each one descends.
+#[test]
+fn line_search_descends_where_a_fixed_step_overshoots() {
+    let enc = shipped_encoder();
+    let demo = letter_demos('A', 10, 0).unwrap().remove(0);
+    let dmp = GpDmp::fit(&demo).unwrap();
+    let obj = Objective::new(
+        Adapter::Dmp {
+            dmp: &dmp,
+            start: dvector![-5.0, -12.0],
+            goal: dvector![1.0, -1.0],
+        },
+        &demo,
+        MetricKind::Learned,
+        Some(&enc),
+        None,
+    )
+    .unwrap();
+    let bounds = ThetaBounds::DEFAULT;
+    let config = |line_search| GdConfig {
+        learning_rate: 50.0,
+        max_step: 3.0,
+        line_search,
+        ..GdConfig::default()
+    };
+    let fixed = tuner::gradient_descent(&obj, &bounds, &config(false)).unwrap();
+    let searched = tuner::gradient_descent(&obj, &bounds, &config(true)).unwrap();
+    assert_eq!(searched.optimizer, "gd-ls");
+    let last = fixed.history.last().unwrap().cost;
+    assert!(
+        last > 1.2 * fixed.best_cost,
+        "the fixed step should climb out of the valley it reached: last {last}, best {}",
+        fixed.best_cost
+    );
+    assert!(
+        searched.best_cost <= fixed.best_cost,
+        "line search {} against fixed step {}",
+        searched.best_cost,
+        fixed.best_cost
+    );
+    assert!(
+        searched.best_cost < 0.2 * searched.initial_cost,
+        "GD with line search: {} -> {}",
+        searched.initial_cost,
+        searched.best_cost
+    );
+}
