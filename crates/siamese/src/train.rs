@@ -64,7 +64,9 @@ impl TrainConfig {
     }
 }
 
-/// The loss of one triplet, `max(0, margin + d(a, p) - d(a, n)) + positive_pull · d(a, p)`.
+/// The loss of one triplet, `max(0, margin + d(a, p) - d(a, n)) + positive_pull · d(a, p)`,
+/// the pull only where the positive preserves the shape
+/// ([`Triplet::positive_preserves_shape`]; a graded triplet's milder distortion is not drawn in).
 ///
 /// The hinge alone stops caring once a negative is `margin` farther than the positive, so the
 /// distance of a good adaptation from its demo — the floor a tuner can reach — is whatever the
@@ -183,19 +185,25 @@ fn distances(embeddings: &[f32], b: usize, h: usize) -> (Vec<f32>, Vec<f32>) {
 }
 
 /// `weight ·` the summed [`TripletLoss`] of `b` triplets and its gradient with respect to the
-/// embeddings.
+/// embeddings; `pulled[i]` says whether triplet `i`'s positive is pulled.
 fn triplet_loss(
     embeddings: &[f32],
     b: usize,
     h: usize,
     loss: TripletLoss,
+    pulled: &[bool],
     weight: f32,
 ) -> (f32, Vec<f32>) {
     let (dp, dn) = distances(embeddings, b, h);
-    let (margin, pull) = (loss.margin as f32, loss.positive_pull as f32);
+    let margin = loss.margin as f32;
     let mut grad = vec![0.0f32; embeddings.len()];
     let mut total = 0.0f32;
     for i in 0..b {
+        let pull = if pulled[i] {
+            loss.positive_pull as f32
+        } else {
+            0.0
+        };
         let violation = dp[i] - dn[i] + margin;
         let active = violation > 0.0;
         if !active && pull == 0.0 {
@@ -271,7 +279,8 @@ fn batch_gradients(
             let x: Vec<f32> = stack(chunk).concat();
             let n = 3 * chunk.len();
             let e = network::forward(&geometry, params, &x, n, Parallelism::None, cache);
-            let (loss, g) = triplet_loss(&e, chunk.len(), h, loss, weight);
+            let pulled: Vec<bool> = chunk.iter().map(|t| t.positive_preserves_shape()).collect();
+            let (loss, g) = triplet_loss(&e, chunk.len(), h, loss, &pulled, weight);
             let grads = network::backward(
                 &geometry,
                 params,
@@ -340,9 +349,15 @@ pub fn gaps(encoder: &Encoder, set: &[Triplet]) -> Result<Vec<f64>> {
     Ok(out)
 }
 
-/// Medians over `set` of the anchor–positive distance and of the ratio `d(a, n) / d(a, p)`:
-/// how far a good adaptation sits from its demo, and how many times farther a bad one does.
+/// Medians over the triplets of `set` whose positive preserves the shape of the anchor–positive
+/// distance and of the ratio `d(a, n) / d(a, p)`: how far a good adaptation sits from its
+/// demo, and how many times farther a bad one does.
 pub fn distance_medians(encoder: &Encoder, set: &[Triplet]) -> Result<(f64, f64)> {
+    let set: Vec<Triplet> = set
+        .iter()
+        .filter(|t| t.positive_preserves_shape())
+        .cloned()
+        .collect();
     let (mut positive, mut ratio) = (Vec::with_capacity(set.len()), Vec::with_capacity(set.len()));
     for chunk in set.chunks(500) {
         let refs: Vec<&Triplet> = chunk.iter().collect();

@@ -120,6 +120,19 @@ pub struct Triplet {
     pub letter: char,
 }
 
+/// Positive kind of a graded triplet: the milder of two severities of one distortion.
+pub const GRADED_MILDER: &str = "graded_milder";
+/// Positive kind of a graded GP-DMP pair: the `Theta` that reproduces its own demo better.
+pub const DMP_MILDER: &str = "dmp_milder";
+
+impl Triplet {
+    /// Whether the positive is a shape-preserving adaptation, not merely the milder of two
+    /// distortions ([`GRADED_MILDER`], [`DMP_MILDER`]).
+    pub fn positive_preserves_shape(&self) -> bool {
+        ![GRADED_MILDER, DMP_MILDER].contains(&self.positive_kind)
+    }
+}
+
 /// A split of triplets.
 #[derive(Clone, Debug)]
 pub struct TripletSet {
@@ -427,7 +440,7 @@ pub fn generate(config: &TripletConfig, other_letters: &[char]) -> Result<Triple
         };
         let (pos, pos_kind, neg, neg_kind): (DMatrix<f64>, &'static str, Negative, &'static str) =
             if let Some((p, n)) = dmp_pair {
-                (p, "dmp_milder", Negative::Path(n), "graded_dmp")
+                (p, DMP_MILDER, Negative::Path(n), "graded_dmp")
             } else if graded {
                 let kind = *DISTORTIONS.choose(&mut rng).expect("non-empty");
                 let a = rng.random_range(0.0..0.45);
@@ -436,7 +449,7 @@ pub fn generate(config: &TripletConfig, other_letters: &[char]) -> Result<Triple
                 let p = distort(kind, a, &base, &setting, &mut rng);
                 // the same random placement at both severities
                 let n = distort(kind, b, &base, &setting, &mut r2);
-                (p, "graded_milder", Negative::Path(n), graded_kind(kind))
+                (p, GRADED_MILDER, Negative::Path(n), graded_kind(kind))
             } else {
                 let kind = if optional_draw(&mut rng, config.endpoint_warp_fraction) {
                     3

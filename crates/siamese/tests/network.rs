@@ -223,6 +223,19 @@ fn positive_pull_gradient_matches_finite_differences() {
     let (without, _) = loss_and_gradients(&enc, &refs, TripletLoss::PAPER).unwrap();
     assert!(with_pull > without, "the pull adds to the loss");
     gradients_match_finite_differences(&enc, &refs, pull);
+    // the milder distortion of a graded triplet is not a good adaptation: never pulled in
+    let graded: Vec<Triplet> = triplets
+        .iter()
+        .cloned()
+        .map(|t| Triplet {
+            positive_kind: siamese::triplets::GRADED_MILDER,
+            ..t
+        })
+        .collect();
+    let graded: Vec<&Triplet> = graded.iter().collect();
+    let (graded_pull, _) = loss_and_gradients(&enc, &graded, pull).unwrap();
+    let (graded_plain, _) = loss_and_gradients(&enc, &graded, TripletLoss::PAPER).unwrap();
+    assert_eq!(graded_pull, graded_plain);
 }
 
 fn gradients_match_finite_differences(enc: &Encoder, refs: &[&Triplet], triplet_loss: TripletLoss) {
