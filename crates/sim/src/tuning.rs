@@ -22,7 +22,7 @@ pub enum Optimiser {
 }
 
 impl Optimiser {
-    /// `gd` or `bo`.
+    /// `gd`, `gd-ls`, `bo` or `fixed`.
     pub fn name(&self) -> &'static str {
         match self {
             Optimiser::Gd(c) if c.line_search => "gd-ls",

@@ -254,7 +254,7 @@ pub struct Evaluation {
 /// What a tuning run did.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct TuneReport {
-    /// `gd`, `adam` or `bo`.
+    /// `gd`, `adam`, `gd-ls` / `adam-ls` (with a line search) or `bo`.
     pub optimizer: String,
     /// The metric minimised.
     pub metric: MetricKind,
