@@ -4,7 +4,7 @@ use lfd_core::gmm::GmmConfig;
 use lfd_core::gmr;
 use lfd_core::kmp::{Kmp, KmpConfig};
 use lfd_core::letters::letter_demos;
-use lfd_core::{Constraints, GpDmp, Theta, ThetaBounds, ViaPoint, Waypoint};
+use lfd_core::{Constraints, GpDmp, Theta, ThetaBounds, Trajectory, ViaPoint, Waypoint};
 use nalgebra::dvector;
 use siamese::{Encoder, EncoderConfig};
 use tuner::{Adapter, BoConfig, GdConfig, MetricKind, Objective};
@@ -13,6 +13,22 @@ fn shipped_encoder() -> Encoder {
     let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
         .join("../../assets/models/letters.safetensors");
     Encoder::load(&path, 2).expect("shipped letter weights").0
+}
+
+/// The learned cost of the README's example: A's first demo from (-5, -12) to (1, -1).
+fn readme_a_objective<'a>(dmp: &'a GpDmp, demo: &'a Trajectory, enc: &'a Encoder) -> Objective<'a> {
+    Objective::new(
+        Adapter::Dmp {
+            dmp,
+            start: dvector![-5.0, -12.0],
+            goal: dvector![1.0, -1.0],
+        },
+        demo,
+        MetricKind::Learned,
+        Some(enc),
+        None,
+    )
+    .unwrap()
 }
 
 fn check_log_gradient(obj: &Objective, theta: Theta, tol: f64) {
@@ -122,19 +138,8 @@ fn gd_and_bo_lower_the_learned_cost_of_a_dmp_adaptation() {
     let enc = shipped_encoder();
     let demo = letter_demos('A', 10, 0).unwrap().remove(0);
     let dmp = GpDmp::fit(&demo).unwrap();
-    let (s, g) = (dvector![-5.0, -12.0], dvector![1.0, -1.0]);
-    let obj = Objective::new(
-        Adapter::Dmp {
-            dmp: &dmp,
-            start: s,
-            goal: g.clone(),
-        },
-        &demo,
-        MetricKind::Learned,
-        Some(&enc),
-        None,
-    )
-    .unwrap();
+    let g = dvector![1.0, -1.0];
+    let obj = readme_a_objective(&dmp, &demo, &enc);
     let bounds = ThetaBounds::DEFAULT;
     let gd = tuner::gradient_descent(&obj, &bounds, &GdConfig::default()).unwrap();
     assert_eq!(gd.history.len(), 31);
@@ -171,18 +176,7 @@ fn line_search_descends_where_a_fixed_step_overshoots() {
     let enc = shipped_encoder();
     let demo = letter_demos('A', 10, 0).unwrap().remove(0);
     let dmp = GpDmp::fit(&demo).unwrap();
-    let obj = Objective::new(
-        Adapter::Dmp {
-            dmp: &dmp,
-            start: dvector![-5.0, -12.0],
-            goal: dvector![1.0, -1.0],
-        },
-        &demo,
-        MetricKind::Learned,
-        Some(&enc),
-        None,
-    )
-    .unwrap();
+    let obj = readme_a_objective(&dmp, &demo, &enc);
     let bounds = ThetaBounds::DEFAULT;
     let config = |line_search| GdConfig {
         learning_rate: 50.0,
