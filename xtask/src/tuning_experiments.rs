@@ -242,8 +242,14 @@ pub fn run(args: &ExperimentArgs) -> Result<()> {
                             (n / 3, plotters::style::RGBColor(60, 140, 60)),
                         ] {
                             let e = &report.history[i.min(n - 1)];
+                            // a line search's history also holds its rejected trials
+                            let label = if optimizer == "gd" {
+                                "GD iteration"
+                            } else {
+                                "gd-ls evaluation"
+                            };
                             curves_data.push((
-                                format!("GD iteration {i} (L = {:.2})", e.cost),
+                                format!("{label} {i} (L = {:.2})", e.cost),
                                 case.adapt(e.theta)?,
                                 color,
                             ));

@@ -1,6 +1,6 @@
 //! Training with the triplet loss `Σ max(0, margin + ||S(a) - S(p)|| - ||S(a) - S(n)||)`
-//! (optionally plus `pull · ||S(a) - S(p)||`, see [`TripletLoss`]), AdamW, seeded shuffling, early stopping on validation triplet accuracy (the best epoch's
-//! weights are kept).
+//! (optionally plus `pull · ||S(a) - S(p)||`, see [`TripletLoss`]), AdamW, seeded shuffling,
+//! early stopping on validation triplet accuracy (the best epoch's weights are kept).
 
 use gemm::Parallelism;
 use rand::SeedableRng;
@@ -25,8 +25,8 @@ pub struct TrainConfig {
     pub learning_rate: f64,
     /// Triplet-loss margin (the paper: 0.5).
     pub margin: f64,
-    /// Weight of the positive pull `pull · ||S(a) - S(p)||` added to every triplet's loss
-    /// (0: the paper's loss). See [`TripletLoss`].
+    /// Weight of the positive pull `pull · ||S(a) - S(p)||` added to the loss of every triplet
+    /// whose positive preserves the shape (0: the paper's loss). See [`TripletLoss`].
     #[serde(default)]
     pub positive_pull: f64,
     /// Stop after this many epochs without a better validation accuracy.
@@ -76,7 +76,7 @@ impl TrainConfig {
 pub struct TripletLoss {
     /// Hinge margin (the paper: 0.5).
     pub margin: f64,
-    /// Weight of `d(a, p)`, applied to every triplet (0: the paper's loss).
+    /// Weight of `d(a, p)` where the positive preserves the shape (0: the paper's loss).
     pub positive_pull: f64,
 }
 
@@ -353,15 +353,13 @@ pub fn gaps(encoder: &Encoder, set: &[Triplet]) -> Result<Vec<f64>> {
 /// distance and of the ratio `d(a, n) / d(a, p)`: how far a good adaptation sits from its
 /// demo, and how many times farther a bad one does.
 pub fn distance_medians(encoder: &Encoder, set: &[Triplet]) -> Result<(f64, f64)> {
-    let set: Vec<Triplet> = set
+    let kept: Vec<&Triplet> = set
         .iter()
         .filter(|t| t.positive_preserves_shape())
-        .cloned()
         .collect();
-    let (mut positive, mut ratio) = (Vec::with_capacity(set.len()), Vec::with_capacity(set.len()));
-    for chunk in set.chunks(500) {
-        let refs: Vec<&Triplet> = chunk.iter().collect();
-        let e = encoder.embed_batch(&stack(&refs))?;
+    let (mut positive, mut ratio) = (Vec::with_capacity(kept.len()), Vec::new());
+    for chunk in kept.chunks(500) {
+        let e = encoder.embed_batch(&stack(chunk))?;
         let (dp, dn) = distances(&e, chunk.len(), encoder.embedding_len());
         positive.extend(dp.iter().map(|&p| p as f64));
         ratio.extend(dp.iter().zip(&dn).map(|(p, n)| (*n / *p) as f64));
