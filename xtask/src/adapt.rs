@@ -82,6 +82,10 @@ pub struct AdaptArgs {
     /// dmp or kmp.
     #[arg(long, value_enum, default_value = "dmp")]
     pub model: Model,
+    /// How the DMP's forcing term follows new endpoints: `per-axis` (the method's: each
+    /// coordinate scaled by its own gap ratio) or `similarity` (turned and scaled as a whole).
+    #[arg(long, default_value = "per-axis")]
+    pub dmp_scaling: lfd_core::ForcingScaling,
     #[command(flatten)]
     pub source: DemoSource,
     #[command(flatten)]
@@ -179,7 +183,7 @@ pub fn run(args: &AdaptArgs) -> Result<()> {
                     "--via is not supported by --model dmp (a DMP adapts start and end only); use --model kmp"
                 );
             }
-            let dmp = GpDmp::fit(&demo)?;
+            let dmp = GpDmp::fit_scaled(&demo, args.dmp_scaling)?;
             let (s, g) = (
                 &c.start.as_ref().expect("set").position,
                 &c.end.as_ref().expect("set").position,

@@ -45,6 +45,13 @@ pub struct ExperimentArgs {
     /// fixed step (`gd`) in E2–E4.
     #[arg(long)]
     pub line_search: bool,
+    /// Adam's steps instead of plain gradient descent's in E2–E4 (with `--line-search`, both).
+    #[arg(long)]
+    pub adam: bool,
+    /// How the DMP's forcing term follows new endpoints: `per-axis` (the method's: each
+    /// coordinate scaled by its own gap ratio) or `similarity` (turned and scaled as a whole).
+    #[arg(long, default_value = "per-axis")]
+    pub dmp_scaling: lfd_core::ForcingScaling,
 }
 
 /// A model adapted to fixed constraints, as a function of Theta.
@@ -125,14 +132,14 @@ fn offset(rng: &mut ChaCha8Rng, size: f64, lo: f64, hi: f64) -> DVector<f64> {
 }
 
 /// DMP on a letter with a new start and end drawn from `seed` (moved 10–25 % of the size).
-pub fn dmp_case(letter: char, seed: u64) -> Result<Case> {
+pub fn dmp_case(letter: char, seed: u64, scaling: lfd_core::ForcingScaling) -> Result<Case> {
     let demos = letter_demos(letter, 10, 0)?;
     let demo = demos[seed as usize % demos.len()].clone();
     let mut rng = ChaCha8Rng::seed_from_u64(100 + seed);
     let size = demo.extent();
     let start = demo.start() + offset(&mut rng, size, 0.1, 0.25);
     let end = demo.end() + offset(&mut rng, size, 0.1, 0.25);
-    let dmp = GpDmp::fit(&demo)?;
+    let dmp = GpDmp::fit_scaled(&demo, scaling)?;
     Ok(Case {
         name: format!("{letter}-dmp-seed{seed}"),
         reference: demo.clone(),
@@ -239,7 +246,7 @@ fn metric(args: &ExperimentArgs) -> Result<()> {
     let (encoder, meta) = load_encoder(args.weights.as_deref(), 2)?;
     let mut summaries = Vec::new();
     for seed in 0..args.seeds {
-        for case in [dmp_case('A', seed)?, kmp_case('G', seed)?] {
+        for case in [dmp_case('A', seed, args.dmp_scaling)?, kmp_case('G', seed)?] {
             let learned = LearnedMetric::new(&encoder, &case.reference)?;
             let mut pts = Vec::new();
             let mut trajs = Vec::new();

@@ -59,6 +59,11 @@ pub struct TrainArgs {
     /// one reproducing its own demo better as positive); default the recipe's.
     #[arg(long)]
     pub dmp_pairs: Option<f64>,
+    /// Fraction of the graded letter triplets that are graded blends (a plain negative blended
+    /// into the shape-preserving adaptation at two weights, the smaller as positive); default
+    /// the recipe's.
+    #[arg(long)]
+    pub blend_pairs: Option<f64>,
     /// How letter trajectories are placed before encoding: `demo` (the demo's frame, the
     /// recipe) or `endpoints` (first aligned by their own start and end onto the demo's;
     /// measured, not shipped: see crates/siamese/README.md).
@@ -145,7 +150,7 @@ pub fn run(args: &TrainArgs) -> Result<()> {
     }
     // Recipe fractions: each flag, when given, sets one field of every split's config.
     type SetFraction = fn(&mut TripletConfig, f64);
-    let fractions: [(&str, Option<f64>, SetFraction); 5] = [
+    let fractions: [(&str, Option<f64>, SetFraction); 6] = [
         ("--dmp-pairs", args.dmp_pairs, |c, f| {
             c.dmp_graded_fraction = f
         }),
@@ -157,6 +162,9 @@ pub fn run(args: &TrainArgs) -> Result<()> {
         }),
         ("--shrunk", args.shrunk, |c, f| c.shrunk_fraction = f),
         ("--kmp-lost", args.kmp_lost, |c, f| c.kmp_lost_fraction = f),
+        ("--blend-pairs", args.blend_pairs, |c, f| {
+            c.blend_graded_fraction = f
+        }),
     ];
     for (flag, value, set) in fractions {
         let Some(f) = value else { continue };

@@ -66,6 +66,10 @@ pub struct TuneArgs {
     /// dmp or kmp.
     #[arg(long, value_enum, default_value = "dmp")]
     pub model: Model,
+    /// How the DMP's forcing term follows new endpoints: `per-axis` (the method's: each
+    /// coordinate scaled by its own gap ratio) or `similarity` (turned and scaled as a whole).
+    #[arg(long, default_value = "per-axis")]
+    pub dmp_scaling: lfd_core::ForcingScaling,
     #[command(flatten)]
     pub source: DemoSource,
     #[command(flatten)]
@@ -118,7 +122,7 @@ pub fn run(args: &TuneArgs) -> Result<()> {
             if !c.via.is_empty() {
                 bail!("--via needs --model kmp");
             }
-            dmp = Some(GpDmp::fit(&demo)?);
+            dmp = Some(GpDmp::fit_scaled(&demo, args.dmp_scaling)?);
             kmp = None;
             reference = demo.clone();
             covariances = None::<Vec<DMatrix<f64>>>;

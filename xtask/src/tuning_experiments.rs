@@ -103,12 +103,13 @@ fn objective<'a>(
 fn tune(objective: &Objective, optimizer: &str, init: Theta, seed: u64) -> Result<TuneReport> {
     let bounds = ThetaBounds::DEFAULT;
     Ok(match optimizer {
-        "gd" | "gd-ls" => gradient_descent(
+        "gd" | "gd-ls" | "adam" | "adam-ls" => gradient_descent(
             objective,
             &bounds,
             &GdConfig {
                 init,
-                line_search: optimizer == "gd-ls",
+                line_search: optimizer.ends_with("-ls"),
+                adam: optimizer.starts_with("adam"),
                 ..GdConfig::default()
             },
         )?,
@@ -210,10 +211,15 @@ fn quantile(sorted: &[f64], q: f64) -> f64 {
 pub fn run(args: &ExperimentArgs) -> Result<()> {
     std::fs::create_dir_all(&args.out)?;
     let (encoder, _) = load_encoder(args.weights.as_deref(), 2)?;
-    let gd = if args.line_search { "gd-ls" } else { "gd" };
+    let gd = match (args.adam, args.line_search) {
+        (false, false) => "gd",
+        (false, true) => "gd-ls",
+        (true, false) => "adam",
+        (true, true) => "adam-ls",
+    };
     let cases = [
-        dmp_case('A', 0)?,
-        dmp_case('G', 0)?,
+        dmp_case('A', 0, args.dmp_scaling)?,
+        dmp_case('G', 0, args.dmp_scaling)?,
         kmp_case('A', 0)?,
         kmp_case('G', 0)?,
     ];
@@ -243,10 +249,10 @@ pub fn run(args: &ExperimentArgs) -> Result<()> {
                         ] {
                             let e = &report.history[i.min(n - 1)];
                             // a line search's history also holds its rejected trials
-                            let label = if optimizer == "gd" {
-                                "GD iteration"
-                            } else {
-                                "gd-ls evaluation"
+                            let label = match optimizer {
+                                "gd" => "GD iteration",
+                                "adam" => "Adam iteration",
+                                _ => "line-search evaluation",
                             };
                             curves_data.push((
                                 format!("{label} {i} (L = {:.2})", e.cost),
@@ -363,8 +369,8 @@ pub fn run(args: &ExperimentArgs) -> Result<()> {
     let mut draws: Vec<DrawTally> = Vec::new();
     for seed in 0..args.seeds {
         for (f, case) in [
-            dmp_case('A', seed)?,
-            dmp_case('G', seed)?,
+            dmp_case('A', seed, args.dmp_scaling)?,
+            dmp_case('G', seed, args.dmp_scaling)?,
             kmp_case('A', seed)?,
             kmp_case('G', seed)?,
         ]

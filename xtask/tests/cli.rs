@@ -57,6 +57,46 @@ fn adapt_dmp_json_and_csv() {
     assert!(std::fs::metadata(&png).unwrap().len() > 1000);
 }
 
+/// `--dmp-scaling`: at the demo's own endpoints both scalings reproduce the demo; at new ones
+/// they differ; a bad value is refused with the choices named.
+#[test]
+fn adapt_dmp_with_similarity_scaling() {
+    let base = [
+        "adapt", "--model", "dmp", "--letter", "A", "--kh", "1e5", "--lambda", "1e-6", "--json",
+    ];
+    let per_axis = json(&base);
+    let with = |extra: &[&str]| {
+        let mut a = base.to_vec();
+        a.extend_from_slice(extra);
+        json(&a)
+    };
+    let similar = with(&["--dmp-scaling", "similarity"]);
+    // the demo's own endpoints: both reproduce the demo
+    for v in [&per_axis, &similar] {
+        assert!(v["costs"]["mse"].as_f64().unwrap() < 1e-3, "{v}");
+    }
+    let moved = ["--start", "-5,-12", "--end", "1,-1"];
+    let (a, b) = (
+        with(&moved),
+        with(&[&moved[..], &["--dmp-scaling", "similarity"]].concat()),
+    );
+    let (ma, mb) = (
+        a["costs"]["mse"].as_f64().unwrap(),
+        b["costs"]["mse"].as_f64().unwrap(),
+    );
+    assert!(
+        (ma - mb).abs() > 1e-3 * ma,
+        "per-axis {ma}, similarity {mb}"
+    );
+    let out = xtask(&["adapt", "--dmp-scaling", "affine"]);
+    assert!(!out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("per-axis") && err.contains("similarity"),
+        "{err}"
+    );
+}
+
 #[test]
 fn adapt_kmp_from_a_mat_file_with_via_points() {
     let dir = tempfile::tempdir().unwrap();

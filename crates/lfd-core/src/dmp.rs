@@ -6,6 +6,13 @@
 //! f_i(s*)        = k*(K + lambda I)^-1 U_i,      k(s, s') = exp(-k_h (s - s')²)
 //! ```
 //!
+//! That per-axis scaling (the method's, [`ForcingScaling::PerAxis`], the default) stretches each
+//! coordinate of the shape by its own ratio of new to demonstrated `g - xi_0`, so a new start and
+//! goal nearly level in one axis flatten the motion there. [`ForcingScaling::Similarity`]
+//! instead turns and scales the forcing term by the similarity that carries the demo's
+//! `g - xi_0` onto the new one, `s·k·R·f(s)` with `f` learned unscaled: every adaptation is then
+//! that similarity applied to the demo's own reproduction.
+//!
 //! Discretisation (one scheme for learning and rollout, so that with `lambda -> 0` the demo is
 //! reproduced exactly): the demo's `N` samples are `dt` apart; the phase is the Euler-discretised
 //! canonical system `s_n = (1 - alpha·dt/tau)^n`; the rollout is semi-implicit Euler from rest,
@@ -37,6 +44,34 @@ pub struct DmpParams {
     pub kv: f64,
     /// Phase decay `alpha` (default 4: the phase falls to about 2 % by the end).
     pub alpha: f64,
+    /// How the forcing term follows a new start and goal (default: per axis, the method's).
+    #[serde(default)]
+    pub scaling: ForcingScaling,
+}
+
+/// How a DMP's forcing term is carried to a new start and goal.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ForcingScaling {
+    /// `s (g - xi_0) ⊙ f(s)`, `f` learned divided by the demo's `g - xi_0` (the method's).
+    #[default]
+    PerAxis,
+    /// `s·k·R·f(s)`: `R` the smallest rotation turning the demo's `g - xi_0` onto the new
+    /// one, `k` the ratio of their lengths; `f` learned unscaled.
+    Similarity,
+}
+
+impl std::str::FromStr for ForcingScaling {
+    type Err = LfdError;
+    fn from_str(s: &str) -> Result<Self> {
+        match s {
+            "per-axis" | "per_axis" => Ok(ForcingScaling::PerAxis),
+            "similarity" => Ok(ForcingScaling::Similarity),
+            other => Err(LfdError::Invalid(format!(
+                "DMP forcing scaling must be `per-axis` or `similarity`, got `{other}`"
+            ))),
+        }
+    }
 }
 
 impl Default for DmpParams {
@@ -46,13 +81,19 @@ impl Default for DmpParams {
 }
 
 impl DmpParams {
-    /// `Kv = 2·sqrt(Kp)`.
+    /// `Kv = 2·sqrt(Kp)`, per-axis scaling.
     pub fn critically_damped(kp: f64, alpha: f64) -> Self {
         DmpParams {
             kp,
             kv: 2.0 * kp.sqrt(),
             alpha,
+            scaling: ForcingScaling::PerAxis,
         }
+    }
+
+    /// These constants with forcing scaling `scaling`.
+    pub fn with_scaling(self, scaling: ForcingScaling) -> Self {
+        DmpParams { scaling, ..self }
     }
 }
 
@@ -95,6 +136,12 @@ impl GpDmp {
         GpDmp::fit_with(demo, DmpParams::default(), ThetaBounds::DEFAULT)
     }
 
+    /// As [`GpDmp::fit`], with forcing scaling `scaling`.
+    pub fn fit_scaled(demo: &Trajectory, scaling: ForcingScaling) -> Result<Self> {
+        let params = DmpParams::default().with_scaling(scaling);
+        GpDmp::fit_with(demo, params, ThetaBounds::DEFAULT)
+    }
+
     /// Learns the forcing-term targets from `demo`. A demo whose times are not uniform is first
     /// resampled to the same number of uniform samples.
     pub fn fit_with(demo: &Trajectory, params: DmpParams, bounds: ThetaBounds) -> Result<Self> {
@@ -135,13 +182,28 @@ impl GpDmp {
         let o = demo.dim();
         let x0 = demo.start();
         let g = demo.end();
-        for d in 0..o {
-            let gap = (g[d] - x0[d]).abs();
-            let scale = x.row(d).max() - x.row(d).min();
-            if gap <= 1e-6 * scale.max(f64::MIN_POSITIVE) || gap == 0.0 {
-                return Err(LfdError::DegenerateDemo { dim: d, gap });
+        match params.scaling {
+            ForcingScaling::PerAxis => {
+                for d in 0..o {
+                    let gap = (g[d] - x0[d]).abs();
+                    let scale = x.row(d).max() - x.row(d).min();
+                    if gap <= 1e-6 * scale.max(f64::MIN_POSITIVE) || gap == 0.0 {
+                        return Err(LfdError::DegenerateDemo { dim: d, gap });
+                    }
+                }
+            }
+            ForcingScaling::Similarity => {
+                let gap = (&g - &x0).norm();
+                if gap <= 1e-6 * demo.extent().max(f64::MIN_POSITIVE) || gap == 0.0 {
+                    return Err(LfdError::DegenerateDemo { dim: 0, gap });
+                }
             }
         }
+        // per axis, `f` is learned divided by the demo's gap; a similarity carries it unscaled
+        let divisor = |d: usize| match params.scaling {
+            ForcingScaling::PerAxis => g[d] - x0[d],
+            ForcingScaling::Similarity => 1.0,
+        };
         let targets = Mat::<f64>::from_fn(n - 1, o, |k, d| {
             let v = |j: usize| {
                 if j == 0 {
@@ -152,7 +214,7 @@ impl GpDmp {
             };
             let a = (v(k + 1) - v(k)) / dt;
             (tau * tau * a - params.kp * (g[d] - x[(d, k)]) + tau * params.kv * v(k))
-                / (phase[k] * (g[d] - x0[d]))
+                / (phase[k] * divisor(d))
         });
         ensure_finite(
             "DMP forcing targets",
@@ -279,6 +341,18 @@ impl GpDmp {
         Trajectory::from_positions(self.times.clone(), positions)
     }
 
+    /// The matrix `T` of the forcing term `s·T·f(s)` for a new `start` and `goal`.
+    fn forcing_map(&self, start: &DVector<f64>, goal: &DVector<f64>) -> DMatrix<f64> {
+        let new = goal - start;
+        match self.params.scaling {
+            ForcingScaling::PerAxis => DMatrix::from_diagonal(&new),
+            ForcingScaling::Similarity => {
+                let old = self.demo.end() - self.demo.start();
+                similarity_between(&old, &new)
+            }
+        }
+    }
+
     /// Semi-implicit Euler rollout from rest; `f(k, d)` is the forcing term at phase sample `k`.
     fn rollout<T: DualNum<Primitive = f64> + Copy>(
         &self,
@@ -290,6 +364,7 @@ impl GpDmp {
         let n = self.times.len();
         let DmpParams { kp, kv, .. } = self.params;
         let (tau, dt) = (self.tau, self.dt);
+        let map = self.forcing_map(start, goal);
         let mut out = DMatrix::from_element(o, n, T::from(0.0));
         for d in 0..o {
             let (x0, g) = (start[d], goal[d]);
@@ -297,8 +372,14 @@ impl GpDmp {
             let mut v = T::from(0.0);
             out[(d, 0)] = x;
             for k in 0..n - 1 {
-                let a = ((-x + g) * kp - v * (tau * kv) + f(k, d) * (self.phase[k] * (g - x0)))
-                    * (1.0 / (tau * tau));
+                let mut forcing = T::from(0.0);
+                for j in 0..o {
+                    let m = map[(d, j)];
+                    if m != 0.0 {
+                        forcing += f(k, j) * (self.phase[k] * m);
+                    }
+                }
+                let a = ((-x + g) * kp - v * (tau * kv) + forcing) * (1.0 / (tau * tau));
                 v += a * dt;
                 x += v * dt;
                 out[(d, k + 1)] = x;
@@ -306,6 +387,44 @@ impl GpDmp {
         }
         out
     }
+}
+
+/// `k·R`: `R` the smallest rotation turning `from` onto the direction of `to` (in the plane
+/// they span; by half a turn in some plane when they point opposite ways), `k = |to| / |from|`.
+/// `from` must not be zero; a zero `to` gives the zero matrix.
+pub fn similarity_between(from: &DVector<f64>, to: &DVector<f64>) -> DMatrix<f64> {
+    let o = from.len();
+    let (lf, lt) = (from.norm(), to.norm());
+    if lt == 0.0 {
+        return DMatrix::zeros(o, o);
+    }
+    let k = lt / lf;
+    if o == 1 {
+        return DMatrix::from_element(1, 1, to[0] / from[0]);
+    }
+    let u = from / lf;
+    let b = to / lt;
+    let c = u.dot(&b).clamp(-1.0, 1.0);
+    let mut w = &b - &u * c;
+    let mut sin = w.norm();
+    if sin <= 1e-12 {
+        if c > 0.0 {
+            return DMatrix::identity(o, o) * k;
+        }
+        // opposite: half a turn in the plane of `u` and the axis least aligned with it
+        let i = (0..o)
+            .min_by(|&a, &b| u[a].abs().total_cmp(&u[b].abs()))
+            .expect("o >= 2");
+        let mut e = DVector::zeros(o);
+        e[i] = 1.0;
+        w = &e - &u * u[i];
+        sin = 0.0;
+    }
+    let w = &w / w.norm();
+    let rotation = DMatrix::identity(o, o)
+        + (&u * u.transpose() + &w * w.transpose()) * (c - 1.0)
+        + (&w * u.transpose() - &u * w.transpose()) * sin;
+    rotation * k
 }
 
 fn is_uniform(times: &[f64]) -> bool {

@@ -23,7 +23,7 @@ pub mod theta;
 pub mod trajectory;
 
 pub use constraints::{ConstraintErrors, Constraints, ViaPoint, Waypoint};
-pub use dmp::{DmpParams, GpDmp, ThetaDerivatives, TrajectoryTangent};
+pub use dmp::{DmpParams, ForcingScaling, GpDmp, ThetaDerivatives, TrajectoryTangent};
 pub use error::{LfdError, Result};
 pub use theta::{Theta, ThetaBounds};
 pub use trajectory::Trajectory;

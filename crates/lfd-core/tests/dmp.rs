@@ -1,7 +1,8 @@
 //! DMP with GP forcing: reproduction, adaptation, exact derivatives, degenerate input.
 
+use lfd_core::dmp::similarity_between;
 use lfd_core::letters::letter_demos;
-use lfd_core::{GpDmp, LfdError, Theta, Trajectory};
+use lfd_core::{ForcingScaling, GpDmp, LfdError, Theta, Trajectory};
 use nalgebra::{DMatrix, DVector, dvector};
 use proptest::prelude::*;
 
@@ -32,8 +33,12 @@ fn adapts_to_a_new_goal() {
 }
 
 fn fd_check(theta: Theta) {
+    fd_check_scaled(theta, ForcingScaling::PerAxis);
+}
+
+fn fd_check_scaled(theta: Theta, scaling: ForcingScaling) {
     let demo = letter_demos('G', 1, 4).unwrap().remove(0);
-    let dmp = GpDmp::fit(&demo).unwrap();
+    let dmp = GpDmp::fit_scaled(&demo, scaling).unwrap();
     let (s, g) = (dvector![9.0, 7.0], dvector![3.0, -2.0]);
     let (_, d) = dmp.adapt_with_derivatives(theta, &s, &g).unwrap();
     for (which, exact) in [("k_h", &d.k_h), ("lambda", &d.lambda)] {
@@ -80,6 +85,88 @@ fn exact_derivatives_match_central_differences() {
     fd_check(Theta::new(6.0, 1.0));
     fd_check(Theta::new(200.0, 0.01));
     fd_check(Theta::new(5e3, 1e-3));
+    fd_check_scaled(Theta::new(6.0, 1.0), ForcingScaling::Similarity);
+    fd_check_scaled(Theta::new(5e3, 1e-3), ForcingScaling::Similarity);
+}
+
+/// With similarity scaling, adapting to endpoints moved by a similarity is that similarity
+/// applied to the demo's own reproduction, at any `Theta` (the dynamics are linear).
+#[test]
+fn similarity_scaling_adapts_by_the_similarity_of_the_endpoints() {
+    for (letter, dim) in [('G', 2), ('S', 3)] {
+        let mut demo = letter_demos(letter, 1, 3).unwrap().remove(0);
+        if dim == 3 {
+            // lift the letter into 3-D with some depth so that the rotation is a real 3-D one
+            let p = demo.positions();
+            let n = p.ncols();
+            let q = DMatrix::from_fn(3, n, |d, k| {
+                if d < 2 {
+                    p[(d, k)]
+                } else {
+                    3.0 * (k as f64 / n as f64 * 3.0).sin()
+                }
+            });
+            demo = Trajectory::from_positions(demo.times().to_vec(), q).unwrap();
+        }
+        let dmp = GpDmp::fit_scaled(&demo, ForcingScaling::Similarity).unwrap();
+        let (x0, g) = (demo.start(), demo.end());
+        let mut offset = DVector::zeros(dim);
+        offset[0] = 4.0;
+        offset[1] = -7.0;
+        let mut turned = DVector::zeros(dim);
+        turned[0] = -(g[1] - x0[1]) * 0.6;
+        turned[1] = (g[0] - x0[0]) * 0.6;
+        if dim == 3 {
+            turned[2] = 2.0;
+        }
+        let (s, e) = (&x0 + &offset, &x0 + &offset + &turned);
+        let map = similarity_between(&(&g - &x0), &turned);
+        assert!(((&map * (&g - &x0)) - &turned).norm() < 1e-9 * turned.norm());
+        for theta in [Theta::new(6.0, 1.0), Theta::new(3e3, 1e-4)] {
+            let own = dmp.adapt(theta, &x0, &g).unwrap();
+            let adapted = dmp.adapt(theta, &s, &e).unwrap();
+            let mut expected = &map * own.positions();
+            for mut c in expected.column_iter_mut() {
+                c += &s - &map * &x0;
+            }
+            let err = (adapted.positions() - expected).abs().max();
+            assert!(
+                err < 1e-9 * demo.extent(),
+                "{letter} in {dim}-D at {theta:?}: {err}"
+            );
+        }
+        // half a turn: start and goal swapped
+        let flipped = dmp.adapt(Theta::new(3e3, 1e-4), &g, &x0).unwrap();
+        assert!((flipped.end() - &x0).norm() < 0.02 * demo.extent());
+    }
+}
+
+/// A start and goal level in one axis defeat the per-axis forcing (it divides by that gap) but
+/// not the similarity's, which keeps the letter's shape when the new endpoints are level too.
+#[test]
+fn similarity_scaling_keeps_a_shape_whose_endpoints_are_level() {
+    let n = 200;
+    let t = Trajectory::uniform_times(0.0, 2.0, n);
+    let arch = DMatrix::from_fn(2, n, |d, k| {
+        let u = k as f64 / (n - 1) as f64;
+        if d == 0 {
+            10.0 * u
+        } else {
+            6.0 * (std::f64::consts::PI * u).sin()
+        }
+    });
+    let demo = Trajectory::from_positions(t, arch).unwrap();
+    assert!(matches!(
+        GpDmp::fit(&demo),
+        Err(LfdError::DegenerateDemo { dim: 1, .. })
+    ));
+    let dmp = GpDmp::fit_scaled(&demo, ForcingScaling::Similarity).unwrap();
+    let (s, g) = (dvector![2.0, 3.0], dvector![2.0, 23.0]);
+    let out = dmp.adapt(Theta::new(3e3, 1e-4), &s, &g).unwrap();
+    // the arch turned a quarter and doubled: its bulge now points along -x, 12 high
+    let bulge = out.positions().row(0).min();
+    assert!((bulge - (2.0 - 12.0)).abs() < 0.2, "bulge at x = {bulge}");
+    assert!((out.end() - &g).norm() < 0.02 * 20.0);
 }
 
 #[test]

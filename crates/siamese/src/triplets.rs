@@ -71,6 +71,12 @@ pub struct TripletConfig {
     /// then gives similarity-map positives scaled 0.4–3 times).
     #[serde(default)]
     pub max_map_scale: f64,
+    /// Fraction of the graded triplets that are graded blends instead: a plain negative (any
+    /// failure kind) blended into the triplet's shape-preserving adaptation at two weights, the
+    /// smaller weight as positive, so the cost rises along the way from a good adaptation to
+    /// every failure, not only along the seven parametric distortions.
+    #[serde(default)]
+    pub blend_graded_fraction: f64,
     /// Seed of this split.
     pub seed: u64,
 }
@@ -98,6 +104,7 @@ impl TripletConfig {
             shrunk_fraction: 0.0,
             kmp_lost_fraction: 0.0,
             max_map_scale: 0.0,
+            blend_graded_fraction: 0.0,
             seed,
         }
     }
@@ -441,6 +448,20 @@ pub fn generate(config: &TripletConfig, other_letters: &[char]) -> Result<Triple
         let (pos, pos_kind, neg, neg_kind): (DMatrix<f64>, &'static str, Negative, &'static str) =
             if let Some((p, n)) = dmp_pair {
                 (p, DMP_MILDER, Negative::Path(n), "graded_dmp")
+            } else if graded && optional_draw(&mut rng, config.blend_graded_fraction) {
+                let good = setting.through_via(&base, 0.15);
+                let (failure, kind) = negative(
+                    &base, &anchor, &setting, letter, &pools, &prep, &dmp_input, config, &mut rng,
+                );
+                let a = rng.random_range(0.0..0.45);
+                let b = rng.random_range((a + 0.35)..1.0);
+                let blend = |w: f64| &good + (&failure - &good) * w;
+                (
+                    blend(a),
+                    GRADED_MILDER,
+                    Negative::Path(blend(b)),
+                    blend_kind(kind),
+                )
             } else if graded {
                 let kind = *DISTORTIONS.choose(&mut rng).expect("non-empty");
                 let a = rng.random_range(0.0..0.45);
@@ -767,6 +788,20 @@ fn graded_kind(kind: &str) -> &'static str {
         "jitter" => "graded_jitter",
         "stretched" => "graded_stretched",
         _ => "graded_squashed",
+    }
+}
+
+/// Negative kind of a graded blend toward a plain negative of `kind`.
+fn blend_kind(kind: &str) -> &'static str {
+    match kind {
+        "other_letter" => "blend_other_letter",
+        "abrupt_end" => "blend_abrupt_end",
+        "abrupt_start" => "blend_abrupt_start",
+        "narrow_via" => "blend_narrow_via",
+        "spiked_points" => "blend_spiked_points",
+        "dmp_shape_lost" => "blend_dmp_shape_lost",
+        "shrunk" => "blend_shrunk",
+        _ => "blend_distortion",
     }
 }
 

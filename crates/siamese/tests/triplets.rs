@@ -69,6 +69,45 @@ fn graded_dmp_pairs_appear_when_asked_for_and_stay_seeded() {
 }
 
 #[test]
+fn graded_blends_appear_when_asked_for_and_order_their_two_weights() {
+    let letters = ['B', 'C', 'S'];
+    let plain = TripletConfig::letters(&letters, 400, 7);
+    let mut cfg = plain.clone();
+    cfg.graded_fraction = 0.5;
+    cfg.blend_graded_fraction = 1.0;
+    let a = generate(&cfg, &letters).unwrap();
+    assert_eq!(a.hash(), generate(&cfg, &letters).unwrap().hash());
+    let blends: Vec<_> = a
+        .triplets
+        .iter()
+        .filter(|t| t.negative_kind.starts_with("blend_"))
+        .collect();
+    assert!(blends.len() > 150, "{} graded blends", blends.len());
+    assert!(blends.iter().all(|t| t.positive_kind == "graded_milder"));
+    assert!(blends.iter().all(|t| !t.positive_preserves_shape()));
+    // the milder blend is nearer the demo than the stronger one in the encoder's input in most
+    // triplets, not all: both are blends of the *mapped* demo, which moved endpoints already
+    // take away from the demo (87 % here)
+    let dist = |x: &[f32], y: &[f32]| -> f64 {
+        x.iter()
+            .zip(y)
+            .map(|(a, b)| f64::from(a - b).powi(2))
+            .sum::<f64>()
+            .sqrt()
+    };
+    let nearer = blends
+        .iter()
+        .filter(|t| dist(&t.anchor, &t.positive) < dist(&t.anchor, &t.negative))
+        .count();
+    assert!(
+        nearer * 4 >= blends.len() * 3,
+        "{nearer} of {}",
+        blends.len()
+    );
+    assert_ne!(a.hash(), generate(&plain, &letters).unwrap().hash());
+}
+
+#[test]
 fn gmr_reference_anchors_are_seeded_and_smoother_than_single_demos() {
     let letters = ['B', 'C', 'S'];
     let plain = TripletConfig::letters(&letters, 200, 9);
