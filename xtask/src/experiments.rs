@@ -48,6 +48,10 @@ pub struct ExperimentArgs {
     /// Adam's steps instead of plain gradient descent's in E2–E4 (with `--line-search`, both).
     #[arg(long)]
     pub adam: bool,
+    /// Tune the "learned" runs of E2–E4 with `learned_constrained` (the learned cost plus the
+    /// desired-point term) instead of the plain learned cost; cuts stay those of plain `L`.
+    #[arg(long)]
+    pub composite: bool,
     /// How the DMP's forcing term follows new endpoints: `per-axis` (the method's: each
     /// coordinate scaled by its own gap ratio) or `similarity` (turned and scaled as a whole).
     #[arg(long, default_value = "per-axis")]

@@ -64,6 +64,11 @@ struct TunedRun {
     best_cost: f64,
     /// `1 - best / default`.
     reduction: f64,
+    /// The plain learned cost `L` at (6, 1).
+    default_learned: f64,
+    /// Reduction of the plain learned cost `L` from (6, 1) (equal to `reduction` when `L` is
+    /// the objective).
+    learned_reduction: f64,
     best_theta: Theta,
     /// Learned cost of the result (also for the baseline-tuned one).
     learned_cost: f64,
@@ -139,6 +144,7 @@ fn tuned_run(
     let best = case.adapt(report.best_theta)?;
     let metric = siamese::LearnedMetric::new(encoder, &case.reference)?;
     let learned = metric.cost(&best)?;
+    let default_learned = metric.cost(&case.adapt(Theta::DEFAULT)?)?;
     let shape_preserving_learned = match case.shape_preserving()? {
         Some(ideal) => Some(metric.cost(&ideal)?),
         None => None,
@@ -150,6 +156,8 @@ fn tuned_run(
         default_cost,
         best_cost: report.best_cost,
         reduction: 1.0 - report.best_cost / default_cost,
+        default_learned,
+        learned_reduction: 1.0 - learned / default_learned,
         best_theta: report.best_theta,
         learned_cost: learned,
         shape_preserving_learned,
@@ -184,7 +192,7 @@ struct Spread {
 struct DrawTally {
     family: String,
     optimizer: String,
-    /// Learned-cost reduction from (6, 1), per draw.
+    /// Reduction of the plain learned cost from (6, 1), per draw.
     cuts: Vec<f64>,
     /// The reduction the shape-preserving map would show, per draw: what an ideal adaptation cuts.
     ideal_cuts: Vec<f64>,
@@ -211,6 +219,12 @@ fn quantile(sorted: &[f64], q: f64) -> f64 {
 pub fn run(args: &ExperimentArgs) -> Result<()> {
     std::fs::create_dir_all(&args.out)?;
     let (encoder, _) = load_encoder(args.weights.as_deref(), 2)?;
+    // the objective the "learned" runs tune; their cuts are always of the plain `L`
+    let learned_kind = if args.composite {
+        MetricKind::LearnedConstrained
+    } else {
+        MetricKind::Learned
+    };
     let gd = match (args.adam, args.line_search) {
         (false, false) => "gd",
         (false, true) => "gd-ls",
@@ -227,11 +241,11 @@ pub fn run(args: &ExperimentArgs) -> Result<()> {
     for case in &cases {
         let mut curves_data: Vec<(String, Trajectory, plotters::style::RGBColor)> = Vec::new();
         for optimizer in [gd, "bo"] {
-            for kind in [MetricKind::Learned, baseline(case)] {
+            for kind in [learned_kind, baseline(case)] {
                 eprintln!("E2/E3 {} {optimizer} {}", case.name, kind.name());
                 let (run, report, best) =
                     tuned_run(case, kind, optimizer, Theta::DEFAULT, 0, &encoder)?;
-                if kind == MetricKind::Learned {
+                if kind == learned_kind {
                     plot::cost_curve(
                         &args
                             .out
@@ -331,14 +345,8 @@ pub fn run(args: &ExperimentArgs) -> Result<()> {
                     rng.random_range(lb[1].0..lb[1].1),
                 ]);
                 eprintln!("E4 {} {optimizer} run {k}", case.name);
-                let (run, _, _) = tuned_run(
-                    case,
-                    MetricKind::Learned,
-                    optimizer,
-                    init,
-                    k as u64,
-                    &encoder,
-                )?;
+                let (run, _, _) =
+                    tuned_run(case, learned_kind, optimizer, init, k as u64, &encoder)?;
                 finals.push(run.best_cost);
                 judges.push(run.verdict.judge.total);
                 abrupt += run.verdict.abrupt as usize;
@@ -385,19 +393,13 @@ pub fn run(args: &ExperimentArgs) -> Result<()> {
                     })
                 };
                 let (learned_run, classic_run);
-                let learned = match earlier(MetricKind::Learned) {
+                let learned = match earlier(learned_kind) {
                     Some(r) => r,
                     None => {
                         eprintln!("E2/E3 draws: {} {optimizer}", case.name);
-                        learned_run = tuned_run(
-                            case,
-                            MetricKind::Learned,
-                            optimizer,
-                            Theta::DEFAULT,
-                            0,
-                            &encoder,
-                        )?
-                        .0;
+                        learned_run =
+                            tuned_run(case, learned_kind, optimizer, Theta::DEFAULT, 0, &encoder)?
+                                .0;
                         &learned_run
                     }
                 };
@@ -428,9 +430,9 @@ pub fn run(args: &ExperimentArgs) -> Result<()> {
                     });
                 }
                 let t = &mut draws[index];
-                t.cuts.push(learned.reduction);
+                t.cuts.push(learned.learned_reduction);
                 if let Some(ideal) = learned.shape_preserving_learned {
-                    t.ideal_cuts.push(1.0 - ideal / learned.default_cost);
+                    t.ideal_cuts.push(1.0 - ideal / learned.default_learned);
                 }
                 t.judges
                     .push((learned.default_judge, learned.verdict.judge.total));
@@ -512,7 +514,7 @@ pub fn run(args: &ExperimentArgs) -> Result<()> {
                 runs.iter()
                     .find(|r| r.case == case.name && r.optimizer == optimizer && r.metric == k)
             };
-            if let (Some(l), Some(b)) = (find(MetricKind::Learned), find(baseline(case))) {
+            if let (Some(l), Some(b)) = (find(learned_kind), find(baseline(case))) {
                 let _ = writeln!(
                     md,
                     "- {} {optimizer}: judge learned {:.3} vs {} {:.3} — {}{}",
