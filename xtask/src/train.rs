@@ -64,6 +64,10 @@ pub struct TrainArgs {
     /// the recipe's.
     #[arg(long)]
     pub blend_pairs: Option<f64>,
+    /// Forcing scaling of the GP-DMP behind the DMP negatives: `per-axis` (the recipe) or
+    /// `similarity`.
+    #[arg(long, default_value = "per-axis")]
+    pub dmp_negatives: lfd_core::ForcingScaling,
     /// How letter trajectories are placed before encoding: `demo` (the demo's frame, the
     /// recipe) or `endpoints` (first aligned by their own start and end onto the demo's;
     /// measured, not shipped: see crates/siamese/README.md).
@@ -141,6 +145,9 @@ pub fn run(args: &TrainArgs) -> Result<()> {
         for cfg in [&mut train_cfg, &mut val_cfg, &mut extra_cfg] {
             cfg.max_map_scale = scale;
         }
+    }
+    for cfg in [&mut train_cfg, &mut val_cfg, &mut extra_cfg] {
+        cfg.dmp_scaling = args.dmp_negatives;
     }
     if !(args.positive_pull.is_finite() && args.positive_pull >= 0.0) {
         bail!(

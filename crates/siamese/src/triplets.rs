@@ -77,6 +77,10 @@ pub struct TripletConfig {
     /// every failure, not only along the seven parametric distortions.
     #[serde(default)]
     pub blend_graded_fraction: f64,
+    /// How the GP-DMP behind `dmp_shape_lost` and `graded_dmp` carries its forcing term to new
+    /// endpoints (labels are unchanged: at its own endpoints either scaling reproduces alike).
+    #[serde(default)]
+    pub dmp_scaling: lfd_core::ForcingScaling,
     /// Seed of this split.
     pub seed: u64,
 }
@@ -105,6 +109,7 @@ impl TripletConfig {
             kmp_lost_fraction: 0.0,
             max_map_scale: 0.0,
             blend_graded_fraction: 0.0,
+            dmp_scaling: lfd_core::ForcingScaling::PerAxis,
             seed,
         }
     }
@@ -438,6 +443,7 @@ pub fn generate(config: &TripletConfig, other_letters: &[char]) -> Result<Triple
             demo: source,
             centre: &centre,
             angle,
+            scaling: config.dmp_scaling,
         };
         let graded = rng.random_bool(config.graded_fraction);
         let dmp_pair = if graded && rng.random_bool(config.dmp_graded_fraction) {
@@ -560,6 +566,7 @@ struct DmpInput<'a> {
     demo: &'a Trajectory,
     centre: &'a DVector<f64>,
     angle: f64,
+    scaling: lfd_core::ForcingScaling,
 }
 
 /// A point of a triplet rotated by `angle` about `centre`, back in the demo's own frame.
@@ -606,7 +613,7 @@ struct DmpFamily<'a> {
 
 impl<'a> DmpFamily<'a> {
     fn new(input: &'a DmpInput<'a>) -> Option<Self> {
-        let dmp = lfd_core::GpDmp::fit(input.demo).ok()?;
+        let dmp = lfd_core::GpDmp::fit_scaled(input.demo, input.scaling).ok()?;
         let radius = input.demo.rms_radius();
         (radius > 0.0).then_some(DmpFamily { input, dmp, radius })
     }

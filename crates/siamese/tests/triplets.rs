@@ -107,6 +107,32 @@ fn graded_blends_appear_when_asked_for_and_order_their_two_weights() {
     assert_ne!(a.hash(), generate(&plain, &letters).unwrap().hash());
 }
 
+/// The DMP negatives' forcing scaling changes those negatives and nothing else: their labels
+/// come from the DMP's reproduction of its own demo, the same under either scaling, so the
+/// random stream and every other triplet stay as they were.
+#[test]
+fn similarity_scaled_dmp_negatives_change_only_the_dmp_negatives() {
+    let letters = ['B', 'C', 'S'];
+    let plain = TripletConfig::letters(&letters, 300, 11);
+    let mut cfg = plain.clone();
+    cfg.dmp_scaling = lfd_core::ForcingScaling::Similarity;
+    let (a, b) = (
+        generate(&plain, &letters).unwrap(),
+        generate(&cfg, &letters).unwrap(),
+    );
+    let mut changed = 0;
+    for (x, y) in a.triplets.iter().zip(&b.triplets) {
+        assert_eq!(x.negative_kind, y.negative_kind);
+        assert_eq!((&x.anchor, &x.positive), (&y.anchor, &y.positive));
+        if x.negative_kind == "dmp_shape_lost" {
+            changed += (x.negative != y.negative) as usize;
+        } else {
+            assert_eq!(x.negative, y.negative, "{}", x.negative_kind);
+        }
+    }
+    assert!(changed > 0, "no DMP negative changed");
+}
+
 #[test]
 fn gmr_reference_anchors_are_seeded_and_smoother_than_single_demos() {
     let letters = ['B', 'C', 'S'];
