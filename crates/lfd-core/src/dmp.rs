@@ -195,7 +195,7 @@ impl GpDmp {
             ForcingScaling::Similarity => {
                 let gap = (&g - &x0).norm();
                 if gap <= 1e-6 * demo.extent().max(f64::MIN_POSITIVE) || gap == 0.0 {
-                    return Err(LfdError::DegenerateDemo { dim: 0, gap });
+                    return Err(LfdError::ClosedDemo { gap });
                 }
             }
         }

@@ -38,6 +38,17 @@ pub enum LfdError {
         /// The absolute gap |g - xi_0| found.
         gap: f64,
     },
+    /// A DMP demonstration whose start equals its goal, for the similarity-scaled forcing term:
+    /// there is no start-to-goal direction to turn onto the new one.
+    #[error(
+        "degenerate demonstration: its start and goal coincide (|g - xi_0| = {gap:.3e}); \
+         a similarity-scaled DMP turns the demo's start-to-goal vector onto the new one and has none \
+         here — use KMP, the per-axis DMP, or a demo whose endpoints differ"
+    )]
+    ClosedDemo {
+        /// The distance |g - xi_0| found.
+        gap: f64,
+    },
     /// A hyperparameter outside its documented bounds.
     #[error("hyperparameter {name} = {value} is outside [{lo}, {hi}]")]
     ThetaOutOfBounds {

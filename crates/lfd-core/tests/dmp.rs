@@ -161,6 +161,18 @@ fn similarity_scaling_keeps_a_shape_whose_endpoints_are_level() {
         Err(LfdError::DegenerateDemo { dim: 1, .. })
     ));
     let dmp = GpDmp::fit_scaled(&demo, ForcingScaling::Similarity).unwrap();
+    // a closed loop has no start-to-goal direction at all
+    let n2 = 100;
+    let circle = DMatrix::from_fn(2, n2, |d, k| {
+        let a = std::f64::consts::TAU * k as f64 / (n2 - 1) as f64;
+        if d == 0 { a.cos() } else { a.sin() }
+    });
+    let closed =
+        Trajectory::from_positions(Trajectory::uniform_times(0.0, 1.0, n2), circle).unwrap();
+    assert!(matches!(
+        GpDmp::fit_scaled(&closed, ForcingScaling::Similarity),
+        Err(LfdError::ClosedDemo { .. })
+    ));
     let (s, g) = (dvector![2.0, 3.0], dvector![2.0, 23.0]);
     let out = dmp.adapt(Theta::new(3e3, 1e-4), &s, &g).unwrap();
     // the arch turned a quarter and doubled: its bulge now points along -x, 12 high
