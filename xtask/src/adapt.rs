@@ -2,7 +2,7 @@
 
 use std::path::PathBuf;
 
-use anyhow::{Result, bail};
+use anyhow::{Context, Result, bail};
 use clap::{Args, ValueEnum};
 use lfd_core::gmm::GmmConfig;
 use lfd_core::gmr::{self, DEFAULT_REFERENCE_POINTS};
@@ -183,7 +183,13 @@ pub fn run(args: &AdaptArgs) -> Result<()> {
                     "--via is not supported by --model dmp (a DMP adapts start and end only); use --model kmp"
                 );
             }
-            let dmp = GpDmp::fit_scaled(&demo, args.dmp_scaling)?;
+            let dmp = GpDmp::fit_scaled(&demo, args.dmp_scaling).with_context(|| {
+                format!(
+                    "fitting the DMP to demonstration {} of {}",
+                    args.source.demo_index,
+                    args.source.describe()
+                )
+            })?;
             let (s, g) = (
                 &c.start.as_ref().expect("set").position,
                 &c.end.as_ref().expect("set").position,

@@ -3,7 +3,7 @@
 use std::path::PathBuf;
 use std::time::Instant;
 
-use anyhow::{Result, bail};
+use anyhow::{Context, Result, bail};
 use clap::{Args, ValueEnum};
 use indicatif::{ProgressBar, ProgressStyle};
 use lfd_core::gmm::GmmConfig;
@@ -122,7 +122,13 @@ pub fn run(args: &TuneArgs) -> Result<()> {
             if !c.via.is_empty() {
                 bail!("--via needs --model kmp");
             }
-            dmp = Some(GpDmp::fit_scaled(&demo, args.dmp_scaling)?);
+            dmp = Some(GpDmp::fit_scaled(&demo, args.dmp_scaling).with_context(|| {
+                format!(
+                    "fitting the DMP to demonstration {} of {}",
+                    args.source.demo_index,
+                    args.source.describe()
+                )
+            })?);
             kmp = None;
             reference = demo.clone();
             covariances = None::<Vec<DMatrix<f64>>>;

@@ -43,7 +43,7 @@ pub enum LfdError {
     #[error(
         "degenerate demonstration: its start and goal coincide (|g - xi_0| = {gap:.3e}); \
          a similarity-scaled DMP turns the demo's start-to-goal vector onto the new one and has none \
-         here — use KMP, the per-axis DMP, or a demo whose endpoints differ"
+         here — use KMP or a demo whose endpoints differ"
     )]
     ClosedDemo {
         /// The distance |g - xi_0| found.
