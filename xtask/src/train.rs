@@ -137,6 +137,7 @@ pub fn run(args: &TrainArgs) -> Result<()> {
     };
     for cfg in [&mut train_cfg, &mut val_cfg, &mut extra_cfg] {
         cfg.frame = frame;
+        cfg.dmp_scaling = args.dmp_negatives;
     }
     if let Some(scale) = args.max_map_scale {
         if !(scale.is_finite() && scale > 1.0) {
@@ -145,9 +146,6 @@ pub fn run(args: &TrainArgs) -> Result<()> {
         for cfg in [&mut train_cfg, &mut val_cfg, &mut extra_cfg] {
             cfg.max_map_scale = scale;
         }
-    }
-    for cfg in [&mut train_cfg, &mut val_cfg, &mut extra_cfg] {
-        cfg.dmp_scaling = args.dmp_negatives;
     }
     if !(args.positive_pull.is_finite() && args.positive_pull >= 0.0) {
         bail!(

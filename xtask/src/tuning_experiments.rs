@@ -144,7 +144,8 @@ fn tuned_run(
     let best = case.adapt(report.best_theta)?;
     let metric = siamese::LearnedMetric::new(encoder, &case.reference)?;
     let learned = metric.cost(&best)?;
-    let default_learned = metric.cost(&case.adapt(Theta::DEFAULT)?)?;
+    let at_default = case.adapt(Theta::DEFAULT)?;
+    let default_learned = metric.cost(&at_default)?;
     let shape_preserving_learned = match case.shape_preserving()? {
         Some(ideal) => Some(metric.cost(&ideal)?),
         None => None,
@@ -161,7 +162,7 @@ fn tuned_run(
         best_theta: report.best_theta,
         learned_cost: learned,
         shape_preserving_learned,
-        default_judge: verdict(case, &case.adapt(Theta::DEFAULT)?)?.judge.total,
+        default_judge: verdict(case, &at_default)?.judge.total,
         verdict: verdict(case, &best)?,
         evaluations: report.history.len(),
         seconds: started.elapsed().as_secs_f64(),
@@ -225,12 +226,12 @@ pub fn run(args: &ExperimentArgs) -> Result<()> {
     } else {
         MetricKind::Learned
     };
-    let gd = match (args.adam, args.line_search) {
-        (false, false) => "gd",
-        (false, true) => "gd-ls",
-        (true, false) => "adam",
-        (true, true) => "adam-ls",
-    };
+    let gd = GdConfig {
+        adam: args.adam,
+        line_search: args.line_search,
+        ..GdConfig::default()
+    }
+    .name();
     let cases = [
         dmp_case('A', 0, args.dmp_scaling)?,
         dmp_case('G', 0, args.dmp_scaling)?,

@@ -10,6 +10,12 @@ fn demo_a() -> Trajectory {
     letter_demos('A', 1, 11).unwrap().remove(0)
 }
 
+/// `n` uniform samples over `duration` of the planar curve `u -> point(u)`, `u` in [0, 1].
+fn planar(n: usize, duration: f64, point: impl Fn(f64) -> [f64; 2]) -> Trajectory {
+    let p = DMatrix::from_fn(2, n, |d, k| point(k as f64 / (n - 1) as f64)[d]);
+    Trajectory::from_positions(Trajectory::uniform_times(0.0, duration, n), p).unwrap()
+}
+
 #[test]
 fn reproduces_its_demo_with_small_lambda() {
     let demo = demo_a();
@@ -145,30 +151,17 @@ fn similarity_scaling_adapts_by_the_similarity_of_the_endpoints() {
 /// not the similarity's, which keeps the letter's shape when the new endpoints are level too.
 #[test]
 fn similarity_scaling_keeps_a_shape_whose_endpoints_are_level() {
-    let n = 200;
-    let t = Trajectory::uniform_times(0.0, 2.0, n);
-    let arch = DMatrix::from_fn(2, n, |d, k| {
-        let u = k as f64 / (n - 1) as f64;
-        if d == 0 {
-            10.0 * u
-        } else {
-            6.0 * (std::f64::consts::PI * u).sin()
-        }
+    let demo = planar(200, 2.0, |u| {
+        [10.0 * u, 6.0 * (std::f64::consts::PI * u).sin()]
     });
-    let demo = Trajectory::from_positions(t, arch).unwrap();
     assert!(matches!(
         GpDmp::fit(&demo),
         Err(LfdError::DegenerateDemo { dim: 1, .. })
     ));
     let dmp = GpDmp::fit_scaled(&demo, ForcingScaling::Similarity).unwrap();
     // a closed loop has no start-to-goal direction at all
-    let n2 = 100;
-    let circle = DMatrix::from_fn(2, n2, |d, k| {
-        let a = std::f64::consts::TAU * k as f64 / (n2 - 1) as f64;
-        if d == 0 { a.cos() } else { a.sin() }
-    });
-    let closed =
-        Trajectory::from_positions(Trajectory::uniform_times(0.0, 1.0, n2), circle).unwrap();
+    let angle = |u: f64| std::f64::consts::TAU * u;
+    let closed = planar(100, 1.0, |u| [angle(u).cos(), angle(u).sin()]);
     assert!(matches!(
         GpDmp::fit_scaled(&closed, ForcingScaling::Similarity),
         Err(LfdError::ClosedDemo { .. })
@@ -184,17 +177,7 @@ fn similarity_scaling_keeps_a_shape_whose_endpoints_are_level() {
 #[test]
 fn degenerate_inputs_are_typed_errors() {
     // start = goal in y
-    let n = 50;
-    let t = Trajectory::uniform_times(0.0, 1.0, n);
-    let p = DMatrix::from_fn(2, n, |d, k| {
-        let u = k as f64 / (n - 1) as f64;
-        if d == 0 {
-            u
-        } else {
-            (std::f64::consts::PI * u).sin()
-        }
-    });
-    let closed = Trajectory::from_positions(t.clone(), p).unwrap();
+    let closed = planar(50, 1.0, |u| [u, (std::f64::consts::PI * u).sin()]);
     assert!(matches!(
         GpDmp::fit(&closed),
         Err(LfdError::DegenerateDemo { dim: 1, .. })

@@ -38,6 +38,18 @@ impl Default for GdConfig {
     }
 }
 
+impl GdConfig {
+    /// The report's optimiser name: `gd`, `adam`, `gd-ls` or `adam-ls`.
+    pub fn name(&self) -> &'static str {
+        match (self.adam, self.line_search) {
+            (false, false) => "gd",
+            (true, false) => "adam",
+            (false, true) => "gd-ls",
+            (true, true) => "adam-ls",
+        }
+    }
+}
+
 /// Halvings of one step a line search tries before it stops at a point no step lowers.
 pub const MAX_HALVINGS: usize = 8;
 
@@ -111,13 +123,7 @@ pub fn gradient_descent(
             break;
         }
     }
-    let name = match (config.adam, config.line_search) {
-        (false, false) => "gd",
-        (true, false) => "adam",
-        (false, true) => "gd-ls",
-        (true, true) => "adam-ls",
-    };
-    TuneReport::from_history(name, objective.kind(), history)
+    TuneReport::from_history(config.name(), objective.kind(), history)
 }
 
 /// Bayesian optimisation settings.
