@@ -34,23 +34,21 @@ impl Model {
     }
 }
 
-/// The desired positions' first two coordinates, for figures.
-pub fn desired_xy(c: &Constraints) -> Vec<(f64, f64)> {
-    let xy = |w: &Waypoint| {
-        (
-            w.position[0],
-            if w.position.len() > 1 {
-                w.position[1]
-            } else {
-                0.0
-            },
-        )
-    };
+/// The desired positions (start, via-points, end), for figures.
+pub fn desired_positions(c: &Constraints) -> Vec<&[f64]> {
     c.start
         .iter()
         .chain(c.via.iter().map(|v| &v.point))
         .chain(c.end.iter())
-        .map(xy)
+        .map(|w| w.position.as_slice())
+        .collect()
+}
+
+/// The desired positions' first two coordinates, for x-y figures.
+pub fn desired_xy(c: &Constraints) -> Vec<(f64, f64)> {
+    desired_positions(c)
+        .into_iter()
+        .map(|p| (p[0], p.get(1).copied().unwrap_or(0.0)))
         .collect()
 }
 
@@ -119,7 +117,9 @@ pub fn learned_cost(
 ) -> Result<Option<f64>> {
     let default = crate::models::letters_weights();
     let path = weights.unwrap_or(&default);
-    if weights.is_none() && (!path.exists() || reference.dim() != 2) {
+    if weights.is_none()
+        && (!path.exists() || !crate::models::learned_metric_supports(reference.dim()))
+    {
         eprintln!(
             "note: no learned metric for {}-D trajectories at {}; costs.learned is null",
             reference.dim(),
@@ -246,7 +246,7 @@ pub fn run(args: &AdaptArgs) -> Result<()> {
             theta.k_h,
             theta.lambda
         );
-        plot::xy(path, &title, &curves, &desired_xy(&constraints))?;
+        plot::views(path, &title, &curves, &desired_positions(&constraints))?;
     }
     if let Some(path) = &args.out {
         io::csv::write(path, std::slice::from_ref(&adapted))?;

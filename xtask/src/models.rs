@@ -18,16 +18,31 @@ pub fn letters_weights() -> PathBuf {
     workspace_root().join("assets/models/letters.safetensors")
 }
 
-/// Loads `path` (default: the letters weights) for `dim`-D trajectories.
+/// Loads `path` (default: the letters weights) for `dim`-D trajectories: weights of that
+/// dimension, and for 3-D trajectories also 2-D ones (scored over the coordinate planes, see
+/// [`siamese::LearnedMetric`]).
 pub fn load_encoder(path: Option<&Path>, dim: usize) -> Result<(Encoder, EncoderMetadata)> {
     let p = path.map(Path::to_path_buf).unwrap_or_else(letters_weights);
-    Encoder::load(&p, dim)
+    if !learned_metric_supports(dim) {
+        anyhow::bail!(
+            "the learned metric scores 2-D and 3-D trajectories, these are {dim}-D; choose a \
+             classic metric (`--metric mse|mle|frechet`)"
+        );
+    }
+    Encoder::load_accepting(&p, scorable_from(dim))
         .with_context(|| format!("loading the learned metric from {}", p.display()))
 }
 
-/// Weights for a 3-D task: 3-D (task-trained) or 2-D (letters, over the coordinate planes).
-pub fn load_task_encoder(path: Option<&Path>) -> Result<(Encoder, EncoderMetadata)> {
-    let p = path.map(Path::to_path_buf).unwrap_or_else(letters_weights);
-    Encoder::load_accepting(&p, &[3, 2])
-        .with_context(|| format!("loading the learned metric from {}", p.display()))
+/// The weight dimensions that can score `dim`-D trajectories.
+fn scorable_from(dim: usize) -> &'static [usize] {
+    match dim {
+        2 => &[2],
+        3 => &[3, 2],
+        _ => &[],
+    }
+}
+
+/// Whether the learned metric can score `dim`-D trajectories with some weights.
+pub fn learned_metric_supports(dim: usize) -> bool {
+    !scorable_from(dim).is_empty()
 }

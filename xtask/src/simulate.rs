@@ -184,7 +184,7 @@ fn push(args: &PushArgs) -> Result<()> {
         args.metric.clone()
     };
     let optimiser = optimiser_for(args.run.optimizer, args.run.iters, scenario.seed);
-    let (encoder, _) = crate::models::load_task_encoder(args.run.weights.as_deref())?;
+    let (encoder, _) = crate::models::load_encoder(args.run.weights.as_deref(), 3)?;
     let (demos, reference) = scenario_reference(&scenario)?;
     let mut recorder = crate::record::Recorder::new(args.run.rerun.as_deref())?;
     recorder.static_scene(&demos)?;
@@ -337,7 +337,7 @@ fn peg(args: &PegArgs) -> Result<()> {
     };
     let optimiser = optimiser_for(args.run.optimizer, args.run.iters, scenario.seed);
     // The shipped letter weights are 2-D; a 3-D path is scored over its coordinate planes.
-    let (encoder, _) = crate::models::load_task_encoder(args.run.weights.as_deref())?;
+    let (encoder, _) = crate::models::load_encoder(args.run.weights.as_deref(), 3)?;
     let demo = scenario_demo(&scenario)?;
     let jobs: Vec<_> = scenario
         .settings

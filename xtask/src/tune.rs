@@ -14,7 +14,7 @@ use nalgebra::DMatrix;
 use serde_json::json;
 use tuner::{Adapter, BoConfig, GdConfig, MetricKind, Objective, TuneReport};
 
-use crate::adapt::{Model, PointArgs, desired_xy};
+use crate::adapt::{Model, PointArgs, desired_positions};
 use crate::args::parse_point;
 use crate::demos::DemoSource;
 use crate::plot::{self, Curve};
@@ -122,15 +122,18 @@ pub fn run(args: &TuneArgs) -> Result<()> {
             if !c.via.is_empty() {
                 bail!("--via needs --model kmp");
             }
-            dmp = Some(GpDmp::fit_scaled(&demo, args.dmp_scaling).with_context(|| {
+            let fitted = GpDmp::fit_scaled(&demo, args.dmp_scaling).with_context(|| {
                 format!(
                     "fitting the DMP to demonstration {} of {}",
                     args.source.demo_index,
                     args.source.describe()
                 )
-            })?);
+            })?;
+            // The DMP's own (uniformly resampled) demo is what every cost compares with, as in
+            // `adapt`.
+            reference = fitted.demo().clone();
+            dmp = Some(fitted);
             kmp = None;
-            reference = demo.clone();
             covariances = None::<Vec<DMatrix<f64>>>;
             demos = vec![demo];
             constraints = c;
@@ -333,11 +336,11 @@ fn figures(
         report.metric.name(),
         args.source.describe()
     );
-    plot::xy(
+    plot::views(
         &dir.join("adapted.png"),
         &title,
         &curves,
-        &desired_xy(constraints),
+        &desired_positions(constraints),
     )?;
     let costs: Vec<f64> = report.history.iter().map(|e| e.cost).collect();
     plot::cost_curve(

@@ -388,3 +388,89 @@ fn tune_with_line_search_json() {
     assert!(best < initial, "{initial} -> {best}");
     assert!(v["history"].as_array().unwrap().len() >= 11);
 }
+
+/// A 3-D CSV of two demonstrations (a rising arc, sampled unevenly), as a recorded robot
+/// path would come.
+fn write_3d_demos(path: &std::path::Path) {
+    let mut text = String::from("t,demo,x,y,z\n");
+    for demo in 0..2 {
+        let n = 300 + 40 * demo;
+        for i in 0..n {
+            let u = i as f64 / (n - 1) as f64;
+            let t = 2.5 * (u + 0.02 * (7.0 * u).sin() * u * (1.0 - u));
+            let w = 1.0 + 0.05 * demo as f64;
+            let x = 0.3 * w * (std::f64::consts::PI * u).sin() + 0.2 * u;
+            let y = 0.15 * (2.0 * std::f64::consts::PI * u).sin() + 0.4 * u;
+            let z = 0.1 + 0.05 * u * u;
+            text.push_str(&format!("{t},{demo},{x},{y},{z}\n"));
+        }
+    }
+    std::fs::write(path, text).unwrap();
+}
+
+/// 3-D demonstrations are scored by the shipped 2-D letter weights over the coordinate planes:
+/// `adapt` reports `costs.learned` and draws the three coordinate views, `tune` lowers it; a 1-D
+/// demo is refused with the choices.
+#[test]
+fn three_d_demos_get_the_learned_metric() {
+    let dir = tempfile::tempdir().unwrap();
+    let csv = dir.path().join("arc3d.csv");
+    write_3d_demos(&csv);
+    let points = ["--start=0.01,0.02,0.09", "--end=0.25,0.38,0.16"];
+    let png = dir.path().join("arc.png");
+    let adapted = json(
+        &[
+            &["adapt", "--model", "dmp", "--demos", csv.to_str().unwrap()][..],
+            &points,
+            &["--json", "--plot", png.to_str().unwrap()],
+        ]
+        .concat(),
+    );
+    for view in ["arc.png", "arc-xz.png", "arc-yz.png"] {
+        let len = std::fs::metadata(dir.path().join(view)).map_or(0, |m| m.len());
+        assert!(len > 1000, "{view}: {len} bytes");
+    }
+    assert_eq!(adapted["dim"], 3);
+    let learned = adapted["costs"]["learned"].as_f64().expect("costs.learned");
+    assert!(learned > 0.0);
+    let tuned = json(
+        &[
+            &["tune", "--model", "dmp", "--demos", csv.to_str().unwrap()][..],
+            &points,
+            &["--optimizer", "gd", "--iters", "8", "--json"],
+        ]
+        .concat(),
+    );
+    let (initial, best) = (
+        tuned["initial_cost"].as_f64().unwrap(),
+        tuned["best_cost"].as_f64().unwrap(),
+    );
+    assert!(
+        (initial - learned).abs() < 1e-6 * learned,
+        "{initial} vs {learned}"
+    );
+    assert!(best < initial, "{initial} -> {best}");
+    assert!((tuned["costs"]["learned"].as_f64().unwrap() - best).abs() < 1e-6 * best);
+
+    let line = dir.path().join("line1d.csv");
+    let text: String = std::iter::once("t,x\n".to_string())
+        .chain((0..100).map(|i| format!("{},{}\n", i as f64 * 0.01, (i as f64 * 0.05).sin())))
+        .collect();
+    std::fs::write(&line, text).unwrap();
+    let out = xtask(&[
+        "tune",
+        "--model",
+        "dmp",
+        "--demos",
+        line.to_str().unwrap(),
+        "--end=2",
+        "--iters",
+        "2",
+    ]);
+    assert!(!out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("2-D and 3-D") && err.contains("--metric"),
+        "{err}"
+    );
+}
