@@ -4,7 +4,7 @@
 use std::fmt::Write as _;
 use std::path::PathBuf;
 
-use anyhow::{Result, bail};
+use anyhow::{Context, Result, bail};
 use clap::Args;
 use lfd_core::gmm::GmmConfig;
 use lfd_core::gmr::{self, DEFAULT_REFERENCE_POINTS};
@@ -56,6 +56,79 @@ pub struct ExperimentArgs {
     /// coordinate scaled by its own gap ratio) or `similarity` (turned and scaled as a whole).
     #[arg(long, default_value = "per-axis")]
     pub dmp_scaling: lfd_core::ForcingScaling,
+    /// The two demonstration sets, comma-separated: a letter of the project's handwriting (ten
+    /// seeded demos) or `NAME=FILE` (2-D demos from a .mat, .csv or .npy file). E1 adapts the
+    /// first with DMP and the second with KMP; E2–E4 adapt both with both.
+    #[arg(long, default_value = "A,G", value_delimiter = ',')]
+    pub letters: Vec<String>,
+}
+
+/// Demonstrations of one letter (or any 2-D motion) that the experiments adapt.
+pub struct DemoSet {
+    /// The name its cases carry (`A-dmp-seed0`).
+    pub name: String,
+    /// The demonstrations: DMP draws take one each, KMP draws a window of up to five.
+    pub demos: Vec<Trajectory>,
+}
+
+impl DemoSet {
+    /// One `--letters` entry: a letter of the project's handwriting or `NAME=FILE`.
+    pub fn from_entry(entry: &str) -> Result<Self> {
+        let entry = entry.trim();
+        if let Some((name, _)) = entry.split_once('=')
+            && (name.trim().is_empty()
+                || !name
+                    .trim()
+                    .chars()
+                    .all(|c| c.is_ascii_alphanumeric() || c == '_'))
+        {
+            bail!(
+                "--letters entry `{entry}`: the name before `=` names report rows and figure \
+                 files; use letters, digits or `_`"
+            );
+        }
+        let (name, demos) = match entry.split_once('=') {
+            Some((name, file)) => {
+                let path = std::path::Path::new(file.trim());
+                let demos = lfd_core::io::load_demos(path)?;
+                if let Some(d) = demos.iter().position(|d| d.dim() != 2) {
+                    bail!(
+                        "{}: demonstration {d} is {}-D; the letter experiments take 2-D \
+                         demonstrations (the letter encoder's)",
+                        path.display(),
+                        demos[d].dim()
+                    );
+                }
+                (name.trim().to_string(), demos)
+            }
+            None => {
+                let mut letters = entry.chars();
+                let (Some(letter), None) = (letters.next(), letters.next()) else {
+                    bail!(
+                        "--letters entry `{entry}`: give one letter of the project's handwriting \
+                         (e.g. `A`) or `NAME=FILE`"
+                    );
+                };
+                (letter.to_string(), letter_demos(letter, 10, 0)?)
+            }
+        };
+        if demos.is_empty() {
+            bail!("--letters entry `{entry}`: no demonstrations");
+        }
+        Ok(DemoSet { name, demos })
+    }
+}
+
+/// The two sets `--letters` names.
+pub fn demo_sets(args: &ExperimentArgs) -> Result<[DemoSet; 2]> {
+    let [first, second] = args.letters.as_slice() else {
+        bail!(
+            "--letters takes two entries (the first for E1's DMP sweep, the second for its KMP \
+             sweep), got {}",
+            args.letters.len()
+        );
+    };
+    Ok([DemoSet::from_entry(first)?, DemoSet::from_entry(second)?])
 }
 
 /// A model adapted to fixed constraints, as a function of Theta.
@@ -135,18 +208,20 @@ fn offset(rng: &mut ChaCha8Rng, size: f64, lo: f64, hi: f64) -> DVector<f64> {
     DVector::from_vec(vec![r * a.cos(), r * a.sin()])
 }
 
-/// DMP on a letter with a new start and end drawn from `seed` (moved 10–25 % of the size).
-pub fn dmp_case(letter: char, seed: u64, scaling: lfd_core::ForcingScaling) -> Result<Case> {
-    let demos = letter_demos(letter, 10, 0)?;
-    let demo = demos[seed as usize % demos.len()].clone();
+/// DMP on one demo of `set` (the `seed`-th, cyclically) with a new start and end drawn from
+/// `seed` (moved 10–25 % of the size).
+pub fn dmp_case(set: &DemoSet, seed: u64, scaling: lfd_core::ForcingScaling) -> Result<Case> {
+    let index = seed as usize % set.demos.len();
+    let demo = set.demos[index].clone();
     let mut rng = ChaCha8Rng::seed_from_u64(100 + seed);
     let size = demo.extent();
     let start = demo.start() + offset(&mut rng, size, 0.1, 0.25);
     let end = demo.end() + offset(&mut rng, size, 0.1, 0.25);
-    let dmp = GpDmp::fit_scaled(&demo, scaling)?;
+    let dmp = GpDmp::fit_scaled(&demo, scaling)
+        .with_context(|| format!("fitting the DMP to demonstration {index} of {}", set.name))?;
     Ok(Case {
-        name: format!("{letter}-dmp-seed{seed}"),
-        reference: demo.clone(),
+        name: format!("{}-dmp-seed{seed}", set.name),
+        reference: dmp.demo().clone(),
         demos: vec![demo],
         constraints: Constraints::start_end(start.clone(), end.clone()),
         precisions: None,
@@ -155,11 +230,23 @@ pub fn dmp_case(letter: char, seed: u64, scaling: lfd_core::ForcingScaling) -> R
     })
 }
 
-/// KMP on five demos of a letter with a new start, a via-point and a new end from `seed`.
-pub fn kmp_case(letter: char, seed: u64) -> Result<Case> {
-    let all = letter_demos(letter, 10, 0)?;
-    let k = seed as usize % 6;
-    let demos: Vec<Trajectory> = all[k..k + 5].to_vec();
+/// Demonstrations a KMP case fits its GMM/GMR reference to.
+const KMP_DEMOS: usize = 5;
+
+/// KMP on a window of five demos of `set` (fewer if it has fewer; the window moves with
+/// `seed`) with a new start, a via-point and a new end from `seed`.
+pub fn kmp_case(set: &DemoSet, seed: u64) -> Result<Case> {
+    let all = &set.demos;
+    if all.len() < 2 {
+        bail!(
+            "{}: KMP learns from several demonstrations, the set holds {}",
+            set.name,
+            all.len()
+        );
+    }
+    let window = all.len().min(KMP_DEMOS);
+    let k = seed as usize % (all.len() - window + 1);
+    let demos: Vec<Trajectory> = all[k..k + window].to_vec();
     let reference =
         gmr::reference_from_demos(&demos, &GmmConfig::default(), DEFAULT_REFERENCE_POINTS)?;
     let mut rng = ChaCha8Rng::seed_from_u64(200 + seed);
@@ -181,7 +268,7 @@ pub fn kmp_case(letter: char, seed: u64) -> Result<Case> {
     };
     let kmp = Kmp::new(&reference, &constraints, KmpConfig::default())?;
     Ok(Case {
-        name: format!("{letter}-kmp-seed{seed}"),
+        name: format!("{}-kmp-seed{seed}", set.name),
         reference: reference.mean.clone(),
         precisions: Some(metrics::precisions(&reference.covariances)?),
         covariances: Some(reference.covariances.clone()),
@@ -248,9 +335,13 @@ pub fn run(args: &ExperimentArgs) -> Result<()> {
 fn metric(args: &ExperimentArgs) -> Result<()> {
     std::fs::create_dir_all(&args.out)?;
     let (encoder, meta) = load_encoder(args.weights.as_deref(), 2)?;
+    let sets = demo_sets(args)?;
     let mut summaries = Vec::new();
     for seed in 0..args.seeds {
-        for case in [dmp_case('A', seed, args.dmp_scaling)?, kmp_case('G', seed)?] {
+        for case in [
+            dmp_case(&sets[0], seed, args.dmp_scaling)?,
+            kmp_case(&sets[1], seed)?,
+        ] {
             let learned = LearnedMetric::new(&encoder, &case.reference)?;
             let mut pts = Vec::new();
             let mut trajs = Vec::new();
@@ -410,12 +501,21 @@ fn metric(args: &ExperimentArgs) -> Result<()> {
         "\nOver the {} draws: mean Spearman, how often the metric's minimum is in the judge's best fifth (rank <= 5), and the judge regret of the minimum, `(J(argmin) - J_best) / (J_worst - J_best)` (0 = the judge's best; the judge's top ranks are often a plateau of near-equal adaptations, where a rank says little and the regret says how much worse the chosen adaptation is).\n\n| cases | metric | mean Spearman | min in best fifth | median regret | largest regret |\n|---|---|---|---|---|---|",
         args.seeds
     );
-    for family in ["A-dmp", "G-kmp"] {
+    let families = [
+        format!("{}-dmp", sets[0].name),
+        format!("{}-kmp", sets[1].name),
+    ];
+    for family in &families {
         for metric in ["learned", "mse", "mle", "frechet"] {
             let of = |v: &serde_json::Value| v.get(metric).and_then(|x| x.as_f64());
             let rows: Vec<&SweepSummary> = summaries
                 .iter()
-                .filter(|s| s.case.starts_with(family) && of(&s.spearman).is_some())
+                .filter(|s| {
+                    s.case
+                        .strip_prefix(family.as_str())
+                        .is_some_and(|rest| rest.starts_with("-seed"))
+                        && of(&s.spearman).is_some()
+                })
                 .collect();
             if rows.is_empty() {
                 continue;

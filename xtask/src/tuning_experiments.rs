@@ -1,5 +1,5 @@
 //! `cargo xtask experiments letters`, experiments E2–E4: auto-DMP (new start and end) and
-//! auto-KMP (start, via, end) on A and G with GD and BO, against the MSE/MLE-tuned baseline,
+//! auto-KMP (start, via, end) on two letters (A and G by default) with GD and BO, against the MSE/MLE-tuned baseline,
 //! and the sensitivity of each optimiser to where it starts.
 //!
 //! Verdicts use the evaluation judge (never a tuning objective) with documented thresholds:
@@ -20,7 +20,7 @@ use tuner::{
     BoConfig, GdConfig, MetricKind, Objective, TuneReport, bayesian_optimisation, gradient_descent,
 };
 
-use crate::experiments::{Case, ExperimentArgs, dmp_case, kmp_case};
+use crate::experiments::{Case, ExperimentArgs, demo_sets, dmp_case, kmp_case};
 use crate::models::load_encoder;
 use crate::plot::{self, Curve};
 use crate::stats::median;
@@ -232,11 +232,12 @@ pub fn run(args: &ExperimentArgs) -> Result<()> {
         ..GdConfig::default()
     }
     .name();
+    let sets = demo_sets(args)?;
     let cases = [
-        dmp_case('A', 0, args.dmp_scaling)?,
-        dmp_case('G', 0, args.dmp_scaling)?,
-        kmp_case('A', 0)?,
-        kmp_case('G', 0)?,
+        dmp_case(&sets[0], 0, args.dmp_scaling)?,
+        dmp_case(&sets[1], 0, args.dmp_scaling)?,
+        kmp_case(&sets[0], 0)?,
+        kmp_case(&sets[1], 0)?,
     ];
     let mut runs = Vec::new();
     for case in &cases {
@@ -378,10 +379,10 @@ pub fn run(args: &ExperimentArgs) -> Result<()> {
     let mut draws: Vec<DrawTally> = Vec::new();
     for seed in 0..args.seeds {
         for (f, case) in [
-            dmp_case('A', seed, args.dmp_scaling)?,
-            dmp_case('G', seed, args.dmp_scaling)?,
-            kmp_case('A', seed)?,
-            kmp_case('G', seed)?,
+            dmp_case(&sets[0], seed, args.dmp_scaling)?,
+            dmp_case(&sets[1], seed, args.dmp_scaling)?,
+            kmp_case(&sets[0], seed)?,
+            kmp_case(&sets[1], seed)?,
         ]
         .iter()
         .enumerate()

@@ -474,3 +474,76 @@ fn three_d_demos_get_the_learned_metric() {
         "{err}"
     );
 }
+
+/// `experiments metric --letters A,NAME=FILE` runs E1's KMP sweep on demonstrations from a file
+/// (here the project's G written to CSV, as a user's recorded set would be); bad entries name
+/// what is wrong.
+#[test]
+fn experiments_run_on_demonstrations_from_a_file() {
+    let dir = tempfile::tempdir().unwrap();
+    let letters = dir.path().join("letters");
+    let out = xtask(&[
+        "letters",
+        "--letters",
+        "G",
+        "--format",
+        "csv",
+        "--seed",
+        "3",
+        "--out",
+        letters.to_str().unwrap(),
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let file = letters.join("G.csv");
+    let report = dir.path().join("e1");
+    let entry = format!("A,mine={}", file.display());
+    let out = xtask(&[
+        "experiments",
+        "metric",
+        "--seeds",
+        "1",
+        "--letters",
+        &entry,
+        "--out",
+        report.to_str().unwrap(),
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let e1: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(report.join("e1-metric.json")).unwrap()).unwrap();
+    let cases: Vec<&str> = e1["cases"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|c| c["case"].as_str().unwrap())
+        .collect();
+    assert_eq!(cases, ["A-dmp-seed0", "mine-kmp-seed0"]);
+    let md = std::fs::read_to_string(report.join("e1-metric.md")).unwrap();
+    assert!(md.contains("| mine-kmp | learned |"), "{md}");
+
+    for (letters, expected) in [
+        ("A", "two entries"),
+        ("A,mine=/nonexistent/G.csv", "/nonexistent/G.csv"),
+        ("A,bad name=x.csv", "letters, digits or `_`"),
+        ("A,GG", "one letter"),
+    ] {
+        let out = xtask(&[
+            "experiments",
+            "metric",
+            "--seeds",
+            "1",
+            "--letters",
+            letters,
+        ]);
+        assert!(!out.status.success(), "{letters}");
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(err.contains(expected), "{letters}: {err}");
+    }
+}

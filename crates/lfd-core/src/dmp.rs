@@ -33,7 +33,7 @@ use serde::{Deserialize, Serialize};
 use crate::error::{LfdError, Result, ensure_finite};
 use crate::gp;
 use crate::theta::{Theta, ThetaBounds};
-use crate::trajectory::{Trajectory, central_differences};
+use crate::trajectory::{Trajectory, central_differences, evenly_spaced};
 
 /// Fixed DMP constants. `tau` is the demonstration's duration.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
@@ -162,7 +162,7 @@ impl GpDmp {
                 )));
             }
         }
-        let demo = if is_uniform(demo.times()) {
+        let demo = if evenly_spaced(demo.times(), 1e-9) {
             demo.clone()
         } else {
             demo.resample(n)?
@@ -425,17 +425,6 @@ pub fn similarity_between(from: &DVector<f64>, to: &DVector<f64>) -> DMatrix<f64
         + (&u * u.transpose() + &w * w.transpose()) * (c - 1.0)
         + (&w * u.transpose() - &u * w.transpose()) * sin;
     rotation * k
-}
-
-fn is_uniform(times: &[f64]) -> bool {
-    let n = times.len();
-    if n < 3 {
-        return true;
-    }
-    let dt = (times[n - 1] - times[0]) / (n - 1) as f64;
-    times
-        .windows(2)
-        .all(|w| ((w[1] - w[0]) - dt).abs() <= 1e-9 * dt.abs())
 }
 
 fn to_nalgebra_transposed(m: &Mat<f64>) -> DMatrix<f64> {

@@ -76,6 +76,18 @@ impl Trajectory {
         Trajectory::new(times, positions, velocities)
     }
 
+    /// Builds a trajectory from recorded positions (a file without velocities); velocities are
+    /// [`recorded_velocities`], which stay calm where samples are noisy or unevenly spaced.
+    /// Needs at least two points.
+    pub fn from_recorded_positions(times: Vec<f64>, positions: DMatrix<f64>) -> Result<Self> {
+        let differenced = Trajectory::from_positions(times, positions)?;
+        let velocities = recorded_velocities(differenced.times(), differenced.positions());
+        Ok(Trajectory {
+            velocities,
+            ..differenced
+        })
+    }
+
     /// `n` equally spaced times from `t0` to `t1` inclusive.
     pub fn uniform_times(t0: f64, t1: f64, n: usize) -> Vec<f64> {
         if n == 1 {
@@ -309,6 +321,95 @@ pub fn central_differences(times: &[f64], values: &DMatrix<f64>) -> DMatrix<f64>
     out
 }
 
+/// Fewest samples a [`recorded_velocities`] fit uses (the nearest ones when the time window
+/// holds fewer).
+const RECORDED_FIT_SAMPLES: usize = 5;
+
+/// Half-width of a [`recorded_velocities`] window, in median sample spacings.
+const RECORDED_FIT_SPACINGS: f64 = 2.0;
+
+/// Whether every gap of `times` is within `relative` of the mean gap (fewer than three times
+/// count as even).
+pub(crate) fn evenly_spaced(times: &[f64], relative: f64) -> bool {
+    let n = times.len();
+    if n < 3 {
+        return true;
+    }
+    let dt = (times[n - 1] - times[0]) / (n - 1) as f64;
+    times
+        .windows(2)
+        .all(|w| ((w[1] - w[0]) - dt).abs() <= relative * dt.abs())
+}
+
+/// Gaps within this fraction of the mean count as even for [`recorded_velocities`] (times
+/// written to text with a few decimals stay even).
+const EVEN_SAMPLING: f64 = 1e-3;
+
+/// Velocities of recorded positions (`O x N`). Evenly sampled: central differences, the
+/// convention of the public letter data. Unevenly sampled: at each sample, the slope of the
+/// least-squares quadratic through the samples within two median spacings of it in time (at
+/// least the five nearest), so that two samples a microsecond apart do not divide their noise
+/// by that microsecond.
+pub fn recorded_velocities(times: &[f64], positions: &DMatrix<f64>) -> DMatrix<f64> {
+    let n = times.len();
+    if n < 3 || evenly_spaced(times, EVEN_SAMPLING) {
+        return central_differences(times, positions);
+    }
+    let mut gaps: Vec<f64> = times.windows(2).map(|w| w[1] - w[0]).collect();
+    gaps.sort_by(f64::total_cmp);
+    let spacing = gaps[gaps.len() / 2];
+    let reach = RECORDED_FIT_SPACINGS * spacing;
+    let fewest = RECORDED_FIT_SAMPLES.min(n);
+    let mut out = DMatrix::zeros(positions.nrows(), n);
+    for k in 0..n {
+        let (mut lo, mut hi) = (k, k);
+        while lo > 0 && times[k] - times[lo - 1] <= reach {
+            lo -= 1;
+        }
+        while hi + 1 < n && times[hi + 1] - times[k] <= reach {
+            hi += 1;
+        }
+        while hi - lo + 1 < fewest {
+            let left = (lo > 0).then(|| times[k] - times[lo - 1]);
+            let right = (hi + 1 < n).then(|| times[hi + 1] - times[k]);
+            match (left, right) {
+                (Some(l), Some(r)) if l <= r => lo -= 1,
+                (Some(_), None) => lo -= 1,
+                _ => hi += 1,
+            }
+        }
+        // the quadratic in tau = (t - t_k) / (window span): normal equations of [1, tau, tau²]
+        let scale = (times[hi] - times[lo]).max(f64::MIN_POSITIVE);
+        let mut moments = [0.0; 5];
+        for &t in &times[lo..=hi] {
+            let tau = (t - times[k]) / scale;
+            let mut p = 1.0;
+            for m in &mut moments {
+                *m += p;
+                p *= tau;
+            }
+        }
+        let normal = nalgebra::Matrix3::from_fn(|r, c| moments[r + c]);
+        let Some(inverse) = normal.try_inverse() else {
+            let (a, b) = difference_pair(k, n);
+            for d in 0..positions.nrows() {
+                out[(d, k)] = (positions[(d, b)] - positions[(d, a)]) / (times[b] - times[a]);
+            }
+            continue;
+        };
+        for d in 0..positions.nrows() {
+            let mut rhs = nalgebra::Vector3::zeros();
+            for (j, &t) in times[lo..=hi].iter().enumerate() {
+                let tau = (t - times[k]) / scale;
+                let x = positions[(d, lo + j)];
+                rhs += nalgebra::Vector3::new(x, x * tau, x * tau * tau);
+            }
+            out[(d, k)] = (inverse * rhs)[1] / scale;
+        }
+    }
+    out
+}
+
 /// The adjoint (transpose) of [`central_differences`]: maps a gradient with respect to the
 /// differences back to the values they were taken of.
 pub fn central_differences_adjoint(times: &[f64], grad: &DMatrix<f64>) -> DMatrix<f64> {
@@ -377,6 +478,56 @@ mod tests {
             assert!((tr.velocities()[(0, k)] - 1.0).abs() < 1e-12);
             assert!((tr.velocities()[(1, k)] - 2.0).abs() < 1e-12);
         }
+    }
+
+    /// Uneven times: 0, 0.013, 0.021, … (gaps cycling through three lengths).
+    fn uneven_times(n: usize) -> Vec<f64> {
+        let gaps = [0.013, 0.008, 0.004];
+        let mut t = vec![0.0];
+        for k in 1..n {
+            t.push(t[k - 1] + gaps[k % 3]);
+        }
+        t
+    }
+
+    #[test]
+    fn recorded_velocities_are_exact_on_a_quadratic_at_uneven_times() {
+        let t = uneven_times(40);
+        let x = DMatrix::from_fn(1, t.len(), |_, k| 3.0 - 2.0 * t[k] + 5.0 * t[k] * t[k]);
+        let v = recorded_velocities(&t, &x);
+        for (k, &tk) in t.iter().enumerate() {
+            assert!((v[(0, k)] - (-2.0 + 10.0 * tk)).abs() < 1e-9, "sample {k}");
+        }
+    }
+
+    #[test]
+    fn recorded_velocities_are_central_differences_when_evenly_sampled() {
+        let t: Vec<f64> = (0..30)
+            .map(|k| (k as f64 * 0.01 * 1e4).round() / 1e4)
+            .collect();
+        let x = DMatrix::from_fn(2, t.len(), |d, k| ((d + 1) as f64 * 7.0 * t[k]).sin());
+        assert_eq!(recorded_velocities(&t, &x), central_differences(&t, &x));
+    }
+
+    #[test]
+    fn two_samples_a_microsecond_apart_make_no_velocity_spike() {
+        let mut t = uneven_times(60);
+        // three samples within two microseconds: the middle one's central difference spans them
+        t.insert(31, t[30] + 1e-6);
+        t.insert(32, t[31] + 1e-6);
+        // a sine with up to 1e-3 of measurement noise (a fixed pseudo-random pattern)
+        let noise = |k: usize| 1e-3 * (((k * 7919) % 13) as f64 - 6.0) / 6.0;
+        let x = DMatrix::from_fn(1, t.len(), |_, k| (4.0 * t[k]).sin() + noise(k));
+        let truth = |tk: f64| 4.0 * (4.0 * tk).cos();
+        let worst = |v: &DMatrix<f64>| {
+            (0..t.len())
+                .map(|k| (v[(0, k)] - truth(t[k])).abs())
+                .fold(0.0, f64::max)
+        };
+        let fitted = worst(&recorded_velocities(&t, &x));
+        let differenced = worst(&central_differences(&t, &x));
+        assert!(differenced > 100.0, "central differences: {differenced}");
+        assert!(fitted < 1.0, "fitted: {fitted}");
     }
 
     #[test]

@@ -5,7 +5,8 @@
 //! - `demo` (optional): an integer id; rows of one demonstration are contiguous.
 //! - positions: `x`, `y`, `z` for up to three dimensions, or `x0`, `x1`, … for any number.
 //! - velocities (optional): the position names prefixed with `v` (`vx`, `vy`, or `vx0`, …);
-//!   without them velocities are central differences of the positions.
+//!   without them velocities are estimated from the positions
+//!   ([`crate::trajectory::recorded_velocities`]).
 
 use std::fmt::Write as _;
 use std::path::Path;
@@ -126,7 +127,7 @@ pub fn parse(bytes: &[u8], path: &Path) -> Result<Vec<Trajectory>> {
                     DMatrix::from_fn(o, n, |d, k| rows[k][1 + o + d]),
                 )
             } else {
-                Trajectory::from_positions(times, pos)
+                Trajectory::from_recorded_positions(times, pos)
             };
             traj.map_err(|e| LfdError::file(path, format!("demo `{id}`: {e}")))
         })

@@ -10,7 +10,7 @@ use flate2::read::ZlibDecoder;
 use nalgebra::DMatrix;
 
 use crate::error::{LfdError, Result};
-use crate::trajectory::{Trajectory, central_differences};
+use crate::trajectory::{Trajectory, central_differences, recorded_velocities};
 
 /// Sample spacing of the letters format.
 pub const SAMPLE_DT: f64 = 0.01;
@@ -379,7 +379,7 @@ pub fn parse_demos(bytes: &[u8], path: &Path) -> Result<Vec<Trajectory>> {
                         i + 1
                     )));
                 }
-                None => central_differences(&times, &positions),
+                None => recorded_velocities(&times, &positions),
             };
             Trajectory::new(times, positions, velocities)
                 .map_err(|e| err(format!("demos{{{}}}: {e}", i + 1)))

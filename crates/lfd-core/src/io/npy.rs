@@ -112,7 +112,7 @@ pub fn parse(bytes: &[u8], path: &Path) -> Result<Vec<Trajectory>> {
         .map(|i| {
             let times: Vec<f64> = (0..n).map(|k| at(i, k, 0)).collect();
             let pos = DMatrix::from_fn(c - 1, n, |d, k| at(i, k, d + 1));
-            Trajectory::from_positions(times, pos)
+            Trajectory::from_recorded_positions(times, pos)
                 .map_err(|e| err(format!("demonstration {i}: {e}")))
         })
         .collect()
