@@ -86,7 +86,7 @@ pub struct TuneArgs {
     /// BO points proposed together and evaluated in parallel (1: sequential BO).
     #[arg(long, default_value_t = 2)]
     pub batch: usize,
-    /// Initial KH,LAMBDA for GD (default 6,1).
+    /// Initial KH,LAMBDA (default 6,1): where GD starts and BO's first evaluation.
     #[arg(long)]
     pub init: Option<String>,
     /// GD learning rate in log space.
@@ -218,6 +218,7 @@ pub fn run(args: &TuneArgs) -> Result<()> {
                 evaluations: args.iters.unwrap_or(100),
                 seed: args.seed,
                 batch: args.batch,
+                start: Some(init),
                 ..Default::default()
             },
         )?,

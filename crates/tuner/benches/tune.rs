@@ -98,6 +98,7 @@ const BRANIN_SETTINGS: tuner::bo::Settings = tuner::bo::Settings {
     initial: 10,
     seed: 0,
     batch: 1,
+    first: None,
 };
 
 /// egobox with the settings the tuner used (5 EI starts, 3 fit starts of 20 evaluations).

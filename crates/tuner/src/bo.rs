@@ -252,6 +252,9 @@ pub struct Settings {
     /// each further one after the previous ones were added at the surrogate's mean (the
     /// "kriging believer"). 1 is plain sequential BO.
     pub batch: usize,
+    /// A point (in the box's coordinates) evaluated first, before the Latin hypercube: where a
+    /// user would start by hand, so the run's first cost is the one it improves on.
+    pub first: Option<[f64; 2]>,
 }
 
 /// Minimises `f` over the box `bounds` (`[(lo, hi); 2]`) and returns every evaluated point with
@@ -271,7 +274,14 @@ pub fn minimise(
     };
     let evaluate =
         |batch: &[[f64; 2]]| -> Vec<f64> { batch.par_iter().map(|u| f(to_box(u))).collect() };
-    let mut points: Vec<[f64; 2]> = latin_hypercube(settings.initial, &mut rng);
+    let to_unit = |x: &[f64; 2]| {
+        [
+            ((x[0] - bounds[0].0) / (bounds[0].1 - bounds[0].0)).clamp(0.0, 1.0),
+            ((x[1] - bounds[1].0) / (bounds[1].1 - bounds[1].0)).clamp(0.0, 1.0),
+        ]
+    };
+    let mut points: Vec<[f64; 2]> = settings.first.iter().map(to_unit).collect();
+    points.extend(latin_hypercube(settings.initial, &mut rng));
     let mut values: Vec<f64> = evaluate(&points);
     let mut log_length = [-1.0, -1.0];
     let mut iteration: usize = 0;
@@ -446,6 +456,7 @@ mod tests {
                     initial: 10,
                     seed,
                     batch: 1 + seed as usize % 2,
+                    first: None,
                 },
             );
             let best = history.iter().map(|h| h.1).fold(f64::MAX, f64::min);
@@ -461,6 +472,7 @@ mod tests {
             initial: 8,
             seed,
             batch: 2,
+            first: None,
         };
         assert_eq!(
             minimise(branin, BRANIN_BOX, s(4)),
@@ -490,6 +502,7 @@ mod tests {
                 initial: 8,
                 seed: 1,
                 batch: 2,
+                first: None,
             },
         );
         let best = history
@@ -514,6 +527,25 @@ mod tests {
         assert!((expected_improvement(1.0, -3.0, 1e-13) - 4.0).abs() < 1e-12);
         // Phi(1.96) = 0.975002
         assert!((normal_pdf_cdf(1.96).1 - 0.9750021).abs() < 1e-6);
+    }
+
+    #[test]
+    fn a_first_point_is_evaluated_before_the_design() {
+        let bounds = [(-2.0, 3.0), (-5.0, 1.0)];
+        let run = minimise(
+            |x| (x[0] - 1.0).powi(2) + (x[1] + 2.0).powi(2),
+            bounds,
+            Settings {
+                evaluations: 20,
+                initial: 6,
+                seed: 3,
+                batch: 2,
+                first: Some([0.5, -1.5]),
+            },
+        );
+        assert_eq!(run.len(), 20);
+        assert!((run[0].0[0] - 0.5).abs() < 1e-12 && (run[0].0[1] + 1.5).abs() < 1e-12);
+        assert!((run[0].1 - 0.5).abs() < 1e-12);
     }
 
     #[test]

@@ -258,7 +258,8 @@ pub struct TuneReport {
     pub optimizer: String,
     /// The metric minimised.
     pub metric: MetricKind,
-    /// Starting point (GD) or the first design point (BO).
+    /// Starting point (GD) or the first evaluation (BO: [`BoConfig::start`] unless it is `None`,
+    /// then the first design point).
     pub initial_theta: Theta,
     /// Cost at `initial_theta`.
     pub initial_cost: f64,

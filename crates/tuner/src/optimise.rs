@@ -139,6 +139,14 @@ pub struct BoConfig {
     /// 1 is sequential BO). See [`crate::bo::Settings::batch`].
     #[serde(default = "default_batch")]
     pub batch: usize,
+    /// Evaluated first, before the Latin hypercube (default: the reference defaults (6, 1)), so
+    /// that BO's `initial_cost` is, as for gradient descent, the cost it improves on.
+    #[serde(default = "default_start")]
+    pub start: Option<Theta>,
+}
+
+fn default_start() -> Option<Theta> {
+    Some(Theta::DEFAULT)
 }
 
 fn default_batch() -> usize {
@@ -152,6 +160,7 @@ impl Default for BoConfig {
             initial: 10,
             seed: 0,
             batch: default_batch(),
+            start: default_start(),
         }
     }
 }
@@ -195,15 +204,20 @@ pub fn bayesian_optimisation(
             initial: config.initial,
             seed: config.seed,
             batch: config.batch,
+            first: config.start.map(|t| t.to_log()),
         },
     );
-    let history: Vec<Evaluation> = evaluated
+    let mut history: Vec<Evaluation> = evaluated
         .into_iter()
         .map(|(x, cost)| Evaluation {
             theta: theta_at(x),
             cost,
         })
         .collect();
+    // the start went through the unit square and back: report it as given, not an ulp off
+    if let (Some(start), Some(first)) = (config.start, history.first_mut()) {
+        first.theta = bounds.clamp(start);
+    }
     if history.iter().all(|e| !e.cost.is_finite()) {
         return Err(TuneError::Bo(
             failure
