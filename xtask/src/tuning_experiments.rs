@@ -541,20 +541,29 @@ pub fn run(args: &ExperimentArgs) -> Result<()> {
     }
     let _ = writeln!(
         md,
-        "\n## E2/E3 over {} constraint draws (seeds 0–{}), learned metric from (6, 1)\n\nThe shape-preserving map is the reference moved onto the new start and end by the similarity transform. For DMP cases (start and end only) it meets every constraint with the judge's ideal shape, so its cut is what the check's 50 % asks of a metric for an ideal adaptation; for KMP cases it ignores the via-point (and a short start–end baseline can rotate and enlarge it strongly), so there it is a reference, not a target.\n\n| cases | optimizer | median cut | cut >= 50 % | shape-preserving map's cut (median) | judge at (6, 1) -> learned result (medians) | judge: learned result better than (6, 1) | constraints met | judge prefers learned over MSE/MLE | abrupt: learned / MSE-MLE |\n|---|---|---|---|---|---|---|---|---|---|",
+        "\n## E2/E3 over {} constraint draws (seeds 0–{}), learned metric from (6, 1)\n\nThe shape-preserving map is the reference moved onto the new start and end by the similarity transform. For DMP cases (start and end only) it meets every constraint with the judge's ideal shape, so its cut is what the check's 50 % asks of a metric for an ideal adaptation; for KMP cases it ignores the via-point (and a short start–end baseline can rotate and enlarge it strongly), so there it is a reference, not a target.\n\nThe column \"where the map's is\" counts the cuts >= 50 % among the draws whose shape-preserving map is itself cut >= 50 %: what a metric that scores the ideal adaptation as good can show.\n\n| cases | optimizer | median cut | cut >= 50 % | shape-preserving map's cut (median) | cut >= 50 % where the map's is | judge at (6, 1) -> learned result (medians) | judge: learned result better than (6, 1) | constraints met | judge prefers learned over MSE/MLE | abrupt: learned / MSE-MLE |\n|---|---|---|---|---|---|---|---|---|---|---|",
         args.seeds,
         args.seeds.saturating_sub(1)
     );
     for t in &draws {
         let n = t.cuts.len();
+        let reachable = t
+            .cuts
+            .iter()
+            .zip(&t.ideal_cuts)
+            .map(|(&c, &ideal)| (c, ideal))
+            .filter(|&(_, ideal)| ideal >= 0.5)
+            .collect::<Vec<_>>();
         let _ = writeln!(
             md,
-            "| {} | {} | {:.0} % | {}/{n} | {:.0} % | {:.3} -> {:.3} | {}/{n} | {}/{n} | {}/{n} | {} / {} |",
+            "| {} | {} | {:.0} % | {}/{n} | {:.0} % | {}/{} | {:.3} -> {:.3} | {}/{n} | {}/{n} | {}/{n} | {} / {} |",
             t.family,
             t.optimizer,
             100.0 * median(&t.cuts),
             t.cuts.iter().filter(|&&c| c >= 0.5).count(),
             100.0 * median(&t.ideal_cuts),
+            reachable.iter().filter(|&&(c, _)| c >= 0.5).count(),
+            reachable.len(),
             median(&t.judges.iter().map(|j| j.0).collect::<Vec<_>>()),
             median(&t.judges.iter().map(|j| j.1).collect::<Vec<_>>()),
             t.judges
