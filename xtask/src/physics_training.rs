@@ -149,6 +149,7 @@ pub fn run(args: &TrainArgs, task: Task) -> Result<()> {
         triplets: train_set.triplets.len(),
         epochs: reports.len(),
         members: 1,
+        demos: None,
     };
     encoder.save(&out, &meta)?;
     let report = json!({

@@ -1,6 +1,7 @@
 //! `cargo xtask train letters`: triplets, training, validation and extrapolation accuracy,
 //! weights with metadata.
 
+use std::collections::BTreeMap;
 use std::path::PathBuf;
 use std::time::Instant;
 
@@ -10,7 +11,7 @@ use indicatif::{ProgressBar, ProgressStyle};
 use serde_json::json;
 use siamese::encoder::{EncoderMetadata, FORMAT, Normalisation};
 use siamese::train::{self, Progress, TrainConfig};
-use siamese::triplets::{self, TripletConfig};
+use siamese::triplets::{self, DemoSource, TripletConfig};
 use siamese::{Encoder, EncoderConfig, FrameKind, HELDOUT_LETTERS, train_letters};
 
 /// Default location of the shipped letter encoder.
@@ -102,6 +103,75 @@ pub struct TrainArgs {
     /// paper's loss, the recipe).
     #[arg(long, default_value_t = 0.0)]
     pub positive_pull: f64,
+    /// Train on recorded letters instead of the project's handwriting: a folder with one file
+    /// per letter named by it (`A.mat`, `B.csv`, …; 2-D, at least two demonstrations each).
+    /// A and G must be among them: they are held out for validation.
+    #[arg(long)]
+    pub demos: Option<PathBuf>,
+}
+
+/// The recorded letters of `dir`: every `<L>.mat|csv|npy` whose stem is one letter or digit.
+fn recorded_letters(dir: &std::path::Path) -> Result<BTreeMap<char, Vec<lfd_core::Trajectory>>> {
+    let entries = std::fs::read_dir(dir)
+        .with_context(|| format!("--demos {}: cannot read the folder", dir.display()))?;
+    let mut letters = BTreeMap::new();
+    let mut paths: Vec<PathBuf> = entries.filter_map(|e| e.ok().map(|e| e.path())).collect();
+    paths.sort();
+    for path in paths {
+        let ext = path.extension().and_then(|e| e.to_str()).unwrap_or("");
+        let stem = path.file_stem().and_then(|s| s.to_str()).unwrap_or("");
+        let mut chars = stem.chars();
+        let (Some(c), None) = (chars.next(), chars.next()) else {
+            continue;
+        };
+        if !c.is_ascii_alphanumeric() || !matches!(ext, "mat" | "csv" | "npy") {
+            continue;
+        }
+        let letter = c.to_ascii_uppercase();
+        if letters.contains_key(&letter) {
+            bail!(
+                "--demos {}: two files for letter {letter}; keep one",
+                dir.display()
+            );
+        }
+        let demos = lfd_core::io::load_demos(&path)?;
+        if let Some(d) = demos.iter().position(|d| d.dim() != 2) {
+            bail!(
+                "{}: demonstration {d} is {}-D; letters are 2-D",
+                path.display(),
+                demos[d].dim()
+            );
+        }
+        if demos.len() < 2 {
+            bail!(
+                "{}: {} demonstration(s); triplets need at least 2 per letter",
+                path.display(),
+                demos.len()
+            );
+        }
+        letters.insert(letter, demos);
+    }
+    let missing: String = HELDOUT_LETTERS
+        .iter()
+        .filter(|c| !letters.contains_key(c))
+        .collect();
+    if !missing.is_empty() {
+        bail!(
+            "--demos {}: no file for the held-out letter(s) {missing} (`{}.mat`, `.csv` or \
+             `.npy`); they are the validation split",
+            dir.display(),
+            missing.chars().next().unwrap_or('A')
+        );
+    }
+    if letters.len() < HELDOUT_LETTERS.len() + 2 {
+        bail!(
+            "--demos {}: found letters {:?}; training needs at least two besides {:?}",
+            dir.display(),
+            letters.keys().collect::<String>(),
+            HELDOUT_LETTERS
+        );
+    }
+    Ok(letters)
 }
 
 /// Runs `cargo xtask train`.
@@ -121,8 +191,30 @@ pub fn run(args: &TrainArgs) -> Result<()> {
         .unwrap_or_else(|| PathBuf::from(LETTERS_WEIGHTS));
     create_parent(&out)?;
     let started = Instant::now();
-    let letters = train_letters();
-    let all = lfd_core::letters::available_letters();
+    let source = match &args.demos {
+        Some(dir) => DemoSource::Recorded(recorded_letters(dir)?),
+        None => DemoSource::Handwriting,
+    };
+    let (letters, all): (Vec<char>, Vec<char>) = match &source {
+        DemoSource::Recorded(recorded) => {
+            // the project's letter order first, so that files of the project's own letters
+            // give the built-in triplets exactly
+            let builtin = lfd_core::letters::available_letters();
+            let mut all: Vec<char> = builtin
+                .iter()
+                .copied()
+                .filter(|c| recorded.contains_key(c))
+                .collect();
+            all.extend(recorded.keys().filter(|c| !builtin.contains(c)));
+            let train = all
+                .iter()
+                .copied()
+                .filter(|c| !HELDOUT_LETTERS.contains(c))
+                .collect();
+            (train, all)
+        }
+        DemoSource::Handwriting => (train_letters(), lfd_core::letters::available_letters()),
+    };
     // the seed is set per member below
     let mut train_cfg = TripletConfig::letters(&letters, args.triplets, args.seed);
     let mut val_cfg = TripletConfig::letters(&HELDOUT_LETTERS, 3000, args.seed + 1);
@@ -187,8 +279,8 @@ pub fn run(args: &TrainArgs) -> Result<()> {
     if args.members == 0 {
         bail!("--members must be at least 1");
     }
-    let val_set = triplets::generate(&val_cfg, &all)?;
-    let extra_set = triplets::generate(&extra_cfg, &letters)?;
+    let val_set = triplets::generate_from(&val_cfg, &all, &source)?;
+    let extra_set = triplets::generate_from(&extra_cfg, &letters, &source)?;
     let mut generated = started.elapsed().as_secs_f64();
     let mut members = Vec::with_capacity(args.members);
     let mut member_reports = Vec::with_capacity(args.members);
@@ -197,7 +289,7 @@ pub fn run(args: &TrainArgs) -> Result<()> {
         let seed = args.seed.wrapping_add(k);
         train_cfg.seed = seed;
         let t = Instant::now();
-        let set = triplets::generate(&train_cfg, &letters)?;
+        let set = triplets::generate_from(&train_cfg, &letters, &source)?;
         generated += t.elapsed().as_secs_f64();
         let mut encoder = Encoder::new(EncoderConfig::letters(), seed)?;
         encoder.frame = frame;
@@ -236,6 +328,7 @@ pub fn run(args: &TrainArgs) -> Result<()> {
         triplets: train_set.triplets.len(),
         epochs,
         members: args.members,
+        demos: args.demos.as_ref().map(|d| d.display().to_string()),
     };
     encoder.save(&out, &meta)?;
     let report = json!({

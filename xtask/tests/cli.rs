@@ -547,3 +547,75 @@ fn experiments_run_on_demonstrations_from_a_file() {
         assert!(err.contains(expected), "{letters}: {err}");
     }
 }
+
+/// `train letters --demos DIR` trains on recorded letter files: the project's own letters
+/// written to CSV give the built-in triplets exactly (same data hash and accuracy); a folder
+/// without the held-out letters is refused naming them.
+#[test]
+fn train_letters_on_recorded_files() {
+    let dir = tempfile::tempdir().unwrap();
+    let recorded = dir.path().join("recorded");
+    let out = xtask(&[
+        "letters",
+        "--seed",
+        "1000",
+        "--format",
+        "csv",
+        "--out",
+        recorded.to_str().unwrap(),
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let train = |extra: &[&str], weights: &std::path::Path| {
+        let args = [
+            &[
+                "train",
+                "letters",
+                "--triplets",
+                "300",
+                "--epochs",
+                "1",
+                "--out",
+            ][..],
+            &[weights.to_str().unwrap()],
+            extra,
+        ]
+        .concat();
+        xtask(&args)
+    };
+    let meta = |weights: &std::path::Path| -> serde_json::Value {
+        let path = weights.with_extension("safetensors.json");
+        serde_json::from_slice(&std::fs::read(path).unwrap()).unwrap()
+    };
+    let builtin = dir.path().join("builtin.safetensors");
+    let from_files = dir.path().join("files.safetensors");
+    for (extra, weights) in [
+        (&[][..], &builtin),
+        (&["--demos", recorded.to_str().unwrap()][..], &from_files),
+    ] {
+        let out = train(extra, weights);
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+    }
+    let (a, b) = (meta(&builtin), meta(&from_files));
+    assert_eq!(a["data_hash"], b["data_hash"]);
+    assert_eq!(a["validation_accuracy"], b["validation_accuracy"]);
+    assert_eq!(b["demos"], recorded.to_str().unwrap());
+    assert!(a.get("demos").is_none());
+
+    std::fs::remove_file(recorded.join("G.csv")).unwrap();
+    let out = train(
+        &["--demos", recorded.to_str().unwrap()],
+        &dir.path().join("never.safetensors"),
+    );
+    assert!(!out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("held-out letter(s) G"), "{err}");
+    assert!(!dir.path().join("never.safetensors").exists());
+}

@@ -82,6 +82,10 @@ pub struct EncoderMetadata {
     /// embeddings are concatenated, so `L` is the root of the members' squared distances.
     #[serde(default = "one_member")]
     pub members: usize,
+    /// Folder of the recorded demonstrations trained on (`train letters --demos DIR`); `None`:
+    /// the project's handwriting.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub demos: Option<String>,
 }
 
 fn one_member() -> usize {

@@ -332,6 +332,17 @@ struct GmrRun {
     lost: Vec<lfd_core::Theta>,
 }
 
+/// Where a split's demonstrations come from.
+#[derive(Clone, Debug, Default)]
+pub enum DemoSource {
+    /// The project's seeded handwriting: [`TripletConfig::demos_per_letter`] demos of each
+    /// letter from [`TripletConfig::demo_seed`].
+    #[default]
+    Handwriting,
+    /// Recorded demonstrations of each letter (`train letters --demos DIR`), at least two each.
+    Recorded(BTreeMap<char, Vec<Trajectory>>),
+}
+
 struct Pools {
     demos: BTreeMap<char, Vec<Trajectory>>,
     /// GMR references of consecutive runs of [`GMR_DEMOS`] demos, per letter (only when the
@@ -340,14 +351,30 @@ struct Pools {
 }
 
 impl Pools {
-    fn new(config: &TripletConfig, extra: &[char]) -> Result<Pools> {
+    fn new(config: &TripletConfig, extra: &[char], source: &DemoSource) -> Result<Pools> {
         let mut demos = BTreeMap::new();
         for &c in config.letters.iter().chain(extra) {
-            let d = Handwriting::default().demos(
-                c,
-                config.demos_per_letter.max(2),
-                config.demo_seed,
-            )?;
+            let d = match source {
+                DemoSource::Handwriting => Handwriting::default().demos(
+                    c,
+                    config.demos_per_letter.max(2),
+                    config.demo_seed,
+                )?,
+                DemoSource::Recorded(recorded) => match recorded.get(&c) {
+                    Some(d) if d.len() >= 2 => d.clone(),
+                    Some(d) => {
+                        return Err(SiameseError::Invalid(format!(
+                            "letter {c}: triplets need at least 2 demonstrations, {} given",
+                            d.len()
+                        )));
+                    }
+                    None => {
+                        return Err(SiameseError::Invalid(format!(
+                            "no recorded demonstrations of letter {c}"
+                        )));
+                    }
+                },
+            };
             demos.insert(c, d);
         }
         let mut runs = BTreeMap::new();
@@ -388,15 +415,25 @@ impl Pools {
     }
 }
 
-/// Generates a split. `other_letters` provides the "another letter" negatives (usually all
-/// letters, so that held-out splits still see familiar impostors).
+/// Generates a split from the project's handwriting. `other_letters` provides the "another
+/// letter" negatives (usually all letters, so that held-out splits still see familiar
+/// impostors).
 pub fn generate(config: &TripletConfig, other_letters: &[char]) -> Result<TripletSet> {
+    generate_from(config, other_letters, &DemoSource::Handwriting)
+}
+
+/// [`generate`] with the demonstrations taken from `source`.
+pub fn generate_from(
+    config: &TripletConfig,
+    other_letters: &[char],
+    source: &DemoSource,
+) -> Result<TripletSet> {
     if config.letters.is_empty() || config.n_points < 8 {
         return Err(SiameseError::Invalid(
             "triplets need letters and at least 8 points".into(),
         ));
     }
-    let pools = Pools::new(config, other_letters)?;
+    let pools = Pools::new(config, other_letters, source)?;
     let mut rng = ChaCha8Rng::seed_from_u64(config.seed);
     let mut triplets = Vec::with_capacity(config.count);
     let mut deferred: Vec<KmpNegative> = Vec::new();

@@ -30,6 +30,7 @@ fn metadata(seed: u64, members: usize) -> EncoderMetadata {
         triplets: 0,
         epochs: 0,
         members,
+        demos: None,
     }
 }
 
