@@ -233,14 +233,22 @@ fn exp(x: f32) -> f32 {
     // adding and subtracting 1.5·2^23 rounds to the nearest integer
     const ROUND: f32 = 12_582_912.0;
     let x = x.clamp(-87.0, 87.0);
-    let k = (x * LOG2E + ROUND) - ROUND;
+    // k + ROUND: its low mantissa bits hold k as an integer
+    let shifted = x * LOG2E + ROUND;
+    let k = shifted - ROUND;
     let r = (x - k * LN2_HI) - k * LN2_LO;
     // e^r on |r| <= ln2 / 2: Taylor to degree 6 (relative error < 2e-7 there)
     let p = 1.0
         + r * (1.0
             + r * (0.5
                 + r * (1.0 / 6.0 + r * (1.0 / 24.0 + r * (1.0 / 120.0 + r * (1.0 / 720.0))))));
-    let scale = f32::from_bits(((k as i32 + 127) as u32) << 23);
+    // 2^k from those bits: integer lane arithmetic, where `k as i32` (a saturating conversion)
+    // was done one lane at a time
+    let biased = shifted
+        .to_bits()
+        .wrapping_sub(ROUND.to_bits())
+        .wrapping_add(127);
+    let scale = f32::from_bits(biased << 23);
     p * scale
 }
 
@@ -693,6 +701,31 @@ mod tests {
             );
         }
         assert_eq!(exp(-200.0), exp(-87.0));
+    }
+
+    #[test]
+    fn exp_takes_2_to_the_k_from_the_rounding_bits_exactly() {
+        // the integer conversion it replaced: `2^k` built from `k as i32`
+        let by_conversion = |x: f32| {
+            let x = x.clamp(-87.0, 87.0);
+            let k = (x * std::f32::consts::LOG2_E + 12_582_912.0) - 12_582_912.0;
+            f32::from_bits(((k as i32 + 127) as u32) << 23)
+        };
+        let by_bits = |x: f32| {
+            let x = x.clamp(-87.0, 87.0);
+            let shifted = x * std::f32::consts::LOG2_E + 12_582_912.0;
+            f32::from_bits(
+                shifted
+                    .to_bits()
+                    .wrapping_sub(12_582_912.0f32.to_bits())
+                    .wrapping_add(127)
+                    << 23,
+            )
+        };
+        for i in -100_000..=100_000 {
+            let x = i as f32 * 0.001;
+            assert_eq!(by_bits(x).to_bits(), by_conversion(x).to_bits(), "x = {x}");
+        }
     }
 
     #[test]
