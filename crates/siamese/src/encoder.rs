@@ -17,6 +17,11 @@ use crate::error::{Result, SiameseError};
 use crate::frame::{FrameKind, VELOCITY_WEIGHT};
 use crate::network::{self, Cache, Geometry, PARAMETER_NAMES, Wrt};
 
+thread_local! {
+    /// Buffers of this thread's inference forwards: scoring a trajectory allocates none.
+    static SCRATCH: std::cell::RefCell<Cache> = std::cell::RefCell::new(Cache::default());
+}
+
 /// Trajectories a batched forward pass hands each thread.
 const EMBED_CHUNK: usize = 150;
 
@@ -223,14 +228,9 @@ impl Encoder {
         let k = self.members();
         let mut out = vec![0.0; batch * h * k];
         for (m, params) in self.member_parameters().enumerate() {
-            let e = network::forward(
-                &self.geometry,
-                params,
-                x,
-                batch,
-                Parallelism::None,
-                &mut Cache::default(),
-            );
+            let e = SCRATCH.with_borrow_mut(|cache| {
+                network::forward(&self.geometry, params, x, batch, Parallelism::None, cache)
+            });
             for b in 0..batch {
                 out[(b * k + m) * h..(b * k + m + 1) * h].copy_from_slice(&e[b * h..(b + 1) * h]);
             }

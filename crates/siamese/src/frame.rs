@@ -226,8 +226,8 @@ impl DemoFrame {
                     Source::Average(idx) => {
                         let w = 1.0 / idx.len() as f64;
                         (
-                            idx.iter().map(|&i| p[(d, i)]).sum::<f64>() * w,
-                            idx.iter().map(|&i| v[(d, i)]).sum::<f64>() * w,
+                            idx.clone().map(|i| p[(d, i)]).sum::<f64>() * w,
+                            idx.clone().map(|i| v[(d, i)]).sum::<f64>() * w,
                         )
                     }
                     Source::Lerp(i, j, w) => (
@@ -271,7 +271,7 @@ impl DemoFrame {
                 match src {
                     Source::Average(idx) => {
                         let w = 1.0 / idx.len() as f64;
-                        for &i in idx {
+                        for i in idx.clone() {
                             gp[(d, i)] += g_p * w;
                             gv[(d, i)] += g_v * w;
                         }
@@ -291,8 +291,8 @@ impl DemoFrame {
 
 /// Where an encoded point's value comes from.
 enum Source {
-    /// The mean of these input samples.
-    Average(Vec<usize>),
+    /// The mean of these input samples (consecutive: the times increase).
+    Average(std::ops::Range<usize>),
     /// `(1 - w) x_i + w x_j`.
     Lerp(usize, usize, f64),
 }
@@ -303,10 +303,15 @@ fn sources(times: &[f64], n: usize) -> Vec<Source> {
     let m = times.len();
     let (t0, t1) = (times[0], times[m - 1]);
     let span = (t1 - t0).max(f64::MIN_POSITIVE);
-    let mut bins: Vec<Vec<usize>> = vec![Vec::new(); n];
+    // increasing times fall into non-decreasing bins, so each bin is a run of samples
+    let mut bins: Vec<std::ops::Range<usize>> = vec![0..0; n];
     for (i, &t) in times.iter().enumerate() {
-        let k = (((t - t0) / span) * (n - 1) as f64).round() as usize;
-        bins[k.min(n - 1)].push(i);
+        let k = ((((t - t0) / span) * (n - 1) as f64).round() as usize).min(n - 1);
+        if bins[k].is_empty() {
+            bins[k] = i..i + 1;
+        } else {
+            bins[k].end = i + 1;
+        }
     }
     bins.into_iter()
         .enumerate()

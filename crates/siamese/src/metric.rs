@@ -3,6 +3,8 @@
 //! [`crate::network`], then the chain rule through the demo-frame normalisation, resampling and
 //! the differencing that gives the encoder its velocities).
 
+use std::borrow::Cow;
+
 use lfd_core::Trajectory;
 use nalgebra::DMatrix;
 
@@ -29,16 +31,17 @@ struct Plane {
     demo_embedding: Vec<f32>,
 }
 
-/// The rows of `trajectory` as a trajectory of their own.
-fn project(trajectory: &Trajectory, rows: &[usize]) -> Result<Trajectory> {
+/// The rows of `trajectory` as a trajectory of their own (the trajectory itself when that is all
+/// of them).
+fn project<'t>(trajectory: &'t Trajectory, rows: &[usize]) -> Result<Cow<'t, Trajectory>> {
     if rows.len() == trajectory.dim() {
-        return Ok(trajectory.clone());
+        return Ok(Cow::Borrowed(trajectory));
     }
-    Ok(Trajectory::new(
+    Ok(Cow::Owned(Trajectory::new(
         trajectory.times().to_vec(),
         trajectory.positions().select_rows(rows),
         trajectory.velocities().select_rows(rows),
-    )?)
+    )?))
 }
 
 impl<'a> LearnedMetric<'a> {
