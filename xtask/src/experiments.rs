@@ -89,6 +89,9 @@ impl DemoSet {
         }
         let (name, demos) = match entry.split_once('=') {
             Some((name, file)) => {
+                if file.trim().is_empty() {
+                    bail!("--letters entry `{entry}`: give a demonstration file after `=`");
+                }
                 let path = std::path::Path::new(file.trim());
                 let demos = lfd_core::io::load_demos(path)?;
                 if let Some(d) = demos.iter().position(|d| d.dim() != 2) {

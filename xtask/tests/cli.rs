@@ -533,6 +533,7 @@ fn experiments_run_on_demonstrations_from_a_file() {
         ("A,mine=/nonexistent/G.csv", "/nonexistent/G.csv"),
         ("A,bad name=x.csv", "letters, digits or `_`"),
         ("A,GG", "one letter"),
+        ("A,mine=", "a demonstration file after `=`"),
     ] {
         let out = xtask(&[
             "experiments",
