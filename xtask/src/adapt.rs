@@ -2,12 +2,12 @@
 
 use std::path::PathBuf;
 
-use anyhow::{Context, Result, bail};
+use anyhow::{Result, bail};
 use clap::{Args, ValueEnum};
 use lfd_core::gmm::GmmConfig;
 use lfd_core::gmr::{self, DEFAULT_REFERENCE_POINTS};
 use lfd_core::kmp::{Kmp, KmpConfig};
-use lfd_core::{Constraints, GpDmp, Theta, Trajectory, ViaPoint, Waypoint, io, metrics};
+use lfd_core::{Constraints, Theta, Trajectory, ViaPoint, Waypoint, io, metrics};
 use nalgebra::DVector;
 use serde_json::{Value, json};
 
@@ -183,13 +183,7 @@ pub fn run(args: &AdaptArgs) -> Result<()> {
                     "--via is not supported by --model dmp (a DMP adapts start and end only); use --model kmp"
                 );
             }
-            let dmp = GpDmp::fit_scaled(&demo, args.dmp_scaling).with_context(|| {
-                format!(
-                    "fitting the DMP to demonstration {} of {}",
-                    args.source.demo_index,
-                    args.source.describe()
-                )
-            })?;
+            let dmp = args.source.fit_dmp(&demo, args.dmp_scaling)?;
             let (s, g) = (
                 &c.start.as_ref().expect("set").position,
                 &c.end.as_ref().expect("set").position,

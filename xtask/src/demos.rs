@@ -70,6 +70,21 @@ impl DemoSource {
         Ok(all.into_iter().take(self.n_demos).collect())
     }
 
+    /// The DMP learned from `demo` (this source's `--demo-index`), a failure naming both.
+    pub fn fit_dmp(
+        &self,
+        demo: &Trajectory,
+        scaling: lfd_core::ForcingScaling,
+    ) -> Result<lfd_core::GpDmp> {
+        lfd_core::GpDmp::fit_scaled(demo, scaling).with_context(|| {
+            format!(
+                "fitting the DMP to demonstration {} of {}",
+                self.demo_index,
+                self.describe()
+            )
+        })
+    }
+
     /// A human-readable name of the source.
     pub fn describe(&self) -> String {
         match &self.demos {
@@ -120,4 +135,17 @@ pub fn write_letters(args: &LettersArgs) -> Result<()> {
         println!("wrote {}", path.display());
     }
     Ok(())
+}
+
+/// The demonstrations of a 2-D letter file (what the letter encoder and experiments take).
+pub fn load_letter_file(path: &std::path::Path) -> Result<Vec<Trajectory>> {
+    let demos = io::load_demos(path)?;
+    if let Some(d) = demos.iter().position(|d| d.dim() != 2) {
+        bail!(
+            "{}: demonstration {d} is {}-D; letters are 2-D (the letter encoder's)",
+            path.display(),
+            demos[d].dim()
+        );
+    }
+    Ok(demos)
 }

@@ -75,34 +75,20 @@ impl DemoSet {
     /// One `--letters` entry: a letter of the project's handwriting or `NAME=FILE`.
     pub fn from_entry(entry: &str) -> Result<Self> {
         let entry = entry.trim();
-        if let Some((name, _)) = entry.split_once('=')
-            && (name.trim().is_empty()
-                || !name
-                    .trim()
-                    .chars()
-                    .all(|c| c.is_ascii_alphanumeric() || c == '_'))
-        {
-            bail!(
-                "--letters entry `{entry}`: the name before `=` names report rows and figure \
-                 files; use letters, digits or `_`"
-            );
-        }
         let (name, demos) = match entry.split_once('=') {
             Some((name, file)) => {
+                let name = name.trim();
+                if name.is_empty() || !name.chars().all(|c| c.is_ascii_alphanumeric() || c == '_') {
+                    bail!(
+                        "--letters entry `{entry}`: the name before `=` names report rows and \
+                         figure files; use letters, digits or `_`"
+                    );
+                }
                 if file.trim().is_empty() {
                     bail!("--letters entry `{entry}`: give a demonstration file after `=`");
                 }
-                let path = std::path::Path::new(file.trim());
-                let demos = lfd_core::io::load_demos(path)?;
-                if let Some(d) = demos.iter().position(|d| d.dim() != 2) {
-                    bail!(
-                        "{}: demonstration {d} is {}-D; the letter experiments take 2-D \
-                         demonstrations (the letter encoder's)",
-                        path.display(),
-                        demos[d].dim()
-                    );
-                }
-                (name.trim().to_string(), demos)
+                let demos = crate::demos::load_letter_file(std::path::Path::new(file.trim()))?;
+                (name.to_string(), demos)
             }
             None => {
                 let mut letters = entry.chars();

@@ -72,13 +72,8 @@ fn font_available() -> bool {
 
 /// Draws `curves` and the desired positions `points` (full coordinates) into `path` in the x-y
 /// plane and, when the trajectories are 3-D, their x-z and y-z views beside it
-/// (`<stem>-xz.<ext>`, `<stem>-yz.<ext>`). Returns the files written.
-pub fn views(
-    path: &Path,
-    title: &str,
-    curves: &[Curve],
-    points: &[&[f64]],
-) -> Result<Vec<std::path::PathBuf>> {
+/// (`<stem>-xz.<ext>`, `<stem>-yz.<ext>`).
+pub fn views(path: &Path, title: &str, curves: &[Curve], points: &[&[f64]]) -> Result<()> {
     let dim = curves.first().map_or(2, |c| c.trajectory.dim());
     let coordinate = |p: &[f64], i: usize| p.get(i).copied().unwrap_or(0.0);
     let project = |a: [usize; 2]| -> Vec<(f64, f64)> {
@@ -88,15 +83,13 @@ pub fn views(
             .collect()
     };
     if dim != 3 {
-        plane(path, title, curves, &project([0, 1]), [0, 1])?;
-        return Ok(vec![path.to_path_buf()]);
+        return plane(path, title, curves, &project([0, 1]), [0, 1]);
     }
     let stem = path
         .file_stem()
         .and_then(|s| s.to_str())
         .unwrap_or("figure");
     let ext = path.extension().and_then(|e| e.to_str()).unwrap_or("png");
-    let mut written = Vec::new();
     for (axes, suffix, view) in [
         ([0, 1], "", "x-y"),
         ([0, 2], "-xz", "x-z"),
@@ -110,9 +103,8 @@ pub fn views(
             &project(axes),
             axes,
         )?;
-        written.push(file);
     }
-    Ok(written)
+    Ok(())
 }
 
 /// Draws `curves` and `points` (desired positions) in the x-y plane into `path`.

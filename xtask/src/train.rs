@@ -134,14 +134,7 @@ fn recorded_letters(dir: &std::path::Path) -> Result<BTreeMap<char, Vec<lfd_core
                 dir.display()
             );
         }
-        let demos = lfd_core::io::load_demos(&path)?;
-        if let Some(d) = demos.iter().position(|d| d.dim() != 2) {
-            bail!(
-                "{}: demonstration {d} is {}-D; letters are 2-D",
-                path.display(),
-                demos[d].dim()
-            );
-        }
+        let demos = crate::demos::load_letter_file(&path)?;
         if demos.len() < 2 {
             bail!(
                 "{}: {} demonstration(s); triplets need at least 2 per letter",

@@ -3,13 +3,13 @@
 use std::path::PathBuf;
 use std::time::Instant;
 
-use anyhow::{Context, Result, bail};
+use anyhow::{Result, bail};
 use clap::{Args, ValueEnum};
 use indicatif::{ProgressBar, ProgressStyle};
 use lfd_core::gmm::GmmConfig;
 use lfd_core::gmr::{self, DEFAULT_REFERENCE_POINTS};
 use lfd_core::kmp::{Kmp, KmpConfig};
-use lfd_core::{GpDmp, Theta, ThetaBounds, Trajectory, io, metrics};
+use lfd_core::{Theta, ThetaBounds, Trajectory, io, metrics};
 use nalgebra::DMatrix;
 use serde_json::json;
 use tuner::{Adapter, BoConfig, GdConfig, MetricKind, Objective, TuneReport};
@@ -122,13 +122,7 @@ pub fn run(args: &TuneArgs) -> Result<()> {
             if !c.via.is_empty() {
                 bail!("--via needs --model kmp");
             }
-            let fitted = GpDmp::fit_scaled(&demo, args.dmp_scaling).with_context(|| {
-                format!(
-                    "fitting the DMP to demonstration {} of {}",
-                    args.source.demo_index,
-                    args.source.describe()
-                )
-            })?;
+            let fitted = args.source.fit_dmp(&demo, args.dmp_scaling)?;
             // The DMP's own (uniformly resampled) demo is what every cost compares with, as in
             // `adapt`.
             reference = fitted.demo().clone();

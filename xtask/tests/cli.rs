@@ -9,14 +9,23 @@ fn xtask(args: &[&str]) -> std::process::Output {
         .expect("run xtask")
 }
 
-fn json(args: &[&str]) -> serde_json::Value {
-    let out = xtask(args);
+/// Fails the test, with the command's stderr, unless it succeeded.
+fn assert_succeeded(out: std::process::Output) -> std::process::Output {
     assert!(
         out.status.success(),
         "{}",
         String::from_utf8_lossy(&out.stderr)
     );
-    serde_json::from_slice(&out.stdout).expect("one JSON object")
+    out
+}
+
+/// Runs xtask and fails the test unless it succeeds.
+fn succeed(args: &[&str]) -> std::process::Output {
+    assert_succeeded(xtask(args))
+}
+
+fn json(args: &[&str]) -> serde_json::Value {
+    serde_json::from_slice(&succeed(args).stdout).expect("one JSON object")
 }
 
 #[test]
@@ -100,7 +109,7 @@ fn adapt_dmp_with_similarity_scaling() {
 #[test]
 fn adapt_kmp_from_a_mat_file_with_via_points() {
     let dir = tempfile::tempdir().unwrap();
-    let out = xtask(&[
+    succeed(&[
         "letters",
         "--letters",
         "G",
@@ -109,11 +118,6 @@ fn adapt_kmp_from_a_mat_file_with_via_points() {
         "--out",
         dir.path().to_str().unwrap(),
     ]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
     let mat = dir.path().join("G.mat");
     let v = json(&[
         "adapt",
@@ -482,7 +486,7 @@ fn three_d_demos_get_the_learned_metric() {
 fn experiments_run_on_demonstrations_from_a_file() {
     let dir = tempfile::tempdir().unwrap();
     let letters = dir.path().join("letters");
-    let out = xtask(&[
+    succeed(&[
         "letters",
         "--letters",
         "G",
@@ -493,15 +497,10 @@ fn experiments_run_on_demonstrations_from_a_file() {
         "--out",
         letters.to_str().unwrap(),
     ]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
     let file = letters.join("G.csv");
     let report = dir.path().join("e1");
     let entry = format!("A,mine={}", file.display());
-    let out = xtask(&[
+    succeed(&[
         "experiments",
         "metric",
         "--seeds",
@@ -511,11 +510,6 @@ fn experiments_run_on_demonstrations_from_a_file() {
         "--out",
         report.to_str().unwrap(),
     ]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
     let e1: serde_json::Value =
         serde_json::from_slice(&std::fs::read(report.join("e1-metric.json")).unwrap()).unwrap();
     let cases: Vec<&str> = e1["cases"]
@@ -556,7 +550,7 @@ fn experiments_run_on_demonstrations_from_a_file() {
 fn train_letters_on_recorded_files() {
     let dir = tempfile::tempdir().unwrap();
     let recorded = dir.path().join("recorded");
-    let out = xtask(&[
+    succeed(&[
         "letters",
         "--seed",
         "1000",
@@ -565,11 +559,6 @@ fn train_letters_on_recorded_files() {
         "--out",
         recorded.to_str().unwrap(),
     ]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
     let train = |extra: &[&str], weights: &std::path::Path| {
         let args = [
             &[
@@ -597,12 +586,7 @@ fn train_letters_on_recorded_files() {
         (&[][..], &builtin),
         (&["--demos", recorded.to_str().unwrap()][..], &from_files),
     ] {
-        let out = train(extra, weights);
-        assert!(
-            out.status.success(),
-            "{}",
-            String::from_utf8_lossy(&out.stderr)
-        );
+        assert_succeeded(train(extra, weights));
     }
     let (a, b) = (meta(&builtin), meta(&from_files));
     assert_eq!(a["data_hash"], b["data_hash"]);

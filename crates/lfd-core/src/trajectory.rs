@@ -59,9 +59,24 @@ impl Trajectory {
     /// Builds a trajectory from positions alone; velocities come from central differences
     /// (one-sided at the two ends). Needs at least two points.
     pub fn from_positions(times: Vec<f64>, positions: DMatrix<f64>) -> Result<Self> {
+        Trajectory::with_velocities_from(times, positions, central_differences)
+    }
+
+    /// Builds a trajectory from recorded positions (a file without velocities); velocities are
+    /// [`recorded_velocities`], which stay calm where samples are noisy or unevenly spaced.
+    /// Needs at least two points.
+    pub fn from_recorded_positions(times: Vec<f64>, positions: DMatrix<f64>) -> Result<Self> {
+        Trajectory::with_velocities_from(times, positions, recorded_velocities)
+    }
+
+    fn with_velocities_from(
+        times: Vec<f64>,
+        positions: DMatrix<f64>,
+        velocities: fn(&[f64], &DMatrix<f64>) -> DMatrix<f64>,
+    ) -> Result<Self> {
         if times.len() < 2 {
             return Err(LfdError::Invalid(
-                "velocities by central differences need at least 2 points".into(),
+                "velocities from positions need at least 2 points".into(),
             ));
         }
         if positions.ncols() != times.len() {
@@ -72,20 +87,8 @@ impl Trajectory {
             ));
         }
         check_times(&times)?;
-        let velocities = central_differences(&times, &positions);
+        let velocities = velocities(&times, &positions);
         Trajectory::new(times, positions, velocities)
-    }
-
-    /// Builds a trajectory from recorded positions (a file without velocities); velocities are
-    /// [`recorded_velocities`], which stay calm where samples are noisy or unevenly spaced.
-    /// Needs at least two points.
-    pub fn from_recorded_positions(times: Vec<f64>, positions: DMatrix<f64>) -> Result<Self> {
-        let differenced = Trajectory::from_positions(times, positions)?;
-        let velocities = recorded_velocities(differenced.times(), differenced.positions());
-        Ok(Trajectory {
-            velocities,
-            ..differenced
-        })
     }
 
     /// `n` equally spaced times from `t0` to `t1` inclusive.
