@@ -74,6 +74,10 @@ pub struct TrainArgs {
     /// measured, not shipped: see crates/siamese/README.md).
     #[arg(long, default_value = "demo")]
     pub frame: String,
+    /// Give the encoder accelerations (the velocities' central differences) as a third set of
+    /// input channels (measured, not shipped: see crates/siamese/README.md).
+    #[arg(long)]
+    pub accelerations: bool,
     /// Fraction of letter triplets whose anchor is a GMR reference mean of five demos (what
     /// KMP cases compare with) instead of one demo; default the recipe's.
     #[arg(long)]
@@ -222,6 +226,7 @@ pub fn run(args: &TrainArgs) -> Result<()> {
     };
     for cfg in [&mut train_cfg, &mut val_cfg, &mut extra_cfg] {
         cfg.frame = frame;
+        cfg.accelerations = args.accelerations;
         cfg.dmp_scaling = args.dmp_negatives;
     }
     if let Some(scale) = args.max_map_scale {
@@ -284,7 +289,11 @@ pub fn run(args: &TrainArgs) -> Result<()> {
         let t = Instant::now();
         let set = triplets::generate_from(&train_cfg, &letters, &source)?;
         generated += t.elapsed().as_secs_f64();
-        let mut encoder = Encoder::new(EncoderConfig::letters(), seed)?;
+        let architecture = EncoderConfig {
+            accelerations: args.accelerations,
+            ..EncoderConfig::letters()
+        };
+        let mut encoder = Encoder::new(architecture, seed)?;
         encoder.frame = frame;
         let config = TrainConfig {
             epochs: args.epochs,
@@ -311,7 +320,7 @@ pub fn run(args: &TrainArgs) -> Result<()> {
     let meta = EncoderMetadata {
         format: FORMAT.into(),
         config: encoder.config.clone(),
-        normalisation: Normalisation::current(frame),
+        normalisation: Normalisation::current(frame).with_accelerations(args.accelerations),
         seed: args.seed,
         data_hash: train_set.hash(),
         validation_accuracy: best,

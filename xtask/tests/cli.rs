@@ -604,3 +604,65 @@ fn train_letters_on_recorded_files() {
     assert!(err.contains("held-out letter(s) G"), "{err}");
     assert!(!dir.path().join("never.safetensors").exists());
 }
+
+/// `train letters --accelerations` writes weights that declare their third set of channels, and
+/// `adapt` and `tune` score with them.
+#[test]
+fn train_letters_with_accelerations_and_score_with_them() {
+    let dir = tempfile::tempdir().unwrap();
+    let weights = dir.path().join("acc.safetensors");
+    let w = weights.to_str().unwrap();
+    succeed(&[
+        "train",
+        "letters",
+        "--triplets",
+        "300",
+        "--epochs",
+        "1",
+        "--accelerations",
+        "--out",
+        w,
+    ]);
+    let meta: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(weights.with_extension("safetensors.json")).unwrap())
+            .unwrap();
+    assert_eq!(meta["config"]["accelerations"], true);
+    assert!(
+        meta["normalisation"]["acceleration_weight"]
+            .as_f64()
+            .unwrap()
+            > 0.0
+    );
+    let adapt = |weights: Option<&str>| {
+        let mut args = vec![
+            "adapt", "--model", "dmp", "--letter", "A", "--start", "-5,-12", "--end", "1,-1",
+            "--json",
+        ];
+        args.extend(weights.map(|w| ["--weights", w]).into_iter().flatten());
+        json(&args)["costs"]["learned"].as_f64().unwrap()
+    };
+    let (with, shipped) = (adapt(Some(w)), adapt(None));
+    assert!(
+        with.is_finite() && with > 0.0 && with != shipped,
+        "{with} vs {shipped}"
+    );
+    let tuned = json(&[
+        "tune",
+        "--model",
+        "dmp",
+        "--letter",
+        "A",
+        "--start",
+        "-5,-12",
+        "--end",
+        "1,-1",
+        "--optimizer",
+        "gd",
+        "--iters",
+        "3",
+        "--weights",
+        w,
+        "--json",
+    ]);
+    assert!(tuned["best_cost"].as_f64().unwrap() <= tuned["initial_cost"].as_f64().unwrap());
+}

@@ -14,7 +14,7 @@ use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use crate::error::{Result, SiameseError};
-use crate::frame::{FrameKind, VELOCITY_WEIGHT};
+use crate::frame::{ACCELERATION_WEIGHT, FrameKind, VELOCITY_WEIGHT};
 use crate::network::{self, Cache, Geometry, PARAMETER_NAMES, Wrt};
 
 thread_local! {
@@ -31,7 +31,7 @@ pub const FORMAT: &str = "autolfd-trajectory-encoder-v1";
 /// Shape of the network.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct EncoderConfig {
-    /// Position dimension `O` (input channels are `2·O`).
+    /// Position dimension `O` (input channels are `2·O`, `3·O` with accelerations).
     pub dim: usize,
     /// Points per trajectory `N`.
     pub n_points: usize,
@@ -41,6 +41,10 @@ pub struct EncoderConfig {
     pub hidden: usize,
     /// Embedding size `h`.
     pub embedding: usize,
+    /// Whether accelerations are input channels too (`train letters --accelerations`; measured,
+    /// not shipped: see the crate README).
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub accelerations: bool,
 }
 
 impl EncoderConfig {
@@ -52,7 +56,13 @@ impl EncoderConfig {
             channels: [32, 64, 64],
             hidden: 128,
             embedding: 16,
+            accelerations: false,
         }
+    }
+
+    /// Input channels: positions and velocities (and accelerations) of each dimension.
+    pub fn input_channels(&self) -> usize {
+        self.dim * if self.accelerations { 3 } else { 2 }
     }
 }
 
@@ -110,6 +120,9 @@ pub struct Normalisation {
     /// (weights written before bin averaging, which this build rejects).
     #[serde(default = "linear_resampling")]
     pub resampling: String,
+    /// Multiplier of normalised accelerations, for weights that read them.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub acceleration_weight: Option<f64>,
 }
 
 fn linear_resampling() -> String {
@@ -123,12 +136,21 @@ impl Normalisation {
             frame: frame.name().into(),
             velocity_weight: VELOCITY_WEIGHT,
             resampling: "bin_average".into(),
+            acceleration_weight: None,
         }
+    }
+
+    /// The same, for weights that read accelerations when `on`.
+    pub fn with_accelerations(mut self, on: bool) -> Self {
+        self.acceleration_weight = on.then_some(ACCELERATION_WEIGHT);
+        self
     }
 
     /// The frame these weights expect, if this build knows it and does the rest the same way.
     pub fn frame_kind(&self) -> Option<FrameKind> {
-        FrameKind::from_name(&self.frame).filter(|&k| *self == Normalisation::current(k))
+        let accelerations = self.acceleration_weight.is_some();
+        FrameKind::from_name(&self.frame)
+            .filter(|&k| *self == Normalisation::current(k).with_accelerations(accelerations))
     }
 }
 
@@ -284,7 +306,7 @@ impl Encoder {
                 return Err(SiameseError::Invalid(format!(
                     "encoder input of {} values, expected {} x {}",
                     x.len(),
-                    2 * self.config.dim,
+                    self.config.input_channels(),
                     self.config.n_points
                 )));
             }
@@ -441,6 +463,13 @@ impl Encoder {
                 Normalisation::current(FrameKind::Demo)
             )));
         };
+        if meta.config.accelerations != meta.normalisation.acceleration_weight.is_some() {
+            return Err(bad(format!(
+                "`config.accelerations` is {} but `normalisation.acceleration_weight` is {:?}; \
+                 the two must agree (retrain the weights)",
+                meta.config.accelerations, meta.normalisation.acceleration_weight
+            )));
+        }
         let mut enc = Encoder::new(meta.config.clone(), 0)?;
         enc.frame = frame;
         let bytes = std::fs::read(path).map_err(|source| SiameseError::Io {

@@ -19,6 +19,11 @@ use crate::error::{Result, SiameseError};
 /// comparable magnitudes (a letter traced in unit time has speeds of about 3–5 of its radii).
 pub const VELOCITY_WEIGHT: f64 = 0.25;
 
+/// Accelerations (with [`DemoFrame::with_accelerations`]) are multiplied by this after
+/// normalisation: it brings a letter's acceleration channels to about the size of its velocity
+/// channels (RMS 0.5–4.6 against 1.3–2.8 for A, B, G and S).
+pub const ACCELERATION_WEIGHT: f64 = 0.01;
+
 /// A demo whose start and end are closer than this fraction of its RMS radius is not aligned
 /// by its endpoints (the rotation they define would swing with every small endpoint move).
 pub const MIN_ENDPOINT_SEPARATION: f64 = 0.15;
@@ -64,6 +69,9 @@ pub struct DemoFrame {
     /// The demo's start and end when trajectories are aligned onto them before encoding.
     #[serde(default)]
     pub endpoints: Option<([f64; 2], [f64; 2])>,
+    /// Whether accelerations follow the velocities as a third set of input channels.
+    #[serde(default)]
+    pub accelerations: bool,
 }
 
 /// The 2-D similarity `w = p0 + c (q - q0)` (complex numbers) sending a trajectory's start `q0`
@@ -164,7 +172,29 @@ impl DemoFrame {
             scale,
             duration: demo.duration(),
             endpoints: None,
+            accelerations: false,
         })
+    }
+
+    /// The same frame, encoding accelerations too when `on` (weights trained with
+    /// `train letters --accelerations`).
+    pub fn with_accelerations(mut self, on: bool) -> Self {
+        self.accelerations = on;
+        self
+    }
+
+    /// Input channels per position dimension: positions and velocities, and accelerations when
+    /// the frame encodes them.
+    pub fn channels_per_dim(&self) -> usize {
+        if self.accelerations { 3 } else { 2 }
+    }
+
+    /// Multipliers of normalised velocities and accelerations.
+    fn derivative_scales(&self) -> (f64, f64) {
+        (
+            VELOCITY_WEIGHT * self.duration / self.scale,
+            ACCELERATION_WEIGHT * self.duration * self.duration / self.scale,
+        )
     }
 
     /// The alignment of `positions` onto the demo's endpoints, if this frame aligns.
@@ -192,7 +222,8 @@ impl DemoFrame {
     }
 
     /// `trajectory` resampled to `n` points in this frame: a `2·O x n` row-major buffer,
-    /// positions then velocities, as the encoder's input channels. The velocities are always the
+    /// positions then velocities (then accelerations, `3·O x n`, when the frame encodes them),
+    /// as the encoder's input channels. Accelerations are the velocities' central differences. The velocities are always the
     /// positions' central differences, never the trajectory's own velocity channel: KMP predicts
     /// velocities separately from positions, and where it meets a desired point with a
     /// one-sample spike its velocities stay smooth (a metric reading them scored such a spiky G
@@ -213,37 +244,30 @@ impl DemoFrame {
             ));
         }
         let o = trajectory.dim();
-        let vscale = VELOCITY_WEIGHT * self.duration / self.scale;
+        let (vscale, ascale) = self.derivative_scales();
         let aligned = self
             .alignment(trajectory.positions())?
             .map(|a| a.apply(trajectory.positions()));
         let p = aligned.as_ref().unwrap_or(trajectory.positions());
         let v = central_differences(trajectory.times(), p);
-        let mut out = vec![0.0f32; 2 * o * n];
+        let a = self
+            .accelerations
+            .then(|| central_differences(trajectory.times(), &v));
+        let mut out = vec![0.0f32; self.channels_per_dim() * o * n];
         for (k, src) in sources(trajectory.times(), n).iter().enumerate() {
             for d in 0..o {
-                let (pk, vk) = match src {
-                    Source::Average(idx) => {
-                        let w = 1.0 / idx.len() as f64;
-                        (
-                            idx.clone().map(|i| p[(d, i)]).sum::<f64>() * w,
-                            idx.clone().map(|i| v[(d, i)]).sum::<f64>() * w,
-                        )
-                    }
-                    Source::Lerp(i, j, w) => (
-                        p[(d, *i)] * (1.0 - w) + p[(d, *j)] * w,
-                        v[(d, *i)] * (1.0 - w) + v[(d, *j)] * w,
-                    ),
-                };
-                out[d * n + k] = ((pk - self.centre[d]) / self.scale) as f32;
-                out[(o + d) * n + k] = (vk * vscale) as f32;
+                out[d * n + k] = ((src.sample(p, d) - self.centre[d]) / self.scale) as f32;
+                out[(o + d) * n + k] = (src.sample(&v, d) * vscale) as f32;
+                if let Some(a) = &a {
+                    out[(2 * o + d) * n + k] = (src.sample(a, d) * ascale) as f32;
+                }
             }
         }
         Ok(out)
     }
 
     /// Chain rule for [`DemoFrame::encode`]: maps a gradient with respect to the encoded input
-    /// (`2·O x n`) back to the positions of `trajectory` (`O x N`; the velocities it encodes are
+    /// (`2·O x n`, or `3·O x n`) back to the positions of `trajectory` (`O x N`; the velocities it encodes are
     /// the positions' differences, so they carry no gradient of their own).
     pub fn pull_back(
         &self,
@@ -263,27 +287,19 @@ impl DemoFrame {
         let (o, m) = (trajectory.dim(), trajectory.len());
         let mut gp = DMatrix::zeros(o, m);
         let mut gv = DMatrix::zeros(o, m);
-        let vscale = VELOCITY_WEIGHT * self.duration / self.scale;
+        let mut ga = DMatrix::zeros(o, if self.accelerations { m } else { 0 });
+        let (vscale, ascale) = self.derivative_scales();
         for (k, src) in sources(trajectory.times(), n).iter().enumerate() {
             for d in 0..o {
-                let g_p = grad[d * n + k] as f64 / self.scale;
-                let g_v = grad[(o + d) * n + k] as f64 * vscale;
-                match src {
-                    Source::Average(idx) => {
-                        let w = 1.0 / idx.len() as f64;
-                        for i in idx.clone() {
-                            gp[(d, i)] += g_p * w;
-                            gv[(d, i)] += g_v * w;
-                        }
-                    }
-                    Source::Lerp(i, j, w) => {
-                        gp[(d, *i)] += g_p * (1.0 - w);
-                        gp[(d, *j)] += g_p * w;
-                        gv[(d, *i)] += g_v * (1.0 - w);
-                        gv[(d, *j)] += g_v * w;
-                    }
+                src.spread(grad[d * n + k] as f64 / self.scale, &mut gp, d);
+                src.spread(grad[(o + d) * n + k] as f64 * vscale, &mut gv, d);
+                if self.accelerations {
+                    src.spread(grad[(2 * o + d) * n + k] as f64 * ascale, &mut ga, d);
                 }
             }
+        }
+        if self.accelerations {
+            gv += central_differences_adjoint(trajectory.times(), &ga);
         }
         gp + central_differences_adjoint(trajectory.times(), &gv)
     }
@@ -295,6 +311,34 @@ enum Source {
     Average(std::ops::Range<usize>),
     /// `(1 - w) x_i + w x_j`.
     Lerp(usize, usize, f64),
+}
+
+impl Source {
+    /// The value of row `d` of `x` at this encoded point.
+    fn sample(&self, x: &DMatrix<f64>, d: usize) -> f64 {
+        match self {
+            Source::Average(idx) => {
+                idx.clone().map(|i| x[(d, i)]).sum::<f64>() * (1.0 / idx.len() as f64)
+            }
+            Source::Lerp(i, j, w) => x[(d, *i)] * (1.0 - w) + x[(d, *j)] * w,
+        }
+    }
+
+    /// Adjoint of [`Source::sample`]: adds `g`'s share to row `d` of `into`.
+    fn spread(&self, g: f64, into: &mut DMatrix<f64>, d: usize) {
+        match self {
+            Source::Average(idx) => {
+                let w = 1.0 / idx.len() as f64;
+                for i in idx.clone() {
+                    into[(d, i)] += g * w;
+                }
+            }
+            Source::Lerp(i, j, w) => {
+                into[(d, *i)] += g * (1.0 - w);
+                into[(d, *j)] += g * w;
+            }
+        }
+    }
 }
 
 /// Assigns every input sample to the nearest of `n` equally spaced output times; outputs with no

@@ -63,7 +63,8 @@ impl<'a> LearnedMetric<'a> {
             .into_iter()
             .map(|rows| {
                 let projected = project(demo, &rows)?;
-                let frame = DemoFrame::new(&projected, encoder.frame)?;
+                let frame = DemoFrame::new(&projected, encoder.frame)?
+                    .with_accelerations(encoder.config.accelerations);
                 let demo_embedding =
                     encoder.embed(&frame.encode(&projected, encoder.config.n_points)?)?;
                 Ok(Plane {

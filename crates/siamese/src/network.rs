@@ -77,7 +77,7 @@ impl Geometry {
             lens[k] = conv_len(lens[k - 1]);
         }
         Geometry {
-            conv_in: [2 * config.dim, c[0], c[1]],
+            conv_in: [config.input_channels(), c[0], c[1]],
             conv_out: c,
             lens,
             hidden: config.hidden,

@@ -45,6 +45,10 @@ pub struct TripletConfig {
     /// How members are placed before encoding (weights trained on the set must use the same).
     #[serde(default)]
     pub frame: FrameKind,
+    /// Whether members are encoded with their accelerations (for weights with
+    /// `EncoderConfig::accelerations`).
+    #[serde(default)]
+    pub accelerations: bool,
     /// Fraction of triplets whose anchor is a GMR reference mean of [`GMR_DEMOS`] of the
     /// letter's demos instead of one demo (what a KMP case compares with).
     #[serde(default)]
@@ -103,6 +107,7 @@ impl TripletConfig {
             dmp_graded_fraction: 0.0,
             rotate: true,
             frame: FrameKind::Demo,
+            accelerations: false,
             gmr_anchor_fraction: 0.0,
             endpoint_warp_fraction: 0.0,
             shrunk_fraction: 0.0,
@@ -558,7 +563,8 @@ pub fn generate_from(
                 }
             };
         let demo_traj = Trajectory::from_positions(times.clone(), anchor.clone())?;
-        let frame = DemoFrame::new(&demo_traj, config.frame)?;
+        let frame =
+            DemoFrame::new(&demo_traj, config.frame)?.with_accelerations(config.accelerations);
         let enc = |p: DMatrix<f64>| -> Result<Vec<f32>> {
             let t = Trajectory::from_positions(times.clone(), p)?;
             frame.encode(&t, config.n_points)

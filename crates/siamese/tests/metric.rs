@@ -419,3 +419,103 @@ fn the_frame_is_read_from_the_metadata_and_an_unknown_one_rejected() {
         "{msg}"
     );
 }
+
+/// The letters architecture reading accelerations too.
+fn with_accelerations() -> EncoderConfig {
+    EncoderConfig {
+        accelerations: true,
+        ..EncoderConfig::letters()
+    }
+}
+
+#[test]
+fn accelerations_are_a_third_set_of_channels_with_exact_gradients() {
+    // x = t^2 over 2 s: the acceleration channel is 2 times its scale wherever the central
+    // differences of the central differences are exact (away from the two ends)
+    let times: Vec<f64> = (0..201).map(|k| k as f64 * 0.01).collect();
+    let positions = DMatrix::from_fn(2, times.len(), |d, k| {
+        let t = times[k];
+        if d == 0 { t * t } else { 0.5 * t }
+    });
+    let parabola = Trajectory::from_positions(times, positions).unwrap();
+    let frame = siamese::DemoFrame::of(&parabola)
+        .unwrap()
+        .with_accelerations(true);
+    assert_eq!(frame.channels_per_dim(), 3);
+    let encoded = frame.encode(&parabola, 100).unwrap();
+    assert_eq!(encoded.len(), 6 * 100);
+    let scale = siamese::frame::ACCELERATION_WEIGHT * frame.duration.powi(2) / frame.scale;
+    for k in 2..98 {
+        let (ax, ay) = (encoded[4 * 100 + k] as f64, encoded[5 * 100 + k] as f64);
+        assert!((ax - 2.0 * scale).abs() < 1e-5 * scale, "k {k}: {ax}");
+        assert!(ay.abs() < 1e-6, "k {k}: {ay}");
+    }
+    // without accelerations the first four channels are the same numbers
+    let plain = siamese::DemoFrame::of(&parabola)
+        .unwrap()
+        .encode(&parabola, 100)
+        .unwrap();
+    assert_eq!(&encoded[..400], &plain[..]);
+
+    let enc = Encoder::new(with_accelerations(), 5).unwrap();
+    let (demo, out) = adapted();
+    let m = LearnedMetric::new(&enc, &demo).unwrap();
+    assert!(m.frame().accelerations);
+    let (l, gp, gv) = m.cost_and_gradient(&out).unwrap();
+    assert!((l - m.cost(&out).unwrap()).abs() < 1e-4);
+    let n = out.len();
+    let dp = DMatrix::from_fn(2, n, |d, k| ((k as f64 / 20.0) + d as f64).sin());
+    let dv = DMatrix::zeros(2, n);
+    assert_directional_derivative(&m, &out, (&gp, &gv), (&dp, &dv));
+    // the acceleration channels change the cost: these are not the plain encoder's numbers
+    let plain = Encoder::new(EncoderConfig::letters(), 5).unwrap();
+    let lp = LearnedMetric::new(&plain, &demo)
+        .unwrap()
+        .cost(&out)
+        .unwrap();
+    assert_ne!(l, lp);
+}
+
+#[test]
+fn acceleration_weights_round_trip_and_must_declare_their_weight() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("acc.safetensors");
+    let enc = Encoder::new(with_accelerations(), 4).unwrap();
+    let mut meta = metadata(4, 1);
+    meta.config = with_accelerations();
+    meta.normalisation = Normalisation::current(FrameKind::Demo).with_accelerations(true);
+    enc.save(&path, &meta).unwrap();
+    let (back, m2) = Encoder::load(&path, 2).unwrap();
+    assert_eq!(m2, meta);
+    assert!(back.config.accelerations);
+    let (demo, out) = adapted();
+    assert_eq!(
+        LearnedMetric::new(&back, &demo)
+            .unwrap()
+            .cost(&out)
+            .unwrap(),
+        LearnedMetric::new(&enc, &demo).unwrap().cost(&out).unwrap()
+    );
+    // the plain letters metadata leaves both fields out of the JSON
+    let plain = serde_json::to_string(&metadata(4, 1)).unwrap();
+    assert!(!plain.contains("acceleration"), "{plain}");
+
+    let mut undeclared = meta.clone();
+    undeclared.normalisation.acceleration_weight = None;
+    std::fs::write(
+        siamese::encoder::metadata_path(&path),
+        serde_json::to_string(&undeclared).unwrap(),
+    )
+    .unwrap();
+    let msg = Encoder::load(&path, 2).err().unwrap().to_string();
+    assert!(msg.contains("acceleration"), "{msg}");
+    let mut other_weight = meta.clone();
+    other_weight.normalisation.acceleration_weight = Some(0.5);
+    std::fs::write(
+        siamese::encoder::metadata_path(&path),
+        serde_json::to_string(&other_weight).unwrap(),
+    )
+    .unwrap();
+    let msg = Encoder::load(&path, 2).err().unwrap().to_string();
+    assert!(msg.contains("retrain"), "{msg}");
+}
