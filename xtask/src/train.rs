@@ -75,9 +75,10 @@ pub struct TrainArgs {
     #[arg(long, default_value = "demo")]
     pub frame: String,
     /// Give the encoder accelerations (the velocities' central differences) as a third set of
-    /// input channels (measured, not shipped: see crates/siamese/README.md).
-    #[arg(long)]
-    pub accelerations: bool,
+    /// input channels, multiplied by W after normalisation (default 0.01; measured, not
+    /// shipped: see crates/siamese/README.md).
+    #[arg(long, value_name = "W", num_args = 0..=1, default_missing_value = "0.01")]
+    pub accelerations: Option<f64>,
     /// Fraction of letter triplets whose anchor is a GMR reference mean of five demos (what
     /// KMP cases compare with) instead of one demo; default the recipe's.
     #[arg(long)]
@@ -226,8 +227,13 @@ pub fn run(args: &TrainArgs) -> Result<()> {
     };
     for cfg in [&mut train_cfg, &mut val_cfg, &mut extra_cfg] {
         cfg.frame = frame;
-        cfg.accelerations = args.accelerations;
+        cfg.acceleration_weight = args.accelerations;
         cfg.dmp_scaling = args.dmp_negatives;
+    }
+    if let Some(w) = args.accelerations
+        && !(w.is_finite() && w > 0.0)
+    {
+        bail!("--accelerations takes a positive weight, got {w}");
     }
     if let Some(scale) = args.max_map_scale {
         if !(scale.is_finite() && scale > 1.0) {
@@ -290,10 +296,11 @@ pub fn run(args: &TrainArgs) -> Result<()> {
         let set = triplets::generate_from(&train_cfg, &letters, &source)?;
         generated += t.elapsed().as_secs_f64();
         let architecture = EncoderConfig {
-            accelerations: args.accelerations,
+            accelerations: args.accelerations.is_some(),
             ..EncoderConfig::letters()
         };
         let mut encoder = Encoder::new(architecture, seed)?;
+        encoder.acceleration_weight = args.accelerations;
         encoder.frame = frame;
         let config = TrainConfig {
             epochs: args.epochs,

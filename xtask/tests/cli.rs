@@ -620,6 +620,7 @@ fn train_letters_with_accelerations_and_score_with_them() {
         "--epochs",
         "1",
         "--accelerations",
+        "0.003",
         "--out",
         w,
     ]);
@@ -665,4 +666,7 @@ fn train_letters_with_accelerations_and_score_with_them() {
         "--json",
     ]);
     assert!(tuned["best_cost"].as_f64().unwrap() <= tuned["initial_cost"].as_f64().unwrap());
+    let out = xtask(&["train", "letters", "--accelerations", "0", "--out", w]);
+    assert!(!out.status.success());
+    assert!(String::from_utf8_lossy(&out.stderr).contains("positive weight"));
 }

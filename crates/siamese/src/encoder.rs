@@ -14,7 +14,7 @@ use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use crate::error::{Result, SiameseError};
-use crate::frame::{ACCELERATION_WEIGHT, FrameKind, VELOCITY_WEIGHT};
+use crate::frame::{FrameKind, VELOCITY_WEIGHT};
 use crate::network::{self, Cache, Geometry, PARAMETER_NAMES, Wrt};
 
 thread_local! {
@@ -140,17 +140,17 @@ impl Normalisation {
         }
     }
 
-    /// The same, for weights that read accelerations when `on`.
-    pub fn with_accelerations(mut self, on: bool) -> Self {
-        self.acceleration_weight = on.then_some(ACCELERATION_WEIGHT);
+    /// The same, for weights that read accelerations multiplied by `weight`.
+    pub fn with_accelerations(mut self, weight: Option<f64>) -> Self {
+        self.acceleration_weight = weight;
         self
     }
 
     /// The frame these weights expect, if this build knows it and does the rest the same way.
     pub fn frame_kind(&self) -> Option<FrameKind> {
-        let accelerations = self.acceleration_weight.is_some();
-        FrameKind::from_name(&self.frame)
-            .filter(|&k| *self == Normalisation::current(k).with_accelerations(accelerations))
+        FrameKind::from_name(&self.frame).filter(|&k| {
+            *self == Normalisation::current(k).with_accelerations(self.acceleration_weight)
+        })
     }
 }
 
@@ -166,6 +166,9 @@ pub struct Encoder {
     others: Vec<Vec<Vec<f32>>>,
     /// How trajectories are placed before they are encoded (from the metadata on load).
     pub frame: FrameKind,
+    /// Multiplier of normalised accelerations, for an architecture that reads them (from the
+    /// metadata on load; [`crate::frame::ACCELERATION_WEIGHT`] for a new encoder).
+    pub acceleration_weight: Option<f64>,
 }
 
 impl Encoder {
@@ -202,12 +205,16 @@ impl Encoder {
                 Ok(network::from_file_layout(&geometry, index, &drawn))
             })
             .collect::<Result<Vec<_>>>()?;
+        let acceleration_weight = config
+            .accelerations
+            .then_some(crate::frame::ACCELERATION_WEIGHT);
         Ok(Encoder {
             config,
             geometry,
             parameters,
             others: Vec::new(),
             frame: FrameKind::Demo,
+            acceleration_weight,
         })
     }
 
@@ -218,10 +225,18 @@ impl Encoder {
             .next()
             .ok_or_else(|| SiameseError::Invalid("an ensemble needs a member".into()))?;
         for m in members {
-            if m.config != first.config || m.frame != first.frame {
+            if m.config != first.config
+                || m.frame != first.frame
+                || m.acceleration_weight != first.acceleration_weight
+            {
                 return Err(SiameseError::Invalid(format!(
-                    "ensemble members differ: {:?} ({:?}) vs {:?} ({:?})",
-                    m.config, m.frame, first.config, first.frame
+                    "ensemble members differ: {:?} ({:?}, {:?}) vs {:?} ({:?}, {:?})",
+                    m.config,
+                    m.frame,
+                    m.acceleration_weight,
+                    first.config,
+                    first.frame,
+                    first.acceleration_weight
                 )));
             }
             first.others.push(m.parameters);
@@ -463,15 +478,20 @@ impl Encoder {
                 Normalisation::current(FrameKind::Demo)
             )));
         };
-        if meta.config.accelerations != meta.normalisation.acceleration_weight.is_some() {
+        let weight = meta.normalisation.acceleration_weight;
+        if meta.config.accelerations != weight.is_some()
+            || weight.is_some_and(|w| !(w.is_finite() && w > 0.0))
+        {
             return Err(bad(format!(
                 "`config.accelerations` is {} but `normalisation.acceleration_weight` is {:?}; \
-                 the two must agree (retrain the weights)",
-                meta.config.accelerations, meta.normalisation.acceleration_weight
+                 weights that read accelerations declare a positive weight, others none \
+                 (retrain the weights)",
+                meta.config.accelerations, weight
             )));
         }
         let mut enc = Encoder::new(meta.config.clone(), 0)?;
         enc.frame = frame;
+        enc.acceleration_weight = weight;
         let bytes = std::fs::read(path).map_err(|source| SiameseError::Io {
             path: path.to_path_buf(),
             source,

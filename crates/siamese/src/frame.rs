@@ -19,8 +19,8 @@ use crate::error::{Result, SiameseError};
 /// comparable magnitudes (a letter traced in unit time has speeds of about 3–5 of its radii).
 pub const VELOCITY_WEIGHT: f64 = 0.25;
 
-/// Accelerations (with [`DemoFrame::with_accelerations`]) are multiplied by this after
-/// normalisation: it brings a letter's acceleration channels to about the size of its velocity
+/// The default multiplier of normalised accelerations ([`DemoFrame::with_accelerations`],
+/// `train letters --accelerations`): it brings a letter's acceleration channels to about the size of its velocity
 /// channels (RMS 0.5–4.6 against 1.3–2.8 for A, B, G and S).
 pub const ACCELERATION_WEIGHT: f64 = 0.01;
 
@@ -69,9 +69,10 @@ pub struct DemoFrame {
     /// The demo's start and end when trajectories are aligned onto them before encoding.
     #[serde(default)]
     pub endpoints: Option<([f64; 2], [f64; 2])>,
-    /// Whether accelerations follow the velocities as a third set of input channels.
+    /// The multiplier of normalised accelerations when they follow the velocities as a third
+    /// set of input channels; `None`: positions and velocities only.
     #[serde(default)]
-    pub accelerations: bool,
+    pub acceleration_weight: Option<f64>,
 }
 
 /// The 2-D similarity `w = p0 + c (q - q0)` (complex numbers) sending a trajectory's start `q0`
@@ -172,28 +173,32 @@ impl DemoFrame {
             scale,
             duration: demo.duration(),
             endpoints: None,
-            accelerations: false,
+            acceleration_weight: None,
         })
     }
 
-    /// The same frame, encoding accelerations too when `on` (weights trained with
-    /// `train letters --accelerations`).
-    pub fn with_accelerations(mut self, on: bool) -> Self {
-        self.accelerations = on;
+    /// The same frame, encoding accelerations too, multiplied by `weight` after normalisation,
+    /// when it is `Some` (weights trained with `train letters --accelerations`).
+    pub fn with_accelerations(mut self, weight: Option<f64>) -> Self {
+        self.acceleration_weight = weight;
         self
     }
 
     /// Input channels per position dimension: positions and velocities, and accelerations when
     /// the frame encodes them.
     pub fn channels_per_dim(&self) -> usize {
-        if self.accelerations { 3 } else { 2 }
+        if self.acceleration_weight.is_some() {
+            3
+        } else {
+            2
+        }
     }
 
     /// Multipliers of normalised velocities and accelerations.
     fn derivative_scales(&self) -> (f64, f64) {
         (
             VELOCITY_WEIGHT * self.duration / self.scale,
-            ACCELERATION_WEIGHT * self.duration * self.duration / self.scale,
+            self.acceleration_weight.unwrap_or(0.0) * self.duration * self.duration / self.scale,
         )
     }
 
@@ -251,8 +256,8 @@ impl DemoFrame {
         let p = aligned.as_ref().unwrap_or(trajectory.positions());
         let v = central_differences(trajectory.times(), p);
         let a = self
-            .accelerations
-            .then(|| central_differences(trajectory.times(), &v));
+            .acceleration_weight
+            .map(|_| central_differences(trajectory.times(), &v));
         let mut out = vec![0.0f32; self.channels_per_dim() * o * n];
         for (k, src) in sources(trajectory.times(), n).iter().enumerate() {
             for d in 0..o {
@@ -287,18 +292,19 @@ impl DemoFrame {
         let (o, m) = (trajectory.dim(), trajectory.len());
         let mut gp = DMatrix::zeros(o, m);
         let mut gv = DMatrix::zeros(o, m);
-        let mut ga = DMatrix::zeros(o, if self.accelerations { m } else { 0 });
+        let accelerations = self.acceleration_weight.is_some();
+        let mut ga = DMatrix::zeros(o, if accelerations { m } else { 0 });
         let (vscale, ascale) = self.derivative_scales();
         for (k, src) in sources(trajectory.times(), n).iter().enumerate() {
             for d in 0..o {
                 src.spread(grad[d * n + k] as f64 / self.scale, &mut gp, d);
                 src.spread(grad[(o + d) * n + k] as f64 * vscale, &mut gv, d);
-                if self.accelerations {
+                if accelerations {
                     src.spread(grad[(2 * o + d) * n + k] as f64 * ascale, &mut ga, d);
                 }
             }
         }
-        if self.accelerations {
+        if accelerations {
             gv += central_differences_adjoint(trajectory.times(), &ga);
         }
         gp + central_differences_adjoint(trajectory.times(), &gv)

@@ -64,7 +64,7 @@ impl<'a> LearnedMetric<'a> {
             .map(|rows| {
                 let projected = project(demo, &rows)?;
                 let frame = DemoFrame::new(&projected, encoder.frame)?
-                    .with_accelerations(encoder.config.accelerations);
+                    .with_accelerations(encoder.acceleration_weight);
                 let demo_embedding =
                     encoder.embed(&frame.encode(&projected, encoder.config.n_points)?)?;
                 Ok(Plane {

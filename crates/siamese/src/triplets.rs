@@ -45,10 +45,10 @@ pub struct TripletConfig {
     /// How members are placed before encoding (weights trained on the set must use the same).
     #[serde(default)]
     pub frame: FrameKind,
-    /// Whether members are encoded with their accelerations (for weights with
-    /// `EncoderConfig::accelerations`).
+    /// The multiplier of members' accelerations when they are encoded with them (for weights
+    /// with `EncoderConfig::accelerations`); `None`: positions and velocities only.
     #[serde(default)]
-    pub accelerations: bool,
+    pub acceleration_weight: Option<f64>,
     /// Fraction of triplets whose anchor is a GMR reference mean of [`GMR_DEMOS`] of the
     /// letter's demos instead of one demo (what a KMP case compares with).
     #[serde(default)]
@@ -107,7 +107,7 @@ impl TripletConfig {
             dmp_graded_fraction: 0.0,
             rotate: true,
             frame: FrameKind::Demo,
-            accelerations: false,
+            acceleration_weight: None,
             gmr_anchor_fraction: 0.0,
             endpoint_warp_fraction: 0.0,
             shrunk_fraction: 0.0,
@@ -563,8 +563,8 @@ pub fn generate_from(
                 }
             };
         let demo_traj = Trajectory::from_positions(times.clone(), anchor.clone())?;
-        let frame =
-            DemoFrame::new(&demo_traj, config.frame)?.with_accelerations(config.accelerations);
+        let frame = DemoFrame::new(&demo_traj, config.frame)?
+            .with_accelerations(config.acceleration_weight);
         let enc = |p: DMatrix<f64>| -> Result<Vec<f32>> {
             let t = Trajectory::from_positions(times.clone(), p)?;
             frame.encode(&t, config.n_points)

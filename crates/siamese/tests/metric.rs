@@ -440,7 +440,7 @@ fn accelerations_are_a_third_set_of_channels_with_exact_gradients() {
     let parabola = Trajectory::from_positions(times, positions).unwrap();
     let frame = siamese::DemoFrame::of(&parabola)
         .unwrap()
-        .with_accelerations(true);
+        .with_accelerations(Some(siamese::frame::ACCELERATION_WEIGHT));
     assert_eq!(frame.channels_per_dim(), 3);
     let encoded = frame.encode(&parabola, 100).unwrap();
     assert_eq!(encoded.len(), 6 * 100);
@@ -460,7 +460,10 @@ fn accelerations_are_a_third_set_of_channels_with_exact_gradients() {
     let enc = Encoder::new(with_accelerations(), 5).unwrap();
     let (demo, out) = adapted();
     let m = LearnedMetric::new(&enc, &demo).unwrap();
-    assert!(m.frame().accelerations);
+    assert_eq!(
+        m.frame().acceleration_weight,
+        Some(siamese::frame::ACCELERATION_WEIGHT)
+    );
     let (l, gp, gv) = m.cost_and_gradient(&out).unwrap();
     assert!((l - m.cost(&out).unwrap()).abs() < 1e-4);
     let n = out.len();
@@ -483,11 +486,13 @@ fn acceleration_weights_round_trip_and_must_declare_their_weight() {
     let enc = Encoder::new(with_accelerations(), 4).unwrap();
     let mut meta = metadata(4, 1);
     meta.config = with_accelerations();
-    meta.normalisation = Normalisation::current(FrameKind::Demo).with_accelerations(true);
+    meta.normalisation = Normalisation::current(FrameKind::Demo)
+        .with_accelerations(Some(siamese::frame::ACCELERATION_WEIGHT));
     enc.save(&path, &meta).unwrap();
     let (back, m2) = Encoder::load(&path, 2).unwrap();
     assert_eq!(m2, meta);
     assert!(back.config.accelerations);
+    assert_eq!(back.acceleration_weight, enc.acceleration_weight);
     let (demo, out) = adapted();
     assert_eq!(
         LearnedMetric::new(&back, &demo)
@@ -509,13 +514,30 @@ fn acceleration_weights_round_trip_and_must_declare_their_weight() {
     .unwrap();
     let msg = Encoder::load(&path, 2).err().unwrap().to_string();
     assert!(msg.contains("acceleration"), "{msg}");
-    let mut other_weight = meta.clone();
-    other_weight.normalisation.acceleration_weight = Some(0.5);
+    let mut negative = meta.clone();
+    negative.normalisation.acceleration_weight = Some(-0.5);
     std::fs::write(
         siamese::encoder::metadata_path(&path),
-        serde_json::to_string(&other_weight).unwrap(),
+        serde_json::to_string(&negative).unwrap(),
     )
     .unwrap();
     let msg = Encoder::load(&path, 2).err().unwrap().to_string();
-    assert!(msg.contains("retrain"), "{msg}");
+    assert!(msg.contains("positive weight"), "{msg}");
+    // another declared weight is read and used: the same network scores differently
+    let mut other = meta.clone();
+    other.normalisation.acceleration_weight = Some(0.003);
+    std::fs::write(
+        siamese::encoder::metadata_path(&path),
+        serde_json::to_string(&other).unwrap(),
+    )
+    .unwrap();
+    let (light, _) = Encoder::load(&path, 2).unwrap();
+    assert_eq!(light.acceleration_weight, Some(0.003));
+    assert_ne!(
+        LearnedMetric::new(&light, &demo)
+            .unwrap()
+            .cost(&out)
+            .unwrap(),
+        LearnedMetric::new(&enc, &demo).unwrap().cost(&out).unwrap()
+    );
 }
