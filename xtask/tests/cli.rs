@@ -24,6 +24,21 @@ fn succeed(args: &[&str]) -> std::process::Output {
     assert_succeeded(xtask(args))
 }
 
+/// The command's stderr; fails the test, with its stdout, if the command succeeded.
+fn assert_failed(out: std::process::Output) -> String {
+    assert!(
+        !out.status.success(),
+        "expected a failure, got: {}",
+        String::from_utf8_lossy(&out.stdout)
+    );
+    String::from_utf8_lossy(&out.stderr).into_owned()
+}
+
+/// Runs xtask, which must fail, and returns its stderr.
+fn fail(args: &[&str]) -> String {
+    assert_failed(xtask(args))
+}
+
 fn json(args: &[&str]) -> serde_json::Value {
     serde_json::from_slice(&succeed(args).stdout).expect("one JSON object")
 }
@@ -97,9 +112,7 @@ fn adapt_dmp_with_similarity_scaling() {
         (ma - mb).abs() > 1e-3 * ma,
         "per-axis {ma}, similarity {mb}"
     );
-    let out = xtask(&["adapt", "--dmp-scaling", "affine"]);
-    assert!(!out.status.success());
-    let err = String::from_utf8_lossy(&out.stderr);
+    let err = fail(&["adapt", "--dmp-scaling", "affine"]);
     assert!(
         err.contains("per-axis") && err.contains("similarity"),
         "{err}"
@@ -148,26 +161,18 @@ fn bad_inputs_fail_with_a_clear_message() {
     let dir = tempfile::tempdir().unwrap();
     let bad = dir.path().join("bad.csv");
     std::fs::write(&bad, "t,x,y\n0,1,oops\n").unwrap();
-    let out = xtask(&["adapt", "--demos", bad.to_str().unwrap()]);
-    assert!(!out.status.success());
-    let err = String::from_utf8_lossy(&out.stderr);
+    let err = fail(&["adapt", "--demos", bad.to_str().unwrap()]);
     assert!(
         err.contains("bad.csv") && err.contains("line 2") && err.contains("`y`"),
         "{err}"
     );
 
-    let out = xtask(&["adapt", "--model", "kmp", "--via", "3.5:0,0"]);
-    assert!(!out.status.success());
-    assert!(String::from_utf8_lossy(&out.stderr).contains("outside"));
+    assert!(fail(&["adapt", "--model", "kmp", "--via", "3.5:0,0"]).contains("outside"));
 
-    let out = xtask(&["adapt", "--start", "1,2,3"]);
-    assert!(!out.status.success());
-    assert!(String::from_utf8_lossy(&out.stderr).contains("dimension"));
+    assert!(fail(&["adapt", "--start", "1,2,3"]).contains("dimension"));
 
     let csv = dir.path().join("never.csv");
-    let out = xtask(&["adapt", "--kh", "-1", "--out", csv.to_str().unwrap()]);
-    assert!(!out.status.success());
-    assert!(String::from_utf8_lossy(&out.stderr).contains("k_h"));
+    assert!(fail(&["adapt", "--kh", "-1", "--out", csv.to_str().unwrap()]).contains("k_h"));
     assert!(!csv.exists(), "no output file after a failure");
 
     // recipe options are checked before any triplet is generated
@@ -189,7 +194,7 @@ fn bad_inputs_fail_with_a_clear_message() {
         ),
     ] {
         let weights = dir.path().join("never.safetensors");
-        let out = xtask(&[
+        let err = fail(&[
             "train",
             "letters",
             flag,
@@ -197,8 +202,6 @@ fn bad_inputs_fail_with_a_clear_message() {
             "--out",
             weights.to_str().unwrap(),
         ]);
-        assert!(!out.status.success());
-        let err = String::from_utf8_lossy(&out.stderr);
         assert!(err.contains(message), "{err}");
         assert!(!weights.exists());
     }
@@ -461,7 +464,7 @@ fn three_d_demos_get_the_learned_metric() {
         .chain((0..100).map(|i| format!("{},{}\n", i as f64 * 0.01, (i as f64 * 0.05).sin())))
         .collect();
     std::fs::write(&line, text).unwrap();
-    let out = xtask(&[
+    let err = fail(&[
         "tune",
         "--model",
         "dmp",
@@ -471,8 +474,6 @@ fn three_d_demos_get_the_learned_metric() {
         "--iters",
         "2",
     ]);
-    assert!(!out.status.success());
-    let err = String::from_utf8_lossy(&out.stderr);
     assert!(
         err.contains("2-D and 3-D") && err.contains("--metric"),
         "{err}"
@@ -529,7 +530,7 @@ fn experiments_run_on_demonstrations_from_a_file() {
         ("A,GG", "one letter"),
         ("A,mine=", "a demonstration file after `=`"),
     ] {
-        let out = xtask(&[
+        let err = fail(&[
             "experiments",
             "metric",
             "--seeds",
@@ -537,8 +538,6 @@ fn experiments_run_on_demonstrations_from_a_file() {
             "--letters",
             letters,
         ]);
-        assert!(!out.status.success(), "{letters}");
-        let err = String::from_utf8_lossy(&out.stderr);
         assert!(err.contains(expected), "{letters}: {err}");
     }
 }
@@ -595,12 +594,10 @@ fn train_letters_on_recorded_files() {
     assert!(a.get("demos").is_none());
 
     std::fs::remove_file(recorded.join("G.csv")).unwrap();
-    let out = train(
+    let err = assert_failed(train(
         &["--demos", recorded.to_str().unwrap()],
         &dir.path().join("never.safetensors"),
-    );
-    assert!(!out.status.success());
-    let err = String::from_utf8_lossy(&out.stderr);
+    ));
     assert!(err.contains("held-out letter(s) G"), "{err}");
     assert!(!dir.path().join("never.safetensors").exists());
 }
@@ -666,7 +663,7 @@ fn train_letters_with_accelerations_and_score_with_them() {
         "--json",
     ]);
     assert!(tuned["best_cost"].as_f64().unwrap() <= tuned["initial_cost"].as_f64().unwrap());
-    let out = xtask(&["train", "letters", "--accelerations", "0", "--out", w]);
-    assert!(!out.status.success());
-    assert!(String::from_utf8_lossy(&out.stderr).contains("positive weight"));
+    assert!(
+        fail(&["train", "letters", "--accelerations", "0", "--out", w]).contains("positive weight")
+    );
 }

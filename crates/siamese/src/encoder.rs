@@ -62,7 +62,7 @@ impl EncoderConfig {
 
     /// Input channels: positions and velocities (and accelerations) of each dimension.
     pub fn input_channels(&self) -> usize {
-        self.dim * if self.accelerations { 3 } else { 2 }
+        self.dim * crate::frame::channels_per_dim(self.accelerations)
     }
 }
 

@@ -20,9 +20,15 @@ use crate::error::{Result, SiameseError};
 pub const VELOCITY_WEIGHT: f64 = 0.25;
 
 /// The default multiplier of normalised accelerations ([`DemoFrame::with_accelerations`],
-/// `train letters --accelerations`): it brings a letter's acceleration channels to about the size of its velocity
-/// channels (RMS 0.5–4.6 against 1.3–2.8 for A, B, G and S).
+/// `train letters --accelerations`): it brings a letter's acceleration channels to about the
+/// size of its velocity channels (RMS 0.5–4.6 against 1.3–2.8 for A, B, G and S).
 pub const ACCELERATION_WEIGHT: f64 = 0.01;
+
+/// Input channels per position dimension: position and velocity, and acceleration when
+/// `accelerations`.
+pub fn channels_per_dim(accelerations: bool) -> usize {
+    if accelerations { 3 } else { 2 }
+}
 
 /// A demo whose start and end are closer than this fraction of its RMS radius is not aligned
 /// by its endpoints (the rotation they define would swing with every small endpoint move).
@@ -184,14 +190,9 @@ impl DemoFrame {
         self
     }
 
-    /// Input channels per position dimension: positions and velocities, and accelerations when
-    /// the frame encodes them.
+    /// Input channels per position dimension ([`channels_per_dim`] of this frame).
     pub fn channels_per_dim(&self) -> usize {
-        if self.acceleration_weight.is_some() {
-            3
-        } else {
-            2
-        }
+        channels_per_dim(self.acceleration_weight.is_some())
     }
 
     /// Multipliers of normalised velocities and accelerations.
@@ -228,11 +229,11 @@ impl DemoFrame {
 
     /// `trajectory` resampled to `n` points in this frame: a `2·O x n` row-major buffer,
     /// positions then velocities (then accelerations, `3·O x n`, when the frame encodes them),
-    /// as the encoder's input channels. Accelerations are the velocities' central differences. The velocities are always the
-    /// positions' central differences, never the trajectory's own velocity channel: KMP predicts
-    /// velocities separately from positions, and where it meets a desired point with a
-    /// one-sample spike its velocities stay smooth (a metric reading them scored such a spiky G
-    /// at L = 0.13 against 6.3 for a smooth one). Each output point averages
+    /// as the encoder's input channels. Accelerations are the velocities' central differences;
+    /// the velocities are always the positions' central differences, never the trajectory's own
+    /// velocity channel: KMP predicts velocities separately from positions, and where it meets a
+    /// desired point with a one-sample spike its velocities stay smooth (a metric reading them
+    /// scored such a spiky G at L = 0.13 against 6.3 for a smooth one). Each output point averages
     /// the input samples nearest to it (linear interpolation where none is), so a narrow spike in
     /// a finely sampled trajectory still shows instead of falling between output points.
     pub fn encode(&self, trajectory: &Trajectory, n: usize) -> Result<Vec<f32>> {
@@ -272,8 +273,9 @@ impl DemoFrame {
     }
 
     /// Chain rule for [`DemoFrame::encode`]: maps a gradient with respect to the encoded input
-    /// (`2·O x n`, or `3·O x n`) back to the positions of `trajectory` (`O x N`; the velocities it encodes are
-    /// the positions' differences, so they carry no gradient of their own).
+    /// (`2·O x n`, or `3·O x n`) back to the positions of `trajectory` (`O x N`; the velocities
+    /// and accelerations it encodes are the positions' differences, so they carry no gradient of
+    /// their own).
     pub fn pull_back(
         &self,
         trajectory: &Trajectory,

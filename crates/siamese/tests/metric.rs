@@ -34,6 +34,15 @@ fn metadata(seed: u64, members: usize) -> EncoderMetadata {
     }
 }
 
+/// Replaces the metadata file beside the weights at `path` with `meta`.
+fn write_metadata(path: &std::path::Path, meta: &EncoderMetadata) {
+    std::fs::write(
+        siamese::encoder::metadata_path(path),
+        serde_json::to_string(meta).unwrap(),
+    )
+    .unwrap();
+}
+
 fn adapted() -> (Trajectory, Trajectory) {
     let demo = letter_demos('G', 1, 3).unwrap().remove(0);
     let dmp = GpDmp::fit(&demo).unwrap();
@@ -168,11 +177,7 @@ fn weights_round_trip_and_mismatches_are_rejected() {
     assert!(msg.contains("2-D") && msg.contains("3-D"), "{msg}");
     let mut old = meta.clone();
     old.normalisation.resampling = "linear".into();
-    std::fs::write(
-        siamese::encoder::metadata_path(&path),
-        serde_json::to_string(&old).unwrap(),
-    )
-    .unwrap();
+    write_metadata(&path, &old);
     assert!(
         Encoder::load(&path, 2)
             .err()
@@ -182,21 +187,13 @@ fn weights_round_trip_and_mismatches_are_rejected() {
     );
     let mut bad = meta.clone();
     bad.config.embedding = 8;
-    std::fs::write(
-        siamese::encoder::metadata_path(&path),
-        serde_json::to_string(&bad).unwrap(),
-    )
-    .unwrap();
+    write_metadata(&path, &bad);
     assert!(matches!(
         Encoder::load(&path, 2),
         Err(SiameseError::Metadata { .. })
     ));
     // a weights file that is not safetensors names the file
-    std::fs::write(
-        siamese::encoder::metadata_path(&path),
-        serde_json::to_string(&meta).unwrap(),
-    )
-    .unwrap();
+    write_metadata(&path, &meta);
     std::fs::write(&path, b"not a tensor file").unwrap();
     let msg = Encoder::load(&path, 2).err().unwrap().to_string();
     assert!(
@@ -307,11 +304,7 @@ fn an_ensemble_scores_the_root_of_its_members_squared_costs_with_exact_gradients
     );
     meta.members = 2;
     assert!(ensemble.save(&path, &meta).is_err());
-    std::fs::write(
-        siamese::encoder::metadata_path(&path),
-        serde_json::to_string(&meta).unwrap(),
-    )
-    .unwrap();
+    write_metadata(&path, &meta);
     let msg = Encoder::load(&path, 2).err().unwrap().to_string();
     assert!(msg.contains("tensors"), "{msg}");
 }
@@ -408,11 +401,7 @@ fn the_frame_is_read_from_the_metadata_and_an_unknown_one_rejected() {
         LearnedMetric::new(&enc, &demo).unwrap().cost(&out).unwrap()
     );
     meta.normalisation.frame = "procrustes".into();
-    std::fs::write(
-        siamese::encoder::metadata_path(&path),
-        serde_json::to_string(&meta).unwrap(),
-    )
-    .unwrap();
+    write_metadata(&path, &meta);
     let msg = Encoder::load(&path, 2).err().unwrap().to_string();
     assert!(
         msg.contains("procrustes") && msg.contains("retrain"),
@@ -507,30 +496,18 @@ fn acceleration_weights_round_trip_and_must_declare_their_weight() {
 
     let mut undeclared = meta.clone();
     undeclared.normalisation.acceleration_weight = None;
-    std::fs::write(
-        siamese::encoder::metadata_path(&path),
-        serde_json::to_string(&undeclared).unwrap(),
-    )
-    .unwrap();
+    write_metadata(&path, &undeclared);
     let msg = Encoder::load(&path, 2).err().unwrap().to_string();
     assert!(msg.contains("acceleration"), "{msg}");
     let mut negative = meta.clone();
     negative.normalisation.acceleration_weight = Some(-0.5);
-    std::fs::write(
-        siamese::encoder::metadata_path(&path),
-        serde_json::to_string(&negative).unwrap(),
-    )
-    .unwrap();
+    write_metadata(&path, &negative);
     let msg = Encoder::load(&path, 2).err().unwrap().to_string();
     assert!(msg.contains("positive weight"), "{msg}");
     // another declared weight is read and used: the same network scores differently
     let mut other = meta.clone();
     other.normalisation.acceleration_weight = Some(0.003);
-    std::fs::write(
-        siamese::encoder::metadata_path(&path),
-        serde_json::to_string(&other).unwrap(),
-    )
-    .unwrap();
+    write_metadata(&path, &other);
     let (light, _) = Encoder::load(&path, 2).unwrap();
     assert_eq!(light.acceleration_weight, Some(0.003));
     assert_ne!(
