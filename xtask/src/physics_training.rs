@@ -14,25 +14,27 @@ use siamese::train::{self, TrainConfig};
 use siamese::{Encoder, EncoderConfig};
 use sim::physics_labels::{LabelledRun, triplets};
 use sim::suite::{SetKind, Suite};
-use sim::tuning::Optimiser;
+use sim::task_frame::FrameChoice;
+use sim::tuning::{Optimiser, Plan};
 use tuner::MetricKind;
 
 use crate::regress::{
-    Encoders, Job, Scenarios, Task, Weights, execute_all, physics_weights_name, random_thetas,
+    Encoders, Job, JobKind, Scenarios, Task, Weights, execute_all, physics_weights_name,
+    random_thetas,
 };
 use crate::simulate::{progress, resolve};
 use crate::train::{TrainArgs, train_with_progress, write_report};
 
-/// Executes `thetas` random adaptations of every setting of `set`; returns the scenarios' demo
-/// (or reference mean) and the labelled runs.
+/// Executes `thetas` random adaptations of every setting of `set` in `frame`; returns the
+/// scenarios' demo (or reference mean) and the labelled runs, both in the frame's coordinates.
 fn labelled_runs(
     suite: &Suite,
     set: SetKind,
-    task: Task,
+    (task, frame): (Task, FrameChoice),
     thetas: usize,
     encoders: &Encoders,
 ) -> Result<(lfd_core::Trajectory, Vec<LabelledRun>)> {
-    let scenarios = Scenarios::draw(suite, set)?;
+    let scenarios = Scenarios::draw(suite, set, &[frame])?;
     let jobs: Vec<Job> = (0..scenarios.settings(task))
         .flat_map(|setting| {
             random_thetas(suite.seed ^ 0x7a11, task, setting, thetas)
@@ -40,9 +42,11 @@ fn labelled_runs(
                 .map(move |theta| Job {
                     task,
                     setting,
+                    frame,
                     metric: MetricKind::Learned,
                     weights: Weights::Letters,
-                    optimiser: Optimiser::Fixed(theta),
+                    plan: Plan::Adapt(Optimiser::Fixed(theta)),
+                    kind: JobKind::Random,
                 })
         })
         .collect();
@@ -60,7 +64,7 @@ fn labelled_runs(
             class: e.class,
         })
         .collect();
-    Ok((scenarios.reference(task).clone(), runs))
+    Ok((scenarios.reference(task, frame)?.clone(), runs))
 }
 
 /// Runs `cargo xtask train peg|push --labels physics`.
@@ -79,11 +83,26 @@ pub fn run(args: &TrainArgs, task: Task) -> Result<()> {
         );
     }
     let encoders = Encoders::load(None, None)?;
-    let (demo, runs) = labelled_runs(&suite, SetKind::Training, task, args.thetas, &encoders)?;
+    let frame = match args.frame.as_deref() {
+        None | Some("task") => FrameChoice::Task,
+        Some("world") => FrameChoice::World,
+        Some(other) => bail!(
+            "`train {}` takes --frame task or world, got `{other}`",
+            task.name()
+        ),
+    };
+    let task_frame = (task, frame);
+    let (demo, runs) = labelled_runs(
+        &suite,
+        SetKind::Training,
+        task_frame,
+        args.thetas,
+        &encoders,
+    )?;
     let (_, extra_runs) = labelled_runs(
         &suite,
         SetKind::TrainingExtrapolation,
-        task,
+        task_frame,
         args.thetas,
         &encoders,
     )?;
@@ -142,8 +161,9 @@ pub fn run(args: &TrainArgs, task: Task) -> Result<()> {
         validation_accuracy: best,
         extrapolation_accuracy: extrapolation,
         train_letters: format!(
-            "{} physics labels: training settings 0..{split}",
-            task.name()
+            "{} physics labels, {} frame: training settings 0..{split}",
+            task.name(),
+            frame.name()
         ),
         heldout_letters: format!("training settings {split}..{n_settings}"),
         triplets: train_set.triplets.len(),
@@ -156,6 +176,7 @@ pub fn run(args: &TrainArgs, task: Task) -> Result<()> {
         "weights": out.display().to_string(),
         "task": task.name(),
         "labels": "physics",
+        "frame": frame.name(),
         "seed": args.seed,
         "runs": {"training": runs.len(), "extrapolation": extra_runs.len(),
                  "training_success_rate": success_rate(&runs),

@@ -49,6 +49,44 @@ pub fn demo_curves(demos: &[Trajectory]) -> Vec<Curve<'_>> {
         .collect()
 }
 
+/// Colours of a task frame's x, y and z axes.
+pub const FRAME_AXES: [RGBColor; 3] = [
+    RGBColor(230, 120, 0),
+    RGBColor(44, 160, 44),
+    RGBColor(148, 103, 189),
+];
+
+/// A task frame's three axes, `length` long, as two-point world trajectories (x, y, z).
+pub fn frame_axes(frame: &lfd_core::TaskFrame, length: f64) -> Result<Vec<Trajectory>> {
+    (0..3)
+        .map(|axis| {
+            let mut positions = nalgebra::DMatrix::zeros(3, 2);
+            let tip = frame.origin() + frame.rotation().column(axis) * length;
+            positions.set_column(0, frame.origin());
+            positions.set_column(1, &tip);
+            Ok(Trajectory::from_positions(vec![0.0, 1.0], positions)?)
+        })
+        .collect()
+}
+
+/// The curves of `axes` (from [`frame_axes`]), labelled once.
+pub fn frame_curves<'a>(axes: &'a [Trajectory], label: &str) -> Vec<Curve<'a>> {
+    axes.iter()
+        .zip(FRAME_AXES)
+        .enumerate()
+        .map(|(i, (t, color))| Curve {
+            label: if i == 0 {
+                format!("{label} (x, y, z)")
+            } else {
+                String::new()
+            },
+            trajectory: t,
+            color,
+            width: 3,
+        })
+        .collect()
+}
+
 fn font_available() -> bool {
     static FONT: OnceLock<bool> = OnceLock::new();
     *FONT.get_or_init(|| {

@@ -79,12 +79,15 @@ impl Recorder {
         &mut self,
         _name: &str,
         _adapted: Option<&lfd_core::Trajectory>,
-        _tuning: &tuner::TuneReport,
+        _tuning: Option<&tuner::TuneReport>,
+        _frame: Option<&lfd_core::TaskFrame>,
     ) -> Result<()> {
         #[cfg(feature = "rerun")]
         if let Some(a) = &mut self.inner {
-            let costs: Vec<f64> = _tuning.history.iter().map(|e| e.cost).collect();
-            a.end_run(_name, _adapted, &costs)?;
+            let costs: Vec<f64> = _tuning
+                .map(|t| t.history.iter().map(|e| e.cost).collect())
+                .unwrap_or_default();
+            a.end_run(_name, _adapted, &costs, _frame)?;
         }
         Ok(())
     }
@@ -105,7 +108,7 @@ mod active {
 
     use anyhow::{Context, Result, anyhow};
     use rerun::{
-        Boxes3D, Capsules3D, Color, LineStrips3D, Points3D, RecordingStream,
+        Arrows3D, Boxes3D, Capsules3D, Color, LineStrips3D, Points3D, RecordingStream,
         RecordingStreamBuilder, Scalars, Transform3D,
     };
     use sim::controller::SceneFrame;
@@ -366,9 +369,28 @@ mod active {
             name: &str,
             adapted: Option<&lfd_core::Trajectory>,
             costs: &[f64],
+            frame: Option<&lfd_core::TaskFrame>,
         ) -> Result<()> {
             let base = format!("world/runs/{name}");
             self.stream.reset_time();
+            if let Some(frame) = frame {
+                // The task frame's x, y and z axes, 8 cm long, at its origin.
+                let o = frame.origin();
+                let origin = [o[0] as f32, o[1] as f32, o[2] as f32];
+                let axes: Vec<[f32; 3]> = (0..3)
+                    .map(|k| {
+                        let a = frame.rotation().column(k) * 0.08;
+                        [a[0] as f32, a[1] as f32, a[2] as f32]
+                    })
+                    .collect();
+                self.stream.log_static(
+                    format!("{base}/task_frame"),
+                    &Arrows3D::from_vectors(axes)
+                        .with_origins([origin; 3])
+                        .with_colors([rgb([230, 120, 0]), rgb([44, 160, 44]), rgb([148, 103, 189])])
+                        .with_labels(["x", "y", "z"]),
+                )?;
+            }
             if let Some(adapted) = adapted {
                 self.stream.log_static(
                     format!("{base}/adapted"),

@@ -9,19 +9,21 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result, bail};
 use clap::Args;
-use lfd_core::gmr::Reference;
 use lfd_core::{Theta, ThetaBounds, Trajectory, metrics};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
+use sim::peg_run::PegDemo;
+use sim::push_run::PushReference;
 use sim::scenario::{PegScenario, PushScenario};
 use sim::suite::{SetKind, Suite};
-use sim::tuning::{Optimiser, learned_cost};
+use sim::task_frame::FrameChoice;
+use sim::tuning::{Optimiser, Plan, learned_cost, reference_plans};
 use tuner::MetricKind;
 
-use crate::simulate::{OptimizerArg, optimiser_for, progress, resolve};
-use crate::stats::{auc_lower_is_positive, median, wilson_interval};
+use crate::simulate::{FrameArg, OptimizerArg, optimiser_for, progress, resolve};
+use crate::stats::{auc_lower_is_positive, mcnemar_exact, median, wilson_interval};
 
 /// Flags of `cargo xtask regress`.
 #[derive(Args, Debug)]
@@ -51,6 +53,9 @@ pub struct RegressArgs {
     /// Random `Theta` runs per setting (for the AUC of each metric).
     #[arg(long, default_value_t = 3)]
     random_thetas: usize,
+    /// Coordinates the primitives adapt in; `task,world` runs both into one report.
+    #[arg(long, value_enum, value_delimiter = ',', default_value = "task")]
+    frame: Vec<FrameArg>,
     /// Encoder weights (default: the shipped letter weights).
     #[arg(long)]
     weights: Option<PathBuf>,
@@ -119,10 +124,34 @@ impl Weights {
 pub(crate) struct Job {
     pub(crate) task: Task,
     pub(crate) setting: usize,
+    pub(crate) frame: FrameChoice,
     pub(crate) metric: MetricKind,
     pub(crate) weights: Weights,
-    /// `bo`, `gd` or a fixed random `Theta`.
-    pub(crate) optimiser: Optimiser,
+    /// `bo`, `gd`, a fixed `Theta` or the shape-preserving map.
+    pub(crate) plan: Plan,
+    /// What the record says the job was.
+    pub(crate) kind: JobKind,
+}
+
+/// Why a job runs.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) enum JobKind {
+    /// A metric tuned `Theta`: the rates.
+    Tuned,
+    /// A random `Theta`: the AUCs.
+    Random,
+    /// A reference no metric chose (shape-preserving map, reference grid): the ceiling.
+    Reference,
+}
+
+impl JobKind {
+    fn name(self) -> &'static str {
+        match self {
+            JobKind::Tuned => "tuned",
+            JobKind::Random => "random",
+            JobKind::Reference => "reference",
+        }
+    }
 }
 
 /// What one job measured.
@@ -131,15 +160,23 @@ pub(crate) struct Record {
     task: Task,
     set: SetKind,
     setting: String,
-    /// `tuned` or `random`.
+    /// The coordinates the primitive adapted in.
+    #[serde(default = "world_frame")]
+    frame: FrameChoice,
+    /// `tuned`, `random` or `reference`.
     kind: String,
     metric: MetricKind,
     /// `letters` or `physics` for learned-metric jobs, `-` otherwise.
     weights: String,
+    /// `bo`, `gd`, `fixed` or `shape_map`.
     optimizer: String,
-    theta: Theta,
+    /// The executed `Theta` (none for the shape-preserving map).
+    theta: Option<Theta>,
     pub(crate) success: bool,
     class: String,
+    /// Push: distance of the executed path from the contact via-point (m).
+    #[serde(default)]
+    via_error: Option<f64>,
     /// Learned (letter and physics weights), baseline (MSE or MLE) and Fréchet costs of the
     /// executed trajectory.
     learned: Option<f64>,
@@ -149,12 +186,20 @@ pub(crate) struct Record {
     wall_seconds: f64,
 }
 
+/// Records written before task frames existed adapted in the world.
+fn world_frame() -> FrameChoice {
+    FrameChoice::World
+}
+
 /// A success-rate floor.
 #[derive(Clone, Debug, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 struct Floor {
     task: Task,
     set: SetKind,
+    /// The coordinates the floor's runs adapt in (default `task`).
+    #[serde(default)]
+    frame: FrameChoice,
     metric: MetricKind,
     /// `letters` or `physics` for the learned metric (default `letters`); ignored otherwise.
     #[serde(default = "letters_weights")]
@@ -179,6 +224,7 @@ struct FloorsFile {
 struct Rate {
     task: Task,
     set: SetKind,
+    frame: FrameChoice,
     metric: MetricKind,
     weights: String,
     optimizer: String,
@@ -186,10 +232,48 @@ struct Rate {
     successes: usize,
     rate: f64,
     wilson95: (f64, f64),
+    /// Runs and successes on the attainable settings only.
+    attainable_runs: usize,
+    attainable_successes: usize,
     classes: BTreeMap<String, usize>,
     median_learned: f64,
     median_baseline: f64,
+    /// Push: median distance from the contact via-point (m); NaN for the peg.
+    median_via_error: f64,
     median_wall_seconds: f64,
+}
+
+/// How many settings of one task, set and frame some reference succeeded on.
+#[derive(Clone, Debug, Serialize)]
+struct Ceiling {
+    task: Task,
+    set: SetKind,
+    frame: FrameChoice,
+    settings: usize,
+    attainable: usize,
+    /// Settings the shape-preserving map alone succeeded on.
+    shape_map: usize,
+    /// Successes among the reference grid's runs, and the runs.
+    grid_successes: usize,
+    grid_runs: usize,
+}
+
+/// Learned against the task's classic metric on the same settings (same optimiser, letter
+/// weights): McNemar's exact test on the discordant pairs.
+#[derive(Clone, Debug, Serialize)]
+struct Separation {
+    task: Task,
+    set: SetKind,
+    frame: FrameChoice,
+    optimizer: String,
+    baseline: MetricKind,
+    pairs: usize,
+    learned_successes: usize,
+    baseline_successes: usize,
+    /// Settings only the learned metric solved, and only the baseline.
+    only_learned: usize,
+    only_baseline: usize,
+    p_value: f64,
 }
 
 /// ROC AUC of one metric on one task.
@@ -197,6 +281,7 @@ struct Rate {
 struct Auc {
     task: Task,
     set: SetKind,
+    frame: FrameChoice,
     metric: String,
     auc: Option<f64>,
     successes: usize,
@@ -225,11 +310,14 @@ pub fn run(args: &RegressArgs) -> Result<()> {
         }
         all
     };
-    let rates = rates(&records);
+    let attainable = attainable_settings(&records);
+    let rates = rates(&records, &attainable);
+    let ceilings = ceilings(&records, &attainable);
+    let separations = separations(&records);
     let aucs = aucs(&records);
     let floors = load_floors(&resolve(&args.floors))?;
     let breaches = check_floors(&rates, &floors);
-    let report = markdown(&rates, &aucs, &breaches);
+    let report = markdown(&rates, &ceilings, &separations, &aucs, &breaches);
     print!("{report}");
     if let Some(path) = &args.markdown {
         write_atomically(path, report.as_bytes())?;
@@ -238,6 +326,8 @@ pub fn run(args: &RegressArgs) -> Result<()> {
         let value = serde_json::json!({
             "records": records,
             "rates": rates,
+            "ceilings": ceilings,
+            "separations": separations,
             "auc": aucs,
             "floor_breaches": breaches,
         });
@@ -275,27 +365,35 @@ fn parse_shard(text: &str) -> Result<(usize, usize)> {
     }
 }
 
-/// The drawn scenarios of one set, with what their runs compare against.
+/// The drawn scenarios of one set, with what their runs compare against in each frame.
 pub(crate) struct Scenarios {
     set: SetKind,
     peg: PegScenario,
-    peg_demo: Trajectory,
     push: PushScenario,
-    push_reference: Reference,
+    /// Per frame drawn: the peg demonstration and the pushing reference in its coordinates.
+    frames: Vec<(FrameChoice, PegDemo, PushReference)>,
 }
 
 impl Scenarios {
-    /// Draws `set` of `suite`.
-    pub(crate) fn draw(suite: &Suite, set: SetKind) -> Result<Self> {
+    /// Draws `set` of `suite`, with the demonstrations in each of `frames`.
+    pub(crate) fn draw(suite: &Suite, set: SetKind, frames: &[FrameChoice]) -> Result<Self> {
         let (peg, peg_demo) = suite.peg_scenario(set)?;
         let push = suite.push_scenario(set)?;
-        let (_, push_reference) = sim::push_run::scenario_reference(&push)?;
+        let frames = frames
+            .iter()
+            .map(|&f| {
+                Ok((
+                    f,
+                    PegDemo::new(&peg, &peg_demo, f)?,
+                    PushReference::new(&push, f)?,
+                ))
+            })
+            .collect::<Result<_>>()?;
         Ok(Scenarios {
             set,
             peg,
-            peg_demo,
             push,
-            push_reference,
+            frames,
         })
     }
 
@@ -307,12 +405,20 @@ impl Scenarios {
         }
     }
 
-    /// What the metrics of `task` compare with: the demonstration or the GMR mean.
-    pub(crate) fn reference(&self, task: Task) -> &Trajectory {
-        match task {
-            Task::Peg => &self.peg_demo,
-            Task::Push => &self.push_reference.mean,
-        }
+    fn frame(&self, frame: FrameChoice) -> Result<&(FrameChoice, PegDemo, PushReference)> {
+        self.frames
+            .iter()
+            .find(|f| f.0 == frame)
+            .with_context(|| format!("the {} frame was not drawn", frame.name()))
+    }
+
+    /// What the metrics of `task` compare with in `frame`: the demonstration or the GMR mean.
+    pub(crate) fn reference(&self, task: Task, frame: FrameChoice) -> Result<&Trajectory> {
+        let (_, peg, push) = self.frame(frame)?;
+        Ok(match task {
+            Task::Peg => &peg.demo,
+            Task::Push => &push.reference.mean,
+        })
     }
 }
 
@@ -388,34 +494,51 @@ fn run_jobs(args: &RegressArgs) -> Result<Vec<Record>> {
         args.weights.as_deref(),
         Some(&resolve(&args.physics_weights)),
     )?;
-    let scenarios = Scenarios::draw(&suite, set)?;
+    let mut frames: Vec<FrameChoice> = args.frame.iter().map(|f| f.choice()).collect();
+    frames.dedup();
+    let scenarios = Scenarios::draw(&suite, set, &frames)?;
+    let references = reference_plans();
     let mut jobs = Vec::new();
-    for task in [Task::Peg, Task::Push] {
-        let mut learned = vec![(MetricKind::Learned, Weights::Letters)];
-        if encoders.physics(task).is_some() {
-            learned.push((MetricKind::Learned, Weights::Physics));
-        }
-        learned.push((task.baseline(), Weights::Letters));
-        for setting in 0..scenarios.settings(task) {
-            for &(metric, weights) in &learned {
-                for opt in [OptimizerArg::Bo, OptimizerArg::Gd] {
-                    jobs.push(Job {
-                        task,
-                        setting,
-                        metric,
-                        weights,
-                        optimiser: optimiser_for(opt, None, suite.seed),
-                    });
-                }
+    for &frame in &frames {
+        for task in [Task::Peg, Task::Push] {
+            let mut learned = vec![(MetricKind::Learned, Weights::Letters)];
+            if encoders.physics(task).is_some() {
+                learned.push((MetricKind::Learned, Weights::Physics));
             }
-            for theta in random_thetas(suite.seed, task, setting, args.random_thetas) {
-                jobs.push(Job {
+            learned.push((task.baseline(), Weights::Letters));
+            for setting in 0..scenarios.settings(task) {
+                let job = |metric, weights, plan, kind| Job {
                     task,
                     setting,
-                    metric: MetricKind::Learned,
-                    weights: Weights::Letters,
-                    optimiser: Optimiser::Fixed(theta),
-                });
+                    frame,
+                    metric,
+                    weights,
+                    plan,
+                    kind,
+                };
+                for &(metric, weights) in &learned {
+                    for opt in [OptimizerArg::Bo, OptimizerArg::Gd] {
+                        let plan = Plan::Adapt(optimiser_for(opt, None, suite.seed));
+                        jobs.push(job(metric, weights, plan, JobKind::Tuned));
+                    }
+                }
+                for theta in random_thetas(suite.seed, task, setting, args.random_thetas) {
+                    let plan = Plan::Adapt(Optimiser::Fixed(theta));
+                    jobs.push(job(
+                        MetricKind::Learned,
+                        Weights::Letters,
+                        plan,
+                        JobKind::Random,
+                    ));
+                }
+                for plan in &references {
+                    jobs.push(job(
+                        MetricKind::Learned,
+                        Weights::Letters,
+                        *plan,
+                        JobKind::Reference,
+                    ));
+                }
             }
         }
     }
@@ -439,7 +562,7 @@ fn run_jobs(args: &RegressArgs) -> Result<Vec<Record>> {
 pub(crate) struct Executed {
     /// What it measured.
     pub(crate) record: Record,
-    /// The executed trajectory.
+    /// The executed trajectory in the coordinates it was adapted in.
     pub(crate) adapted: Trajectory,
     /// Its outcome class.
     pub(crate) class: &'static str,
@@ -470,22 +593,23 @@ pub(crate) fn execute_all(
     results.into_iter().collect()
 }
 
-/// Tunes (or fixes) `Theta` for one job, executes it and scores it with every metric.
+/// Adapts as one job says, executes it and scores it with every metric.
 fn execute(scenarios: &Scenarios, job: &Job, encoders: &Encoders) -> Result<Executed> {
     let started = std::time::Instant::now();
     let encoder = encoders
         .get(job.task, job.weights)
         .context("no physics-labelled weights for this task")?;
-    let (setting, optimizer, theta, success, class, baseline, tuned_learned, adapted) =
+    let (_, peg_demo, push_reference) = scenarios.frame(job.frame)?;
+    let (setting, optimizer, tuning, success, class, baseline, tuned_learned, via_error, adapted) =
         match job.task {
             Task::Peg => {
                 let setting = &scenarios.peg.settings[job.setting];
                 let run = sim::peg_run::run_setting(
                     &scenarios.peg,
-                    &scenarios.peg_demo,
+                    peg_demo,
                     setting,
                     job.metric,
-                    &job.optimiser,
+                    &job.plan,
                     Some(encoder),
                     |_| {},
                 )
@@ -493,22 +617,23 @@ fn execute(scenarios: &Scenarios, job: &Job, encoders: &Encoders) -> Result<Exec
                 (
                     setting.name.clone(),
                     run.optimizer,
-                    run.tuning.best_theta,
+                    run.tuning,
                     run.outcome.success,
                     run.outcome.class.name(),
                     run.mse_cost,
                     run.learned_cost,
-                    run.adapted,
+                    None,
+                    run.adapted_in_frame,
                 )
             }
             Task::Push => {
                 let setting = &scenarios.push.settings[job.setting];
                 let run = sim::push_run::run_setting(
                     &scenarios.push,
-                    &scenarios.push_reference,
+                    push_reference,
                     setting,
                     job.metric,
-                    &job.optimiser,
+                    &job.plan,
                     Some(encoder),
                     |_| {},
                 )
@@ -516,17 +641,18 @@ fn execute(scenarios: &Scenarios, job: &Job, encoders: &Encoders) -> Result<Exec
                 (
                     setting.name.clone(),
                     run.optimizer,
-                    run.tuning.best_theta,
+                    run.tuning,
                     run.outcome.success,
                     run.outcome.class.name(),
                     run.mle_cost,
                     run.learned_cost,
-                    run.adapted,
+                    run.constraint_errors.via.first().copied(),
+                    run.adapted_in_frame,
                 )
             }
         };
     let adapted = adapted.context("the run kept no trajectory")?;
-    let reference = scenarios.reference(job.task);
+    let reference = scenarios.reference(job.task, job.frame)?;
     // The run already scored the trajectory with the job's own weights; score it with the other.
     let (learned, learned_physics) = match job.weights {
         Weights::Letters => (
@@ -542,10 +668,8 @@ fn execute(scenarios: &Scenarios, job: &Job, encoders: &Encoders) -> Result<Exec
         task: job.task,
         set: scenarios.set,
         setting,
-        kind: match job.optimiser {
-            Optimiser::Fixed(_) => "random".into(),
-            _ => "tuned".into(),
-        },
+        frame: job.frame,
+        kind: job.kind.name().into(),
         metric: job.metric,
         weights: if job.metric == MetricKind::Learned {
             job.weights.name().into()
@@ -553,9 +677,10 @@ fn execute(scenarios: &Scenarios, job: &Job, encoders: &Encoders) -> Result<Exec
             "-".into()
         },
         optimizer,
-        theta,
+        theta: tuning.map(|t| t.best_theta),
         success,
         class: class.into(),
+        via_error,
         learned,
         learned_physics,
         baseline,
@@ -569,13 +694,27 @@ fn execute(scenarios: &Scenarios, job: &Job, encoders: &Encoders) -> Result<Exec
     })
 }
 
-fn rates(records: &[Record]) -> Vec<Rate> {
-    let mut groups: BTreeMap<(Task, SetKind, &str, &str, String), Vec<&Record>> = BTreeMap::new();
-    for r in records.iter().filter(|r| r.kind == "tuned") {
+/// A setting of one task, set and frame.
+type SettingKey = (Task, SetKind, FrameChoice, String);
+
+/// The settings on which some reference (shape-preserving map or reference grid) succeeded.
+fn attainable_settings(records: &[Record]) -> std::collections::BTreeSet<SettingKey> {
+    records
+        .iter()
+        .filter(|r| r.kind == JobKind::Reference.name() && r.success)
+        .map(|r| (r.task, r.set, r.frame, r.setting.clone()))
+        .collect()
+}
+
+fn rates(records: &[Record], attainable: &std::collections::BTreeSet<SettingKey>) -> Vec<Rate> {
+    type Key<'a> = (Task, SetKind, FrameChoice, &'a str, &'a str, String);
+    let mut groups: BTreeMap<Key, Vec<&Record>> = BTreeMap::new();
+    for r in records.iter().filter(|r| r.kind == JobKind::Tuned.name()) {
         groups
             .entry((
                 r.task,
                 r.set,
+                r.frame,
                 r.metric.name(),
                 &r.weights,
                 r.optimizer.clone(),
@@ -585,8 +724,12 @@ fn rates(records: &[Record]) -> Vec<Rate> {
     }
     groups
         .into_iter()
-        .map(|((task, set, _, weights, optimizer), rs)| {
+        .map(|((task, set, frame, _, weights, optimizer), rs)| {
             let successes = rs.iter().filter(|r| r.success).count();
+            let on_attainable: Vec<&&Record> = rs
+                .iter()
+                .filter(|r| attainable.contains(&(r.task, r.set, r.frame, r.setting.clone())))
+                .collect();
             let mut classes = BTreeMap::new();
             for r in &rs {
                 *classes.entry(r.class.clone()).or_insert(0) += 1;
@@ -597,6 +740,7 @@ fn rates(records: &[Record]) -> Vec<Rate> {
             Rate {
                 task,
                 set,
+                frame,
                 metric: rs[0].metric,
                 weights: weights.to_string(),
                 optimizer,
@@ -604,22 +748,116 @@ fn rates(records: &[Record]) -> Vec<Rate> {
                 successes,
                 rate: successes as f64 / rs.len() as f64,
                 wilson95: wilson_interval(successes, rs.len()),
+                attainable_runs: on_attainable.len(),
+                attainable_successes: on_attainable.iter().filter(|r| r.success).count(),
                 classes,
                 median_learned: col(&|r| r.learned),
                 median_baseline: col(&|r| Some(r.baseline)),
+                median_via_error: col(&|r| r.via_error),
                 median_wall_seconds: col(&|r| Some(r.wall_seconds)),
             }
         })
         .collect()
 }
 
+/// Per task, set and frame: how many settings are attainable, and what the references did.
+fn ceilings(
+    records: &[Record],
+    attainable: &std::collections::BTreeSet<SettingKey>,
+) -> Vec<Ceiling> {
+    let mut groups: BTreeMap<(Task, SetKind, FrameChoice), Vec<&Record>> = BTreeMap::new();
+    for r in records
+        .iter()
+        .filter(|r| r.kind == JobKind::Reference.name())
+    {
+        groups.entry((r.task, r.set, r.frame)).or_default().push(r);
+    }
+    groups
+        .into_iter()
+        .map(|((task, set, frame), rs)| {
+            let settings: std::collections::BTreeSet<&str> =
+                rs.iter().map(|r| r.setting.as_str()).collect();
+            let grid: Vec<&&Record> = rs.iter().filter(|r| r.optimizer != "shape_map").collect();
+            Ceiling {
+                task,
+                set,
+                frame,
+                settings: settings.len(),
+                attainable: settings
+                    .iter()
+                    .filter(|s| attainable.contains(&(task, set, frame, s.to_string())))
+                    .count(),
+                shape_map: rs
+                    .iter()
+                    .filter(|r| r.optimizer == "shape_map" && r.success)
+                    .count(),
+                grid_successes: grid.iter().filter(|r| r.success).count(),
+                grid_runs: grid.len(),
+            }
+        })
+        .collect()
+}
+
+/// Per task, set, frame and optimiser: the learned metric (letter weights) against the task's
+/// classic metric, paired by setting.
+fn separations(records: &[Record]) -> Vec<Separation> {
+    type Key = (Task, SetKind, FrameChoice, String);
+    let mut learned: BTreeMap<Key, BTreeMap<&str, bool>> = BTreeMap::new();
+    let mut baseline: BTreeMap<Key, BTreeMap<&str, bool>> = BTreeMap::new();
+    for r in records.iter().filter(|r| r.kind == JobKind::Tuned.name()) {
+        let key = (r.task, r.set, r.frame, r.optimizer.clone());
+        if r.metric == MetricKind::Learned && r.weights == Weights::Letters.name() {
+            learned
+                .entry(key)
+                .or_default()
+                .insert(&r.setting, r.success);
+        } else if r.metric == r.task.baseline() {
+            baseline
+                .entry(key)
+                .or_default()
+                .insert(&r.setting, r.success);
+        }
+    }
+    learned
+        .into_iter()
+        .filter_map(|(key, mine)| {
+            let theirs = baseline.get(&key)?;
+            let pairs: Vec<(bool, bool)> = mine
+                .iter()
+                .filter_map(|(s, ok)| Some((*ok, *theirs.get(s)?)))
+                .collect();
+            let only_learned = pairs.iter().filter(|p| p.0 && !p.1).count();
+            let only_baseline = pairs.iter().filter(|p| !p.0 && p.1).count();
+            let (task, set, frame, optimizer) = key;
+            Some(Separation {
+                task,
+                set,
+                frame,
+                optimizer,
+                baseline: task.baseline(),
+                pairs: pairs.len(),
+                learned_successes: pairs.iter().filter(|p| p.0).count(),
+                baseline_successes: pairs.iter().filter(|p| p.1).count(),
+                only_learned,
+                only_baseline,
+                p_value: mcnemar_exact(only_learned, only_baseline),
+            })
+        })
+        .collect()
+}
+
 fn aucs(records: &[Record]) -> Vec<Auc> {
-    let mut groups: BTreeMap<(Task, SetKind), Vec<&Record>> = BTreeMap::new();
-    for r in records {
-        groups.entry((r.task, r.set)).or_default().push(r);
+    let mut groups: BTreeMap<(Task, SetKind, FrameChoice), Vec<&Record>> = BTreeMap::new();
+    // The references are not a metric's choice, and the grid would weigh them heavily: the AUC
+    // stays over tuned and random-Theta runs.
+    for r in records
+        .iter()
+        .filter(|r| r.kind != JobKind::Reference.name())
+    {
+        groups.entry((r.task, r.set, r.frame)).or_default().push(r);
     }
     let mut out = Vec::new();
-    for ((task, set), rs) in groups {
+    for ((task, set, frame), rs) in groups {
         let success: Vec<bool> = rs.iter().map(|r| r.success).collect();
         let mut columns: Vec<(&str, Vec<f64>)> = vec![
             (
@@ -640,6 +878,7 @@ fn aucs(records: &[Record]) -> Vec<Auc> {
             out.push(Auc {
                 task,
                 set,
+                frame,
                 metric: name.into(),
                 auc: auc_lower_is_positive(&costs, &success),
                 successes: success.iter().filter(|s| **s).count(),
@@ -675,15 +914,17 @@ fn check_floors(rates: &[Rate], floors: &[Floor]) -> Vec<String> {
             let rate = rates.iter().find(|r| {
                 r.task == f.task
                     && r.set == f.set
+                    && r.frame == f.frame
                     && r.metric == f.metric
                     && (r.metric != MetricKind::Learned || r.weights == f.weights)
                     && r.optimizer == f.optimizer
             })?;
             (rate.rate < f.min_success).then(|| {
                 format!(
-                    "{} {} {} {}: {:.0} % < floor {:.0} %",
+                    "{} {} {} {} {}: {:.0} % < floor {:.0} %",
                     f.task.name(),
                     f.set.name(),
+                    f.frame.name(),
                     metric_label(rate.metric, &rate.weights),
                     f.optimizer,
                     100.0 * rate.rate,
@@ -703,10 +944,34 @@ fn metric_label(metric: MetricKind, weights: &str) -> String {
     }
 }
 
-fn markdown(rates: &[Rate], aucs: &[Auc], breaches: &[String]) -> String {
+fn markdown(
+    rates: &[Rate],
+    ceilings: &[Ceiling],
+    separations: &[Separation],
+    aucs: &[Auc],
+    breaches: &[String],
+) -> String {
     use std::fmt::Write as _;
     let mut s = String::from(
-        "# Scenario suite\n\n| task | set | metric | optimizer | runs | success | Wilson 95 % | failure classes | median learned | median MSE/MLE | median wall s |\n|---|---|---|---|---|---|---|---|---|---|---|\n",
+        "# Scenario suite\n\nAttainable settings: some reference that no metric chose (the demonstration's shape-preserving map, or one of a fixed 5 x 5 log grid of Theta) succeeded there.\n\n| task | set | frame | settings | attainable | shape map succeeds | grid successes |\n|---|---|---|---|---|---|---|\n",
+    );
+    for c in ceilings {
+        let _ = writeln!(
+            s,
+            "| {} | {} | {} | {} | {} ({:.0} %) | {} | {}/{} |",
+            c.task.name(),
+            c.set.name(),
+            c.frame.name(),
+            c.settings,
+            c.attainable,
+            100.0 * c.attainable as f64 / c.settings.max(1) as f64,
+            c.shape_map,
+            c.grid_successes,
+            c.grid_runs
+        );
+    }
+    s.push_str(
+        "\n| task | set | frame | metric | optimizer | runs | success | Wilson 95 % | on attainable | failure classes | median learned | median MSE/MLE | median via mm | median wall s |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n",
     );
     for r in rates {
         let classes: Vec<String> = r
@@ -717,15 +982,18 @@ fn markdown(rates: &[Rate], aucs: &[Auc], breaches: &[String]) -> String {
             .collect();
         let _ = writeln!(
             s,
-            "| {} | {} | {} | {} | {} | {:.0} % | [{:.0}, {:.0}] % | {} | {:.2} | {:.3e} | {:.2} |",
+            "| {} | {} | {} | {} | {} | {} | {:.0} % | [{:.0}, {:.0}] % | {}/{} | {} | {:.2} | {:.3e} | {} | {:.2} |",
             r.task.name(),
             r.set.name(),
+            r.frame.name(),
             metric_label(r.metric, &r.weights),
             r.optimizer,
             r.runs,
             100.0 * r.rate,
             100.0 * r.wilson95.0,
             100.0 * r.wilson95.1,
+            r.attainable_successes,
+            r.attainable_runs,
             if classes.is_empty() {
                 "–".into()
             } else {
@@ -733,16 +1001,51 @@ fn markdown(rates: &[Rate], aucs: &[Auc], breaches: &[String]) -> String {
             },
             r.median_learned,
             r.median_baseline,
+            if r.median_via_error.is_nan() {
+                "–".into()
+            } else {
+                format!("{:.1}", 1e3 * r.median_via_error)
+            },
             r.median_wall_seconds
         );
     }
-    s.push_str("\nROC AUC of each metric for predicting physical success (lower cost = success), over the tuned runs and the random-Theta runs:\n\n| task | set | metric | AUC | successes | failures |\n|---|---|---|---|---|---|\n");
+    if !separations.is_empty() {
+        s.push_str("\nDoes the learned metric (letter weights) solve settings its classic rival does not? McNemar's exact test on the settings only one of them solved:\n\n");
+        for p in separations {
+            let verdict = if p.p_value < 0.05 && p.only_learned > p.only_baseline {
+                "the learned metric is better (p < 0.05)"
+            } else if p.p_value < 0.05 {
+                "the classic metric is better (p < 0.05)"
+            } else {
+                "no significant difference"
+            };
+            let _ = writeln!(
+                s,
+                "- {} {} {} {}: learned {}/{} vs {} {}/{}; only learned {}, only {} {}; p = {:.3}: {verdict}",
+                p.task.name(),
+                p.set.name(),
+                p.frame.name(),
+                p.optimizer,
+                p.learned_successes,
+                p.pairs,
+                p.baseline.name(),
+                p.baseline_successes,
+                p.pairs,
+                p.only_learned,
+                p.baseline.name(),
+                p.only_baseline,
+                p.p_value
+            );
+        }
+    }
+    s.push_str("\nROC AUC of each metric for predicting physical success (lower cost = success), over the tuned runs and the random-Theta runs:\n\n| task | set | frame | metric | AUC | successes | failures |\n|---|---|---|---|---|---|---|\n");
     for a in aucs {
         let _ = writeln!(
             s,
-            "| {} | {} | {} | {} | {} | {} |",
+            "| {} | {} | {} | {} | {} | {} | {} |",
             a.task.name(),
             a.set.name(),
+            a.frame.name(),
             a.metric,
             a.auc
                 .map_or("– (one class only)".into(), |v| format!("{v:.2}")),
@@ -776,6 +1079,7 @@ mod tests {
         Rate {
             task: Task::Peg,
             set: SetKind::Quick,
+            frame: FrameChoice::Task,
             metric: MetricKind::Learned,
             weights: weights.into(),
             optimizer: "gd".into(),
@@ -783,9 +1087,12 @@ mod tests {
             successes: (10.0 * value) as usize,
             rate: value,
             wilson95: (0.0, 1.0),
+            attainable_runs: 10,
+            attainable_successes: (10.0 * value) as usize,
             classes: BTreeMap::new(),
             median_learned: 0.0,
             median_baseline: 0.0,
+            median_via_error: f64::NAN,
             median_wall_seconds: 0.0,
         }
     }
@@ -794,6 +1101,7 @@ mod tests {
         Floor {
             task: Task::Peg,
             set: SetKind::Quick,
+            frame: FrameChoice::Task,
             metric: MetricKind::Learned,
             weights: weights.into(),
             optimizer: "gd".into(),

@@ -8,8 +8,11 @@ use std::time::Instant;
 use anyhow::{Context, Result};
 use clap::{Args, Subcommand, ValueEnum};
 use indicatif::{ProgressBar, ProgressStyle};
-use sim::peg_run::{Optimiser, PegRun, run_setting, scenario_demo};
+use rayon::prelude::*;
+use sim::peg_run::{Optimiser, PegDemo, PegRun, run_setting, scenario_demo};
 use sim::scenario::PegScenario;
+use sim::task_frame::FrameChoice;
+use sim::tuning::{Plan, reference_plans};
 use tuner::{BoConfig, GdConfig, MetricKind};
 
 use crate::plot::{self, Curve};
@@ -78,6 +81,29 @@ pub struct RunFlags {
     /// Print one JSON object instead of a table.
     #[arg(long)]
     json: bool,
+    /// Coordinates the primitive fits and adapts in: the task's frame (the scenario's
+    /// `[frame]`) or the world.
+    #[arg(long, value_enum, default_value = "task")]
+    frame: FrameArg,
+}
+
+/// `--frame` flag.
+#[derive(Clone, Copy, Debug, ValueEnum, PartialEq, Eq)]
+pub enum FrameArg {
+    /// The task frame: at the hole (peg) or the block, x toward the target (push).
+    Task,
+    /// World coordinates.
+    World,
+}
+
+impl FrameArg {
+    /// The library's choice.
+    pub(crate) fn choice(self) -> FrameChoice {
+        match self {
+            FrameArg::Task => FrameChoice::Task,
+            FrameArg::World => FrameChoice::World,
+        }
+    }
 }
 
 /// Optimiser flag.
@@ -169,8 +195,106 @@ pub(crate) fn optimiser_for(arg: OptimizerArg, iters: Option<usize>, seed: u64) 
     }
 }
 
+/// What the references of one setting showed (the attainable ceiling).
+#[derive(Clone, Debug, serde::Serialize)]
+pub(crate) struct Ceiling {
+    setting: String,
+    /// Whether the shape-preserving map succeeded, and its class.
+    shape_map: (bool, &'static str),
+    /// Successes among the reference `Theta` grid.
+    grid_successes: usize,
+    grid_size: usize,
+}
+
+impl Ceiling {
+    /// From the outcomes of [`reference_plans`] in order (the map first): success and class.
+    fn new(setting: &str, outcomes: &[(bool, &'static str)]) -> Self {
+        Ceiling {
+            setting: setting.to_string(),
+            shape_map: outcomes[0],
+            grid_successes: outcomes[1..].iter().filter(|o| o.0).count(),
+            grid_size: outcomes.len() - 1,
+        }
+    }
+
+    /// Whether any reference succeeded.
+    fn attainable(&self) -> bool {
+        self.shape_map.0 || self.grid_successes > 0
+    }
+
+    fn json(&self) -> serde_json::Value {
+        serde_json::json!({
+            "setting": self.setting,
+            "attainable": self.attainable(),
+            "shape_map": { "success": self.shape_map.0, "class": self.shape_map.1 },
+            "grid_successes": self.grid_successes,
+            "grid_size": self.grid_size,
+        })
+    }
+}
+
+/// Per metric: successes over all settings and over the attainable ones.
+fn rates_json<'a>(
+    ceilings: &[Ceiling],
+    runs: impl Iterator<Item = (&'a str, &'a str, bool)> + Clone,
+) -> serde_json::Value {
+    let attainable: Vec<&str> = ceilings
+        .iter()
+        .filter(|c| c.attainable())
+        .map(|c| c.setting.as_str())
+        .collect();
+    let mut metrics: Vec<&str> = runs.clone().map(|r| r.1).collect();
+    metrics.dedup();
+    let mut out = serde_json::Map::new();
+    for metric in metrics {
+        let mine: Vec<_> = runs.clone().filter(|r| r.1 == metric).collect();
+        let over_attainable: Vec<_> = mine.iter().filter(|r| attainable.contains(&r.0)).collect();
+        out.insert(
+            metric.to_string(),
+            serde_json::json!({
+                "successes": mine.iter().filter(|r| r.2).count(),
+                "runs": mine.len(),
+                "attainable_successes": over_attainable.iter().filter(|r| r.2).count(),
+                "attainable_runs": over_attainable.len(),
+            }),
+        );
+    }
+    serde_json::Value::Object(out)
+}
+
+/// Prints the ceiling and the rates beside it.
+fn print_ceiling<'a>(
+    ceilings: &[Ceiling],
+    runs: impl Iterator<Item = (&'a str, &'a str, bool)> + Clone,
+) {
+    for c in ceilings {
+        println!(
+            "reference  {:<20} shape map {:<13} grid {:>2}/{} succeed -> {}",
+            c.setting,
+            c.shape_map.1,
+            c.grid_successes,
+            c.grid_size,
+            if c.attainable() {
+                "attainable"
+            } else {
+                "not attainable"
+            }
+        );
+    }
+    let attainable = ceilings.iter().filter(|c| c.attainable()).count();
+    println!("attainable {attainable}/{} settings", ceilings.len());
+    if let serde_json::Value::Object(rates) = rates_json(ceilings, runs) {
+        for (metric, r) in rates {
+            println!(
+                "{metric:<20} {}/{} over all settings, {}/{} over the attainable ones",
+                r["successes"], r["runs"], r["attainable_successes"], r["attainable_runs"]
+            );
+        }
+    }
+}
+
 fn push(args: &PushArgs) -> Result<()> {
-    use sim::push_run::{run_setting, scenario_reference};
+    use sim::push_run::{PushReference, run_setting, scenario_demos};
     use sim::scenario::PushScenario;
     let started = Instant::now();
     let path = resolve(&args.scenario);
@@ -185,10 +309,15 @@ fn push(args: &PushArgs) -> Result<()> {
     };
     let optimiser = optimiser_for(args.run.optimizer, args.run.iters, scenario.seed);
     let (encoder, _) = crate::models::load_encoder(args.run.weights.as_deref(), 3)?;
-    let (demos, reference) = scenario_reference(&scenario)?;
+    let demos = scenario_demos(&scenario)?;
+    let reference = PushReference::new(&scenario, args.run.frame.choice())?;
     let mut recorder = crate::record::Recorder::new(args.run.rerun.as_deref())?;
     recorder.static_scene(&demos)?;
-    let bar = progress(scenario.settings.len() * metrics.len(), args.run.json);
+    let references = reference_plans();
+    let bar = progress(
+        scenario.settings.len() * (metrics.len() + references.len()),
+        args.run.json,
+    );
     let mut runs = Vec::new();
     for setting in &scenario.settings {
         for metric in &metrics {
@@ -214,27 +343,68 @@ fn push(args: &PushArgs) -> Result<()> {
                 &reference,
                 setting,
                 kind,
-                &optimiser,
+                &Plan::Adapt(optimiser),
                 Some(&encoder),
                 |frame| recorder.frame(&run_name, frame),
             )
             .with_context(|| format!("setting `{}` with {}", setting.name, kind.name()))?;
-            recorder.end_run(&run_name, run.adapted.as_ref(), &run.tuning)?;
+            recorder.end_run(
+                &run_name,
+                run.adapted.as_ref(),
+                run.tuning.as_ref(),
+                run.frame.as_ref(),
+            )?;
             runs.push(run);
             bar.inc(1);
         }
     }
+    bar.set_message("references");
+    let ceilings = scenario
+        .settings
+        .iter()
+        .map(|setting| {
+            let outcomes = references
+                .par_iter()
+                .map(|plan| {
+                    let run = run_setting(
+                        &scenario,
+                        &reference,
+                        setting,
+                        MetricKind::Learned,
+                        plan,
+                        Some(&encoder),
+                        |_| {},
+                    );
+                    bar.inc(1);
+                    run.map(|r| (r.outcome.success, r.outcome.class.name()))
+                })
+                .collect::<sim::Result<Vec<_>>>()
+                .with_context(|| format!("references of setting `{}`", setting.name))?;
+            Ok(Ceiling::new(&setting.name, &outcomes))
+        })
+        .collect::<Result<Vec<_>>>()?;
     bar.finish_and_clear();
     recorder.finish()?;
     if let Some(dir) = &args.run.plot {
         for setting in &scenario.settings {
             let mut curves = plot::demo_curves(&demos);
+            let mut axes = Vec::new();
             for run in runs.iter().filter(|r| r.setting == setting.name) {
                 let Some(adapted) = &run.adapted else {
                     continue;
                 };
                 curves.push(Curve {
-                    label: format!("{} ({})", run.metric.name(), run.outcome.class.name()),
+                    label: format!(
+                        "{} ({}, via {:.1} mm)",
+                        run.metric.name(),
+                        run.outcome.class.name(),
+                        run.constraint_errors
+                            .via
+                            .first()
+                            .copied()
+                            .unwrap_or(f64::NAN)
+                            * 1e3
+                    ),
                     trajectory: adapted,
                     color: if run.metric == MetricKind::Learned {
                         plot::ADAPTED
@@ -243,7 +413,13 @@ fn push(args: &PushArgs) -> Result<()> {
                     },
                     width: 2,
                 });
+                if axes.is_empty()
+                    && let Some(frame) = &run.frame
+                {
+                    axes = plot::frame_axes(frame, 0.08)?;
+                }
             }
+            curves.extend(plot::frame_curves(&axes, "task frame"));
             let points = [
                 (setting.start[0], setting.start[1]),
                 (setting.block[0], setting.block[1]),
@@ -258,16 +434,21 @@ fn push(args: &PushArgs) -> Result<()> {
             )?;
         }
     }
+    let summary = || {
+        runs.iter()
+            .map(|r| (r.setting.as_str(), r.metric.name(), r.outcome.success))
+    };
     if args.run.json {
         let value = serde_json::json!({
             "scenario": path.display().to_string(),
             "seed": scenario.seed,
             "optimizer": optimiser.name(),
+            "frame": args.run.frame.choice().name(),
             "runs": runs.iter().map(|r| serde_json::json!({
                 "setting": r.setting,
                 "metric": r.metric.name(),
                 "optimizer": r.optimizer,
-                "theta": r.tuning.best_theta,
+                "theta": r.tuning.as_ref().map(|t| t.best_theta),
                 "success": r.outcome.success,
                 "class": r.outcome.class.name(),
                 "failure_class": if r.outcome.success { None } else { Some(r.outcome.class.name()) },
@@ -275,16 +456,19 @@ fn push(args: &PushArgs) -> Result<()> {
                 "tilt": r.outcome.tilt,
                 "contact_steps": r.outcome.contact_steps,
                 "tracking_rms": r.outcome.tracking_rms,
+                "constraint_errors": r.constraint_errors,
                 "costs": { "learned": r.learned_cost, "mle": r.mle_cost },
                 "abort": r.outcome.abort,
                 "wall_seconds": r.tuning_seconds + r.physics_seconds,
             })).collect::<Vec<_>>(),
+            "references": ceilings.iter().map(Ceiling::json).collect::<Vec<_>>(),
+            "rates": rates_json(&ceilings, summary()),
             "wall_seconds": started.elapsed().as_secs_f64(),
         });
         println!("{}", serde_json::to_string_pretty(&value)?);
     } else {
         println!(
-            "{:<14} {:<8} {:<8} {:<13} {:>10} {:>8} {:>9} {:>9} {:>10} {:>7}",
+            "{:<14} {:<8} {:<8} {:<13} {:>10} {:>8} {:>9} {:>8} {:>8} {:>9} {:>10} {:>7}",
             "setting",
             "metric",
             "success",
@@ -292,14 +476,17 @@ fn push(args: &PushArgs) -> Result<()> {
             "target mm",
             "tilt °",
             "contacts",
+            "via mm",
+            "end mm",
             "learned",
             "mle",
             "wall s"
         );
         for r in &runs {
             let o = &r.outcome;
+            let e = &r.constraint_errors;
             println!(
-                "{:<14} {:<8} {:<8} {:<13} {:>10.1} {:>8.1} {:>9} {:>9.2} {:>10.3e} {:>7.2}",
+                "{:<14} {:<8} {:<8} {:<13} {:>10.1} {:>8.1} {:>9} {:>8.1} {:>8.1} {:>9.2} {:>10.3e} {:>7.2}",
                 r.setting,
                 r.metric.name(),
                 if o.success { "yes" } else { "no" },
@@ -307,16 +494,20 @@ fn push(args: &PushArgs) -> Result<()> {
                 o.target_error * 1e3,
                 o.tilt.to_degrees(),
                 o.contact_steps,
+                e.via.first().copied().unwrap_or(f64::NAN) * 1e3,
+                e.end.unwrap_or(f64::NAN) * 1e3,
                 r.learned_cost.unwrap_or(f64::NAN),
                 r.mle_cost,
                 r.tuning_seconds + r.physics_seconds
             );
         }
+        print_ceiling(&ceilings, summary());
         println!(
-            "scenario {} · seed {} · optimizer {} · {:.1} s",
+            "scenario {} · seed {} · optimizer {} · frame {} · {:.1} s",
             path.display(),
             scenario.seed,
             optimiser.name(),
+            args.run.frame.choice().name(),
             started.elapsed().as_secs_f64()
         );
     }
@@ -338,15 +529,20 @@ fn peg(args: &PegArgs) -> Result<()> {
     let optimiser = optimiser_for(args.run.optimizer, args.run.iters, scenario.seed);
     // The shipped letter weights are 2-D; a 3-D path is scored over its coordinate planes.
     let (encoder, _) = crate::models::load_encoder(args.run.weights.as_deref(), 3)?;
-    let demo = scenario_demo(&scenario)?;
+    let demo_world = scenario_demo(&scenario)?;
+    let demo = PegDemo::new(&scenario, &demo_world, args.run.frame.choice())?;
     let jobs: Vec<_> = scenario
         .settings
         .iter()
         .flat_map(|s| metrics.iter().map(move |m| (s, *m)))
         .collect();
-    let bar = progress(jobs.len(), args.run.json);
+    let references = reference_plans();
+    let bar = progress(
+        jobs.len() + scenario.settings.len() * references.len(),
+        args.run.json,
+    );
     let mut recorder = crate::record::Recorder::new(args.run.rerun.as_deref())?;
-    recorder.static_scene(std::slice::from_ref(&demo))?;
+    recorder.static_scene(std::slice::from_ref(&demo_world))?;
     let mut runs = Vec::new();
     for (setting, metric) in &jobs {
         let kind = match metric {
@@ -373,36 +569,75 @@ fn peg(args: &PegArgs) -> Result<()> {
             &demo,
             setting,
             kind,
-            &optimiser,
+            &Plan::Adapt(optimiser),
             Some(&encoder),
             |frame| recorder.frame(&run_name, frame),
         )
         .with_context(|| format!("setting `{}` with {}", setting.name, kind.name()))?;
-        recorder.end_run(&run_name, run.adapted.as_ref(), &run.tuning)?;
+        recorder.end_run(
+            &run_name,
+            run.adapted.as_ref(),
+            run.tuning.as_ref(),
+            run.frame.as_ref(),
+        )?;
         runs.push(run);
         bar.inc(1);
     }
+    bar.set_message("references");
+    let ceilings = scenario
+        .settings
+        .iter()
+        .map(|setting| {
+            let outcomes = references
+                .par_iter()
+                .map(|plan| {
+                    let run = run_setting(
+                        &scenario,
+                        &demo,
+                        setting,
+                        MetricKind::Learned,
+                        plan,
+                        Some(&encoder),
+                        |_| {},
+                    );
+                    bar.inc(1);
+                    run.map(|r| (r.outcome.success, r.outcome.class.name()))
+                })
+                .collect::<sim::Result<Vec<_>>>()
+                .with_context(|| format!("references of setting `{}`", setting.name))?;
+            Ok(Ceiling::new(&setting.name, &outcomes))
+        })
+        .collect::<Result<Vec<_>>>()?;
     bar.finish_and_clear();
     recorder.finish()?;
     if let Some(dir) = &args.run.plot {
-        figures(dir, &scenario, &demo, &runs)?;
+        figures(dir, &scenario, &demo_world, &runs)?;
     }
+    let summary = || {
+        runs.iter()
+            .map(|r| (r.setting.as_str(), r.metric.name(), r.outcome.success))
+    };
     if args.run.json {
         let value = serde_json::json!({
             "scenario": path.display().to_string(),
             "seed": scenario.seed,
             "optimizer": optimiser.name(),
+            "frame": args.run.frame.choice().name(),
             "runs": runs.iter().map(run_json).collect::<Vec<_>>(),
+            "references": ceilings.iter().map(Ceiling::json).collect::<Vec<_>>(),
+            "rates": rates_json(&ceilings, summary()),
             "wall_seconds": started.elapsed().as_secs_f64(),
         });
         println!("{}", serde_json::to_string_pretty(&value)?);
     } else {
         print_table(&runs);
+        print_ceiling(&ceilings, summary());
         println!(
-            "scenario {} · seed {} · optimizer {} · {:.1} s",
+            "scenario {} · seed {} · optimizer {} · frame {} · {:.1} s",
             path.display(),
             scenario.seed,
             optimiser.name(),
+            args.run.frame.choice().name(),
             started.elapsed().as_secs_f64()
         );
         if let Some(rrd) = &args.run.rerun {
@@ -422,8 +657,8 @@ fn run_json(run: &PegRun) -> serde_json::Value {
         "setting": run.setting,
         "metric": run.metric.name(),
         "optimizer": run.optimizer,
-        "theta": run.tuning.best_theta,
-        "initial_theta": run.tuning.initial_theta,
+        "theta": run.tuning.as_ref().map(|t| t.best_theta),
+        "initial_theta": run.tuning.as_ref().map(|t| t.initial_theta),
         "success": o.success,
         "failure_class": if o.success { None } else { Some(o.class.name()) },
         "class": o.class.name(),
@@ -433,8 +668,8 @@ fn run_json(run: &PegRun) -> serde_json::Value {
         "protective_stop": o.protective_stop,
         "tracking_rms": o.tracking_rms,
         "costs": { "learned": run.learned_cost, "mse": run.mse_cost },
-        "tuned_cost": run.tuning.best_cost,
-        "evaluations": run.tuning.history.len(),
+        "tuned_cost": run.tuning.as_ref().map(|t| t.best_cost),
+        "evaluations": run.tuning.as_ref().map_or(0, |t| t.history.len()),
         "abort": o.abort,
         "tuning_seconds": run.tuning_seconds,
         "physics_seconds": run.physics_seconds,
@@ -482,6 +717,11 @@ fn figures(
 ) -> Result<()> {
     for setting in &scenario.settings {
         let mut curves = plot::demo_curves(std::slice::from_ref(demo));
+        let frame = runs
+            .iter()
+            .find(|r| r.setting == setting.name)
+            .and_then(|r| r.frame.as_ref());
+        let axes = frame.map_or(Ok(Vec::new()), |f| plot::frame_axes(f, 0.08))?;
         for run in runs.iter().filter(|r| r.setting == setting.name) {
             let Some(adapted) = &run.adapted else {
                 continue;
@@ -502,6 +742,7 @@ fn figures(
                 width: 2,
             });
         }
+        curves.extend(plot::frame_curves(&axes, "task frame"));
         let hole = scenario.hole_for(setting);
         let goal = hole.axis_point(scenario.task.insertion);
         let start = setting.start;

@@ -101,9 +101,38 @@ pub fn median(values: &[f64]) -> f64 {
     }
 }
 
+/// Two-sided p-value of McNemar's exact test: `b` pairs only the first method solved, `c`
+/// only the second; under no difference each discordant pair is a fair coin, so p is twice the
+/// smaller binomial tail of `Bin(b + c, 1/2)`, at most 1 (1 when there is no discordant pair).
+pub fn mcnemar_exact(b: usize, c: usize) -> f64 {
+    let n = b + c;
+    let k = b.min(c);
+    // Σ_{i <= k} C(n, i) / 2^n in logs, so that large n does not overflow.
+    let ln_choose = |i: usize| -> f64 {
+        (1..=i)
+            .map(|j| ((n - i + j) as f64).ln() - (j as f64).ln())
+            .sum()
+    };
+    let tail: f64 = (0..=k)
+        .map(|i| (ln_choose(i) - n as f64 * std::f64::consts::LN_2).exp())
+        .sum();
+    (2.0 * tail).min(1.0)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn mcnemar_matches_the_binomial_tail() {
+        // 10 discordant pairs all one way: 2 / 2^10.
+        assert!((mcnemar_exact(10, 0) - 2.0 / 1024.0).abs() < 1e-15);
+        assert!((mcnemar_exact(0, 10) - 2.0 / 1024.0).abs() < 1e-15);
+        // 1 vs 5: 2 (1 + 6) / 64.
+        assert!((mcnemar_exact(1, 5) - 14.0 / 64.0).abs() < 1e-15);
+        assert_eq!(mcnemar_exact(3, 3), 1.0);
+        assert_eq!(mcnemar_exact(0, 0), 1.0);
+    }
 
     #[test]
     fn wilson_auc_and_median() {

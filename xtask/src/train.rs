@@ -69,11 +69,12 @@ pub struct TrainArgs {
     /// `similarity`.
     #[arg(long, default_value = "per-axis")]
     pub dmp_negatives: lfd_core::ForcingScaling,
-    /// How letter trajectories are placed before encoding: `demo` (the demo's frame, the
-    /// recipe) or `endpoints` (first aligned by their own start and end onto the demo's;
-    /// measured, not shipped: see crates/siamese/README.md).
-    #[arg(long, default_value = "demo")]
-    pub frame: String,
+    /// Letters: how trajectories are placed before encoding, `demo` (the demo's frame, the
+    /// default) or `endpoints` (first aligned by their own start and end onto the demo's;
+    /// measured, not shipped: see crates/siamese/README.md). Peg and push: the coordinates the
+    /// executed adaptations are made and encoded in, `task` (the default) or `world`.
+    #[arg(long)]
+    pub frame: Option<String>,
     /// Give the encoder accelerations (the velocities' central differences) as a third set of
     /// input channels, multiplied by W after normalisation (default 0.01; measured, not
     /// shipped: see crates/siamese/README.md).
@@ -220,7 +221,7 @@ pub fn run(args: &TrainArgs) -> Result<()> {
     // extrapolation: start and end moved 30–60 % of the letter's size, beyond training's 0–25 %
     let mut extra_cfg = TripletConfig::letters(&letters, 3000, args.seed.wrapping_add(2));
     extra_cfg.offset = (0.3, 0.6);
-    let frame = match args.frame.as_str() {
+    let frame = match args.frame.as_deref().unwrap_or("demo") {
         "endpoints" => FrameKind::EndpointAligned,
         "demo" => FrameKind::Demo,
         other => bail!("--frame must be `endpoints` or `demo`, got `{other}`"),

@@ -141,7 +141,10 @@ fn quick_set_meets_the_floors_and_shards_merge_into_the_same_records() {
         "{}",
         String::from_utf8_lossy(&out.stderr)
     );
-    let merged = keyed(&read_json(&merged)["records"]);
+    let merged: Vec<_> = keyed(&read_json(&merged)["records"])
+        .into_iter()
+        .filter(|(k, _, _)| k.contains("tuned"))
+        .collect();
     assert_eq!(merged.len(), 12);
     let first: Vec<_> = keyed(&report["records"])
         .into_iter()

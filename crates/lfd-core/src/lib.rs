@@ -2,7 +2,7 @@
 //!
 //! Trajectories and demonstrations ([`trajectory`], [`io`], [`letters`]), movement primitives
 //! ([`dmp`]: DMP with a GP forcing term; [`gmm`], [`gmr`], [`kmp`]), the constraints they adapt to
-//! ([`constraints`]), their hyperparameters ([`theta`]) and the classic metrics ([`metrics`]).
+//! ([`constraints`]), the task frames they adapt in ([`frame`]), their hyperparameters ([`theta`]) and the classic metrics ([`metrics`]).
 //! Pure maths: the only I/O is reading and writing demonstrations ([`io`]).
 
 // Numerical code indexes several arrays with one loop variable; ranges read clearer there.
@@ -11,6 +11,7 @@
 pub mod constraints;
 pub mod dmp;
 pub mod error;
+pub mod frame;
 pub mod gmm;
 pub mod gmr;
 pub mod gp;
@@ -25,5 +26,6 @@ pub mod trajectory;
 pub use constraints::{ConstraintErrors, Constraints, ViaPoint, Waypoint};
 pub use dmp::{DmpParams, ForcingScaling, GpDmp, ThetaDerivatives, TrajectoryTangent};
 pub use error::{LfdError, Result};
+pub use frame::TaskFrame;
 pub use theta::{Theta, ThetaBounds};
 pub use trajectory::Trajectory;

@@ -19,6 +19,7 @@ pub mod push_demo;
 pub mod push_run;
 pub mod scenario;
 pub mod suite;
+pub mod task_frame;
 pub mod tuning;
 pub mod world;
 

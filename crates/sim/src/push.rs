@@ -9,7 +9,7 @@ use rapier3d::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use crate::controller::{Command, SceneFrame, TipPath, Tracker, follow};
-use crate::convert::{from_glam_pose, to_glam_vec};
+use crate::convert::{from_glam_pose, to_glam_pose};
 use crate::error::{Result, SimError};
 use crate::peg::{PEG_LINK, peg_down};
 use crate::world::{PhysicsSettings, World, groups, panda_with_peg};
@@ -26,6 +26,9 @@ pub struct PushBlock {
     pub mass: f64,
     /// Friction coefficient (block–table and block–tool).
     pub friction: f64,
+    /// Turn of the block about the vertical (degrees); absent: square to its push, one face
+    /// turned toward the target (see [`PushTask::block_yaw`]).
+    pub yaw_degrees: Option<f64>,
 }
 
 impl Default for PushBlock {
@@ -35,6 +38,7 @@ impl Default for PushBlock {
             side: 0.05,
             mass: 0.2,
             friction: 0.5,
+            yaw_degrees: None,
         }
     }
 }
@@ -46,6 +50,7 @@ impl PushBlock {
             .centre
             .iter()
             .chain([&self.side, &self.mass, &self.friction])
+            .chain(self.yaw_degrees.iter())
             .all(|v| v.is_finite())
         {
             return Err(format!("{what}: values must be finite"));
@@ -79,6 +84,23 @@ pub struct PushTask {
 }
 
 impl PushTask {
+    /// The block's turn about the vertical (rad): the block's own `yaw_degrees`, or else the
+    /// direction from the block to the target, so the tool pushes square onto a face. A flat
+    /// push at more than `atan(friction)` from a face's normal (26.6° at friction 0.5) slides
+    /// along the face instead of carrying the block; the tool turns with the block.
+    pub fn block_yaw(&self) -> f64 {
+        let c = self.block.centre;
+        self.block.yaw_degrees.map_or_else(
+            || (self.target[1] - c[1]).atan2(self.target[0] - c[0]),
+            f64::to_radians,
+        )
+    }
+
+    /// The tool's orientation: pointing down, its faces parallel to the block's.
+    pub fn tool_orientation(&self) -> nalgebra::UnitQuaternion<f64> {
+        nalgebra::UnitQuaternion::from_axis_angle(&Vector3::z_axis(), self.block_yaw()) * peg_down()
+    }
+
     /// A task with a 2 cm tolerance, 30° topple angle and 0.5 s settle.
     pub fn new(urdf: &Path, block: PushBlock, target: [f64; 2]) -> Self {
         Self {
@@ -164,8 +186,12 @@ impl PushScene {
         world.add_table(task.block.friction);
         let b = &task.block;
         let half = 0.5 * b.side;
+        let pose = Isometry3::from_parts(
+            nalgebra::Translation3::new(b.centre[0], b.centre[1], half),
+            nalgebra::UnitQuaternion::from_axis_angle(&Vector3::z_axis(), task.block_yaw()),
+        );
         let body = RigidBodyBuilder::dynamic()
-            .translation(to_glam_vec(&Vector3::new(b.centre[0], b.centre[1], half)))
+            .pose(to_glam_pose(&pose))
             .can_sleep(false)
             .build();
         let body = world.physics.bodies.insert(body);
@@ -201,7 +227,7 @@ impl PushScene {
         trajectory: &lfd_core::Trajectory,
         mut observe: impl FnMut(&SceneFrame<'_>),
     ) -> Result<PushOutcome> {
-        let path = TipPath::new(trajectory, peg_down())?;
+        let path = TipPath::new(trajectory, self.task.tool_orientation())?;
         let mut tracker = Tracker::new(&self.world, self.posture.clone());
         if let Err(error) = tracker.place(&mut self.world, &path.pose(path.start_time())) {
             return Ok(PushOutcome {

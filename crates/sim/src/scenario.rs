@@ -25,6 +25,9 @@ pub struct PegScenario {
     /// Tolerances and timing.
     #[serde(default)]
     pub task: PegTolerances,
+    /// The task frame demonstration and constraints are expressed in (`--frame task`).
+    #[serde(default)]
+    pub frame: crate::task_frame::PegFrameSpec,
     /// What the adaptation is asked to do.
     pub settings: Vec<PegSetting>,
 }
@@ -218,6 +221,9 @@ pub struct PushScenario {
     /// Tolerances and timing.
     #[serde(default)]
     pub task: PushTolerances,
+    /// The task frame demonstrations and constraints are expressed in (`--frame task`).
+    #[serde(default)]
+    pub frame: crate::task_frame::PushFrameSpec,
     /// What the adaptation is asked to do.
     pub settings: Vec<PushSetting>,
 }

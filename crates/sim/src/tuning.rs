@@ -67,3 +67,60 @@ pub fn learned_cost(
         .map(|e| Ok(siamese::LearnedMetric::new(e, reference)?.cost(adapted)?))
         .transpose()
 }
+
+/// How a run chooses the adaptation it executes.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Plan {
+    /// Tune `Theta` (or fix it) and execute the primitive's adaptation.
+    Adapt(Optimiser),
+    /// Execute the demonstration's shape-preserving map onto the setting (no primitive, no
+    /// metric): one of the references that say whether a setting is attainable.
+    ShapeMap,
+}
+
+impl Plan {
+    /// The optimiser's name, or `shape_map`.
+    pub fn name(&self) -> &'static str {
+        match self {
+            Plan::Adapt(optimiser) => optimiser.name(),
+            Plan::ShapeMap => "shape_map",
+        }
+    }
+}
+
+/// Points per axis of the reference `Theta` grid.
+pub const REFERENCE_GRID_SIDE: usize = 5;
+
+/// The fixed reference grid: [`REFERENCE_GRID_SIDE`]² `Theta`, log-spaced over the default
+/// bounds corner to corner. No metric chooses among them; with the shape-preserving map they
+/// decide whether a setting is attainable.
+pub fn reference_thetas() -> Vec<Theta> {
+    let b = ThetaBounds::DEFAULT;
+    let side = REFERENCE_GRID_SIDE;
+    let axis = |(lo, hi): (f64, f64)| -> Vec<f64> {
+        (0..side)
+            .map(|i| {
+                (lo.ln() + (hi.ln() - lo.ln()) * i as f64 / (side - 1) as f64)
+                    .exp()
+                    .clamp(lo, hi)
+            })
+            .collect()
+    };
+    let (k_h, lambda) = (axis(b.k_h), axis(b.lambda));
+    k_h.iter()
+        .flat_map(|&k| lambda.iter().map(move |&l| Theta::new(k, l)))
+        .collect()
+}
+
+/// The references every setting is also executed with: the shape-preserving map, then the
+/// reference grid.
+pub fn reference_plans() -> Vec<Plan> {
+    std::iter::once(Plan::ShapeMap)
+        .chain(
+            reference_thetas()
+                .into_iter()
+                .map(|t| Plan::Adapt(Optimiser::Fixed(t))),
+        )
+        .collect()
+}
