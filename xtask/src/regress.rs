@@ -1021,7 +1021,7 @@ fn markdown(
             };
             let _ = writeln!(
                 s,
-                "- {} {} {} {}: learned {}/{} vs {} {}/{}; only learned {}, only {} {}; p = {:.3}: {verdict}",
+                "- {} {} {} {}: learned {}/{} vs {} {}/{}; only learned {}, only {} {}; p = {}: {verdict}",
                 p.task.name(),
                 p.set.name(),
                 p.frame.name(),
@@ -1034,7 +1034,11 @@ fn markdown(
                 p.only_learned,
                 p.baseline.name(),
                 p.only_baseline,
-                p.p_value
+                if p.p_value < 1e-3 {
+                    format!("{:.1e}", p.p_value)
+                } else {
+                    format!("{:.3}", p.p_value)
+                }
             );
         }
     }

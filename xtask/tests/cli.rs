@@ -272,6 +272,7 @@ fn sim_peg_json_and_rerun_recording() {
             format!("{base}/contacts"),
             format!("{base}/insertion_depth"),
             format!("{base}/tuning/cost"),
+            format!("{base}/task_frame"),
         ] {
             assert!(
                 entities.contains(&expected),
@@ -279,6 +280,52 @@ fn sim_peg_json_and_rerun_recording() {
             );
         }
     }
+}
+
+/// The attainable ceiling: a hole beyond the arm's reach is not attainable by any reference,
+/// while the scenario's own setting is; the rates say so over all and over attainable settings.
+#[test]
+fn sim_peg_marks_a_setting_out_of_reach_as_not_attainable() {
+    let dir = tempfile::tempdir().unwrap();
+    let workspace = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
+    let text = std::fs::read_to_string(workspace.join("scenarios/peg.toml")).unwrap();
+    let urdf = workspace.join("assets/robots/panda7/panda7.urdf");
+    let text = text.replace(
+        "urdf = \"../assets/robots/panda7/panda7.urdf\"",
+        &format!("urdf = {:?}", urdf.to_str().unwrap()),
+    );
+    let (head, _) = text.split_once("[[settings]]").unwrap();
+    let scenario = dir.path().join("reach.toml");
+    std::fs::write(
+        &scenario,
+        format!(
+            "{head}[[settings]]\nname = \"near\"\nstart = [0.30, 0.25, 0.35]\n\n\
+             [[settings]]\nname = \"out_of_reach\"\nstart = [0.60, 0.30, 0.32]\nhole = [1.60, 0.0]\n"
+        ),
+    )
+    .unwrap();
+    let v = json(&[
+        "sim",
+        "peg",
+        "--scenario",
+        scenario.to_str().unwrap(),
+        "--metric",
+        "learned",
+        "--iters",
+        "12",
+        "--json",
+    ]);
+    let references = v["references"].as_array().unwrap();
+    assert_eq!(references.len(), 2);
+    assert_eq!(references[0]["setting"], "near");
+    assert_eq!(references[0]["attainable"], true, "{v}");
+    assert_eq!(references[1]["attainable"], false, "{v}");
+    assert_eq!(references[1]["grid_successes"], 0);
+    assert_eq!(references[1]["grid_size"], 25);
+    let rates = &v["rates"]["learned"];
+    assert_eq!(rates["runs"], 2);
+    assert_eq!(rates["attainable_runs"], 1);
+    assert_eq!(v["runs"][1]["success"], false);
 }
 
 /// `sim push` end to end: both metrics on both settings, one JSON object with the outcome fields.
@@ -338,6 +385,7 @@ fn sim_push_json() {
             format!("{base}/block_target_distance"),
             format!("{base}/adapted"),
             format!("{base}/tuning/cost"),
+            format!("{base}/task_frame"),
         ] {
             assert!(
                 entities.contains(&expected),
