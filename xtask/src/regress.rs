@@ -306,6 +306,12 @@ pub fn run(args: &RegressArgs) -> Result<()> {
                     .with_context(|| format!("{}: no `records` field", path.display()))?,
             )
             .with_context(|| format!("{}: field `records`", path.display()))?;
+            if records.is_empty() {
+                bail!(
+                    "{}: `records` is empty; merge the JSON that `regress --json` wrote",
+                    path.display()
+                );
+            }
             all.extend(records);
         }
         all

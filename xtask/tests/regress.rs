@@ -106,7 +106,23 @@ fn quick_set_meets_the_floors_and_shards_merge_into_the_same_records() {
     }
     // learned, learned (physics), MSE/MLE and Fréchet for each task
     assert_eq!(report["auc"].as_array().unwrap().len(), 8);
-    assert!(std::fs::read_to_string(&md).unwrap().contains("ROC AUC"));
+    let markdown = std::fs::read_to_string(&md).unwrap();
+    assert!(markdown.contains("ROC AUC") && markdown.contains("McNemar"));
+    // Per task: the attainable settings among the quick set's ten, and learned vs MSE/MLE per
+    // optimiser.
+    let ceilings = report["ceilings"].as_array().unwrap();
+    assert_eq!(ceilings.len(), 2, "{ceilings:?}");
+    for c in ceilings {
+        assert_eq!(c["settings"], 10);
+        assert_eq!(c["grid_runs"], 250);
+        assert!(c["attainable"].as_u64().unwrap() <= 10);
+    }
+    let separations = report["separations"].as_array().unwrap();
+    assert_eq!(separations.len(), 4, "{separations:?}");
+    for p in separations {
+        let value = p["p_value"].as_f64().unwrap();
+        assert!((0.0..=1.0).contains(&value), "{p}");
+    }
 
     // A one-setting suite with the same distributions draws the quick set's first setting;
     // run it in two shards and merge.
@@ -151,6 +167,12 @@ fn quick_set_meets_the_floors_and_shards_merge_into_the_same_records() {
         .filter(|(k, _, _)| k.contains("-quick-00") && k.contains("tuned"))
         .collect();
     assert_eq!(merged, first);
+
+    let empty = dir.path().join("empty.json");
+    std::fs::write(&empty, r#"{"records": []}"#).unwrap();
+    let out = regress(&["--merge", empty.to_str().unwrap()]);
+    assert!(!out.status.success());
+    assert!(String::from_utf8_lossy(&out.stderr).contains("`records` is empty"));
 
     let bad = regress(&["--quick", "--shard", "3/2"]);
     assert!(!bad.status.success());
