@@ -293,6 +293,24 @@ fn print_ceiling<'a>(
     }
 }
 
+/// The pushed block's outline on the table (a closed square turned by `yaw`).
+fn block_outline(centre: [f64; 2], half: f64, yaw: f64) -> Result<lfd_core::Trajectory> {
+    let (s, c) = yaw.sin_cos();
+    let corners = [
+        (1.0, 1.0),
+        (-1.0, 1.0),
+        (-1.0, -1.0),
+        (1.0, -1.0),
+        (1.0, 1.0),
+    ];
+    let positions = nalgebra::DMatrix::from_fn(3, corners.len(), |r, k| {
+        let (u, v) = (corners[k].0 * half, corners[k].1 * half);
+        [centre[0] + c * u - s * v, centre[1] + s * u + c * v, 0.0][r]
+    });
+    let times = (0..corners.len()).map(|k| k as f64).collect();
+    Ok(lfd_core::Trajectory::from_positions(times, positions)?)
+}
+
 fn push(args: &PushArgs) -> Result<()> {
     use sim::push_run::{PushReference, run_setting, scenario_demos};
     use sim::scenario::PushScenario;
@@ -420,6 +438,14 @@ fn push(args: &PushArgs) -> Result<()> {
                 }
             }
             curves.extend(plot::frame_curves(&axes, "task frame"));
+            let task = scenario.task_for(setting);
+            let block = block_outline(setting.block, 0.5 * task.block.side, task.block_yaw())?;
+            curves.push(Curve {
+                label: "block".into(),
+                trajectory: &block,
+                color: plot::DESIRED,
+                width: 1,
+            });
             let points = [
                 (setting.start[0], setting.start[1]),
                 (setting.block[0], setting.block[1]),
