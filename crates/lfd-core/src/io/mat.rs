@@ -15,6 +15,8 @@ use crate::trajectory::{Trajectory, central_differences, recorded_velocities};
 /// Sample spacing of the letters format.
 pub const SAMPLE_DT: f64 = 0.01;
 
+/// Deepest nesting of cells and structs read (the demos layout nests 2: a cell of structs).
+const MAX_NESTING: usize = 16;
 const MI_INT8: u32 = 1;
 const MI_UINT8: u32 = 2;
 const MI_INT16: u32 = 3;
@@ -148,8 +150,13 @@ impl<'a> Reader<'a> {
         }
     }
 
-    /// Parses the payload of an miMATRIX element.
-    fn matrix(&self, data: &'a [u8]) -> std::result::Result<Named, String> {
+    /// Parses the payload of an miMATRIX element nested `depth` cells or structs deep.
+    fn matrix(&self, data: &'a [u8], depth: usize) -> std::result::Result<Named, String> {
+        if depth > MAX_NESTING {
+            return Err(format!(
+                "cells or structs nested more than {MAX_NESTING} deep; the demos layout needs 2"
+            ));
+        }
         if data.is_empty() {
             return Ok((
                 String::new(),
@@ -175,7 +182,19 @@ impl<'a> Reader<'a> {
             .collect();
         let (_, name) = r.element()?.ok_or("matrix without a name")?;
         let name = String::from_utf8_lossy(name).into_owned();
-        let count: usize = dims.iter().product();
+        let count = dims
+            .iter()
+            .try_fold(1usize, |n, d| n.checked_mul(*d))
+            .ok_or_else(|| format!("array `{name}` has dimensions {dims:?}, too many to count"))?;
+        // Every cell or struct element is at least an 8-byte tag: a count the remaining bytes
+        // cannot hold is a corrupt file, refused before anything is allocated for it.
+        let room = (data.len() - r.pos) / 8;
+        if matches!(class, MX_CELL | MX_STRUCT) && count > room {
+            return Err(format!(
+                "array `{name}` claims {count} elements (dims {dims:?}) but only {} bytes follow",
+                data.len() - r.pos
+            ));
+        }
         let value = match class {
             MX_CELL => {
                 let mut items = Vec::with_capacity(count);
@@ -184,7 +203,7 @@ impl<'a> Reader<'a> {
                     if ty != MI_MATRIX {
                         return Err(format!("cell holds element type {ty}, expected a matrix"));
                     }
-                    items.push(self.matrix(d)?.1);
+                    items.push(self.matrix(d, depth + 1)?.1);
                 }
                 MatValue::Cell { dims, items }
             }
@@ -216,7 +235,7 @@ impl<'a> Reader<'a> {
                         if ty != MI_MATRIX {
                             return Err(format!("struct field `{f}` has element type {ty}"));
                         }
-                        values.push(self.matrix(d)?.1);
+                        values.push(self.matrix(d, depth + 1)?.1);
                     }
                     elements.push(values);
                 }
@@ -276,7 +295,7 @@ pub fn parse_variables(bytes: &[u8], path: &Path) -> Result<Vec<(String, MatValu
     let mut inflated: Vec<Vec<u8>> = Vec::new();
     while let Some((ty, data)) = r.element().map_err(&err)? {
         match ty {
-            MI_MATRIX => vars.push(top.matrix(data).map_err(&err)?),
+            MI_MATRIX => vars.push(top.matrix(data, 0).map_err(&err)?),
             MI_COMPRESSED => {
                 let mut out = Vec::new();
                 ZlibDecoder::new(data)
@@ -295,7 +314,7 @@ pub fn parse_variables(bytes: &[u8], path: &Path) -> Result<Vec<(String, MatValu
         };
         while let Some((ty, data)) = ir.element().map_err(&err)? {
             if ty == MI_MATRIX {
-                vars.push(ir.matrix(data).map_err(&err)?);
+                vars.push(ir.matrix(data, 0).map_err(&err)?);
             }
         }
     }
@@ -448,4 +467,69 @@ pub fn to_bytes(demos: &[Trajectory]) -> Vec<u8> {
     let mut out = header;
     out.extend(matrix_element(MX_CELL, &[1, demos.len()], "demos", &cells));
     out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn header() -> Vec<u8> {
+        let mut header = b"MATLAB 5.0 MAT-file, hostile".to_vec();
+        header.resize(116, b' ');
+        header.extend_from_slice(&[0; 8]);
+        header.extend_from_slice(&0x0100u16.to_le_bytes());
+        header.extend_from_slice(b"IM");
+        header
+    }
+
+    /// A matrix element whose dimensions are written as unsigned 64-bit numbers.
+    fn matrix_u64_dims(class: u8, dims: &[u64], body: &[u8]) -> Vec<u8> {
+        let mut m = Vec::new();
+        push_element(&mut m, MI_UINT32, &[[class, 0, 0, 0], [0; 4]].concat());
+        let d: Vec<u8> = dims.iter().flat_map(|v| v.to_le_bytes()).collect();
+        push_element(&mut m, MI_UINT64, &d);
+        push_element(&mut m, MI_INT8, b"demos");
+        m.extend_from_slice(body);
+        let mut out = Vec::new();
+        push_element(&mut out, MI_MATRIX, &m);
+        out
+    }
+
+    fn error_of(bytes: Vec<u8>) -> String {
+        parse_variables(&bytes, Path::new("hostile.mat"))
+            .unwrap_err()
+            .to_string()
+    }
+
+    #[test]
+    fn dimensions_whose_product_overflows_are_refused() {
+        // 2^63 x 2 wraps to 0 in release arithmetic: an empty buffer for a huge matrix.
+        let mut bytes = header();
+        bytes.extend(matrix_u64_dims(MX_DOUBLE, &[1 << 63, 2], &[]));
+        let message = error_of(bytes);
+        assert!(message.contains("too many to count"), "{message}");
+    }
+
+    #[test]
+    fn a_cell_claiming_more_elements_than_bytes_is_refused() {
+        let mut bytes = header();
+        bytes.extend(matrix_u64_dims(MX_CELL, &[1, 1 << 40], &[]));
+        let message = error_of(bytes);
+        assert!(
+            message.contains("claims 1099511627776 elements"),
+            "{message}"
+        );
+    }
+
+    #[test]
+    fn deeply_nested_cells_are_refused_without_overflowing_the_stack() {
+        let mut inner = matrix_element(MX_CELL, &[0, 0], "", &[]);
+        for _ in 0..100 {
+            inner = matrix_element(MX_CELL, &[1, 1], "", &inner);
+        }
+        let mut bytes = header();
+        bytes.extend(inner);
+        let message = error_of(bytes);
+        assert!(message.contains("nested more than"), "{message}");
+    }
 }
