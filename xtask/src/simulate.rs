@@ -233,6 +233,16 @@ impl Ceiling {
     }
 }
 
+/// How many of the settings are attainable.
+fn attainable_json(ceilings: &[Ceiling]) -> serde_json::Value {
+    let attainable = ceilings.iter().filter(|c| c.attainable()).count();
+    serde_json::json!({
+        "settings": ceilings.len(),
+        "attainable": attainable,
+        "rate": attainable as f64 / ceilings.len().max(1) as f64,
+    })
+}
+
 /// Per metric: successes over all settings and over the attainable ones.
 fn rates_json<'a>(
     ceilings: &[Ceiling],
@@ -488,6 +498,7 @@ fn push(args: &PushArgs) -> Result<()> {
                 "wall_seconds": r.tuning_seconds + r.physics_seconds,
             })).collect::<Vec<_>>(),
             "references": ceilings.iter().map(Ceiling::json).collect::<Vec<_>>(),
+            "attainable": attainable_json(&ceilings),
             "rates": rates_json(&ceilings, summary()),
             "wall_seconds": started.elapsed().as_secs_f64(),
         });
@@ -651,6 +662,7 @@ fn peg(args: &PegArgs) -> Result<()> {
             "frame": args.run.frame.choice().name(),
             "runs": runs.iter().map(run_json).collect::<Vec<_>>(),
             "references": ceilings.iter().map(Ceiling::json).collect::<Vec<_>>(),
+            "attainable": attainable_json(&ceilings),
             "rates": rates_json(&ceilings, summary()),
             "wall_seconds": started.elapsed().as_secs_f64(),
         });

@@ -322,6 +322,8 @@ fn sim_peg_marks_a_setting_out_of_reach_as_not_attainable() {
     assert_eq!(references[1]["attainable"], false, "{v}");
     assert_eq!(references[1]["grid_successes"], 0);
     assert_eq!(references[1]["grid_size"], 25);
+    assert_eq!(v["attainable"]["settings"], 2);
+    assert_eq!(v["attainable"]["attainable"], 1);
     let rates = &v["rates"]["learned"];
     assert_eq!(rates["runs"], 2);
     assert_eq!(rates["attainable_runs"], 1);
