@@ -145,3 +145,39 @@ fn unknown_extension_and_missing_file() {
             .contains(".csv, .npy or .mat")
     );
 }
+
+/// NPY bytes (version 1) with `header` as the header dictionary and `data` after it.
+fn npy_with_header(header: &str, data: &[u8]) -> Vec<u8> {
+    let mut text = header.to_string();
+    while (10 + text.len() + 1) % 64 != 0 {
+        text.push(' ');
+    }
+    text.push('\n');
+    let mut bytes = b"\x93NUMPY\x01\x00".to_vec();
+    bytes.extend_from_slice(&(text.len() as u16).to_le_bytes());
+    bytes.extend_from_slice(text.as_bytes());
+    bytes.extend_from_slice(data);
+    bytes
+}
+
+#[test]
+fn hostile_npy_shapes_are_errors_not_panics() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("h.npy");
+    for (shape, expected) in [
+        ("()", "expected (N, 1+O)"),
+        (")", "malformed"),
+        ("é(3, 2)", "malformed"),
+        ("(3, é)", "is not a size"),
+        ("(3074457345618258603, 3, 2)", "needs more than"),
+        ("(18446744073709551615, 2)", "needs more than"),
+    ] {
+        let header = format!("{{'descr': '<f8', 'fortran_order': False, 'shape': {shape}, }}");
+        std::fs::write(&path, npy_with_header(&header, &[0; 48])).unwrap();
+        let message = io::load_demos(&path).unwrap_err().to_string();
+        assert!(
+            message.contains("h.npy") && message.contains(expected),
+            "{shape}: {message}"
+        );
+    }
+}

@@ -53,10 +53,14 @@ pub fn parse(bytes: &[u8], path: &Path) -> Result<Vec<Trajectory>> {
     };
     let fortran = field("fortran_order")?.starts_with("True");
     let shape_txt = field("shape")?;
-    let close = shape_txt
-        .find(')')
-        .ok_or_else(|| err("field 'shape' is malformed".into()))?;
-    let shape: Vec<usize> = shape_txt[1..close]
+    let inside = shape_txt
+        .strip_prefix('(')
+        .and_then(|rest| rest.split_once(')'))
+        .map(|(inside, _)| inside)
+        .ok_or_else(|| {
+            err("field 'shape' is malformed: expected a tuple such as (200, 4)".into())
+        })?;
+    let shape: Vec<usize> = inside
         .split(',')
         .map(str::trim)
         .filter(|s| !s.is_empty())
@@ -80,12 +84,14 @@ pub fn parse(bytes: &[u8], path: &Path) -> Result<Vec<Trajectory>> {
         )));
     }
     let data = &bytes[start + hlen..];
-    let total = h * n * c;
-    if data.len() < total * elem {
+    let needed = h
+        .checked_mul(n)
+        .and_then(|v| v.checked_mul(c))
+        .and_then(|v| v.checked_mul(elem));
+    if needed.is_none_or(|needed| needed > data.len()) {
         return Err(err(format!(
-            "data holds {} bytes, shape {shape:?} needs {}",
-            data.len(),
-            total * elem
+            "field 'shape': {shape:?} needs more than the {} data bytes the file holds",
+            data.len()
         )));
     }
     let value = |flat: usize| -> f64 {
