@@ -53,6 +53,11 @@ impl GdConfig {
 /// Halvings of one step a line search tries before it stops at a point no step lowers.
 pub const MAX_HALVINGS: usize = 8;
 
+/// Most gradient-descent updates one run may ask for.
+pub const MAX_GD_ITERATIONS: usize = 10_000;
+/// Most BO evaluations one run may ask for.
+pub const MAX_BO_EVALUATIONS: usize = 2_000;
+
 /// Fraction of the descent the gradient predicts that a line-search step must achieve.
 const ARMIJO: f64 = 1e-4;
 
@@ -63,6 +68,19 @@ pub fn gradient_descent(
     bounds: &ThetaBounds,
     config: &GdConfig,
 ) -> Result<TuneReport> {
+    if !(config.learning_rate.is_finite() && config.learning_rate > 0.0) {
+        return Err(TuneError::Invalid(format!(
+            "the learning rate must be a finite positive number (a negative one ascends), got {}",
+            config.learning_rate
+        )));
+    }
+    if config.iterations > MAX_GD_ITERATIONS {
+        return Err(TuneError::Invalid(format!(
+            "{} gradient-descent updates asked for; at most {MAX_GD_ITERATIONS} (each is an \
+             adaptation with exact derivatives, milliseconds to tens of milliseconds)",
+            config.iterations
+        )));
+    }
     let lb = bounds.log_box();
     let clamp = |x: [f64; 2]| [x[0].clamp(lb[0].0, lb[0].1), x[1].clamp(lb[1].0, lb[1].1)];
     let mut history = Vec::with_capacity(config.iterations + 1);
@@ -174,6 +192,13 @@ pub fn bayesian_optimisation(
     bounds: &ThetaBounds,
     config: &BoConfig,
 ) -> Result<TuneReport> {
+    if config.evaluations > MAX_BO_EVALUATIONS {
+        return Err(TuneError::Invalid(format!(
+            "{} BO evaluations asked for; at most {MAX_BO_EVALUATIONS} (the surrogate GP is \
+             refitted over every evaluation so far, cubic in their number)",
+            config.evaluations
+        )));
+    }
     if config.evaluations <= config.initial || config.initial < 3 {
         return Err(TuneError::Invalid(format!(
             "BO needs at least 3 initial points and more evaluations ({}) than initial points ({})",

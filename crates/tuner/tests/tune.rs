@@ -206,3 +206,50 @@ fn line_search_descends_where_a_fixed_step_overshoots() {
         searched.best_cost
     );
 }
+
+/// A negative or NaN learning rate and iteration counts past the caps are refused before any
+/// work, naming what is wrong.
+#[test]
+fn hostile_optimiser_settings_are_refused() {
+    let demo = letter_demos('A', 1, 0).unwrap().remove(0);
+    let dmp = GpDmp::fit(&demo).unwrap();
+    let objective = Objective::new(
+        Adapter::Dmp {
+            dmp: &dmp,
+            start: dvector![-5.0, -12.0],
+            goal: dvector![1.0, -1.0],
+        },
+        &demo,
+        MetricKind::Mse,
+        None,
+        None,
+    )
+    .unwrap();
+    let bounds = ThetaBounds::DEFAULT;
+    for learning_rate in [-5.0, 0.0, f64::NAN, f64::INFINITY] {
+        let config = GdConfig {
+            learning_rate,
+            ..GdConfig::default()
+        };
+        let message = tuner::gradient_descent(&objective, &bounds, &config)
+            .unwrap_err()
+            .to_string();
+        assert!(message.contains("learning rate"), "{message}");
+    }
+    let config = GdConfig {
+        iterations: usize::MAX,
+        ..GdConfig::default()
+    };
+    let message = tuner::gradient_descent(&objective, &bounds, &config)
+        .unwrap_err()
+        .to_string();
+    assert!(message.contains("at most 10000"), "{message}");
+    let config = BoConfig {
+        evaluations: 1_000_000_000,
+        ..BoConfig::default()
+    };
+    let message = tuner::bayesian_optimisation(&objective, &bounds, &config)
+        .unwrap_err()
+        .to_string();
+    assert!(message.contains("at most 2000"), "{message}");
+}
