@@ -149,7 +149,7 @@ fn unknown_extension_and_missing_file() {
 /// NPY bytes (version 1) with `header` as the header dictionary and `data` after it.
 fn npy_with_header(header: &str, data: &[u8]) -> Vec<u8> {
     let mut text = header.to_string();
-    while (10 + text.len() + 1) % 64 != 0 {
+    while !(10 + text.len() + 1).is_multiple_of(64) {
         text.push(' ');
     }
     text.push('\n');
