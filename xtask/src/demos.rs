@@ -114,12 +114,24 @@ pub struct LettersArgs {
     pub format: String,
 }
 
+/// Most demonstrations per letter `letters` writes (a PbDlib letter file holds about 10).
+const MAX_LETTER_COUNT: usize = 1_000;
+
 /// Writes the built-in demonstrations, one file per letter.
 pub fn write_letters(args: &LettersArgs) -> Result<()> {
     let letters: Vec<char> = match &args.letters {
         Some(s) => s.chars().filter(|c| c.is_alphabetic()).collect(),
         None => available_letters(),
     };
+    if args.count == 0 || args.count > MAX_LETTER_COUNT {
+        bail!(
+            "--count {}: write between 1 and {MAX_LETTER_COUNT} demonstrations per letter",
+            args.count
+        );
+    }
+    if letters.is_empty() {
+        bail!("--letters names no letter; e.g. --letters AG");
+    }
     std::fs::create_dir_all(&args.out)
         .with_context(|| format!("creating {}", args.out.display()))?;
     for c in letters {

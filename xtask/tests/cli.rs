@@ -717,3 +717,25 @@ fn train_letters_with_accelerations_and_score_with_them() {
         fail(&["train", "letters", "--accelerations", "0", "--out", w]).contains("positive weight")
     );
 }
+
+/// `letters` refuses counts that would write a file `adapt` rejects, and writes nothing.
+#[test]
+fn letters_refuses_an_empty_or_huge_count() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("letters");
+    for count in ["0", "1000000000"] {
+        let err = fail(&[
+            "letters",
+            "--letters",
+            "A",
+            "--count",
+            count,
+            "--out",
+            out.to_str().unwrap(),
+        ]);
+        assert!(err.contains("--count"), "{err}");
+        assert!(!out.exists());
+    }
+    let err = fail(&["letters", "--letters", "12", "--out", out.to_str().unwrap()]);
+    assert!(err.contains("names no letter"), "{err}");
+}
