@@ -233,6 +233,32 @@ impl Ceiling {
     }
 }
 
+/// Executes the references of every setting (in parallel over the references) and sums up
+/// each setting's ceiling; `execute` runs one reference plan and returns success and class.
+fn ceilings<S: Sync>(
+    settings: &[S],
+    name: impl Fn(&S) -> &str,
+    bar: &ProgressBar,
+    execute: impl Fn(&S, &Plan) -> sim::Result<(bool, &'static str)> + Sync,
+) -> Result<Vec<Ceiling>> {
+    let references = reference_plans();
+    settings
+        .iter()
+        .map(|setting| {
+            let outcomes = references
+                .par_iter()
+                .map(|plan| {
+                    let outcome = execute(setting, plan);
+                    bar.inc(1);
+                    outcome
+                })
+                .collect::<sim::Result<Vec<_>>>()
+                .with_context(|| format!("references of setting `{}`", name(setting)))?;
+            Ok(Ceiling::new(name(setting), &outcomes))
+        })
+        .collect()
+}
+
 /// How many of the settings are attainable.
 fn attainable_json(ceilings: &[Ceiling]) -> serde_json::Value {
     let attainable = ceilings.iter().filter(|c| c.attainable()).count();
@@ -341,9 +367,8 @@ fn push(args: &PushArgs) -> Result<()> {
     let reference = PushReference::new(&scenario, args.run.frame.choice())?;
     let mut recorder = crate::record::Recorder::new(args.run.rerun.as_deref())?;
     recorder.static_scene(&demos)?;
-    let references = reference_plans();
     let bar = progress(
-        scenario.settings.len() * (metrics.len() + references.len()),
+        scenario.settings.len() * (metrics.len() + reference_plans().len()),
         args.run.json,
     );
     let mut runs = Vec::new();
@@ -387,30 +412,23 @@ fn push(args: &PushArgs) -> Result<()> {
         }
     }
     bar.set_message("references");
-    let ceilings = scenario
-        .settings
-        .iter()
-        .map(|setting| {
-            let outcomes = references
-                .par_iter()
-                .map(|plan| {
-                    let run = run_setting(
-                        &scenario,
-                        &reference,
-                        setting,
-                        MetricKind::Learned,
-                        plan,
-                        Some(&encoder),
-                        |_| {},
-                    );
-                    bar.inc(1);
-                    run.map(|r| (r.outcome.success, r.outcome.class.name()))
-                })
-                .collect::<sim::Result<Vec<_>>>()
-                .with_context(|| format!("references of setting `{}`", setting.name))?;
-            Ok(Ceiling::new(&setting.name, &outcomes))
-        })
-        .collect::<Result<Vec<_>>>()?;
+    let ceilings = ceilings(
+        &scenario.settings,
+        |s| &s.name,
+        &bar,
+        |setting, plan| {
+            let run = run_setting(
+                &scenario,
+                &reference,
+                setting,
+                MetricKind::Learned,
+                plan,
+                Some(&encoder),
+                |_| {},
+            )?;
+            Ok((run.outcome.success, run.outcome.class.name()))
+        },
+    )?;
     bar.finish_and_clear();
     recorder.finish()?;
     if let Some(dir) = &args.run.plot {
@@ -573,9 +591,8 @@ fn peg(args: &PegArgs) -> Result<()> {
         .iter()
         .flat_map(|s| metrics.iter().map(move |m| (s, *m)))
         .collect();
-    let references = reference_plans();
     let bar = progress(
-        jobs.len() + scenario.settings.len() * references.len(),
+        jobs.len() + scenario.settings.len() * reference_plans().len(),
         args.run.json,
     );
     let mut recorder = crate::record::Recorder::new(args.run.rerun.as_deref())?;
@@ -621,30 +638,23 @@ fn peg(args: &PegArgs) -> Result<()> {
         bar.inc(1);
     }
     bar.set_message("references");
-    let ceilings = scenario
-        .settings
-        .iter()
-        .map(|setting| {
-            let outcomes = references
-                .par_iter()
-                .map(|plan| {
-                    let run = run_setting(
-                        &scenario,
-                        &demo,
-                        setting,
-                        MetricKind::Learned,
-                        plan,
-                        Some(&encoder),
-                        |_| {},
-                    );
-                    bar.inc(1);
-                    run.map(|r| (r.outcome.success, r.outcome.class.name()))
-                })
-                .collect::<sim::Result<Vec<_>>>()
-                .with_context(|| format!("references of setting `{}`", setting.name))?;
-            Ok(Ceiling::new(&setting.name, &outcomes))
-        })
-        .collect::<Result<Vec<_>>>()?;
+    let ceilings = ceilings(
+        &scenario.settings,
+        |s| &s.name,
+        &bar,
+        |setting, plan| {
+            let run = run_setting(
+                &scenario,
+                &demo,
+                setting,
+                MetricKind::Learned,
+                plan,
+                Some(&encoder),
+                |_| {},
+            )?;
+            Ok((run.outcome.success, run.outcome.class.name()))
+        },
+    )?;
     bar.finish_and_clear();
     recorder.finish()?;
     if let Some(dir) = &args.run.plot {
