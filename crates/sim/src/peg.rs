@@ -82,6 +82,12 @@ impl HoleBlock {
                 "{what}: peg_side, clearance and depth must be positive"
             ));
         }
+        if !(self.friction.is_finite() && self.friction >= 0.0) {
+            return Err(format!(
+                "{what}: friction must be a finite number >= 0, got {}",
+                self.friction
+            ));
+        }
         if self.outer_side <= self.peg_side + 2.0 * self.clearance + 0.01 {
             return Err(format!(
                 "{what}: outer_side must exceed the hole by at least 10 mm"

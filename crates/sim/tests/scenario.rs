@@ -73,6 +73,14 @@ fn malformed_scenarios_name_the_file_and_the_field() {
         &text.replace("clearance = 0.0005", "clearance = nan"),
     );
     assert!(e.contains("nan.toml") && e.contains("hole"), "{e}");
+    for friction in ["nan", "-0.4", "inf"] {
+        let e = error_of(
+            dir.path(),
+            "friction.toml",
+            &text.replace("friction = 0.4", &format!("friction = {friction}")),
+        );
+        assert!(e.contains("friction.toml") && e.contains("friction"), "{e}");
+    }
     let missing = dir.path().join("missing.toml");
     let e = PegScenario::load(&missing).unwrap_err().to_string();
     assert!(e.contains("missing.toml"), "{e}");
