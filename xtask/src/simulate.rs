@@ -195,9 +195,9 @@ pub(crate) fn optimiser_for(arg: OptimizerArg, iters: Option<usize>, seed: u64) 
     }
 }
 
-/// What the references of one setting showed (the attainable ceiling).
+/// What the references of one setting showed (its part of the attainable ceiling).
 #[derive(Clone, Debug, serde::Serialize)]
-pub(crate) struct Ceiling {
+pub(crate) struct SettingCeiling {
     setting: String,
     /// Whether the shape-preserving map succeeded, and its class.
     shape_map: (bool, &'static str),
@@ -206,10 +206,10 @@ pub(crate) struct Ceiling {
     grid_size: usize,
 }
 
-impl Ceiling {
+impl SettingCeiling {
     /// From the outcomes of [`reference_plans`] in order (the map first): success and class.
     fn new(setting: &str, outcomes: &[(bool, &'static str)]) -> Self {
-        Ceiling {
+        SettingCeiling {
             setting: setting.to_string(),
             shape_map: outcomes[0],
             grid_successes: outcomes[1..].iter().filter(|o| o.0).count(),
@@ -240,7 +240,7 @@ fn ceilings<S: Sync>(
     name: impl Fn(&S) -> &str,
     bar: &ProgressBar,
     execute: impl Fn(&S, &Plan) -> sim::Result<(bool, &'static str)> + Sync,
-) -> Result<Vec<Ceiling>> {
+) -> Result<Vec<SettingCeiling>> {
     let references = reference_plans();
     settings
         .iter()
@@ -254,13 +254,13 @@ fn ceilings<S: Sync>(
                 })
                 .collect::<sim::Result<Vec<_>>>()
                 .with_context(|| format!("references of setting `{}`", name(setting)))?;
-            Ok(Ceiling::new(name(setting), &outcomes))
+            Ok(SettingCeiling::new(name(setting), &outcomes))
         })
         .collect()
 }
 
 /// How many of the settings are attainable.
-fn attainable_json(ceilings: &[Ceiling]) -> serde_json::Value {
+fn attainable_json(ceilings: &[SettingCeiling]) -> serde_json::Value {
     let attainable = ceilings.iter().filter(|c| c.attainable()).count();
     serde_json::json!({
         "settings": ceilings.len(),
@@ -271,7 +271,7 @@ fn attainable_json(ceilings: &[Ceiling]) -> serde_json::Value {
 
 /// Per metric: successes over all settings and over the attainable ones.
 fn rates_json<'a>(
-    ceilings: &[Ceiling],
+    ceilings: &[SettingCeiling],
     runs: impl Iterator<Item = (&'a str, &'a str, bool)> + Clone,
 ) -> serde_json::Value {
     let attainable: Vec<&str> = ceilings
@@ -300,7 +300,7 @@ fn rates_json<'a>(
 
 /// Prints the ceiling and the rates beside it.
 fn print_ceiling<'a>(
-    ceilings: &[Ceiling],
+    ceilings: &[SettingCeiling],
     runs: impl Iterator<Item = (&'a str, &'a str, bool)> + Clone,
 ) {
     for c in ceilings {
@@ -515,7 +515,7 @@ fn push(args: &PushArgs) -> Result<()> {
                 "abort": r.outcome.abort,
                 "wall_seconds": r.tuning_seconds + r.physics_seconds,
             })).collect::<Vec<_>>(),
-            "references": ceilings.iter().map(Ceiling::json).collect::<Vec<_>>(),
+            "references": ceilings.iter().map(SettingCeiling::json).collect::<Vec<_>>(),
             "attainable": attainable_json(&ceilings),
             "rates": rates_json(&ceilings, summary()),
             "wall_seconds": started.elapsed().as_secs_f64(),
@@ -671,7 +671,7 @@ fn peg(args: &PegArgs) -> Result<()> {
             "optimizer": optimiser.name(),
             "frame": args.run.frame.choice().name(),
             "runs": runs.iter().map(run_json).collect::<Vec<_>>(),
-            "references": ceilings.iter().map(Ceiling::json).collect::<Vec<_>>(),
+            "references": ceilings.iter().map(SettingCeiling::json).collect::<Vec<_>>(),
             "attainable": attainable_json(&ceilings),
             "rates": rates_json(&ceilings, summary()),
             "wall_seconds": started.elapsed().as_secs_f64(),
