@@ -12,7 +12,7 @@ fn letters_on_disk_adapt_with_dmp_and_kmp() {
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("A.mat");
     let demos = letters::letter_demos('A', 10, 42).unwrap();
-    io::write_atomic(&path, &io::mat::to_bytes(&demos)).unwrap();
+    io::write_output(&path, &io::mat::to_bytes(&demos)).unwrap();
     let loaded = io::load_demos(&path).unwrap();
     assert_eq!(loaded.len(), 10);
 

@@ -256,15 +256,15 @@ pub fn run(args: &AdaptArgs) -> Result<()> {
         "out": args.out.as_ref().map(|p| p.display().to_string()),
     });
     if args.json {
-        println!("{}", serde_json::to_string_pretty(&report)?);
+        outln!("{}", serde_json::to_string_pretty(&report)?)?;
     } else {
-        print_text(&report);
+        print_text(&report)?;
     }
     Ok(())
 }
 
-fn print_text(r: &Value) {
-    println!(
+fn print_text(r: &Value) -> Result<()> {
+    outln!(
         "{} adaptation of {} ({}-D, {} points), k_h = {}, lambda = {}",
         r["model"].as_str().unwrap_or(""),
         r["source"].as_str().unwrap_or(""),
@@ -272,14 +272,15 @@ fn print_text(r: &Value) {
         r["n_points"],
         r["theta"]["k_h"],
         r["theta"]["lambda"]
-    );
-    println!("constraint errors: {}", r["constraint_errors"]);
+    )?;
+    outln!("constraint errors: {}", r["constraint_errors"])?;
     if let Some(costs) = r["costs"].as_object() {
         for (k, v) in costs {
-            println!("  {k:>8}: {v}");
+            outln!("  {k:>8}: {v}")?;
         }
     }
     if let Some(p) = r["out"].as_str() {
-        println!("wrote {p}");
+        outln!("wrote {p}")?;
     }
+    Ok(())
 }

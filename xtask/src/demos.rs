@@ -143,8 +143,8 @@ pub fn write_letters(args: &LettersArgs) -> Result<()> {
             "mat" => io::mat::to_bytes(&demos),
             other => bail!("--format {other}: use csv, npy or mat"),
         };
-        io::write_atomic(&path, &bytes)?;
-        println!("wrote {}", path.display());
+        io::write_output(&path, &bytes)?;
+        outln!("wrote {}", path.display())?;
     }
     Ok(())
 }

@@ -310,6 +310,8 @@ struct SweepSummary {
 
 /// Runs `cargo xtask experiments`.
 pub fn run(args: &ExperimentArgs) -> Result<()> {
+    lfd_core::io::check_output_dir(&args.out)
+        .with_context(|| format!("--out {}: the report cannot be written", args.out.display()))?;
     match args.which.as_str() {
         "metric" => metric(args),
         "letters" => {
@@ -446,7 +448,7 @@ fn metric(args: &ExperimentArgs) -> Result<()> {
         }
     }
     let json_path = args.out.join("e1-metric.json");
-    lfd_core::io::write_atomic(
+    lfd_core::io::write_output(
         &json_path,
         serde_json::to_string_pretty(&json!({"weights": meta, "cases": summaries}))?.as_bytes(),
     )?;
@@ -532,7 +534,7 @@ fn metric(args: &ExperimentArgs) -> Result<()> {
         md,
         "\nFigures `e1-<case>-pair.png` show, where one exists, the pair with the largest judge gap on which MSE (DMP) or MLE (KMP) prefers the worse adaptation and the learned metric the better one, the better one without an abrupt change (jerk ratio <= {ABRUPT_JERK_RATIO})."
     );
-    lfd_core::io::write_atomic(&args.out.join("e1-metric.md"), md.as_bytes())?;
-    print!("{md}");
+    lfd_core::io::write_output(&args.out.join("e1-metric.md"), md.as_bytes())?;
+    out!("{md}")?;
     Ok(())
 }

@@ -74,7 +74,7 @@ pub fn run(args: &TrainArgs, task: Task) -> Result<()> {
         .out
         .clone()
         .unwrap_or_else(|| PathBuf::from("assets/models").join(physics_weights_name(task)));
-    crate::train::create_parent(&out)?;
+    crate::train::check_weights_output(&out)?;
     let suite = Suite::load(&resolve(&args.suite))?;
     if suite.size(SetKind::Training) < 5 {
         bail!(
@@ -191,18 +191,18 @@ pub fn run(args: &TrainArgs, task: Task) -> Result<()> {
     });
     write_report(&out, &report, args.json)?;
     if !args.json {
-        println!(
+        outln!(
             "held-out-setting triplet accuracy {best:.3}, extrapolation-region accuracy {}",
             extrapolation.map_or(
                 "– (no setting there had both outcomes)".into(),
                 |a| format!("{a:.3}")
             )
-        );
-        println!(
+        )?;
+        outln!(
             "wrote {} (and its .json metadata and .train-report.json) in {:.0} s",
             out.display(),
             started.elapsed().as_secs_f64()
-        );
+        )?;
     }
     Ok(())
 }

@@ -168,7 +168,8 @@ pub fn plane(
         std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
     }
     // draw to a temporary name, then rename: no half-written figure is left behind
-    let tmp = path.with_extension(format!("tmp.{ext}"));
+    let staged = lfd_core::io::StagedOutput::new(path)?;
+    let tmp = staged.path().to_path_buf();
     match ext.as_str() {
         "png" => draw(
             BitMapBackend::new(&tmp, (900, 800)).into_drawing_area(),
@@ -186,7 +187,7 @@ pub fn plane(
         )?,
         _ => bail!("{}: figures are written as .png or .svg", path.display()),
     }
-    std::fs::rename(&tmp, path).with_context(|| format!("writing {}", path.display()))?;
+    staged.commit()?;
     Ok(())
 }
 
@@ -295,7 +296,8 @@ pub fn cost_curve(path: &Path, title: &str, costs: &[f64]) -> Result<()> {
     if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
         std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
     }
-    let tmp = path.with_extension("tmp.png");
+    let staged = lfd_core::io::StagedOutput::new(path)?;
+    let tmp = staged.path().to_path_buf();
     {
         let text = font_available();
         let root = BitMapBackend::new(&tmp, (900, 500)).into_drawing_area();
@@ -353,6 +355,6 @@ pub fn cost_curve(path: &Path, title: &str, costs: &[f64]) -> Result<()> {
             .map_err(|e| anyhow::anyhow!("{e:?}"))?;
         root.present().map_err(|e| anyhow::anyhow!("{e:?}"))?;
     }
-    std::fs::rename(&tmp, path).with_context(|| format!("writing {}", path.display()))?;
+    staged.commit()?;
     Ok(())
 }

@@ -6,8 +6,8 @@
 //! `target` and `tip` (points per step), `contacts` (tool–object contact points per step), the
 //! task's scalars per step on the `sim_time` timeline (`insertion_depth`,
 //! `block_target_distance`) and `tuning/cost` (the tuned cost per evaluation on the `evaluation`
-//! timeline); the demonstrations under `world/demo`. The file is written under a temporary name
-//! and renamed when complete.
+//! timeline); the demonstrations under `world/demo`. A regular file is written under a temporary
+//! name and renamed when complete (`lfd_core::io::StagedOutput`).
 
 use std::path::Path;
 
@@ -104,7 +104,7 @@ impl Recorder {
 
 #[cfg(feature = "rerun")]
 mod active {
-    use std::path::{Path, PathBuf};
+    use std::path::Path;
 
     use anyhow::{Context, Result, anyhow};
     use rerun::{
@@ -128,8 +128,7 @@ mod active {
 
     pub struct Active {
         stream: RecordingStream,
-        path: PathBuf,
-        temporary: PathBuf,
+        output: lfd_core::io::StagedOutput,
         step: usize,
         shapes_logged: bool,
         error: Option<anyhow::Error>,
@@ -144,20 +143,22 @@ mod active {
 
     impl Active {
         pub fn new(path: &Path) -> Result<Self> {
-            let temporary = path.with_extension("rrd.partial");
+            let output = lfd_core::io::StagedOutput::new(path)?;
             if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
                 std::fs::create_dir_all(dir)
                     .with_context(|| format!("creating {}", dir.display()))?;
             }
             let stream = RecordingStreamBuilder::new("autolfd")
-                .save(&temporary)
+                .save(output.path())
                 .with_context(|| {
-                    format!("opening {} for the Rerun recording", temporary.display())
+                    format!(
+                        "opening {} for the Rerun recording",
+                        output.path().display()
+                    )
                 })?;
             Ok(Self {
                 stream,
-                path: path.to_path_buf(),
-                temporary,
+                output,
                 step: 0,
                 shapes_logged: false,
                 error: None,
@@ -416,8 +417,7 @@ mod active {
                 .flush_blocking()
                 .map_err(|e| anyhow!("flushing the Rerun recording: {e}"))?;
             drop(self.stream);
-            std::fs::rename(&self.temporary, &self.path)
-                .with_context(|| format!("writing {}", self.path.display()))?;
+            self.output.commit()?;
             Ok(())
         }
     }

@@ -290,6 +290,12 @@ struct Auc {
 
 /// Runs `cargo xtask regress`.
 pub fn run(args: &RegressArgs) -> Result<()> {
+    for (flag, path) in [("--json", &args.json), ("--markdown", &args.markdown)] {
+        if let Some(path) = path {
+            lfd_core::io::check_output(path)
+                .with_context(|| format!("{flag} {}: cannot be written", path.display()))?;
+        }
+    }
     let records = if args.merge.is_empty() {
         run_jobs(args)?
     } else {
@@ -324,9 +330,9 @@ pub fn run(args: &RegressArgs) -> Result<()> {
     let floors = load_floors(&resolve(&args.floors))?;
     let breaches = check_floors(&rates, &floors);
     let report = markdown(&rates, &ceilings, &separations, &aucs, &breaches);
-    print!("{report}");
+    out!("{report}")?;
     if let Some(path) = &args.markdown {
-        write_atomically(path, report.as_bytes())?;
+        write_output_file(path, report.as_bytes())?;
     }
     if let Some(path) = &args.json {
         let value = serde_json::json!({
@@ -337,7 +343,7 @@ pub fn run(args: &RegressArgs) -> Result<()> {
             "auc": aucs,
             "floor_breaches": breaches,
         });
-        write_atomically(path, serde_json::to_string_pretty(&value)?.as_bytes())?;
+        write_output_file(path, serde_json::to_string_pretty(&value)?.as_bytes())?;
     }
     if !breaches.is_empty() {
         bail!(
@@ -1074,11 +1080,11 @@ fn markdown(
     s
 }
 
-fn write_atomically(path: &Path, bytes: &[u8]) -> Result<()> {
+fn write_output_file(path: &Path, bytes: &[u8]) -> Result<()> {
     if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
         std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
     }
-    lfd_core::io::write_atomic(path, bytes).with_context(|| format!("writing {}", path.display()))
+    lfd_core::io::write_output(path, bytes).with_context(|| format!("writing {}", path.display()))
 }
 
 #[cfg(test)]

@@ -87,6 +87,21 @@ pub struct RunFlags {
     frame: FrameArg,
 }
 
+impl RunFlags {
+    /// Fails before any tuning when `--rerun` or `--plot` cannot be written.
+    fn check_outputs(&self) -> Result<()> {
+        if let Some(rrd) = &self.rerun {
+            lfd_core::io::check_output(rrd)
+                .with_context(|| format!("--rerun {}: cannot be written", rrd.display()))?;
+        }
+        if let Some(dir) = &self.plot {
+            lfd_core::io::check_output_dir(dir)
+                .with_context(|| format!("--plot {}: cannot be written", dir.display()))?;
+        }
+        Ok(())
+    }
+}
+
 /// `--frame` flag.
 #[derive(Clone, Copy, Debug, ValueEnum, PartialEq, Eq)]
 pub enum FrameArg {
@@ -302,9 +317,9 @@ fn rates_json<'a>(
 fn print_ceiling<'a>(
     ceilings: &[SettingCeiling],
     runs: impl Iterator<Item = (&'a str, &'a str, bool)> + Clone,
-) {
+) -> Result<()> {
     for c in ceilings {
-        println!(
+        outln!(
             "reference  {:<20} shape map {:<13} grid {:>2}/{} succeed -> {}",
             c.setting,
             c.shape_map.1,
@@ -315,18 +330,22 @@ fn print_ceiling<'a>(
             } else {
                 "not attainable"
             }
-        );
+        )?;
     }
     let attainable = ceilings.iter().filter(|c| c.attainable()).count();
-    println!("attainable {attainable}/{} settings", ceilings.len());
+    outln!("attainable {attainable}/{} settings", ceilings.len())?;
     if let serde_json::Value::Object(rates) = rates_json(ceilings, runs) {
         for (metric, r) in rates {
-            println!(
+            outln!(
                 "{metric:<20} {}/{} over all settings, {}/{} over the attainable ones",
-                r["successes"], r["runs"], r["attainable_successes"], r["attainable_runs"]
-            );
+                r["successes"],
+                r["runs"],
+                r["attainable_successes"],
+                r["attainable_runs"]
+            )?;
         }
     }
+    Ok(())
 }
 
 /// The pushed block's outline on the table (a closed square turned by `yaw`).
@@ -351,6 +370,7 @@ fn push(args: &PushArgs) -> Result<()> {
     use sim::push_run::{PushReference, run_setting, scenario_demos};
     use sim::scenario::PushScenario;
     let started = Instant::now();
+    args.run.check_outputs()?;
     let path = resolve(&args.scenario);
     let mut scenario = PushScenario::load(&path)?;
     if let Some(seed) = args.run.seed {
@@ -520,9 +540,9 @@ fn push(args: &PushArgs) -> Result<()> {
             "rates": rates_json(&ceilings, summary()),
             "wall_seconds": started.elapsed().as_secs_f64(),
         });
-        println!("{}", serde_json::to_string_pretty(&value)?);
+        outln!("{}", serde_json::to_string_pretty(&value)?)?;
     } else {
-        println!(
+        outln!(
             "{:<14} {:<8} {:<8} {:<13} {:>10} {:>8} {:>9} {:>8} {:>8} {:>9} {:>10} {:>7}",
             "setting",
             "metric",
@@ -536,11 +556,11 @@ fn push(args: &PushArgs) -> Result<()> {
             "learned",
             "mle",
             "wall s"
-        );
+        )?;
         for r in &runs {
             let o = &r.outcome;
             let e = &r.constraint_errors;
-            println!(
+            outln!(
                 "{:<14} {:<8} {:<8} {:<13} {:>10.1} {:>8.1} {:>9} {:>8.1} {:>8.1} {:>9.2} {:>10.3e} {:>7.2}",
                 r.setting,
                 r.metric.name(),
@@ -554,23 +574,24 @@ fn push(args: &PushArgs) -> Result<()> {
                 r.learned_cost.unwrap_or(f64::NAN),
                 r.mle_cost,
                 r.tuning_seconds + r.physics_seconds
-            );
+            )?;
         }
-        print_ceiling(&ceilings, summary());
-        println!(
+        print_ceiling(&ceilings, summary())?;
+        outln!(
             "scenario {} · seed {} · optimizer {} · frame {} · {:.1} s",
             path.display(),
             scenario.seed,
             optimiser.name(),
             args.run.frame.choice().name(),
             started.elapsed().as_secs_f64()
-        );
+        )?;
     }
     Ok(())
 }
 
 fn peg(args: &PegArgs) -> Result<()> {
     let started = Instant::now();
+    args.run.check_outputs()?;
     let path = resolve(&args.scenario);
     let mut scenario = PegScenario::load(&path)?;
     if let Some(seed) = args.run.seed {
@@ -676,24 +697,24 @@ fn peg(args: &PegArgs) -> Result<()> {
             "rates": rates_json(&ceilings, summary()),
             "wall_seconds": started.elapsed().as_secs_f64(),
         });
-        println!("{}", serde_json::to_string_pretty(&value)?);
+        outln!("{}", serde_json::to_string_pretty(&value)?)?;
     } else {
-        print_table(&runs);
-        print_ceiling(&ceilings, summary());
-        println!(
+        print_table(&runs)?;
+        print_ceiling(&ceilings, summary())?;
+        outln!(
             "scenario {} · seed {} · optimizer {} · frame {} · {:.1} s",
             path.display(),
             scenario.seed,
             optimiser.name(),
             args.run.frame.choice().name(),
             started.elapsed().as_secs_f64()
-        );
+        )?;
         if let Some(rrd) = &args.run.rerun {
-            println!(
+            outln!(
                 "recording: {} (open with `rerun {}`)",
                 rrd.display(),
                 rrd.display()
-            );
+            )?;
         }
     }
     Ok(())
@@ -725,8 +746,8 @@ fn run_json(run: &PegRun) -> serde_json::Value {
     })
 }
 
-fn print_table(runs: &[PegRun]) {
-    println!(
+fn print_table(runs: &[PegRun]) -> Result<()> {
+    outln!(
         "{:<20} {:<8} {:<8} {:<12} {:>9} {:>9} {:>9} {:>9} {:>10} {:>7}",
         "setting",
         "metric",
@@ -738,10 +759,10 @@ fn print_table(runs: &[PegRun]) {
         "learned",
         "mse",
         "wall s"
-    );
+    )?;
     for run in runs {
         let o = &run.outcome;
-        println!(
+        outln!(
             "{:<20} {:<8} {:<8} {:<12} {:>9.1} {:>9.2} {:>9.0} {:>9.2} {:>10.2e} {:>7.2}",
             run.setting,
             run.metric.name(),
@@ -753,8 +774,9 @@ fn print_table(runs: &[PegRun]) {
             run.learned_cost.unwrap_or(f64::NAN),
             run.mse_cost,
             run.tuning_seconds + run.physics_seconds
-        );
+        )?;
     }
+    Ok(())
 }
 
 fn figures(

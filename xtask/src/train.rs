@@ -188,7 +188,7 @@ pub fn run(args: &TrainArgs) -> Result<()> {
         .out
         .clone()
         .unwrap_or_else(|| PathBuf::from(LETTERS_WEIGHTS));
-    create_parent(&out)?;
+    check_weights_output(&out)?;
     let started = Instant::now();
     let source = match &args.demos {
         Some(dir) => DemoSource::Recorded(recorded_letters(dir)?),
@@ -359,20 +359,20 @@ pub fn run(args: &TrainArgs) -> Result<()> {
     });
     write_report(&out, &report, args.json)?;
     if !args.json {
-        println!(
+        outln!(
             "held-out-letter triplet accuracy {best:.3}, extrapolation-region accuracy {extrapolation:.3}"
-        );
-        println!(
+        )?;
+        outln!(
             "held-out medians: d(demo, positive) {positive_distance:.2}, d(demo, negative) / d(demo, positive) {distance_ratio:.2}"
-        );
+        )?;
         for (k, a, n) in &per_kind {
-            println!("  {k:>22}: {a:.3} ({n})");
+            outln!("  {k:>22}: {a:.3} ({n})")?;
         }
-        println!(
+        outln!(
             "wrote {} (and its .json metadata and .train-report.json) in {:.0} s",
             out.display(),
             started.elapsed().as_secs_f64()
-        );
+        )?;
     }
     Ok(())
 }
@@ -404,14 +404,19 @@ fn per_kind_accuracy(
         .collect())
 }
 
-/// Creates the directory `weights` will be written to, before any training, so that a bad
-/// `--out` fails at once rather than after minutes of work.
-pub fn create_parent(weights: &std::path::Path) -> Result<()> {
-    match weights.parent() {
-        Some(dir) if !dir.as_os_str().is_empty() => std::fs::create_dir_all(dir)
-            .with_context(|| format!("cannot create {} for the weights", dir.display())),
-        _ => Ok(()),
+/// Checks that the weights, their metadata and the training report can be written, before any
+/// training, so that a bad `--out` fails at once rather than after minutes of work.
+pub fn check_weights_output(weights: &std::path::Path) -> Result<()> {
+    for path in [
+        weights.to_path_buf(),
+        siamese::encoder::metadata_path(weights),
+        weights.with_extension("train-report.json"),
+    ] {
+        lfd_core::io::check_output(&path).with_context(|| {
+            format!("--out {}: the weights cannot be written", weights.display())
+        })?;
     }
+    Ok(())
 }
 
 /// Writes the training report beside the weights (`letters.safetensors` ->
@@ -422,12 +427,12 @@ pub fn write_report(
     print: bool,
 ) -> Result<()> {
     let text = serde_json::to_string_pretty(report)?;
-    lfd_core::io::write_atomic(
+    lfd_core::io::write_output(
         &weights.with_extension("train-report.json"),
         text.as_bytes(),
     )?;
     if print {
-        println!("{text}");
+        outln!("{text}")?;
     }
     Ok(())
 }

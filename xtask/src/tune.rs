@@ -3,7 +3,7 @@
 use std::path::PathBuf;
 use std::time::Instant;
 
-use anyhow::{Result, bail};
+use anyhow::{Context, Result, bail};
 use clap::{Args, ValueEnum};
 use indicatif::{ProgressBar, ProgressStyle};
 use lfd_core::gmm::GmmConfig;
@@ -112,6 +112,14 @@ pub struct TuneArgs {
 /// Runs `cargo xtask tune`.
 pub fn run(args: &TuneArgs) -> Result<()> {
     let started = Instant::now();
+    if let Some(out) = &args.out {
+        lfd_core::io::check_output(out)
+            .with_context(|| format!("--out {}: cannot be written", out.display()))?;
+    }
+    if let Some(dir) = &args.plot {
+        lfd_core::io::check_output_dir(dir)
+            .with_context(|| format!("--plot {}: cannot be written", dir.display()))?;
+    }
     let metric: MetricKind = args.metric.into();
     let bounds = ThetaBounds::DEFAULT;
     let (dmp, kmp, reference, covariances, demos, constraints);
@@ -246,9 +254,9 @@ pub fn run(args: &TuneArgs) -> Result<()> {
         "seconds": seconds,
     });
     if args.json {
-        println!("{}", serde_json::to_string_pretty(&out)?);
+        outln!("{}", serde_json::to_string_pretty(&out)?)?;
     } else {
-        println!(
+        outln!(
             "{} {} on {}: {} from {:.4} at k_h = {:.4e}, lambda = {:.4e} to {:.4} at k_h = {:.4e}, lambda = {:.4e} ({} evaluations, {:.2} s)",
             args.model.name(),
             report.optimizer,
@@ -262,13 +270,16 @@ pub fn run(args: &TuneArgs) -> Result<()> {
             report.best_theta.lambda,
             report.history.len(),
             seconds
-        );
-        println!("constraint errors: {}", json!(constraints.errors(&best)));
-        println!("costs of the result: {costs}");
-        println!(
+        )?;
+        outln!("constraint errors: {}", json!(constraints.errors(&best)))?;
+        outln!("costs of the result: {costs}")?;
+        outln!(
             "judge: shape {:.3}, constraints {:.3}, jerk ratio {:.1}, total {:.3}",
-            judgement.shape, judgement.constraints, judgement.jerk_ratio, judgement.total
-        );
+            judgement.shape,
+            judgement.constraints,
+            judgement.jerk_ratio,
+            judgement.total
+        )?;
     }
     Ok(())
 }

@@ -446,7 +446,7 @@ pub fn run(args: &ExperimentArgs) -> Result<()> {
         }
     }
 
-    lfd_core::io::write_atomic(
+    lfd_core::io::write_output(
         &args.out.join("e2-e4-letters.json"),
         serde_json::to_string_pretty(&json!({
             "thresholds": {"abrupt_jerk_ratio": ABRUPT_JERK_RATIO, "distorted_shape": DISTORTED_SHAPE, "missed_constraint": MISSED_CONSTRAINT},
@@ -607,7 +607,7 @@ pub fn run(args: &ExperimentArgs) -> Result<()> {
         md,
         "\nFigures: `e23-<case>-adapted.png` (demonstrations, the shape-preserving map, GD iterations 0, n/6, n/3 and the GD and BO results, the MSE/MLE-tuned BO result), `e23-<case>-<optimizer>-cost.png`."
     );
-    lfd_core::io::write_atomic(&args.out.join("e2-e4-letters.md"), md.as_bytes())?;
-    print!("{md}");
+    lfd_core::io::write_output(&args.out.join("e2-e4-letters.md"), md.as_bytes())?;
+    out!("{md}")?;
     Ok(())
 }

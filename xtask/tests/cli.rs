@@ -1,47 +1,8 @@
 //! The command line as a user runs it.
 
-use std::process::Command;
+mod common;
 
-fn xtask(args: &[&str]) -> std::process::Output {
-    Command::new(env!("CARGO_BIN_EXE_xtask"))
-        .args(args)
-        .output()
-        .expect("run xtask")
-}
-
-/// Fails the test, with the command's stderr, unless it succeeded.
-fn assert_succeeded(out: std::process::Output) -> std::process::Output {
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    out
-}
-
-/// Runs xtask and fails the test unless it succeeds.
-fn succeed(args: &[&str]) -> std::process::Output {
-    assert_succeeded(xtask(args))
-}
-
-/// The command's stderr; fails the test, with its stdout, if the command succeeded.
-fn assert_failed(out: std::process::Output) -> String {
-    assert!(
-        !out.status.success(),
-        "expected a failure, got: {}",
-        String::from_utf8_lossy(&out.stdout)
-    );
-    String::from_utf8_lossy(&out.stderr).into_owned()
-}
-
-/// Runs xtask, which must fail, and returns its stderr.
-fn fail(args: &[&str]) -> String {
-    assert_failed(xtask(args))
-}
-
-fn json(args: &[&str]) -> serde_json::Value {
-    serde_json::from_slice(&succeed(args).stdout).expect("one JSON object")
-}
+use common::{assert_failed, assert_succeeded, fail, json, succeed, xtask};
 
 #[test]
 fn adapt_dmp_json_and_csv() {

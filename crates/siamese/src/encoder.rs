@@ -430,8 +430,8 @@ impl Encoder {
             .map_err(|e| SiameseError::Invalid(format!("cannot serialise the weights: {e}")))?;
         let json = serde_json::to_string_pretty(metadata)
             .map_err(|e| SiameseError::Invalid(e.to_string()))?;
-        lfd_core::io::write_atomic(&metadata_path(path), json.as_bytes())?;
-        lfd_core::io::write_atomic(path, &file)?;
+        lfd_core::io::write_output(&metadata_path(path), json.as_bytes())?;
+        lfd_core::io::write_output(path, &file)?;
         Ok(())
     }
 
