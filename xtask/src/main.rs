@@ -23,6 +23,7 @@ mod adapt;
 mod args;
 mod demos;
 mod experiments;
+mod journal;
 mod models;
 mod physics_training;
 mod plot;

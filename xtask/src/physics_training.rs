@@ -52,7 +52,10 @@ fn labelled_runs(
         .collect();
     let bar = progress(jobs.len(), false);
     bar.set_message(format!("{} {} in physics", task.name(), set.name()));
-    let executed = execute_all(&scenarios, &jobs, encoders, None, &|| bar.inc(1))?;
+    let executed = execute_all(&scenarios, &jobs, encoders, None, &|_, _| {
+        bar.inc(1);
+        Ok(())
+    })?;
     bar.finish_and_clear();
     let runs = jobs
         .iter()

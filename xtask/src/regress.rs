@@ -4,7 +4,7 @@
 //! physical success (over the tuned runs and runs at random `Theta`); committed floors
 //! (`scenarios/floors.toml`) that make it exit non-zero when a rate falls below them.
 
-use std::collections::BTreeMap;
+use std::collections::{BTreeMap, HashMap};
 use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result, bail};
@@ -72,6 +72,14 @@ pub struct RegressArgs {
     /// Instead of running: combine the JSON outputs of shards, report and check floors.
     #[arg(long, num_args = 1..)]
     merge: Vec<PathBuf>,
+    /// Append each finished record to this JSON-lines file as the run goes (default:
+    /// `target/regress/<set>-<frames>[-shard-I-of-N].jsonl`).
+    #[arg(long, conflicts_with = "resume")]
+    journal: Option<PathBuf>,
+    /// Continue the interrupted run whose journal this is: its finished jobs are not run again
+    /// and the report equals an uninterrupted run's.
+    #[arg(long, conflicts_with = "merge")]
+    resume: Option<PathBuf>,
 }
 
 /// The two tasks.
@@ -563,11 +571,95 @@ fn run_jobs(args: &RegressArgs) -> Result<Vec<Record>> {
             .map(|(_, j)| j)
             .collect();
     }
-    let bar = progress(jobs.len(), false);
+    let keys: Vec<String> = jobs.iter().map(|job| format!("{job:?}")).collect();
+    let run = format!(
+        "regress {} · frames {} · suite {} · shard {} · weights {} · physics weights {}",
+        set.name(),
+        frames
+            .iter()
+            .map(|f| f.name())
+            .collect::<Vec<_>>()
+            .join(","),
+        args.suite.display(),
+        args.shard.as_deref().unwrap_or("all"),
+        args.weights
+            .as_deref()
+            .map_or("shipped".into(), |w| w.display().to_string()),
+        args.physics_weights.display(),
+    );
+    let fingerprint = crate::journal::fingerprint(
+        std::iter::once(run.as_str()).chain(keys.iter().map(String::as_str)),
+    );
+    let (journal, mut finished) = match &args.resume {
+        Some(path) => crate::journal::Journal::resume::<Record>(path, &fingerprint)?,
+        None => {
+            let path = args
+                .journal
+                .clone()
+                .unwrap_or_else(|| default_journal(args, set, &frames));
+            if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
+                std::fs::create_dir_all(dir)
+                    .with_context(|| format!("creating {}", dir.display()))?;
+            }
+            let journal = crate::journal::Journal::create(&path, &run, &fingerprint, jobs.len())?;
+            (journal, HashMap::new())
+        }
+    };
+    let pending: Vec<usize> = (0..jobs.len())
+        .filter(|&k| !finished.contains_key(&keys[k]))
+        .collect();
+    eprintln!(
+        "journal: {} ({} of {} jobs finished before; after an interruption, `--resume {}` \
+         continues)",
+        journal.path().display(),
+        jobs.len() - pending.len(),
+        jobs.len(),
+        journal.path().display()
+    );
+    let pending_jobs: Vec<Job> = pending.iter().map(|&k| jobs[k].clone()).collect();
+    let bar = progress(pending_jobs.len(), false);
     bar.set_message(format!("regress {}", set.name()));
-    let results = execute_all(&scenarios, &jobs, &encoders, args.jobs, &|| bar.inc(1))?;
+    let results = execute_all(
+        &scenarios,
+        &pending_jobs,
+        &encoders,
+        args.jobs,
+        &|k, executed| {
+            bar.inc(1);
+            journal.append(&keys[pending[k]], &executed.record)
+        },
+    )?;
     bar.finish_and_clear();
-    Ok(results.into_iter().map(|e| e.record).collect())
+    for (k, executed) in pending.into_iter().zip(results) {
+        finished.insert(keys[k].clone(), executed.record);
+    }
+    // in job order, as an uninterrupted run reports them
+    keys.iter()
+        .map(|key| {
+            finished
+                .remove(key)
+                .context("a job of the run has no record (it was listed twice)")
+        })
+        .collect()
+}
+
+/// Where a run's journal goes unless `--journal` says.
+fn default_journal(args: &RegressArgs, set: SetKind, frames: &[FrameChoice]) -> PathBuf {
+    let mut name = format!(
+        "{}-{}",
+        set.name(),
+        frames
+            .iter()
+            .map(|f| f.name())
+            .collect::<Vec<_>>()
+            .join("-")
+    );
+    if let Some(shard) = &args.shard {
+        name.push_str(&format!("-shard-{}", shard.replace('/', "-of-")));
+    }
+    crate::models::workspace_root()
+        .join("target/regress")
+        .join(format!("{name}.jsonl"))
 }
 
 /// One executed job.
@@ -580,14 +672,14 @@ pub(crate) struct Executed {
     pub(crate) class: &'static str,
 }
 
-/// Runs `jobs` in parallel on `threads` workers (all cores by default), in job order; `tick`
-/// after each.
+/// Runs `jobs` in parallel on `threads` workers (all cores by default), in job order; `done`
+/// with each job's index and result as it finishes.
 pub(crate) fn execute_all(
     scenarios: &Scenarios,
     jobs: &[Job],
     encoders: &Encoders,
     threads: Option<usize>,
-    tick: &(dyn Fn() + Sync),
+    done: &(dyn Fn(usize, &Executed) -> Result<()> + Sync),
 ) -> Result<Vec<Executed>> {
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(threads.unwrap_or(0))
@@ -595,10 +687,11 @@ pub(crate) fn execute_all(
         .context("starting the worker threads")?;
     let results: Vec<Result<Executed>> = pool.install(|| {
         jobs.par_iter()
-            .map(|job| {
-                let out = execute(scenarios, job, encoders);
-                tick();
-                out
+            .enumerate()
+            .map(|(k, job)| {
+                let executed = execute(scenarios, job, encoders)?;
+                done(k, &executed)?;
+                Ok(executed)
             })
             .collect()
     });

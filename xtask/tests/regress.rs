@@ -254,3 +254,102 @@ fn physics_labelled_training_writes_weights_a_task_can_load() {
     assert!(!no_labels.status.success());
     assert!(String::from_utf8_lossy(&no_labels.stderr).contains("--labels physics"));
 }
+
+/// The report without what a rerun cannot repeat (wall times).
+fn without_wall_times(mut value: serde_json::Value) -> serde_json::Value {
+    fn strip(v: &mut serde_json::Value) {
+        match v {
+            serde_json::Value::Object(map) => {
+                map.retain(|k, _| !k.contains("wall_seconds"));
+                map.values_mut().for_each(strip);
+            }
+            serde_json::Value::Array(items) => items.iter_mut().for_each(strip),
+            _ => {}
+        }
+    }
+    strip(&mut value);
+    value
+}
+
+#[test]
+fn a_killed_run_resumes_to_the_uninterrupted_report() {
+    let dir = tempfile::tempdir().unwrap();
+    let suite = suite_variant(dir.path(), &[("quick = 10", "quick = 2")]);
+    let common = [
+        "--quick",
+        "--suite",
+        suite.to_str().unwrap(),
+        "--random-thetas",
+        "0",
+        "--floors",
+        "/dev/null",
+    ];
+    let whole = dir.path().join("whole.json");
+    let whole_journal = dir.path().join("whole.jsonl");
+    let mut args = common.to_vec();
+    args.extend([
+        "--journal",
+        whole_journal.to_str().unwrap(),
+        "--json",
+        whole.to_str().unwrap(),
+    ]);
+    let out = regress(&args);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let jobs = read_json(&whole)["records"].as_array().unwrap().len();
+
+    let journal = dir.path().join("killed.jsonl");
+    let mut child = Command::new(env!("CARGO_BIN_EXE_xtask"))
+        .current_dir(workspace())
+        .arg("regress")
+        .args(common)
+        .args(["--journal", journal.to_str().unwrap()])
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    let lines = |p: &Path| std::fs::read_to_string(p).map_or(0, |t| t.lines().count());
+    while lines(&journal) < 1 + jobs / 3 {
+        assert!(
+            child.try_wait().unwrap().is_none(),
+            "the run ended before it was killed"
+        );
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+    child.kill().unwrap();
+    child.wait().unwrap();
+    let finished = lines(&journal) - 1;
+    assert!(finished < jobs, "killed midway: {finished} of {jobs} jobs");
+
+    let resumed = dir.path().join("resumed.json");
+    let mut args = common.to_vec();
+    args.extend([
+        "--resume",
+        journal.to_str().unwrap(),
+        "--json",
+        resumed.to_str().unwrap(),
+    ]);
+    let out = regress(&args);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{stderr}");
+    assert!(
+        stderr.contains(&format!("of {jobs} jobs finished before")),
+        "{stderr}"
+    );
+    assert_eq!(lines(&journal), 1 + jobs, "every job journalled once");
+    assert_eq!(
+        without_wall_times(read_json(&resumed)),
+        without_wall_times(read_json(&whole))
+    );
+
+    // a journal resumes only the run that wrote it
+    let mut args = common.to_vec();
+    args[4] = "1";
+    args.extend(["--resume", journal.to_str().unwrap()]);
+    let out = regress(&args);
+    assert!(!out.status.success());
+    assert!(String::from_utf8_lossy(&out.stderr).contains("another run"));
+}

@@ -69,14 +69,14 @@ impl StagedOutput {
 
     /// Moves the finished temporary file onto the target.
     pub fn commit(mut self) -> Result<()> {
-        if let Some(temporary) = self.temporary.take() {
-            if let Err(source) = std::fs::rename(&temporary, &self.target) {
-                let _ = std::fs::remove_file(&temporary);
-                return Err(LfdError::Io {
-                    path: self.target.clone(),
-                    source,
-                });
-            }
+        if let Some(temporary) = self.temporary.take()
+            && let Err(source) = std::fs::rename(&temporary, &self.target)
+        {
+            let _ = std::fs::remove_file(&temporary);
+            return Err(LfdError::Io {
+                path: self.target.clone(),
+                source,
+            });
         }
         Ok(())
     }
