@@ -26,16 +26,29 @@ pub struct DemoSource {
     /// Seed of the built-in handwriting generator.
     #[arg(long, default_value_t = 0)]
     pub demo_seed: u64,
+    /// Resample every demonstration evenly in time to N points (for recordings longer than a
+    /// primitive can factor; off by default).
+    #[arg(long)]
+    pub resample: Option<usize>,
 }
 
 impl DemoSource {
     /// All demonstrations: the file's, or 10 built-in ones of the letter.
     pub fn load_all(&self) -> Result<Vec<Trajectory>> {
-        match &self.demos {
-            Some(path) => io::load_demos(path).map_err(Into::into),
-            None => Handwriting::default()
-                .demos(self.letter, 10, self.demo_seed)
-                .map_err(Into::into),
+        let demos = match &self.demos {
+            Some(path) => io::load_demos(path)?,
+            None => Handwriting::default().demos(self.letter, 10, self.demo_seed)?,
+        };
+        match self.resample {
+            None => Ok(demos),
+            Some(n) if (3..=lfd_core::linalg::MAX_DENSE_SYSTEM).contains(&n) => demos
+                .iter()
+                .map(|d| d.resample(n).map_err(Into::into))
+                .collect(),
+            Some(n) => bail!(
+                "--resample {n}: resample to between 3 and {} points",
+                lfd_core::linalg::MAX_DENSE_SYSTEM
+            ),
         }
     }
 

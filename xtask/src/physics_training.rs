@@ -47,6 +47,7 @@ fn labelled_runs(
                     weights: Weights::Letters,
                     plan: Plan::Adapt(Optimiser::Fixed(theta)),
                     kind: JobKind::Random,
+                    perturbation: sim::perturbation::Perturbation::NONE,
                 })
         })
         .collect();

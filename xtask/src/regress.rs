@@ -15,6 +15,7 @@ use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use sim::peg_run::PegDemo;
+use sim::perturbation::Perturbation;
 use sim::push_run::PushReference;
 use sim::scenario::{PegScenario, PushScenario};
 use sim::suite::{SetKind, Suite};
@@ -80,6 +81,11 @@ pub struct RegressArgs {
     /// and the report equals an uninterrupted run's.
     #[arg(long, conflicts_with = "merge")]
     resume: Option<PathBuf>,
+    /// Also execute every tuned job under each declared perturbation (link masses -20/+20 %,
+    /// friction x0.5/x1.5, servo delay 2/5 ms, tip-target noise 0.2 mm) and report success
+    /// per perturbation beside the nominal rate.
+    #[arg(long)]
+    perturb: bool,
 }
 
 /// The two tasks.
@@ -139,6 +145,8 @@ pub(crate) struct Job {
     pub(crate) plan: Plan,
     /// What the record says the job was.
     pub(crate) kind: JobKind,
+    /// Faults the job's scene runs under.
+    pub(crate) perturbation: Perturbation,
 }
 
 /// Why a job runs.
@@ -150,6 +158,8 @@ pub(crate) enum JobKind {
     Random,
     /// A reference no metric chose (shape-preserving map, reference grid): the ceiling.
     Reference,
+    /// A tuned job executed under a declared perturbation (`--perturb`): robustness.
+    Perturbed,
 }
 
 impl JobKind {
@@ -158,6 +168,7 @@ impl JobKind {
             JobKind::Tuned => "tuned",
             JobKind::Random => "random",
             JobKind::Reference => "reference",
+            JobKind::Perturbed => "perturbed",
         }
     }
 }
@@ -182,9 +193,16 @@ pub(crate) struct Record {
     theta: Option<Theta>,
     pub(crate) success: bool,
     class: String,
+    /// How far the task ended from its goal (m): peg, the tip's lateral distance from the hole's
+    /// axis at its top; push, the block's final distance from the target.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    task_error: Option<f64>,
     /// Push: distance of the executed path from the contact via-point (m).
     #[serde(default)]
     via_error: Option<f64>,
+    /// The perturbation the scene ran under (absent: nominal).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    perturbation: Option<String>,
     /// Learned (letter and physics weights), baseline (MSE or MLE) and Fréchet costs of the
     /// executed trajectory.
     learned: Option<f64>,
@@ -225,6 +243,34 @@ fn letters_weights() -> String {
 struct FloorsFile {
     #[serde(default)]
     floor: Vec<Floor>,
+}
+
+/// Success of one combination under each declared perturbation, beside its nominal rate.
+#[derive(Clone, Debug, Serialize)]
+struct Robustness {
+    task: Task,
+    set: SetKind,
+    frame: FrameChoice,
+    metric: MetricKind,
+    weights: String,
+    optimizer: String,
+    nominal_successes: usize,
+    nominal_runs: usize,
+    /// Median task error of the nominal runs (m).
+    nominal_median_task_error: f64,
+    /// Per perturbation (by name, in the declared order): successes and runs.
+    perturbed: Vec<PerturbedRate>,
+}
+
+/// Successes under one perturbation.
+#[derive(Clone, Debug, Serialize)]
+struct PerturbedRate {
+    perturbation: String,
+    successes: usize,
+    runs: usize,
+    /// Median task error (m): the peg's lateral error at the hole, the block's distance from
+    /// its target.
+    median_task_error: f64,
 }
 
 /// Success rate of one combination.
@@ -335,9 +381,11 @@ pub fn run(args: &RegressArgs) -> Result<()> {
     let ceilings = ceilings(&records, &attainable);
     let separations = separations(&records);
     let aucs = aucs(&records);
+    let robustness = robustness(&records);
     let floors = load_floors(&resolve(&args.floors))?;
     let breaches = check_floors(&rates, &floors);
-    let report = markdown(&rates, &ceilings, &separations, &aucs, &breaches);
+    let mut report = markdown(&rates, &ceilings, &separations, &aucs, &breaches);
+    report.push_str(&robustness_markdown(&robustness));
     out!("{report}")?;
     if let Some(path) = &args.markdown {
         write_output_file(path, report.as_bytes())?;
@@ -349,6 +397,7 @@ pub fn run(args: &RegressArgs) -> Result<()> {
             "ceilings": ceilings,
             "separations": separations,
             "auc": aucs,
+            "perturbations": robustness,
             "floor_breaches": breaches,
         });
         write_output_file(path, serde_json::to_string_pretty(&value)?.as_bytes())?;
@@ -535,11 +584,20 @@ fn run_jobs(args: &RegressArgs) -> Result<Vec<Record>> {
                     weights,
                     plan,
                     kind,
+                    perturbation: Perturbation::NONE,
                 };
                 for &(metric, weights) in &learned {
                     for opt in [OptimizerArg::Bo, OptimizerArg::Gd] {
                         let plan = Plan::Adapt(optimiser_for(opt, None, suite.seed));
                         jobs.push(job(metric, weights, plan, JobKind::Tuned));
+                        if args.perturb {
+                            for perturbation in sim::perturbation::declared(suite.seed) {
+                                jobs.push(Job {
+                                    perturbation,
+                                    ..job(metric, weights, plan, JobKind::Perturbed)
+                                });
+                            }
+                        }
                     }
                 }
                 for theta in random_thetas(suite.seed, task, setting, args.random_thetas) {
@@ -705,57 +763,77 @@ fn execute(scenarios: &Scenarios, job: &Job, encoders: &Encoders) -> Result<Exec
         .get(job.task, job.weights)
         .context("no physics-labelled weights for this task")?;
     let (_, peg_demo, push_reference) = scenarios.frame(job.frame)?;
-    let (setting, optimizer, tuning, success, class, baseline, tuned_learned, via_error, adapted) =
-        match job.task {
-            Task::Peg => {
-                let setting = &scenarios.peg.settings[job.setting];
-                let run = sim::peg_run::run_setting(
-                    &scenarios.peg,
-                    peg_demo,
-                    setting,
-                    job.metric,
-                    &job.plan,
-                    Some(encoder),
-                    |_| {},
-                )
-                .with_context(|| format!("peg setting {}", setting.name))?;
-                (
-                    setting.name.clone(),
-                    run.optimizer,
-                    run.tuning,
-                    run.outcome.success,
-                    run.outcome.class.name(),
-                    run.mse_cost,
-                    run.learned_cost,
-                    None,
-                    run.adapted_in_frame,
-                )
-            }
-            Task::Push => {
-                let setting = &scenarios.push.settings[job.setting];
-                let run = sim::push_run::run_setting(
-                    &scenarios.push,
-                    push_reference,
-                    setting,
-                    job.metric,
-                    &job.plan,
-                    Some(encoder),
-                    |_| {},
-                )
-                .with_context(|| format!("push setting {}", setting.name))?;
-                (
-                    setting.name.clone(),
-                    run.optimizer,
-                    run.tuning,
-                    run.outcome.success,
-                    run.outcome.class.name(),
-                    run.mle_cost,
-                    run.learned_cost,
-                    run.constraint_errors.via.first().copied(),
-                    run.adapted_in_frame,
-                )
-            }
-        };
+    let (
+        setting,
+        optimizer,
+        tuning,
+        success,
+        class,
+        task_error,
+        baseline,
+        tuned_learned,
+        via_error,
+        adapted,
+    ) = match job.task {
+        Task::Peg => {
+            let setting = &scenarios.peg.settings[job.setting];
+            let scenario = sim::scenario::PegScenario {
+                perturbation: job.perturbation,
+                ..scenarios.peg.clone()
+            };
+            let run = sim::peg_run::run_setting(
+                &scenario,
+                peg_demo,
+                setting,
+                job.metric,
+                &job.plan,
+                Some(encoder),
+                |_| {},
+            )
+            .with_context(|| format!("peg setting {}", setting.name))?;
+            (
+                setting.name.clone(),
+                run.optimizer,
+                run.tuning,
+                run.outcome.success,
+                run.outcome.class.name(),
+                run.outcome.lateral_error,
+                run.mse_cost,
+                run.learned_cost,
+                None,
+                run.adapted_in_frame,
+            )
+        }
+        Task::Push => {
+            let setting = &scenarios.push.settings[job.setting];
+            let scenario = sim::scenario::PushScenario {
+                perturbation: job.perturbation,
+                ..scenarios.push.clone()
+            };
+            let run = sim::push_run::run_setting(
+                &scenario,
+                push_reference,
+                setting,
+                job.metric,
+                &job.plan,
+                Some(encoder),
+                |_| {},
+            )
+            .with_context(|| format!("push setting {}", setting.name))?;
+            (
+                setting.name.clone(),
+                run.optimizer,
+                run.tuning,
+                run.outcome.success,
+                run.outcome.class.name(),
+                run.outcome.target_error,
+                run.mle_cost,
+                run.learned_cost,
+                run.constraint_errors.via.first().copied(),
+                run.adapted_in_frame,
+            )
+        }
+    };
     let adapted = adapted.context("the run kept no trajectory")?;
     let reference = scenarios.reference(job.task, job.frame)?;
     // The run already scored the trajectory with the job's own weights; score it with the other.
@@ -785,7 +863,9 @@ fn execute(scenarios: &Scenarios, job: &Job, encoders: &Encoders) -> Result<Exec
         theta: tuning.map(|t| t.best_theta),
         success,
         class: class.into(),
+        task_error: task_error.is_finite().then_some(task_error),
         via_error,
+        perturbation: (!job.perturbation.is_none()).then(|| job.perturbation.name()),
         learned,
         learned_physics,
         baseline,
@@ -797,6 +877,125 @@ fn execute(scenarios: &Scenarios, job: &Job, encoders: &Encoders) -> Result<Exec
         adapted,
         class,
     })
+}
+
+/// Success per combination under each perturbation (tuned jobs beside their perturbed
+/// executions); empty without `--perturb`.
+fn robustness(records: &[Record]) -> Vec<Robustness> {
+    type Key = (Task, SetKind, FrameChoice, &'static str, String, String);
+    let mut groups: BTreeMap<Key, Vec<&Record>> = BTreeMap::new();
+    for r in records
+        .iter()
+        .filter(|r| r.kind == JobKind::Tuned.name() || r.kind == JobKind::Perturbed.name())
+    {
+        let key = (
+            r.task,
+            r.set,
+            r.frame,
+            r.metric.name(),
+            r.weights.clone(),
+            r.optimizer.clone(),
+        );
+        groups.entry(key).or_default().push(r);
+    }
+    groups
+        .into_values()
+        .filter(|rs| rs.iter().any(|r| r.perturbation.is_some()))
+        .map(|rs| {
+            let count = |name: Option<&str>| {
+                let of: Vec<_> = rs
+                    .iter()
+                    .filter(|r| r.perturbation.as_deref() == name)
+                    .collect();
+                let errors: Vec<f64> = of.iter().filter_map(|r| r.task_error).collect();
+                (
+                    of.iter().filter(|r| r.success).count(),
+                    of.len(),
+                    median(&errors),
+                )
+            };
+            let (nominal_successes, nominal_runs, nominal_median_task_error) = count(None);
+            let mut names: Vec<&str> = Vec::new();
+            for r in &rs {
+                if let Some(name) = r.perturbation.as_deref()
+                    && !names.contains(&name)
+                {
+                    names.push(name);
+                }
+            }
+            let perturbed = names
+                .into_iter()
+                .map(|name| {
+                    let (successes, runs, median_task_error) = count(Some(name));
+                    PerturbedRate {
+                        perturbation: name.to_string(),
+                        successes,
+                        runs,
+                        median_task_error,
+                    }
+                })
+                .collect();
+            let r = rs[0];
+            Robustness {
+                task: r.task,
+                set: r.set,
+                frame: r.frame,
+                metric: r.metric,
+                weights: r.weights.clone(),
+                optimizer: r.optimizer.clone(),
+                nominal_successes,
+                nominal_runs,
+                nominal_median_task_error,
+                perturbed,
+            }
+        })
+        .collect()
+}
+
+/// The perturbation table, or nothing without perturbed runs.
+fn robustness_markdown(rows: &[Robustness]) -> String {
+    use std::fmt::Write as _;
+    let Some(first) = rows.first() else {
+        return String::new();
+    };
+    let mut s = String::from(
+        "\n## Under perturbations\n\nThe tuned adaptations executed again with faults the controller's model does not know; successes of runs (median task error in mm: the peg's lateral error at the hole, the block's distance from its target).\n\n| task | set | frame | metric | optimizer | nominal |",
+    );
+    for p in &first.perturbed {
+        let _ = write!(s, " {} |", p.perturbation);
+    }
+    s.push_str("\n|---|---|---|---|---|---|");
+    s.push_str(&"---|".repeat(first.perturbed.len()));
+    s.push('\n');
+    for r in rows {
+        let metric = if r.weights == Weights::Physics.name() {
+            format!("{} (physics)", r.metric.name())
+        } else {
+            r.metric.name().to_string()
+        };
+        let _ = write!(
+            s,
+            "| {} | {} | {} | {metric} | {} | {}/{} ({:.1}) |",
+            r.task.name(),
+            r.set.name(),
+            r.frame.name(),
+            r.optimizer,
+            r.nominal_successes,
+            r.nominal_runs,
+            r.nominal_median_task_error * 1e3
+        );
+        for p in &r.perturbed {
+            let _ = write!(
+                s,
+                " {}/{} ({:.1}) |",
+                p.successes,
+                p.runs,
+                p.median_task_error * 1e3
+            );
+        }
+        s.push('\n');
+    }
+    s
 }
 
 /// A setting of one task, set and frame.
@@ -957,7 +1156,7 @@ fn aucs(records: &[Record]) -> Vec<Auc> {
     // stays over tuned and random-Theta runs.
     for r in records
         .iter()
-        .filter(|r| r.kind != JobKind::Reference.name())
+        .filter(|r| r.kind == JobKind::Tuned.name() || r.kind == JobKind::Random.name())
     {
         groups.entry((r.task, r.set, r.frame)).or_default().push(r);
     }

@@ -49,7 +49,8 @@ pub fn wilson_interval(successes: usize, trials: usize) -> (f64, f64) {
     let denom = 1.0 + z * z / n;
     let centre = (p + z * z / (2.0 * n)) / denom;
     let half = z * (p * (1.0 - p) / n + z * z / (4.0 * n * n)).sqrt() / denom;
-    ((centre - half).max(0.0), (centre + half).min(1.0))
+    // at p = 0 or 1 the bound touches p exactly; rounding must not put it on the wrong side
+    ((centre - half).clamp(0.0, p), (centre + half).clamp(p, 1.0))
 }
 
 /// ROC AUC of a cost as a predictor of success (lower cost = predicted success): the
@@ -143,6 +144,14 @@ mod tests {
             "{lo} {hi}"
         );
         assert_eq!(wilson_interval(0, 0), (0.0, 1.0));
+        // the interval always holds the rate itself, also at 0 % and 100 %
+        for n in 1..60 {
+            for k in [0, n] {
+                let (lo, hi) = wilson_interval(k, n);
+                let p = k as f64 / n as f64;
+                assert!(lo <= p && p <= hi, "{k}/{n}: [{lo}, {hi}]");
+            }
+        }
         let costs = [1.0, 2.0, 3.0, 4.0];
         assert_eq!(
             auc_lower_is_positive(&costs, &[true, true, false, false]),

@@ -243,10 +243,11 @@ fn sim_peg_json_and_rerun_recording() {
     }
 }
 
-/// The attainable ceiling: a hole beyond the arm's reach is not attainable by any reference,
-/// while the scenario's own setting is; the rates say so over all and over attainable settings.
+/// A hole beyond the arm's reach is refused before any run, naming the setting's field; the
+/// scenario's own setting is attainable and the rates say so over all and over attainable
+/// settings.
 #[test]
-fn sim_peg_marks_a_setting_out_of_reach_as_not_attainable() {
+fn sim_peg_refuses_a_hole_out_of_reach_and_reports_the_ceiling() {
     let dir = tempfile::tempdir().unwrap();
     let workspace = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
     let text = std::fs::read_to_string(workspace.join("scenarios/peg.toml")).unwrap();
@@ -256,15 +257,24 @@ fn sim_peg_marks_a_setting_out_of_reach_as_not_attainable() {
         &format!("urdf = {:?}", urdf.to_str().unwrap()),
     );
     let (head, _) = text.split_once("[[settings]]").unwrap();
+    let near = "[[settings]]\nname = \"near\"\nstart = [0.30, 0.25, 0.35]\n";
+    for (name, extra, field) in [
+        ("far.toml", "hole = [1.60, 0.0]", "settings[1].hole"),
+        ("base.toml", "hole = [0.05, 0.0]", "settings[1].hole"),
+        ("start.toml", "start = [0.0, 0.0, 1.5]", "settings[1].start"),
+    ] {
+        let scenario = dir.path().join(name);
+        let second = if extra.starts_with("start") {
+            format!("[[settings]]\nname = \"bad\"\n{extra}\n")
+        } else {
+            format!("[[settings]]\nname = \"bad\"\nstart = [0.60, 0.30, 0.32]\n{extra}\n")
+        };
+        std::fs::write(&scenario, format!("{head}{near}\n{second}")).unwrap();
+        let err = fail(&["sim", "peg", "--scenario", scenario.to_str().unwrap()]);
+        assert!(err.contains(name) && err.contains(field), "{err}");
+    }
     let scenario = dir.path().join("reach.toml");
-    std::fs::write(
-        &scenario,
-        format!(
-            "{head}[[settings]]\nname = \"near\"\nstart = [0.30, 0.25, 0.35]\n\n\
-             [[settings]]\nname = \"out_of_reach\"\nstart = [0.60, 0.30, 0.32]\nhole = [1.60, 0.0]\n"
-        ),
-    )
-    .unwrap();
+    std::fs::write(&scenario, format!("{head}{near}")).unwrap();
     let v = json(&[
         "sim",
         "peg",
@@ -277,18 +287,15 @@ fn sim_peg_marks_a_setting_out_of_reach_as_not_attainable() {
         "--json",
     ]);
     let references = v["references"].as_array().unwrap();
-    assert_eq!(references.len(), 2);
+    assert_eq!(references.len(), 1);
     assert_eq!(references[0]["setting"], "near");
     assert_eq!(references[0]["attainable"], true, "{v}");
-    assert_eq!(references[1]["attainable"], false, "{v}");
-    assert_eq!(references[1]["grid_successes"], 0);
-    assert_eq!(references[1]["grid_size"], 25);
-    assert_eq!(v["attainable"]["settings"], 2);
+    assert_eq!(references[0]["grid_size"], 25);
+    assert_eq!(v["attainable"]["settings"], 1);
     assert_eq!(v["attainable"]["attainable"], 1);
     let rates = &v["rates"]["learned"];
-    assert_eq!(rates["runs"], 2);
+    assert_eq!(rates["runs"], 1);
     assert_eq!(rates["attainable_runs"], 1);
-    assert_eq!(v["runs"][1]["success"], false);
 }
 
 /// `sim push` end to end: both metrics on both settings, one JSON object with the outcome fields.

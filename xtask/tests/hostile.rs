@@ -131,3 +131,199 @@ fn outputs_that_cannot_be_written_fail_before_any_work() {
         "{err}"
     );
 }
+
+fn workspace() -> std::path::PathBuf {
+    std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("..")
+}
+
+/// `scenarios/NAME` with `from` replaced by `to` (which must be there) and the URDF made
+/// absolute, written into `dir`.
+fn scenario_variant(dir: &std::path::Path, name: &str, from: &str, to: &str) -> String {
+    let scenarios = workspace().join("scenarios");
+    let text = std::fs::read_to_string(scenarios.join(name)).unwrap();
+    assert!(text.contains(from), "{name} no longer has `{from}`");
+    let urdf = workspace().join("assets/robots/panda7/panda7.urdf");
+    let text = text.replace(from, to).replace(
+        "urdf = \"../assets/robots/panda7/panda7.urdf\"",
+        &format!("urdf = {urdf:?}"),
+    );
+    let path = dir.join(name);
+    std::fs::write(&path, text).unwrap();
+    path.to_str().unwrap().to_string()
+}
+
+#[test]
+fn demonstration_files_with_traps_give_clear_errors_or_load() {
+    let dir = tempfile::tempdir().unwrap();
+    // a spreadsheet's byte-order mark is not part of the header
+    let bom = dir.path().join("bom.csv");
+    let mut text = String::from("\u{feff}t,x,y\n");
+    for i in 0..50 {
+        let t = i as f64 * 0.02;
+        text.push_str(&format!("{t},{},{}\n", t.sin(), t * t));
+    }
+    std::fs::write(&bom, text).unwrap();
+    succeed(&["adapt", "--demos", bom.to_str().unwrap(), "--json"]);
+
+    // MATLAB v7.3 is HDF5: say how to save a readable file
+    let mut v73 = b"MATLAB 7.3 MAT-file, Platform: GLNXA64, HDF5 schema 1.00 .".to_vec();
+    v73.resize(124, b' ');
+    v73.extend_from_slice(&[0x00, 0x02]);
+    v73.extend_from_slice(b"IM");
+    v73.resize(512, 0);
+    v73.extend_from_slice(b"\x89HDF\r\n\x1a\n");
+    v73.resize(4096, 0);
+    let path = dir.path().join("v73.mat");
+    std::fs::write(&path, v73).unwrap();
+    let err = fail(&["adapt", "--demos", path.to_str().unwrap()]);
+    assert!(err.contains("v7.3") && err.contains("-v7"), "{err}");
+
+    // a recording longer than the GP can factor: refused with the size, then resampled
+    let long = dir.path().join("long.csv");
+    let mut text = String::from("t,x,y\n");
+    for i in 0..20_000 {
+        let t = i as f64 * 1e-3;
+        text.push_str(&format!("{t},{},{}\n", t.sin(), t.cos()));
+    }
+    std::fs::write(&long, text).unwrap();
+    let err = fail(&["adapt", "--demos", long.to_str().unwrap()]);
+    assert!(
+        err.contains("20000") && err.contains("5000") && err.contains("--resample"),
+        "{err}"
+    );
+    let out = common::json(&[
+        "adapt",
+        "--demos",
+        long.to_str().unwrap(),
+        "--resample",
+        "300",
+        "--json",
+    ]);
+    assert_eq!(out["n_points"], 300);
+    assert!(fail(&["adapt", "--resample", "2"]).contains("--resample"));
+}
+
+#[test]
+fn values_that_overflow_or_make_no_sense_are_refused() {
+    let err = fail(&["adapt", "--start", "1e300,1e300", "--json"]);
+    assert!(err.contains("start") && err.contains("beyond"), "{err}");
+    let err = fail(&["tune", "--optimizer", "gd", "--learning-rate=-5"]);
+    assert!(err.contains("learning rate"), "{err}");
+    let err = fail(&["tune", "--optimizer", "gd", "--learning-rate", "NaN"]);
+    assert!(
+        err.contains("learning rate") && !err.contains("k_h"),
+        "{err}"
+    );
+    for optimizer in ["gd", "bo"] {
+        let err = fail(&["tune", "--optimizer", optimizer, "--iters", "1000000000000"]);
+        assert!(err.contains("at most"), "{err}");
+    }
+    let err = fail(&["sim", "peg", "--iters", "18446744073709551615"]);
+    assert!(err.contains("at most"), "{err}");
+}
+
+#[test]
+fn scenario_fields_beyond_their_budget_are_named() {
+    let dir = tempfile::tempdir().unwrap();
+    let peg = scenario_variant(dir.path(), "peg.toml", "duration = 4.0", "duration = 1e300");
+    let err = fail(&["sim", "peg", "--scenario", &peg]);
+    assert!(
+        err.contains("peg.toml") && err.contains("duration"),
+        "{err}"
+    );
+
+    let push = scenario_variant(dir.path(), "push.toml", "count = 5", "count = 100000");
+    let err = fail(&["sim", "push", "--scenario", &push]);
+    assert!(
+        err.contains("push.toml") && err.contains("count") && err.contains("at most"),
+        "{err}"
+    );
+
+    // a block inside the robot's base, and a demonstration out of reach: refused, not run
+    let base = scenario_variant(
+        dir.path(),
+        "push.toml",
+        "centre = [0.45, 0.0]",
+        "centre = [0.02, 0.0]",
+    );
+    let err = fail(&["sim", "push", "--scenario", &base]);
+    assert!(
+        err.contains("block.centre") && err.contains("base"),
+        "{err}"
+    );
+    let far = scenario_variant(
+        dir.path(),
+        "peg.toml",
+        "start = [0.35, -0.25, 0.30]",
+        "start = [1.5, -0.25, 0.30]",
+    );
+    let err = fail(&["sim", "peg", "--scenario", &far]);
+    assert!(err.contains("demo.start") && err.contains("reach"), "{err}");
+
+    let friction = scenario_variant(dir.path(), "peg.toml", "friction = 0.4", "friction = nan");
+    let err = fail(&["sim", "peg", "--scenario", &friction]);
+    assert!(err.contains("friction"), "{err}");
+
+    let perturbed = scenario_variant(
+        dir.path(),
+        "peg.toml",
+        "[task]",
+        "[perturbation]\nlink_mass_scale = -1.0\n\n[task]",
+    );
+    let err = fail(&["sim", "peg", "--scenario", &perturbed]);
+    assert!(err.contains("link_mass_scale"), "{err}");
+}
+
+#[test]
+fn weights_whose_metadata_declares_a_huge_network_are_refused_before_allocating() {
+    let dir = tempfile::tempdir().unwrap();
+    let models = workspace().join("assets/models");
+    let weights = dir.path().join("w.safetensors");
+    std::fs::copy(models.join("letters.safetensors"), &weights).unwrap();
+    let meta: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(models.join("letters.safetensors.json")).unwrap(),
+    )
+    .unwrap();
+    for (field, value) in [
+        ("hidden", serde_json::json!(1u64 << 40)),
+        ("n_points", serde_json::json!(u64::MAX)),
+    ] {
+        let mut meta = meta.clone();
+        meta["config"][field] = value;
+        std::fs::write(
+            dir.path().join("w.safetensors.json"),
+            serde_json::to_string(&meta).unwrap(),
+        )
+        .unwrap();
+        let out = common::xtask(&[
+            "tune",
+            "--optimizer",
+            "gd",
+            "--iters",
+            "1",
+            "--weights",
+            weights.to_str().unwrap(),
+        ]);
+        assert_clean_error(&out);
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(
+            err.contains("w.safetensors") || err.contains("parameters"),
+            "{field}: {err}"
+        );
+    }
+    let mut meta = meta.clone();
+    meta["members"] = serde_json::json!(1u64 << 40);
+    std::fs::write(
+        dir.path().join("w.safetensors.json"),
+        serde_json::to_string(&meta).unwrap(),
+    )
+    .unwrap();
+    let err = fail(&[
+        "tune",
+        "--iters",
+        "1",
+        "--weights",
+        weights.to_str().unwrap(),
+    ]);
+    assert!(err.contains("members"), "{err}");
+}

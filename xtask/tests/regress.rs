@@ -271,10 +271,12 @@ fn without_wall_times(mut value: serde_json::Value) -> serde_json::Value {
     value
 }
 
+/// A run with the perturbation suite, killed midway and resumed, reports what an
+/// uninterrupted run does.
 #[test]
 fn a_killed_run_resumes_to_the_uninterrupted_report() {
     let dir = tempfile::tempdir().unwrap();
-    let suite = suite_variant(dir.path(), &[("quick = 10", "quick = 2")]);
+    let suite = suite_variant(dir.path(), &[("quick = 10", "quick = 1")]);
     let common = [
         "--quick",
         "--suite",
@@ -283,6 +285,7 @@ fn a_killed_run_resumes_to_the_uninterrupted_report() {
         "0",
         "--floors",
         "/dev/null",
+        "--perturb",
     ];
     let whole = dir.path().join("whole.json");
     let whole_journal = dir.path().join("whole.jsonl");
@@ -299,7 +302,18 @@ fn a_killed_run_resumes_to_the_uninterrupted_report() {
         "{}",
         String::from_utf8_lossy(&out.stderr)
     );
-    let jobs = read_json(&whole)["records"].as_array().unwrap().len();
+    let report = read_json(&whole);
+    let jobs = report["records"].as_array().unwrap().len();
+    // per task: learned (letter and physics weights) and MSE/MLE, by BO and GD, each beside
+    // its runs under the seven declared perturbations
+    let perturbations = report["perturbations"].as_array().unwrap();
+    assert_eq!(perturbations.len(), 12, "{perturbations:?}");
+    for row in perturbations {
+        assert_eq!(row["nominal_runs"], 1);
+        let perturbed = row["perturbed"].as_array().unwrap();
+        assert_eq!(perturbed.len(), 7, "{row}");
+        assert!(perturbed.iter().all(|p| p["runs"] == 1), "{row}");
+    }
 
     let journal = dir.path().join("killed.jsonl");
     let mut child = Command::new(env!("CARGO_BIN_EXE_xtask"))

@@ -56,6 +56,10 @@ pub struct ConstraintErrors {
     pub via: Vec<f64>,
 }
 
+/// Largest coordinate a desired point may have: a squared distance of 1e18 is far below any
+/// overflow, and no demonstration in metres, millimetres or pixels comes near it.
+pub const MAX_COORDINATE: f64 = 1e9;
+
 impl Waypoint {
     /// A position-only desired point.
     pub fn position(position: DVector<f64>) -> Self {
@@ -126,6 +130,13 @@ impl Waypoint {
             ));
         }
         ensure_finite(&format!("{what} position"), self.position.iter())?;
+        if let Some(x) = self.position.iter().find(|x| x.abs() > MAX_COORDINATE) {
+            return Err(LfdError::Invalid(format!(
+                "{what} position has the coordinate {x:e}, beyond +-{MAX_COORDINATE:e}: squared \
+                 distances that large overflow every cost; give the points in the \
+                 demonstration's units"
+            )));
+        }
         if let Some(v) = &self.velocity {
             if v.len() != o {
                 return Err(LfdError::dimension(format!("{what} velocity"), o, v.len()));

@@ -151,6 +151,16 @@ impl GpDmp {
                 "a DMP needs a demonstration of at least 3 points, got {n}"
             )));
         }
+        if n > crate::linalg::MAX_DENSE_SYSTEM {
+            return Err(LfdError::TooLarge {
+                what: "the demonstration's number of points".into(),
+                size: n,
+                limit: crate::linalg::MAX_DENSE_SYSTEM,
+                hint: "the GP forcing term factors an N x N matrix; resample the demonstration \
+                       evenly to fewer points (the CLI's --resample N)"
+                    .into(),
+            });
+        }
         for (name, v) in [
             ("Kp", params.kp),
             ("Kv", params.kv),

@@ -15,6 +15,18 @@ pub enum LfdError {
         /// The size that was given.
         got: usize,
     },
+    /// An input larger than the method can handle within a stated budget.
+    #[error("{what} is {size}, above the limit of {limit}: {hint}")]
+    TooLarge {
+        /// Which quantity.
+        what: String,
+        /// Its size.
+        size: usize,
+        /// The largest accepted.
+        limit: usize,
+        /// Why the limit exists and what to do.
+        hint: String,
+    },
     /// A value that is NaN or infinite where a finite number is required.
     #[error("{what} contains a non-finite value (NaN or infinity) at index {index}")]
     NonFinite {

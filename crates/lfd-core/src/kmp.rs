@@ -162,6 +162,16 @@ impl Kmp {
                 "a KMP reference needs at least 2 points".into(),
             ));
         }
+        if n.saturating_mul(2 * o) > crate::linalg::MAX_DENSE_SYSTEM {
+            return Err(LfdError::TooLarge {
+                what: format!("the KMP system (2 x {o} x {n} reference points)"),
+                size: n.saturating_mul(2 * o),
+                limit: crate::linalg::MAX_DENSE_SYSTEM,
+                hint: "KMP factors a dense matrix over every reference point's position and \
+                       velocity; use fewer reference points"
+                    .into(),
+            });
+        }
         if reference.covariances.len() != n {
             return Err(LfdError::dimension(
                 "reference covariances",

@@ -16,6 +16,12 @@ thread_local! {
     static SQUARE_BUFFERS: RefCell<Vec<Mat<f64>>> = const { RefCell::new(Vec::new()) };
 }
 
+/// Largest dense SPD system the primitives factor: 5 000 x 5 000 is 200 MB and about 4e10
+/// flops, tens of seconds on two cores. A GP-DMP's demonstration points and a KMP's
+/// `2 x O x N` system stay within it; a larger input is refused with
+/// [`crate::LfdError::TooLarge`] before anything is allocated.
+pub const MAX_DENSE_SYSTEM: usize = 5_000;
+
 /// A `size x size` matrix for [`SpdFactor::factor`]; its contents are unspecified (a reused
 /// buffer), so the caller writes every entry of the lower triangle.
 pub fn square_buffer(size: usize) -> Mat<f64> {

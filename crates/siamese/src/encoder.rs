@@ -171,6 +171,29 @@ pub struct Encoder {
     pub acceleration_weight: Option<f64>,
 }
 
+/// Most parameters an encoder may have (200 MB of f32); the shipped ones have about 10^5.
+pub const MAX_PARAMETERS: usize = 50_000_000;
+
+/// Most members an ensemble may have.
+pub const MAX_MEMBERS: usize = 64;
+
+/// Parameters of one member of `config`, or `None` when a size is beyond any sensible encoder
+/// (each bounded first, so the layer arithmetic cannot overflow).
+fn parameter_count(config: &EncoderConfig) -> Option<usize> {
+    const MAX_SIZE: usize = 1 << 20;
+    let sizes = [config.dim, config.n_points, config.hidden, config.embedding];
+    if sizes.iter().chain(&config.channels).any(|&s| s > MAX_SIZE) {
+        return None;
+    }
+    Geometry::of(config)
+        .shapes()
+        .iter()
+        .try_fold(0usize, |total, shape| {
+            let count = shape.iter().try_fold(1usize, |p, &d| p.checked_mul(d))?;
+            total.checked_add(count)
+        })
+}
+
 impl Encoder {
     /// A new encoder with weights drawn from `seed` (Kaiming-normal weights, zero biases).
     pub fn new(config: EncoderConfig, seed: u64) -> Result<Self> {
@@ -182,6 +205,13 @@ impl Encoder {
         {
             return Err(SiameseError::Invalid(format!(
                 "encoder configuration {config:?} has a zero size"
+            )));
+        }
+        let count = parameter_count(&config);
+        if count.is_none_or(|c| c > MAX_PARAMETERS) {
+            return Err(SiameseError::Invalid(format!(
+                "encoder configuration {config:?} has more than {MAX_PARAMETERS} parameters \
+                 (the shipped encoders have about 10^5)"
             )));
         }
         let geometry = Geometry::of(&config);
@@ -489,9 +519,14 @@ impl Encoder {
                 meta.config.accelerations, weight
             )));
         }
-        let mut enc = Encoder::new(meta.config.clone(), 0)?;
-        enc.frame = frame;
-        enc.acceleration_weight = weight;
+        // sizes declared by the metadata are checked against the weights file before any
+        // allocation: a hostile metadata file cannot ask for terabytes
+        if meta.members == 0 || meta.members > MAX_MEMBERS {
+            return Err(bad(format!(
+                "`members` is {}; an ensemble has 1 to {MAX_MEMBERS} members",
+                meta.members
+            )));
+        }
         let bytes = std::fs::read(path).map_err(|source| SiameseError::Io {
             path: path.to_path_buf(),
             source,
@@ -502,11 +537,26 @@ impl Encoder {
         };
         let file = safetensors::SafeTensors::deserialize(&bytes)
             .map_err(|e| misfit(format!("not a safetensors file ({e})")))?;
+        let declared = parameter_count(&meta.config)
+            .and_then(|c| c.checked_mul(meta.members))
+            .and_then(|c| c.checked_mul(std::mem::size_of::<f32>()));
+        let file_bytes = bytes.len() as u64;
+        if declared.is_none_or(|d| d as u64 > file_bytes) {
+            return Err(SiameseError::Metadata {
+                path: path.to_path_buf(),
+                message: format!(
+                    "the metadata declares an architecture ({:?}, {} members) whose parameters \
+                     do not fit in the weights file's {file_bytes} bytes; the weights and their \
+                     .json belong together",
+                    meta.config, meta.members
+                ),
+            });
+        }
+        let mut enc = Encoder::new(meta.config.clone(), 0)?;
+        enc.frame = frame;
+        enc.acceleration_weight = weight;
         let stored: HashMap<String, _> = file.tensors().into_iter().collect();
         let geometry = enc.geometry;
-        if meta.members == 0 {
-            return Err(bad("`members` is 0".into()));
-        }
         enc.others = vec![enc.parameters.clone(); meta.members - 1];
         let slots = std::iter::once(&mut enc.parameters)
             .chain(enc.others.iter_mut())

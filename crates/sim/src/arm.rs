@@ -5,6 +5,7 @@
 //! rapier simulates the arm; this model is what the controller reasons with. Keeping it separate
 //! lets tests compare rapier's link poses with an independent computation.
 
+use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 
 use nalgebra::{
@@ -148,6 +149,26 @@ impl ArmModel {
         if find_link(tip).is_none() {
             return Err(urdf_err(format!("no link named `{tip}` (the chain's tip)")));
         }
+        // A URDF describes a tree: every joint joins links that exist, and no link has two
+        // parents (a closed loop, which a serial chain's solver cannot represent).
+        let mut parent_of: HashMap<&str, &str> = HashMap::new();
+        for joint in &robot.joints {
+            for end in [&joint.parent.link, &joint.child.link] {
+                if find_link(end).is_none() {
+                    return Err(urdf_err(format!(
+                        "joint `{}` names the link `{end}`, which the file does not define",
+                        joint.name
+                    )));
+                }
+            }
+            if let Some(first) = parent_of.insert(&joint.child.link, &joint.name) {
+                return Err(urdf_err(format!(
+                    "link `{}` is the child of both joint `{first}` and joint `{}`: a closed \
+                     loop; URDF arms must be trees (remove the loop-closing joint)",
+                    joint.child.link, joint.name
+                )));
+            }
+        }
         // Walk from the tip up to the root through each link's parent joint.
         let mut path_joints = Vec::new();
         let mut link = tip.to_string();
@@ -227,6 +248,32 @@ impl ArmModel {
             if !mass.is_finite() || mass < 0.0 {
                 return Err(urdf_err(format!(
                     "link `{name}`: inertial mass must be finite and >= 0"
+                )));
+            }
+            let i = &link.inertial.inertia;
+            if ![i.ixx, i.ixy, i.ixz, i.iyy, i.iyz, i.izz]
+                .iter()
+                .all(|v| v.is_finite())
+                || i.ixx < 0.0
+                || i.iyy < 0.0
+                || i.izz < 0.0
+            {
+                return Err(urdf_err(format!(
+                    "link `{name}`: inertia must be finite with ixx, iyy, izz >= 0"
+                )));
+            }
+            // a body moved by a joint needs mass: a massless link makes the joint's dynamics
+            // singular (rapier drops it, or the servos drive nothing)
+            let moved_by = chain
+                .iter()
+                .find(|j| j.child == name && matches!(j.kind, JointKind::Revolute { .. }));
+            if let Some(joint) = moved_by
+                && mass <= 0.0
+            {
+                return Err(urdf_err(format!(
+                    "link `{name}` (moved by joint `{}`) has no mass: give it an <inertial> \
+                     with a positive <mass>",
+                    joint.name
                 )));
             }
             if mass > 0.0 {

@@ -7,6 +7,7 @@ use nalgebra::{DVector, Isometry3, Point3, Translation3, UnitQuaternion, Vector3
 use crate::arm::GRAVITY;
 use crate::error::{Result, SimError};
 use crate::ik::{self, IkOptions};
+use crate::perturbation::ControlFaults;
 use crate::world::World;
 
 /// A tip path: positions (and velocities) over time with a fixed tool orientation.
@@ -149,6 +150,9 @@ pub struct Tracker {
     pub ik: IkOptions,
     /// Posture the null space is pulled towards.
     pub posture: DVector<f64>,
+    /// Faults between the controller and the arm (servo delay, tip-target noise); none by
+    /// default.
+    pub faults: ControlFaults,
     q_ik: DVector<f64>,
 }
 
@@ -158,6 +162,7 @@ impl Tracker {
         Self {
             ik: IkOptions::default(),
             posture,
+            faults: ControlFaults::default(),
             q_ik: world.configuration(),
         }
     }
@@ -198,10 +203,23 @@ impl Tracker {
         }
         let dt = world.dt();
         let velocity = (&solution.q - &self.q_ik) / dt;
-        let gravity = world.model.gravity_torques(solution.q.as_slice(), &GRAVITY);
-        let targets = DVector::from_fn(solution.q.len(), |i, _| {
-            solution.q[i] + gravity[i] / world.arm.gains[i].kp
+        let noise = self.faults.tip_noise();
+        // the noisy target moves the servos' position targets only; velocities stay those of
+        // the path (differentiated noise would be a 0.2 m/s command from 0.2 mm)
+        let q_servo = if noise == Vector3::zeros() {
+            solution.q.clone()
+        } else {
+            let noisy = Isometry3::from_parts(
+                Translation3::from(target.translation.vector + noise),
+                target.rotation,
+            );
+            ik::solve(&world.model, &noisy, &solution.q, &self.posture, &self.ik).q
+        };
+        let gravity = world.model.gravity_torques(q_servo.as_slice(), &GRAVITY);
+        let targets = DVector::from_fn(q_servo.len(), |i, _| {
+            q_servo[i] + gravity[i] / world.arm.gains[i].kp
         });
+        let (targets, velocity) = self.faults.delay(targets, velocity);
         world.set_servo_targets(&targets, &velocity);
         self.q_ik = solution.q;
         world
@@ -219,7 +237,8 @@ impl Tracker {
     ) -> std::result::Result<(), Abort> {
         let gravity = world.model.gravity_torques(q.as_slice(), &GRAVITY);
         let targets = DVector::from_fn(q.len(), |i, _| q[i] + gravity[i] / world.arm.gains[i].kp);
-        world.set_servo_targets(&targets, &DVector::zeros(q.len()));
+        let (targets, velocity) = self.faults.delay(targets, DVector::zeros(q.len()));
+        world.set_servo_targets(&targets, &velocity);
         self.q_ik = q.clone();
         world
             .step()

@@ -13,6 +13,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::controller::{Command, SceneFrame, TipPath, Tracker, follow};
 use crate::error::{Result, SimError};
+use crate::perturbation::Perturbation;
 use crate::world::{PhysicsSettings, World, groups, panda_with_peg};
 
 /// The hole block: a square through-hole in a block standing on the table (z = 0).
@@ -130,6 +131,8 @@ pub struct PegTask {
     pub force_limit: f64,
     /// World settings.
     pub physics: PhysicsSettings,
+    /// Faults the scene runs under (none by default).
+    pub perturbation: Perturbation,
 }
 
 impl PegTask {
@@ -143,6 +146,7 @@ impl PegTask {
             settle: 0.5,
             force_limit: 100.0,
             physics: PhysicsSettings::default(),
+            perturbation: Perturbation::NONE,
         }
     }
 }
@@ -228,6 +232,9 @@ impl PegScene {
     /// Builds the scene: the arm at its home posture, a table, the hole block.
     pub fn new(task: &PegTask) -> Result<Self> {
         task.hole.validate("hole").map_err(SimError::Invalid)?;
+        task.perturbation
+            .validate("perturbation")
+            .map_err(SimError::Invalid)?;
         let (mut world, tip_offset, posture) = panda_with_peg(&task.urdf, &task.physics)?;
         world.add_table(0.5);
         let block = task
@@ -246,6 +253,7 @@ impl PegScene {
                 )
             })
             .collect();
+        task.perturbation.apply(&mut world);
         Ok(Self {
             world,
             task: task.clone(),
@@ -273,6 +281,7 @@ impl PegScene {
     ) -> Result<PegOutcome> {
         let path = TipPath::new(trajectory, peg_down())?;
         let mut tracker = Tracker::new(&self.world, self.posture.clone());
+        tracker.faults = self.task.perturbation.control(self.world.dt());
         let hole = self.task.hole;
         let unreachable = |message: String| PegOutcome {
             class: PegClass::Unreachable,

@@ -55,6 +55,19 @@ impl PegDemoSpec {
         if !(self.rate.is_finite() && (10.0..=1000.0).contains(&self.rate)) {
             return Err(bad("rate", "must be between 10 and 1000 Hz"));
         }
+        let points = self.duration * self.rate;
+        if points > lfd_core::linalg::MAX_DENSE_SYSTEM as f64 {
+            return Err(bad(
+                "duration",
+                &format!(
+                    "{:e} s at {} Hz is {points:.3e} points; a primitive factors at most {} \
+                     (shorten the demonstration or lower its rate)",
+                    self.duration,
+                    self.rate,
+                    lfd_core::linalg::MAX_DENSE_SYSTEM
+                ),
+            ));
+        }
         if !(self.hover.is_finite() && self.hover > 0.005) {
             return Err(bad("hover", "must be above 5 mm"));
         }

@@ -81,6 +81,8 @@ pub struct PushTask {
     pub settle: f64,
     /// World settings.
     pub physics: PhysicsSettings,
+    /// Faults the scene runs under (none by default).
+    pub perturbation: crate::perturbation::Perturbation,
 }
 
 impl PushTask {
@@ -111,6 +113,7 @@ impl PushTask {
             topple_angle: 30f64.to_radians(),
             settle: 0.5,
             physics: PhysicsSettings::default(),
+            perturbation: crate::perturbation::Perturbation::NONE,
         }
     }
 }
@@ -182,6 +185,9 @@ impl PushScene {
     /// Builds the scene: the arm at home, a table, the block resting on it.
     pub fn new(task: &PushTask) -> Result<Self> {
         task.block.validate("block").map_err(SimError::Invalid)?;
+        task.perturbation
+            .validate("perturbation")
+            .map_err(SimError::Invalid)?;
         let (mut world, tip_offset, posture) = panda_with_peg(&task.urdf, &task.physics)?;
         world.add_table(task.block.friction);
         let b = &task.block;
@@ -206,6 +212,7 @@ impl PushScene {
                 .physics
                 .colliders
                 .insert_with_parent(collider, body, &mut world.physics.bodies);
+        task.perturbation.apply(&mut world);
         Ok(Self {
             world,
             task: task.clone(),
@@ -229,6 +236,7 @@ impl PushScene {
     ) -> Result<PushOutcome> {
         let path = TipPath::new(trajectory, self.task.tool_orientation())?;
         let mut tracker = Tracker::new(&self.world, self.posture.clone());
+        tracker.faults = self.task.perturbation.control(self.world.dt());
         if let Err(error) = tracker.place(&mut self.world, &path.pose(path.start_time())) {
             return Ok(PushOutcome {
                 class: PushClass::Unreachable,

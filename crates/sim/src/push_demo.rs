@@ -36,6 +36,9 @@ pub struct PushDemoSpec {
     pub stroke_spread: f64,
 }
 
+/// Most scripted pushing demonstrations a scenario may ask for.
+pub const MAX_DEMONSTRATIONS: usize = 100;
+
 impl PushDemoSpec {
     /// Checks the values; `what` names the source in messages.
     pub fn validate(&self, what: &str, block: &PushBlock) -> Result<()> {
@@ -50,11 +53,34 @@ impl PushDemoSpec {
                 "at least 2 demonstrations are needed for a GMM reference",
             ));
         }
+        if self.count > MAX_DEMONSTRATIONS {
+            return Err(bad(
+                "count",
+                &format!(
+                    "{} demonstrations asked for; at most {MAX_DEMONSTRATIONS} (each one is \
+                     scripted, stored and fitted by the GMM: memory and EM time grow with the count)",
+                    self.count
+                ),
+            ));
+        }
         if !(self.duration.is_finite() && self.duration >= 1.0) {
             return Err(bad("duration", "must be at least 1 s"));
         }
         if !(self.rate.is_finite() && (10.0..=1000.0).contains(&self.rate)) {
             return Err(bad("rate", "must be between 10 and 1000 Hz"));
+        }
+        let points = self.duration * self.rate;
+        if points > lfd_core::linalg::MAX_DENSE_SYSTEM as f64 {
+            return Err(bad(
+                "duration",
+                &format!(
+                    "{:e} s at {} Hz is {points:.3e} points; a primitive factors at most {} \
+                     (shorten the demonstration or lower its rate)",
+                    self.duration,
+                    self.rate,
+                    lfd_core::linalg::MAX_DENSE_SYSTEM
+                ),
+            ));
         }
         if !(self.push_height > 0.003 && self.push_height < block.side) {
             return Err(bad(

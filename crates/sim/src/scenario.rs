@@ -8,6 +8,7 @@ use serde::{Deserialize, Serialize};
 use crate::error::{Result, SimError};
 use crate::peg::{HoleBlock, PegTask};
 use crate::peg_demo::PegDemoSpec;
+use crate::perturbation::Perturbation;
 
 /// A peg-in-hole scenario file.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -28,6 +29,9 @@ pub struct PegScenario {
     /// The task frame demonstration and constraints are expressed in (`--frame task`).
     #[serde(default)]
     pub frame: crate::task_frame::PegFrameSpec,
+    /// Faults every run of the scenario is executed under (none by default).
+    #[serde(default, skip_serializing_if = "Perturbation::is_none")]
+    pub perturbation: Perturbation,
     /// What the adaptation is asked to do.
     pub settings: Vec<PegSetting>,
 }
@@ -113,6 +117,7 @@ impl PegScenario {
         let mut scenario: PegScenario = read_toml(path)?;
         scenario.urdf = beside(path, &scenario.urdf);
         scenario.validate(path)?;
+        scenario.check_reach(path)?;
         Ok(scenario)
     }
 
@@ -124,6 +129,9 @@ impl PegScenario {
         self.hole
             .validate("hole")
             .map_err(|m| field_error(path, "hole", m))?;
+        self.perturbation
+            .validate("perturbation")
+            .map_err(|m| field_error(path, "perturbation", m))?;
         let t = &self.task;
         for (name, value) in [
             ("task.success_depth", t.success_depth),
@@ -184,6 +192,34 @@ impl PegScenario {
         Ok(())
     }
 
+    /// Refuses a scenario whose demonstration or settings put the peg where the arm cannot
+    /// place it (the start, the hole's top, the insertion's end) or a hole block inside the
+    /// arm's base; the error names the field.
+    pub fn check_reach(&self, path: &Path) -> Result<()> {
+        let (world, _, home) = crate::world::panda_with_peg(&self.urdf, &Default::default())?;
+        let arm = crate::reach::Workspace::of(&world, &home);
+        let down = crate::peg::peg_down();
+        // the block's corner is its farthest point from the centre
+        let half = 0.5 * self.hole.outer_side * std::f64::consts::SQRT_2;
+        let check_hole = |field: &str, hole: &HoleBlock| {
+            arm.clear_of_base(hole.centre, half)
+                .and_then(|()| arm.reach(hole.axis_point(0.0).coords.into(), down))
+                .and_then(|()| arm.reach(hole.axis_point(self.task.insertion).coords.into(), down))
+                .map_err(|m| field_error(path, field, m))
+        };
+        arm.reach(self.demo.start, down)
+            .map_err(|m| field_error(path, "demo.start", m))?;
+        check_hole("hole.centre", &self.hole)?;
+        for (i, setting) in self.settings.iter().enumerate() {
+            arm.reach(setting.start, down)
+                .map_err(|m| field_error(path, &format!("settings[{i}].start"), m))?;
+            if setting.hole.is_some() {
+                check_hole(&format!("settings[{i}].hole"), &self.hole_for(setting))?;
+            }
+        }
+        Ok(())
+    }
+
     /// The hole of `setting`.
     pub fn hole_for(&self, setting: &PegSetting) -> HoleBlock {
         HoleBlock {
@@ -198,6 +234,7 @@ impl PegScenario {
         task.success_depth = self.task.success_depth;
         task.settle = self.task.settle;
         task.force_limit = self.task.force_limit;
+        task.perturbation = self.perturbation;
         task
     }
 }
@@ -224,6 +261,9 @@ pub struct PushScenario {
     /// The task frame demonstrations and constraints are expressed in (`--frame task`).
     #[serde(default)]
     pub frame: crate::task_frame::PushFrameSpec,
+    /// Faults every run of the scenario is executed under (none by default).
+    #[serde(default, skip_serializing_if = "Perturbation::is_none")]
+    pub perturbation: Perturbation,
     /// What the adaptation is asked to do.
     pub settings: Vec<PushSetting>,
 }
@@ -274,7 +314,66 @@ impl PushScenario {
         let mut scenario: PushScenario = read_toml(path)?;
         scenario.urdf = beside(path, &scenario.urdf);
         scenario.validate(path)?;
+        scenario.check_reach(path)?;
         Ok(scenario)
+    }
+
+    /// Refuses a scenario whose demonstrations or settings put the tool where the arm cannot
+    /// place it (the start, the contact on the block's face, the push's end) or a block inside
+    /// the arm's base; the error names the field.
+    pub fn check_reach(&self, path: &Path) -> Result<()> {
+        let (world, _, home) = crate::world::panda_with_peg(&self.urdf, &Default::default())?;
+        let arm = crate::reach::Workspace::of(&world, &home);
+        let half = 0.5 * self.block.side * std::f64::consts::SQRT_2;
+        let check = |start_field: &str,
+                     block_field: &str,
+                     target_field: &str,
+                     start: [f64; 3],
+                     centre: [f64; 2],
+                     target: [f64; 2]|
+         -> Result<()> {
+            let block = crate::push::PushBlock {
+                centre,
+                ..self.block
+            };
+            let task = crate::push::PushTask::new(&self.urdf, block, target);
+            let tool = task.tool_orientation();
+            arm.reach(start, tool)
+                .map_err(|m| field_error(path, start_field, m))?;
+            arm.clear_of_base(centre, half)
+                .map_err(|m| field_error(path, block_field, m))?;
+            let (contact, end) = crate::push_demo::push_points(
+                &block,
+                target,
+                self.demo.push_height,
+                crate::push_run::TOOL_HALF_WIDTH,
+            )
+            .map_err(|e| field_error(path, target_field, e.to_string()))?;
+            arm.reach(contact.into(), tool)
+                .map_err(|m| field_error(path, block_field, m))?;
+            arm.clear_of_base(target, half)
+                .and_then(|()| arm.reach(end.into(), tool))
+                .map_err(|m| field_error(path, target_field, m))
+        };
+        check(
+            "demo.start",
+            "block.centre",
+            "demo.target",
+            self.demo.start,
+            self.block.centre,
+            self.demo.target,
+        )?;
+        for (i, s) in self.settings.iter().enumerate() {
+            check(
+                &format!("settings[{i}].start"),
+                &format!("settings[{i}].block"),
+                &format!("settings[{i}].target"),
+                s.start,
+                s.block,
+                s.target,
+            )?;
+        }
+        Ok(())
     }
 
     /// Checks every value; errors name the field.
@@ -282,6 +381,9 @@ impl PushScenario {
         self.block
             .validate("block")
             .map_err(|m| field_error(path, "block", m))?;
+        self.perturbation
+            .validate("perturbation")
+            .map_err(|m| field_error(path, "perturbation", m))?;
         self.demo
             .validate("demo", &self.block)
             .map_err(|e| field_error(path, "demo", e.to_string()))?;
@@ -350,6 +452,7 @@ impl PushScenario {
         task.tolerance = self.task.tolerance;
         task.topple_angle = self.task.topple_degrees.to_radians();
         task.settle = self.task.settle;
+        task.perturbation = self.perturbation;
         task
     }
 }

@@ -265,6 +265,40 @@ fn bad_urdf_files_give_errors_naming_the_file_and_field() {
         "{error}"
     );
 
+    // a loop-closing joint, a massless moved link and an unsupported joint type: each named
+    let variants = [
+        (
+            "loop.urdf",
+            "</robot>",
+            "  <joint name=\"closing\" type=\"fixed\">\n    <parent link=\"link5\"/>\n    <child link=\"link3\"/>\n  </joint>\n</robot>",
+            ["link3", "closing"],
+        ),
+        (
+            "massless.urdf",
+            "<mass value=\"3.228604\"/>",
+            "<mass value=\"0\"/>",
+            ["link3", "j3"],
+        ),
+        (
+            "prismatic.urdf",
+            "<joint name=\"j3\" type=\"revolute\">",
+            "<joint name=\"j3\" type=\"prismatic\">",
+            ["j3", "not supported"],
+        ),
+    ];
+    for (name, from, to, words) in variants {
+        assert!(text.contains(from), "the URDF no longer has `{from}`");
+        let path = dir.path().join(name);
+        std::fs::write(&path, text.replacen(from, to, 1)).unwrap();
+        let error = ArmModel::from_urdf_file(&path, "link0", "peg_tip", Isometry3::identity())
+            .unwrap_err()
+            .to_string();
+        assert!(
+            error.contains(name) && words.iter().all(|w| error.contains(w)),
+            "{error}"
+        );
+    }
+
     let missing = dir.path().join("missing.urdf");
     let error = ArmModel::from_urdf_file(&missing, "link0", "peg_tip", Isometry3::identity())
         .unwrap_err()

@@ -85,3 +85,87 @@ fn out_of_reach_paths_are_unreachable_and_a_diverging_world_is_unstable() {
     let error = scene.world.step().unwrap_err();
     assert!(error.contains("speed"), "{error}");
 }
+
+/// rapier's servos are implicit springs: any positive stiffness stays stable (1e6 x the
+/// gains still ends on the rim, measured). A stiffness of the wrong sign with no effort limit
+/// runs away; that is the outcome `unstable`, not a panic.
+#[test]
+fn servo_gains_of_the_wrong_sign_end_the_episode_as_unstable() {
+    let task = task();
+    let target = task.hole.axis_point(0.03).coords;
+    let mut scene = PegScene::new(&task).unwrap();
+    for gains in &mut scene.world.arm.gains {
+        gains.kp = -gains.kp;
+    }
+    for limits in &mut scene.world.model.limits {
+        limits.effort = 1e12;
+    }
+    let path = line(target + Vector3::new(0.0, 0.0, 0.15), target, 1.0);
+    let outcome = scene.run(&path, |_| {}).unwrap();
+    assert_eq!(outcome.class, PegClass::Unstable, "{outcome:?}");
+    assert!(!outcome.success);
+    assert!(outcome.abort.is_some());
+}
+
+/// Every declared perturbation changes the scene as it says and still yields an outcome.
+#[test]
+fn declared_perturbations_change_the_scene_and_still_give_outcomes() {
+    use sim::perturbation::{Perturbation, declared};
+    let nominal = descend(0.0, 0.0);
+    for perturbation in declared(7) {
+        let task = PegTask {
+            perturbation,
+            ..task()
+        };
+        let mut scene = PegScene::new(&task).unwrap();
+        let mut reference = PegScene::new(&self::task()).unwrap();
+        // rapier folds new mass properties in at the next step
+        scene.world.step().unwrap();
+        reference.world.step().unwrap();
+        let mass = |s: &PegScene| {
+            let body = s.world.arm.bodies["link3"];
+            s.world.physics.bodies[body].mass()
+        };
+        let friction = |s: &PegScene| s.world.physics.colliders[s.block[0]].friction();
+        let ratio = |a: f32, b: f32| (a / b) as f64;
+        assert!(
+            (ratio(mass(&scene), mass(&reference)) - perturbation.link_mass_scale).abs() < 1e-5
+        );
+        assert!(
+            (ratio(friction(&scene), friction(&reference)) - perturbation.friction_scale).abs()
+                < 1e-5
+        );
+        let hole = task.hole;
+        let target = hole.axis_point(0.03).coords;
+        let outcome = scene
+            .run(
+                &line(target + Vector3::new(0.0, 0.0, 0.15), target, 2.0),
+                |_| {},
+            )
+            .unwrap();
+        println!("{}: {outcome:?}", perturbation.name());
+        assert!(outcome.tracking_rms.is_finite(), "{outcome:?}");
+        // white tip-target noise at the control rate is filtered by the servos: the episode
+        // differs, its tracking error barely (measured 0.136 vs 0.137 mm)
+        if perturbation.tip_noise_mm > 0.0 {
+            assert_ne!(outcome, nominal);
+        }
+        if perturbation.servo_delay_ms > 0.0 {
+            assert!(
+                outcome.tracking_rms > nominal.tracking_rms,
+                "{}: {} vs nominal {}",
+                perturbation.name(),
+                outcome.tracking_rms,
+                nominal.tracking_rms
+            );
+        }
+    }
+    assert!(
+        Perturbation {
+            link_mass_scale: 0.0,
+            ..Perturbation::NONE
+        }
+        .validate("perturbation")
+        .is_err()
+    );
+}

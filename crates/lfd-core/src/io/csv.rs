@@ -29,6 +29,8 @@ pub fn position_names(o: usize) -> Vec<String> {
 pub fn parse(bytes: &[u8], path: &Path) -> Result<Vec<Trajectory>> {
     let text = std::str::from_utf8(bytes)
         .map_err(|e| LfdError::file(path, format!("not UTF-8 text: {e}")))?;
+    // spreadsheet programs start UTF-8 files with a byte-order mark
+    let text = text.strip_prefix('\u{feff}').unwrap_or(text);
     let mut lines = text
         .lines()
         .enumerate()

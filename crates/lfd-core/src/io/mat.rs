@@ -272,6 +272,16 @@ pub fn parse_variables(bytes: &[u8], path: &Path) -> Result<Vec<(String, MatValu
             "too short for a MATLAB 5 MAT-file (no 128-byte header)".into(),
         ));
     }
+    // v7.3 files are HDF5 containers behind a MAT-style text header (version 0x0200)
+    let version_73 = matches!(&bytes[124..126], [0x00, 0x02] | [0x02, 0x00]);
+    let hdf5_body = bytes.get(512..520) == Some(b"\x89HDF\r\n\x1a\n".as_slice());
+    if version_73 || hdf5_body || bytes.starts_with(b"MATLAB 7.3") {
+        return Err(err(
+            "is a MATLAB v7.3 MAT-file (an HDF5 container), which autolfd does not read; in \
+             MATLAB save it as version 7: save(FILE, 'demos', '-v7')"
+                .into(),
+        ));
+    }
     let big_endian = match &bytes[126..128] {
         b"IM" => false,
         b"MI" => true,
@@ -499,6 +509,21 @@ mod tests {
         parse_variables(&bytes, Path::new("hostile.mat"))
             .unwrap_err()
             .to_string()
+    }
+
+    #[test]
+    fn a_v73_file_is_named_with_the_way_to_save_it() {
+        let mut bytes = b"MATLAB 7.3 MAT-file, Platform: GLNXA64, HDF5 schema 1.00 .".to_vec();
+        bytes.resize(124, b' ');
+        bytes.extend_from_slice(&[0x00, 0x02]);
+        bytes.extend_from_slice(b"IM");
+        bytes.resize(512, 0);
+        bytes.extend_from_slice(b"\x89HDF\r\n\x1a\n");
+        bytes.resize(2048, 0);
+        let err = parse_demos(&bytes, Path::new("v73.mat"))
+            .unwrap_err()
+            .to_string();
+        assert!(err.contains("v7.3") && err.contains("-v7"), "{err}");
     }
 
     #[test]
