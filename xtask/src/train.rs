@@ -71,13 +71,13 @@ pub struct TrainArgs {
     pub dmp_negatives: lfd_core::ForcingScaling,
     /// Letters: how trajectories are placed before encoding, `demo` (the demo's frame, the
     /// default) or `endpoints` (first aligned by their own start and end onto the demo's;
-    /// measured, not shipped: see crates/siamese/README.md). Peg and push: the coordinates the
+    /// measured, not shipped: see docs/research/2026-12-16-learned-metric-recipes). Peg and push: the coordinates the
     /// executed adaptations are made and encoded in, `task` (the default) or `world`.
     #[arg(long)]
     pub frame: Option<String>,
     /// Give the encoder accelerations (the velocities' central differences) as a third set of
     /// input channels, multiplied by W after normalisation (default 0.01; measured, not
-    /// shipped: see crates/siamese/README.md).
+    /// shipped: see docs/research/2026-12-16-learned-metric-recipes).
     #[arg(long, value_name = "W", num_args = 0..=1, default_missing_value = "0.01")]
     pub accelerations: Option<f64>,
     /// Fraction of letter triplets whose anchor is a GMR reference mean of five demos (what
