@@ -48,3 +48,20 @@ pub fn parse_via(text: &str) -> Result<ViaArg> {
         velocity: v.map(parse_point).transpose()?,
     })
 }
+
+/// Fails unless `value` of `flag` lies in `range`; `why` says what the bound protects.
+pub fn check_count(
+    flag: &str,
+    value: usize,
+    range: std::ops::RangeInclusive<usize>,
+    why: &str,
+) -> Result<()> {
+    if !range.contains(&value) {
+        anyhow::bail!(
+            "{flag} {value}: give {} to {} ({why})",
+            range.start(),
+            range.end()
+        );
+    }
+    Ok(())
+}

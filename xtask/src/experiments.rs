@@ -310,6 +310,13 @@ struct SweepSummary {
 
 /// Runs `cargo xtask experiments`.
 pub fn run(args: &ExperimentArgs) -> Result<()> {
+    if !(1..=1_000).contains(&args.seeds) {
+        bail!(
+            "--seeds {}: give 1 to 1000 constraint draws per case (each one tunes and scores \
+             every metric)",
+            args.seeds
+        );
+    }
     lfd_core::io::check_output_dir(&args.out)
         .with_context(|| format!("--out {}: the report cannot be written", args.out.display()))?;
     match args.which.as_str() {

@@ -79,6 +79,25 @@ pub fn run(args: &TrainArgs, task: Task) -> Result<()> {
         .clone()
         .unwrap_or_else(|| PathBuf::from("assets/models").join(physics_weights_name(task)));
     crate::train::check_weights_output(&out)?;
+    use crate::args::check_count;
+    check_count(
+        "--thetas",
+        args.thetas,
+        1..=1_000,
+        "each one is an executed episode per setting",
+    )?;
+    check_count(
+        "--pairs-per-setting",
+        args.pairs_per_setting,
+        1..=10_000,
+        "pairs of one setting's successes and failures",
+    )?;
+    check_count(
+        "--epochs",
+        args.epochs,
+        1..=1_000,
+        "an upper bound on training",
+    )?;
     let suite = Suite::load(&resolve(&args.suite))?;
     if suite.size(SetKind::Training) < 5 {
         bail!(

@@ -344,6 +344,15 @@ struct Auc {
 
 /// Runs `cargo xtask regress`.
 pub fn run(args: &RegressArgs) -> Result<()> {
+    crate::args::check_count(
+        "--random-thetas",
+        args.random_thetas,
+        0..=1_000,
+        "each one is an executed episode per setting",
+    )?;
+    if let Some(jobs) = args.jobs {
+        crate::args::check_count("--jobs", jobs, 1..=1_024, "worker threads")?;
+    }
     for (flag, path) in [("--json", &args.json), ("--markdown", &args.markdown)] {
         if let Some(path) = path {
             lfd_core::io::check_output(path)

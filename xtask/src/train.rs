@@ -56,64 +56,111 @@ pub struct TrainArgs {
     /// one ensemble whose embedding is the members' end to end.
     #[arg(long, default_value_t = 1)]
     pub members: usize,
-    /// Fraction of the graded letter triplets that are graded GP-DMP pairs (two `Theta`s, the
-    /// one reproducing its own demo better as positive); default the recipe's.
+    /// Letters: a recipe file (TOML) departing from the shipped recipe; the measured variants
+    /// are in docs/research/recipes/. Fields: `dmp_pairs`, `blend_pairs`, `gmr_anchors`,
+    /// `endpoint_warps`, `shrunk`, `kmp_lost`, `dmp_negatives`, `frame`, `accelerations`,
+    /// `max_map_scale`, `average_epochs`, `positive_pull`.
     #[arg(long)]
-    pub dmp_pairs: Option<f64>,
-    /// Fraction of the graded letter triplets that are graded blends (a plain negative blended
-    /// into the shape-preserving adaptation at two weights, the smaller as positive); default
-    /// the recipe's.
-    #[arg(long)]
-    pub blend_pairs: Option<f64>,
-    /// Forcing scaling of the GP-DMP behind the DMP negatives: `per-axis` (the recipe) or
-    /// `similarity`.
-    #[arg(long, default_value = "per-axis")]
-    pub dmp_negatives: lfd_core::ForcingScaling,
-    /// Letters: how trajectories are placed before encoding, `demo` (the demo's frame, the
-    /// default) or `endpoints` (first aligned by their own start and end onto the demo's;
-    /// measured, not shipped: see docs/research/2026-12-16-learned-metric-recipes). Peg and push: the coordinates the
-    /// executed adaptations are made and encoded in, `task` (the default) or `world`.
+    pub recipe: Option<PathBuf>,
+    /// Peg and push: the coordinates the executed adaptations are made and encoded in, `task`
+    /// (the default) or `world`.
     #[arg(long)]
     pub frame: Option<String>,
-    /// Give the encoder accelerations (the velocities' central differences) as a third set of
-    /// input channels, multiplied by W after normalisation (default 0.01; measured, not
-    /// shipped: see docs/research/2026-12-16-learned-metric-recipes).
-    #[arg(long, value_name = "W", num_args = 0..=1, default_missing_value = "0.01")]
-    pub accelerations: Option<f64>,
-    /// Fraction of letter triplets whose anchor is a GMR reference mean of five demos (what
-    /// KMP cases compare with) instead of one demo; default the recipe's.
-    #[arg(long)]
-    pub gmr_anchors: Option<f64>,
-    /// Fraction of plain letter positives that are wide endpoint warps of the demo left in place
-    /// (how KMP with a wide kernel adapts); default the recipe's.
-    #[arg(long)]
-    pub endpoint_warps: Option<f64>,
-    /// Fraction of plain letter negatives that are the demo shrunk in place with its desired
-    /// points met (how KMP with a large lambda fails); default the recipe's.
-    #[arg(long)]
-    pub shrunk: Option<f64>,
-    /// Fraction of plain letter negatives that are KMP on a GMR reference of five demos adapted
-    /// at a Theta whose KMP cannot reproduce that reference (KMP's own failure); default the
-    /// recipe's.
-    #[arg(long)]
-    pub kmp_lost: Option<f64>,
-    /// Largest scale factor of the start–end map behind letter settings (new endpoints are
-    /// redrawn until the map scales the demo by at most S and at least 1/S); off by default.
-    #[arg(long)]
-    pub max_map_scale: Option<f64>,
-    /// Keep the average of the weights of this many epochs ending at the best one (1: the best
-    /// epoch's own, the recipe).
-    #[arg(long, default_value_t = 1)]
-    pub average_epochs: usize,
-    /// Weight of the positive pull `B · d(anchor, positive)` added to the triplet loss (0: the
-    /// paper's loss, the recipe).
-    #[arg(long, default_value_t = 0.0)]
-    pub positive_pull: f64,
     /// Train on recorded letters instead of the project's handwriting: a folder with one file
     /// per letter named by it (`A.mat`, `B.csv`, …; 2-D, at least two demonstrations each).
     /// A and G must be among them: they are held out for validation.
     #[arg(long)]
     pub demos: Option<PathBuf>,
+}
+
+/// A letter recipe's departures from the shipped one (`train letters --recipe FILE`); a field
+/// left out keeps the shipped value.
+#[derive(Clone, Debug, Default, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct LetterRecipe {
+    /// Fraction of the graded triplets that are graded GP-DMP pairs.
+    pub dmp_pairs: Option<f64>,
+    /// Fraction of the graded triplets that are graded blends.
+    pub blend_pairs: Option<f64>,
+    /// Fraction of triplets whose anchor is a GMR reference mean of five demos.
+    pub gmr_anchors: Option<f64>,
+    /// Fraction of plain positives that are wide endpoint warps of the demo.
+    pub endpoint_warps: Option<f64>,
+    /// Fraction of plain negatives that are the demo shrunk in place.
+    pub shrunk: Option<f64>,
+    /// Fraction of plain negatives that are KMP failing its own GMR reference.
+    pub kmp_lost: Option<f64>,
+    /// Forcing scaling of the GP-DMP behind the DMP negatives.
+    pub dmp_negatives: Option<lfd_core::ForcingScaling>,
+    /// `demo` (the shipped frame) or `endpoints`.
+    pub frame: Option<String>,
+    /// Accelerations as input channels, with this weight.
+    pub accelerations: Option<f64>,
+    /// Largest scale factor of the start–end map behind letter settings.
+    pub max_map_scale: Option<f64>,
+    /// Weights averaged over this many epochs ending at the best one.
+    pub average_epochs: Option<usize>,
+    /// Weight of the positive pull added to the triplet loss.
+    pub positive_pull: Option<f64>,
+}
+
+impl LetterRecipe {
+    /// Reads and checks `path`; errors name the file and the field.
+    pub fn load(path: &std::path::Path) -> Result<Self> {
+        let text = std::fs::read_to_string(path)
+            .with_context(|| format!("--recipe {}: cannot read the recipe", path.display()))?;
+        let recipe: LetterRecipe = toml::from_str(&text)
+            .with_context(|| format!("{}: not a letter recipe", path.display()))?;
+        recipe
+            .validate()
+            .map_err(|m| anyhow::anyhow!("{}: {m}", path.display()))?;
+        Ok(recipe)
+    }
+
+    fn validate(&self) -> std::result::Result<(), String> {
+        for (field, value) in [
+            ("dmp_pairs", self.dmp_pairs),
+            ("blend_pairs", self.blend_pairs),
+            ("gmr_anchors", self.gmr_anchors),
+            ("endpoint_warps", self.endpoint_warps),
+            ("shrunk", self.shrunk),
+            ("kmp_lost", self.kmp_lost),
+        ] {
+            if let Some(f) = value
+                && !(0.0..=1.0).contains(&f)
+            {
+                return Err(format!("{field} must be a fraction in [0, 1], got {f}"));
+            }
+        }
+        if let Some(w) = self.accelerations
+            && !(w.is_finite() && w > 0.0)
+        {
+            return Err(format!("accelerations takes a positive weight, got {w}"));
+        }
+        if let Some(scale) = self.max_map_scale
+            && !(scale.is_finite() && scale > 1.0)
+        {
+            return Err(format!(
+                "max_map_scale must be a factor above 1, got {scale}"
+            ));
+        }
+        if let Some(b) = self.positive_pull
+            && !(b.is_finite() && b >= 0.0)
+        {
+            return Err(format!(
+                "positive_pull must be a weight of 0 or more, got {b}"
+            ));
+        }
+        if self.average_epochs == Some(0) {
+            return Err("average_epochs must be at least 1".into());
+        }
+        match self.frame.as_deref() {
+            None | Some("demo" | "endpoints") => Ok(()),
+            Some(other) => Err(format!(
+                "frame must be `demo` or `endpoints`, got `{other}`"
+            )),
+        }
+    }
 }
 
 /// The recorded letters of `dir`: every `<L>.mat|csv|npy` whose stem is one letter or digit.
@@ -221,69 +268,66 @@ pub fn run(args: &TrainArgs) -> Result<()> {
     // extrapolation: start and end moved 30–60 % of the letter's size, beyond training's 0–25 %
     let mut extra_cfg = TripletConfig::letters(&letters, 3000, args.seed.wrapping_add(2));
     extra_cfg.offset = (0.3, 0.6);
-    let frame = match args.frame.as_deref().unwrap_or("demo") {
-        "endpoints" => FrameKind::EndpointAligned,
-        "demo" => FrameKind::Demo,
-        other => bail!("--frame must be `endpoints` or `demo`, got `{other}`"),
+    if args.frame.is_some() {
+        bail!("--frame is for `train peg|push`; a letter recipe sets `frame` in --recipe FILE");
+    }
+    let recipe = match &args.recipe {
+        Some(path) => LetterRecipe::load(path)?,
+        None => LetterRecipe::default(),
+    };
+    let frame = match recipe.frame.as_deref() {
+        Some("endpoints") => FrameKind::EndpointAligned,
+        _ => FrameKind::Demo,
     };
     for cfg in [&mut train_cfg, &mut val_cfg, &mut extra_cfg] {
         cfg.frame = frame;
-        cfg.acceleration_weight = args.accelerations;
-        cfg.dmp_scaling = args.dmp_negatives;
-    }
-    if let Some(w) = args.accelerations
-        && !(w.is_finite() && w > 0.0)
-    {
-        bail!("--accelerations takes a positive weight, got {w}");
-    }
-    if let Some(scale) = args.max_map_scale {
-        if !(scale.is_finite() && scale > 1.0) {
-            bail!("--max-map-scale must be a factor above 1, got {scale}");
-        }
-        for cfg in [&mut train_cfg, &mut val_cfg, &mut extra_cfg] {
+        cfg.acceleration_weight = recipe.accelerations;
+        cfg.dmp_scaling = recipe.dmp_negatives.unwrap_or_default();
+        if let Some(scale) = recipe.max_map_scale {
             cfg.max_map_scale = scale;
         }
     }
-    if !(args.positive_pull.is_finite() && args.positive_pull >= 0.0) {
-        bail!(
-            "--positive-pull must be a weight of 0 or more, got {}",
-            args.positive_pull
-        );
-    }
-    // Recipe fractions: each flag, when given, sets one field of every split's config.
+    // Recipe fractions: each one given sets one field of every split's config.
     type SetFraction = fn(&mut TripletConfig, f64);
-    let fractions: [(&str, Option<f64>, SetFraction); 6] = [
-        ("--dmp-pairs", args.dmp_pairs, |c, f| {
-            c.dmp_graded_fraction = f
-        }),
-        ("--gmr-anchors", args.gmr_anchors, |c, f| {
-            c.gmr_anchor_fraction = f
-        }),
-        ("--endpoint-warps", args.endpoint_warps, |c, f| {
-            c.endpoint_warp_fraction = f
-        }),
-        ("--shrunk", args.shrunk, |c, f| c.shrunk_fraction = f),
-        ("--kmp-lost", args.kmp_lost, |c, f| c.kmp_lost_fraction = f),
-        ("--blend-pairs", args.blend_pairs, |c, f| {
-            c.blend_graded_fraction = f
-        }),
+    let fractions: [(Option<f64>, SetFraction); 6] = [
+        (recipe.dmp_pairs, |c, f| c.dmp_graded_fraction = f),
+        (recipe.gmr_anchors, |c, f| c.gmr_anchor_fraction = f),
+        (recipe.endpoint_warps, |c, f| c.endpoint_warp_fraction = f),
+        (recipe.shrunk, |c, f| c.shrunk_fraction = f),
+        (recipe.kmp_lost, |c, f| c.kmp_lost_fraction = f),
+        (recipe.blend_pairs, |c, f| c.blend_graded_fraction = f),
     ];
-    for (flag, value, set) in fractions {
+    for (value, set) in fractions {
         let Some(f) = value else { continue };
-        if !(0.0..=1.0).contains(&f) {
-            bail!("{flag} must be a fraction in [0, 1], got {f}");
-        }
         for cfg in [&mut train_cfg, &mut val_cfg, &mut extra_cfg] {
             set(cfg, f);
         }
     }
+    let average_epochs = recipe.average_epochs.unwrap_or(1);
+    let positive_pull = recipe.positive_pull.unwrap_or(0.0);
     eprintln!(
         "generating {} training, {} validation (held-out letters {:?}) and {} extrapolation triplets …",
         train_cfg.count, val_cfg.count, HELDOUT_LETTERS, extra_cfg.count
     );
-    if args.members == 0 {
-        bail!("--members must be at least 1");
-    }
+    use crate::args::check_count;
+    check_count(
+        "--members",
+        args.members,
+        1..=siamese::encoder::MAX_MEMBERS,
+        "an ensemble's members are trained one after the other",
+    )?;
+    check_count(
+        "--triplets",
+        args.triplets,
+        1..=1_000_000,
+        "the training set is held in memory",
+    )?;
+    check_count(
+        "--epochs",
+        args.epochs,
+        1..=1_000,
+        "an upper bound on training",
+    )?;
     let val_set = triplets::generate_from(&val_cfg, &all, &source)?;
     let extra_set = triplets::generate_from(&extra_cfg, &letters, &source)?;
     let mut generated = started.elapsed().as_secs_f64();
@@ -297,16 +341,16 @@ pub fn run(args: &TrainArgs) -> Result<()> {
         let set = triplets::generate_from(&train_cfg, &letters, &source)?;
         generated += t.elapsed().as_secs_f64();
         let architecture = EncoderConfig {
-            accelerations: args.accelerations.is_some(),
+            accelerations: recipe.accelerations.is_some(),
             ..EncoderConfig::letters()
         };
         let mut encoder = Encoder::new(architecture, seed)?;
-        encoder.acceleration_weight = args.accelerations;
+        encoder.acceleration_weight = recipe.accelerations;
         encoder.frame = frame;
         let config = TrainConfig {
             epochs: args.epochs,
-            average_epochs: args.average_epochs,
-            positive_pull: args.positive_pull,
+            average_epochs,
+            positive_pull,
             seed,
             ..Default::default()
         };
@@ -328,7 +372,7 @@ pub fn run(args: &TrainArgs) -> Result<()> {
     let meta = EncoderMetadata {
         format: FORMAT.into(),
         config: encoder.config.clone(),
-        normalisation: Normalisation::current(frame).with_accelerations(args.accelerations),
+        normalisation: Normalisation::current(frame).with_accelerations(recipe.accelerations),
         seed: args.seed,
         data_hash: train_set.hash(),
         validation_accuracy: best,
@@ -346,8 +390,8 @@ pub fn run(args: &TrainArgs) -> Result<()> {
         "seed": args.seed,
         "triplets": {"train": train_set.triplets.len(), "validation": val_set.triplets.len(), "extrapolation": extra_set.triplets.len()},
         "recipe": &train_cfg,
-        "average_epochs": args.average_epochs,
-        "positive_pull": args.positive_pull,
+        "average_epochs": average_epochs,
+        "positive_pull": positive_pull,
         "validation_median_positive_distance": positive_distance,
         "validation_median_distance_ratio": distance_ratio,
         "negative_kinds": train_set.negative_kinds(),

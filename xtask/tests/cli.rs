@@ -136,35 +136,63 @@ fn bad_inputs_fail_with_a_clear_message() {
     assert!(fail(&["adapt", "--kh", "-1", "--out", csv.to_str().unwrap()]).contains("k_h"));
     assert!(!csv.exists(), "no output file after a failure");
 
-    // recipe options are checked before any triplet is generated
-    for (flag, value, message) in [
+    // recipe files are checked before any triplet is generated, naming the file and field
+    for (text, message) in [
         (
-            "--kmp-lost",
-            "1.5",
-            "--kmp-lost must be a fraction in [0, 1], got 1.5",
+            "kmp_lost = 1.5",
+            "kmp_lost must be a fraction in [0, 1], got 1.5",
         ),
         (
-            "--max-map-scale",
-            "0.5",
-            "--max-map-scale must be a factor above 1",
+            "max_map_scale = 0.5",
+            "max_map_scale must be a factor above 1",
         ),
         (
-            "--positive-pull",
-            "nan",
-            "--positive-pull must be a weight of 0 or more, got NaN",
+            "positive_pull = nan",
+            "positive_pull must be a weight of 0 or more, got NaN",
         ),
+        ("accelerations = 0.0", "positive weight"),
+        ("kmp_los = 0.1", "unknown field"),
     ] {
+        let recipe = dir.path().join("recipe.toml");
+        std::fs::write(&recipe, text).unwrap();
         let weights = dir.path().join("never.safetensors");
         let err = fail(&[
             "train",
             "letters",
-            flag,
-            value,
+            "--recipe",
+            recipe.to_str().unwrap(),
             "--out",
             weights.to_str().unwrap(),
         ]);
-        assert!(err.contains(message), "{err}");
+        assert!(
+            err.contains(message) && err.contains("recipe.toml"),
+            "{err}"
+        );
         assert!(!weights.exists());
+    }
+    // every measured recipe in the research log is a valid recipe file
+    let recipes = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../docs/research/recipes");
+    for entry in std::fs::read_dir(&recipes).unwrap() {
+        let path = entry.unwrap().path();
+        if path.extension().is_some_and(|e| e == "toml") {
+            let text = std::fs::read_to_string(&path).unwrap();
+            // parsed by the same loader `train` uses; an epoch count of zero stops it right after
+            let err = fail(&[
+                "train",
+                "letters",
+                "--recipe",
+                path.to_str().unwrap(),
+                "--epochs",
+                "0",
+                "--out",
+                dir.path().join("never.safetensors").to_str().unwrap(),
+            ]);
+            assert!(
+                err.contains("--epochs"),
+                "{}: {err}\n{text}",
+                path.display()
+            );
+        }
     }
 }
 
@@ -620,13 +648,15 @@ fn train_letters_on_recorded_files() {
     assert!(!dir.path().join("never.safetensors").exists());
 }
 
-/// `train letters --accelerations` writes weights that declare their third set of channels, and
+/// A recipe with `accelerations` writes weights that declare their third set of channels, and
 /// `adapt` and `tune` score with them.
 #[test]
 fn train_letters_with_accelerations_and_score_with_them() {
     let dir = tempfile::tempdir().unwrap();
     let weights = dir.path().join("acc.safetensors");
     let w = weights.to_str().unwrap();
+    let recipe = dir.path().join("acc.toml");
+    std::fs::write(&recipe, "accelerations = 0.003\n").unwrap();
     succeed(&[
         "train",
         "letters",
@@ -634,8 +664,8 @@ fn train_letters_with_accelerations_and_score_with_them() {
         "300",
         "--epochs",
         "1",
-        "--accelerations",
-        "0.003",
+        "--recipe",
+        recipe.to_str().unwrap(),
         "--out",
         w,
     ]);
@@ -681,9 +711,6 @@ fn train_letters_with_accelerations_and_score_with_them() {
         "--json",
     ]);
     assert!(tuned["best_cost"].as_f64().unwrap() <= tuned["initial_cost"].as_f64().unwrap());
-    assert!(
-        fail(&["train", "letters", "--accelerations", "0", "--out", w]).contains("positive weight")
-    );
 }
 
 /// `letters` refuses counts that would write a file `adapt` rejects, and writes nothing.

@@ -327,3 +327,58 @@ fn weights_whose_metadata_declares_a_huge_network_are_refused_before_allocating(
     ]);
     assert!(err.contains("members"), "{err}");
 }
+
+/// Counts that would run for hours (or train on nothing) are refused with their range.
+#[test]
+fn counts_beyond_their_budget_or_of_nothing_are_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let weights = dir.path().join("w.safetensors");
+    let w = weights.to_str().unwrap();
+    let report = dir.path().join("e");
+    let r = report.to_str().unwrap();
+    for (args, flag) in [
+        (vec!["regress", "--quick", "--jobs", "0"], "--jobs"),
+        (
+            vec!["regress", "--quick", "--random-thetas", "100000000"],
+            "--random-thetas",
+        ),
+        (
+            vec!["train", "letters", "--triplets", "0", "--out", w],
+            "--triplets",
+        ),
+        (
+            vec!["train", "letters", "--epochs", "0", "--out", w],
+            "--epochs",
+        ),
+        (
+            vec!["train", "letters", "--members", "100000", "--out", w],
+            "--members",
+        ),
+        (
+            vec![
+                "train",
+                "peg",
+                "--labels",
+                "physics",
+                "--thetas",
+                "100000000",
+                "--out",
+                w,
+            ],
+            "--thetas",
+        ),
+        (
+            vec!["experiments", "metric", "--seeds", "0", "--out", r],
+            "--seeds",
+        ),
+        (vec!["tune", "--optimizer", "bo", "--batch", "0"], "batch"),
+        (
+            vec!["tune", "--optimizer", "bo", "--batch", "1000000"],
+            "batch",
+        ),
+    ] {
+        let err = fail(&args);
+        assert!(err.contains(flag), "{args:?}: {err}");
+    }
+    assert!(!weights.exists());
+}

@@ -41,7 +41,7 @@ pub struct EncoderConfig {
     pub hidden: usize,
     /// Embedding size `h`.
     pub embedding: usize,
-    /// Whether accelerations are input channels too (`train letters --accelerations`; measured,
+    /// Whether accelerations are input channels too (a recipe's `accelerations`; measured,
     /// not shipped: see the crate README).
     #[serde(default, skip_serializing_if = "std::ops::Not::not")]
     pub accelerations: bool,

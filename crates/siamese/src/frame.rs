@@ -20,7 +20,7 @@ use crate::error::{Result, SiameseError};
 pub const VELOCITY_WEIGHT: f64 = 0.25;
 
 /// The default multiplier of normalised accelerations ([`DemoFrame::with_accelerations`],
-/// `train letters --accelerations`): it brings a letter's acceleration channels to about the
+/// a recipe's `accelerations`): it brings a letter's acceleration channels to about the
 /// size of its velocity channels (RMS 0.5–4.6 against 1.3–2.8 for A, B, G and S).
 pub const ACCELERATION_WEIGHT: f64 = 0.01;
 
@@ -184,7 +184,7 @@ impl DemoFrame {
     }
 
     /// The same frame, encoding accelerations too, multiplied by `weight` after normalisation,
-    /// when it is `Some` (weights trained with `train letters --accelerations`).
+    /// when it is `Some` (weights trained with a recipe's `accelerations`).
     pub fn with_accelerations(mut self, weight: Option<f64>) -> Self {
         self.acceleration_weight = weight;
         self

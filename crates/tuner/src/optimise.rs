@@ -199,6 +199,12 @@ pub fn bayesian_optimisation(
             config.evaluations
         )));
     }
+    if config.batch == 0 || config.batch > config.evaluations {
+        return Err(TuneError::Invalid(format!(
+            "a BO batch of {} points: propose between 1 and the {} evaluations at once",
+            config.batch, config.evaluations
+        )));
+    }
     if config.evaluations <= config.initial || config.initial < 3 {
         return Err(TuneError::Invalid(format!(
             "BO needs at least 3 initial points and more evaluations ({}) than initial points ({})",
