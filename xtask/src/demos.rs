@@ -89,12 +89,18 @@ impl DemoSource {
         demo: &Trajectory,
         scaling: lfd_core::ForcingScaling,
     ) -> Result<lfd_core::GpDmp> {
-        lfd_core::GpDmp::fit_scaled(demo, scaling).with_context(|| {
-            format!(
-                "fitting the DMP to demonstration {} of {}",
+        lfd_core::GpDmp::fit_scaled(demo, scaling).map_err(|e| {
+            // the library says what is wrong; which flag fixes it is the command line's to say
+            let fix = if matches!(e, lfd_core::LfdError::TooLarge { .. }) {
+                " (pass --resample N)"
+            } else {
+                ""
+            };
+            anyhow::Error::new(e).context(format!(
+                "fitting the DMP to demonstration {} of {}{fix}",
                 self.demo_index,
                 self.describe()
-            )
+            ))
         })
     }
 

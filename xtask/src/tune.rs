@@ -212,7 +212,16 @@ pub fn run(args: &TuneArgs) -> Result<()> {
                 init,
                 ..Default::default()
             },
-        )?,
+        )
+        .map_err(|e| {
+            let fix = matches!(e, tuner::TuneError::NoGradient(_));
+            let e = anyhow::Error::new(e);
+            if fix {
+                e.context("--metric without a gradient: pass --optimizer bo")
+            } else {
+                e
+            }
+        })?,
         Optimizer::Bo => tuner::bayesian_optimisation(
             &objective,
             &bounds,

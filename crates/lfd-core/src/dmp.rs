@@ -157,7 +157,7 @@ impl GpDmp {
                 size: n,
                 limit: crate::linalg::MAX_DENSE_SYSTEM,
                 hint: "the GP forcing term factors an N x N matrix; resample the demonstration \
-                       evenly to fewer points (the CLI's --resample N)"
+                       evenly to fewer points"
                     .into(),
             });
         }

@@ -30,7 +30,7 @@ pub enum TuneError {
     #[error(transparent)]
     Siamese(#[from] siamese::SiameseError),
     /// The metric has no gradient (Fréchet) but gradient descent was asked for.
-    #[error("the {0} metric has no gradient; use --optimizer bo")]
+    #[error("the {0} metric has no gradient; tune it by Bayesian optimisation")]
     NoGradient(&'static str),
     /// The Bayesian optimiser failed.
     #[error("Bayesian optimisation failed: {0}")]
