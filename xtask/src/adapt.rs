@@ -12,7 +12,7 @@ use nalgebra::DVector;
 use serde_json::{Value, json};
 
 use crate::args::{parse_point, parse_via};
-use crate::demos::DemoSource;
+use crate::demos::DemoArgs;
 use crate::plot::{self, Curve};
 
 /// Movement primitive.
@@ -85,7 +85,7 @@ pub struct AdaptArgs {
     #[arg(long, default_value = "per-axis")]
     pub dmp_scaling: lfd_core::ForcingScaling,
     #[command(flatten)]
-    pub source: DemoSource,
+    pub source: DemoArgs,
     #[command(flatten)]
     pub points: PointArgs,
     /// Kernel width k_h.

@@ -10,7 +10,7 @@ use lfd_core::letters::{Handwriting, available_letters};
 
 /// Demonstration source flags shared by every command that adapts.
 #[derive(Args, Clone, Debug)]
-pub struct DemoSource {
+pub struct DemoArgs {
     /// Built-in handwriting letter (A, G, …) used when no --demos file is given.
     #[arg(long, default_value = "A")]
     pub letter: char,
@@ -32,7 +32,7 @@ pub struct DemoSource {
     pub resample: Option<usize>,
 }
 
-impl DemoSource {
+impl DemoArgs {
     /// All demonstrations: the file's, or 10 built-in ones of the letter.
     pub fn load_all(&self) -> Result<Vec<Trajectory>> {
         let demos = match &self.demos {

@@ -16,7 +16,7 @@ use tuner::{Adapter, BoConfig, GdConfig, MetricKind, Objective, TuneReport};
 
 use crate::adapt::{Model, PointArgs, desired_positions};
 use crate::args::parse_point;
-use crate::demos::DemoSource;
+use crate::demos::DemoArgs;
 use crate::plot::{self, Curve};
 
 /// Optimiser.
@@ -71,7 +71,7 @@ pub struct TuneArgs {
     #[arg(long, default_value = "per-axis")]
     pub dmp_scaling: lfd_core::ForcingScaling,
     #[command(flatten)]
-    pub source: DemoSource,
+    pub source: DemoArgs,
     #[command(flatten)]
     pub points: PointArgs,
     /// gd, gd-ls, adam or bo.
