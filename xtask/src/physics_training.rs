@@ -92,12 +92,7 @@ pub fn run(args: &TrainArgs, task: Task) -> Result<()> {
         1..=10_000,
         "pairs of one setting's successes and failures",
     )?;
-    check_count(
-        "--epochs",
-        args.epochs,
-        1..=1_000,
-        "an upper bound on training",
-    )?;
+    crate::train::check_epochs(args)?;
     let suite = Suite::load(&resolve(&args.suite))?;
     if suite.size(SetKind::Training) < 5 {
         bail!(

@@ -322,12 +322,7 @@ pub fn run(args: &TrainArgs) -> Result<()> {
         1..=1_000_000,
         "the training set is held in memory",
     )?;
-    check_count(
-        "--epochs",
-        args.epochs,
-        1..=1_000,
-        "an upper bound on training",
-    )?;
+    check_epochs(args)?;
     let val_set = triplets::generate_from(&val_cfg, &all, &source)?;
     let extra_set = triplets::generate_from(&extra_cfg, &letters, &source)?;
     let mut generated = started.elapsed().as_secs_f64();
@@ -446,6 +441,16 @@ fn per_kind_accuracy(
             )
         })
         .collect())
+}
+
+/// Both trainings bound `--epochs`: an upper bound on training, at least one pass.
+pub fn check_epochs(args: &TrainArgs) -> Result<()> {
+    crate::args::check_count(
+        "--epochs",
+        args.epochs,
+        1..=1_000,
+        "an upper bound on training",
+    )
 }
 
 /// Checks that the weights, their metadata and the training report can be written, before any

@@ -171,7 +171,7 @@ fn bad_inputs_fail_with_a_clear_message() {
         assert!(!weights.exists());
     }
     // every measured recipe in the research log is a valid recipe file
-    let recipes = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../docs/research/recipes");
+    let recipes = common::workspace().join("docs/research/recipes");
     for entry in std::fs::read_dir(&recipes).unwrap() {
         let path = entry.unwrap().path();
         if path.extension().is_some_and(|e| e == "toml") {
@@ -277,13 +277,7 @@ fn sim_peg_json_and_rerun_recording() {
 #[test]
 fn sim_peg_refuses_a_hole_out_of_reach_and_reports_the_ceiling() {
     let dir = tempfile::tempdir().unwrap();
-    let workspace = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
-    let text = std::fs::read_to_string(workspace.join("scenarios/peg.toml")).unwrap();
-    let urdf = workspace.join("assets/robots/panda7/panda7.urdf");
-    let text = text.replace(
-        "urdf = \"../assets/robots/panda7/panda7.urdf\"",
-        &format!("urdf = {:?}", urdf.to_str().unwrap()),
-    );
+    let text = common::scenario_text("peg.toml");
     let (head, _) = text.split_once("[[settings]]").unwrap();
     let near = "[[settings]]\nname = \"near\"\nstart = [0.30, 0.25, 0.35]\n";
     for (name, extra, field) in [

@@ -6,7 +6,7 @@ mod common;
 use std::io::Read as _;
 use std::process::{Command, Stdio};
 
-use common::{assert_failed, fail, shell, succeed};
+use common::{assert_failed, fail, shell, succeed, workspace};
 
 /// A panic exits with 101 and an abort with a signal; a clean error exits with 1.
 fn assert_clean_error(out: &std::process::Output) {
@@ -132,21 +132,12 @@ fn outputs_that_cannot_be_written_fail_before_any_work() {
     );
 }
 
-fn workspace() -> std::path::PathBuf {
-    std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("..")
-}
-
 /// `scenarios/NAME` with `from` replaced by `to` (which must be there) and the URDF made
 /// absolute, written into `dir`.
 fn scenario_variant(dir: &std::path::Path, name: &str, from: &str, to: &str) -> String {
-    let scenarios = workspace().join("scenarios");
-    let text = std::fs::read_to_string(scenarios.join(name)).unwrap();
+    let text = common::scenario_text(name);
     assert!(text.contains(from), "{name} no longer has `{from}`");
-    let urdf = workspace().join("assets/robots/panda7/panda7.urdf");
-    let text = text.replace(from, to).replace(
-        "urdf = \"../assets/robots/panda7/panda7.urdf\"",
-        &format!("urdf = {urdf:?}"),
-    );
+    let text = text.replace(from, to);
     let path = dir.join(name);
     std::fs::write(&path, text).unwrap();
     path.to_str().unwrap().to_string()
@@ -166,15 +157,7 @@ fn demonstration_files_with_traps_give_clear_errors_or_load() {
     succeed(&["adapt", "--demos", bom.to_str().unwrap(), "--json"]);
 
     // MATLAB v7.3 is HDF5: say how to save a readable file
-    let mut v73 = b"MATLAB 7.3 MAT-file, Platform: GLNXA64, HDF5 schema 1.00 .".to_vec();
-    v73.resize(124, b' ');
-    v73.extend_from_slice(&[0x00, 0x02]);
-    v73.extend_from_slice(b"IM");
-    v73.resize(512, 0);
-    v73.extend_from_slice(b"\x89HDF\r\n\x1a\n");
-    v73.resize(4096, 0);
-    let path = dir.path().join("v73.mat");
-    std::fs::write(&path, v73).unwrap();
+    let path = workspace().join("tests/fuzz-corpus/mat-v73-hdf5.mat");
     let err = fail(&["adapt", "--demos", path.to_str().unwrap()]);
     assert!(err.contains("v7.3") && err.contains("-v7"), "{err}");
 

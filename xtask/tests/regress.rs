@@ -1,12 +1,12 @@
 //! `cargo xtask regress`: the quick scenario set meets the committed floors (this is how CI
 //! guards task success rates), and sharded runs merge into the same records.
 
+mod common;
+
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
-fn workspace() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("..")
-}
+use common::workspace;
 
 fn regress(args: &[&str]) -> std::process::Output {
     Command::new(env!("CARGO_BIN_EXE_xtask"))

@@ -63,25 +63,7 @@ impl PushDemoSpec {
                 ),
             ));
         }
-        if !(self.duration.is_finite() && self.duration >= 1.0) {
-            return Err(bad("duration", "must be at least 1 s"));
-        }
-        if !(self.rate.is_finite() && (10.0..=1000.0).contains(&self.rate)) {
-            return Err(bad("rate", "must be between 10 and 1000 Hz"));
-        }
-        let points = self.duration * self.rate;
-        if points > lfd_core::linalg::MAX_DENSE_SYSTEM as f64 {
-            return Err(bad(
-                "duration",
-                &format!(
-                    "{:e} s at {} Hz is {points:.3e} points; a primitive factors at most {} \
-                     (shorten the demonstration or lower its rate)",
-                    self.duration,
-                    self.rate,
-                    lfd_core::linalg::MAX_DENSE_SYSTEM
-                ),
-            ));
-        }
+        crate::peg_demo::check_timing(self.duration, self.rate, bad)?;
         if !(self.push_height > 0.003 && self.push_height < block.side) {
             return Err(bad(
                 "push_height",

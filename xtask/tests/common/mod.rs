@@ -57,3 +57,18 @@ pub fn shell(script: &str) -> std::process::Output {
         .output()
         .expect("run sh")
 }
+
+/// The workspace's root folder.
+pub fn workspace() -> std::path::PathBuf {
+    std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("..")
+}
+
+/// The text of `scenarios/NAME` with its URDF made absolute, so it loads from any folder.
+pub fn scenario_text(name: &str) -> String {
+    let text = std::fs::read_to_string(workspace().join("scenarios").join(name)).unwrap();
+    let urdf = workspace().join("assets/robots/panda7/panda7.urdf");
+    text.replace(
+        "urdf = \"../assets/robots/panda7/panda7.urdf\"",
+        &format!("urdf = {urdf:?}"),
+    )
+}
