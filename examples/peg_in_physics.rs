@@ -4,17 +4,16 @@
 //!
 //! `cargo run -p autolfd-tests --example peg_in_physics`
 
+use harness::{Optimiser, Plan, TaskDemos, run_setting};
 use lfd_core::Theta;
-use sim::peg_run::{PegDemo, run_setting, scenario_demo};
-use sim::scenario::PegScenario;
+use sim::peg::PegScenario;
 use sim::task_frame::FrameChoice;
-use sim::tuning::{Optimiser, Plan};
 use tuner::{BoConfig, MetricKind};
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../scenarios/peg.toml");
     let scenario = PegScenario::load(&path)?;
-    let demo = PegDemo::new(&scenario, &scenario_demo(&scenario)?, FrameChoice::Task)?;
+    let demo = TaskDemos::new(&scenario, FrameChoice::Task)?;
     let setting = &scenario.settings[0];
     let weights = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
         .join("../assets/models/letters.safetensors");

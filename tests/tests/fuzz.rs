@@ -152,8 +152,8 @@ proptest! {
         for name in ["peg.toml", "push.toml"] {
             let bytes = mutate(&scenario_seed(name), &edits);
             let (_dir, path) = scratch(name, &bytes);
-            let _ = sim::scenario::PegScenario::load(&path);
-            let _ = sim::scenario::PushScenario::load(&path);
+            let _ = sim::peg::PegScenario::load(&path);
+            let _ = sim::push::PushScenario::load(&path);
         }
         let suite = std::fs::read(workspace().join("scenarios/suite.toml")).expect("suite");
         let (_dir, path) = scratch("suite.toml", &mutate(&suite, &edits));
@@ -173,7 +173,7 @@ proptest! {
         );
         if model.is_ok() {
             // what loads as a model also builds a world, or says why not
-            let _ = sim::world::panda_with_peg(&path, &sim::world::PhysicsSettings::default());
+            let _ = sim::tool::panda_with_peg(&path, &sim::world::PhysicsSettings::default());
         }
     }
 }
@@ -216,12 +216,10 @@ fn the_stored_corpus_is_refused_with_errors_naming_the_file() {
             Some("csv" | "npy" | "mat") => lfd_core::io::load_demos(&path)
                 .map(|_| ())
                 .map_err(|e| e.to_string()),
-            Some("toml") if name.starts_with("scenario-peg") => {
-                sim::scenario::PegScenario::load(&path)
-                    .map(|_| ())
-                    .map_err(|e| e.to_string())
-            }
-            Some("toml") => sim::scenario::PushScenario::load(&path)
+            Some("toml") if name.starts_with("scenario-peg") => sim::peg::PegScenario::load(&path)
+                .map(|_| ())
+                .map_err(|e| e.to_string()),
+            Some("toml") => sim::push::PushScenario::load(&path)
                 .map(|_| ())
                 .map_err(|e| e.to_string()),
             Some("urdf") => sim::arm::ArmModel::from_urdf_file(

@@ -1,7 +1,13 @@
 //! Parsers for the command line's point and via-point arguments.
 
+use std::path::PathBuf;
+
 use anyhow::{Context, Result, bail};
+use clap::{Args, ValueEnum};
+use harness::experiments::DemoSet;
+use lfd_core::letters::letter_demos;
 use nalgebra::DVector;
+use tuner::MetricKind;
 
 /// `X,Y[,Z…]` as a vector.
 pub fn parse_point(text: &str) -> Result<DVector<f64>> {
@@ -64,4 +70,117 @@ pub fn check_count(
         );
     }
     Ok(())
+}
+
+/// The metric flag of `tune` and `sim` (clap's mirror of `tuner::MetricKind`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum MetricArg {
+    /// The learned metric.
+    Learned,
+    /// MSE to the demo / reference.
+    Mse,
+    /// MLE with the reference covariances (KMP).
+    Mle,
+    /// Discrete Fréchet distance (BO only).
+    Frechet,
+    /// The learned metric plus a weighted constraint-error term (documented in the tuner).
+    LearnedConstrained,
+}
+
+impl From<MetricArg> for MetricKind {
+    fn from(m: MetricArg) -> Self {
+        match m {
+            MetricArg::Learned => MetricKind::Learned,
+            MetricArg::Mse => MetricKind::Mse,
+            MetricArg::Mle => MetricKind::Mle,
+            MetricArg::Frechet => MetricKind::Frechet,
+            MetricArg::LearnedConstrained => MetricKind::LearnedConstrained,
+        }
+    }
+}
+
+/// Flags of `cargo xtask experiments`.
+#[derive(Args, Debug)]
+pub struct ExperimentArgs {
+    /// `metric` (E1) or `letters` (E1–E4).
+    pub which: String,
+    /// Output folder for the report, JSON and figures.
+    #[arg(long, default_value = "out/experiments")]
+    pub out: PathBuf,
+    /// Number of constraint draws per letter (E1 sweeps; E2/E3 draw summary).
+    #[arg(long, default_value_t = 3)]
+    pub seeds: u64,
+    /// Encoder weights (default: the shipped letters weights).
+    #[arg(long)]
+    pub weights: Option<PathBuf>,
+    /// Random initialisations (GD) and seeds (BO) of E4.
+    #[arg(long, default_value_t = 20)]
+    pub inits: usize,
+    /// Gradient descent with a backtracking line search (`gd-ls`) instead of the paper's
+    /// fixed step (`gd`) in E2–E4.
+    #[arg(long)]
+    pub line_search: bool,
+    /// Adam's steps instead of plain gradient descent's in E2–E4 (with `--line-search`, both).
+    #[arg(long)]
+    pub adam: bool,
+    /// Tune the "learned" runs of E2–E4 with `learned_constrained` (the learned cost plus the
+    /// desired-point term) instead of the plain learned cost; cuts stay those of plain `L`.
+    #[arg(long)]
+    pub composite: bool,
+    /// How the DMP's forcing term follows new endpoints: `per-axis` (the method's: each
+    /// coordinate scaled by its own gap ratio) or `similarity` (turned and scaled as a whole).
+    #[arg(long, default_value = "per-axis")]
+    pub dmp_scaling: lfd_core::ForcingScaling,
+    /// The two demonstration sets, comma-separated: a letter of the project's handwriting (ten
+    /// seeded demos) or `NAME=FILE` (2-D demos from a .mat, .csv or .npy file). E1 adapts the
+    /// first with DMP and the second with KMP; E2–E4 adapt both with both.
+    #[arg(long, default_value = "A,G", value_delimiter = ',')]
+    pub letters: Vec<String>,
+}
+
+/// The two sets `--letters` names.
+pub fn demo_sets(args: &ExperimentArgs) -> Result<[DemoSet; 2]> {
+    let [first, second] = args.letters.as_slice() else {
+        bail!(
+            "--letters takes two entries (the first for E1's DMP sweep, the second for its KMP \
+             sweep), got {}",
+            args.letters.len()
+        );
+    };
+    Ok([demo_set(first)?, demo_set(second)?])
+}
+
+/// One `--letters` entry: a letter of the project's handwriting or `NAME=FILE`.
+pub fn demo_set(entry: &str) -> Result<DemoSet> {
+    let entry = entry.trim();
+    let (name, demos) = match entry.split_once('=') {
+        Some((name, file)) => {
+            let name = name.trim();
+            if name.is_empty() || !name.chars().all(|c| c.is_ascii_alphanumeric() || c == '_') {
+                bail!(
+                    "--letters entry `{entry}`: the name before `=` names report rows and \
+                     figure files; use letters, digits or `_`"
+                );
+            }
+            if file.trim().is_empty() {
+                bail!("--letters entry `{entry}`: give a demonstration file after `=`");
+            }
+            let demos = crate::demos::load_letter_file(std::path::Path::new(file.trim()))?;
+            (name.to_string(), demos)
+        }
+        None => {
+            let mut letters = entry.chars();
+            let (Some(letter), None) = (letters.next(), letters.next()) else {
+                bail!(
+                    "--letters entry `{entry}`: give one letter of the project's handwriting \
+                     (e.g. `A`) or `NAME=FILE`"
+                );
+            };
+            (letter.to_string(), letter_demos(letter, 10, 0)?)
+        }
+    };
+    if demos.is_empty() {
+        bail!("--letters entry `{entry}`: no demonstrations");
+    }
+    Ok(DemoSet { name, demos })
 }

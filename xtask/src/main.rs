@@ -30,7 +30,6 @@ mod plot;
 mod record;
 mod regress;
 mod simulate;
-mod stats;
 mod train;
 mod tune;
 mod tuning_experiments;
@@ -50,7 +49,7 @@ enum Command {
     /// Adapt a demonstration to new start, via and end points and print the result.
     Adapt(adapt::AdaptArgs),
     /// Run experiments of the paper (`metric`: E1; `letters`: E1–E4) and write a report with figures.
-    Experiments(experiments::ExperimentArgs),
+    Experiments(args::ExperimentArgs),
     /// Execute tuned adaptations in physics: `sim peg` (peg-in-hole, experiment E5).
     Sim(simulate::SimArgs),
     /// Success rates over a randomised scenario suite, metric AUCs, floors (CI runs `--quick`).
@@ -72,7 +71,11 @@ fn main() {
     let result = match cli.command {
         Command::Adapt(a) => adapt::run(&a),
         Command::Letters(a) => demos::write_letters(&a),
-        Command::Train(a) => train::run(&a),
+        Command::Train(a) => match a.training() {
+            Ok(train::Training::Letters) => train::run(&a),
+            Ok(train::Training::Physics(task)) => physics_training::run(&a, task),
+            Err(e) => Err(e),
+        },
         Command::Tune(a) => tune::run(&a),
         Command::Sim(a) => simulate::run(&a),
         Command::Regress(a) => regress::run(&a),

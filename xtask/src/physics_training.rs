@@ -8,20 +8,21 @@ use std::path::PathBuf;
 use std::time::Instant;
 
 use anyhow::{Result, bail};
+use harness::physics_labels::{LabelledRun, triplets};
+use harness::suite::{
+    Encoders, Job, JobKind, Scenarios, TaskKind, Weights, execute_all, physics_weights_name,
+    random_thetas,
+};
+use harness::tuning::{Optimiser, Plan};
 use serde_json::json;
 use siamese::encoder::{EncoderMetadata, FORMAT, Normalisation};
 use siamese::train::{self, TrainConfig};
 use siamese::{Encoder, EncoderConfig};
-use sim::physics_labels::{LabelledRun, triplets};
 use sim::suite::{SetKind, Suite};
 use sim::task_frame::FrameChoice;
-use sim::tuning::{Optimiser, Plan};
 use tuner::MetricKind;
 
-use crate::regress::{
-    Encoders, Job, JobKind, Scenarios, Task, Weights, execute_all, physics_weights_name,
-    random_thetas,
-};
+use crate::regress::load_encoders;
 use crate::simulate::{progress, resolve};
 use crate::train::{TrainArgs, train_with_progress, write_report};
 
@@ -30,7 +31,7 @@ use crate::train::{TrainArgs, train_with_progress, write_report};
 fn labelled_runs(
     suite: &Suite,
     set: SetKind,
-    (task, frame): (Task, FrameChoice),
+    (task, frame): (TaskKind, FrameChoice),
     thetas: usize,
     encoders: &Encoders,
 ) -> Result<(lfd_core::Trajectory, Vec<LabelledRun>)> {
@@ -53,7 +54,7 @@ fn labelled_runs(
         .collect();
     let bar = progress(jobs.len(), false);
     bar.set_message(format!("{} {} in physics", task.name(), set.name()));
-    let executed = execute_all(&scenarios, &jobs, encoders, None, &|_, _| {
+    let executed = execute_all::<anyhow::Error>(&scenarios, &jobs, encoders, None, &|_, _| {
         bar.inc(1);
         Ok(())
     })?;
@@ -72,7 +73,7 @@ fn labelled_runs(
 }
 
 /// Runs `cargo xtask train peg|push --labels physics`.
-pub fn run(args: &TrainArgs, task: Task) -> Result<()> {
+pub fn run(args: &TrainArgs, task: TaskKind) -> Result<()> {
     let started = Instant::now();
     let out = args
         .out
@@ -100,7 +101,7 @@ pub fn run(args: &TrainArgs, task: Task) -> Result<()> {
             args.suite.display()
         );
     }
-    let encoders = Encoders::load(None, None)?;
+    let encoders = load_encoders(None, None)?;
     let frame = match args.frame.as_deref() {
         None | Some("task") => FrameChoice::Task,
         Some("world") => FrameChoice::World,

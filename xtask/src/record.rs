@@ -223,7 +223,7 @@ mod active {
         ) -> Result<(), rerun::RecordingStreamError> {
             let world = frame.world;
             for (link, colliders) in &world.arm.colliders {
-                let color = rgb(if link == sim::peg::PEG_LINK {
+                let color = rgb(if link == sim::tool::PEG_LINK {
                     TOOL
                 } else {
                     ARM

@@ -7,14 +7,16 @@ use std::time::Instant;
 
 use anyhow::{Context, Result};
 use clap::{Args, Subcommand, ValueEnum};
+use harness::tuning::{Plan, reference_plans};
+use harness::{Optimiser, TaskDemos, TaskRun, run_setting};
 use indicatif::{ProgressBar, ProgressStyle};
 use rayon::prelude::*;
-use sim::peg_run::{Optimiser, PegDemo, PegRun, run_setting, scenario_demo};
-use sim::scenario::PegScenario;
+use sim::TaskOutcome as _;
+use sim::peg::{PegOutcome, PegScenario};
 use sim::task_frame::FrameChoice;
-use sim::tuning::{Plan, reference_plans};
 use tuner::{BoConfig, GdConfig, MetricKind};
 
+use crate::args::MetricArg;
 use crate::plot::{self, Curve};
 
 /// `cargo xtask sim …`
@@ -32,26 +34,16 @@ enum SimTask {
     Push(PushArgs),
 }
 
-/// Metric flag of the pushing task (KMP: learned or MLE).
-#[derive(Clone, Copy, Debug, ValueEnum, PartialEq, Eq)]
-pub enum PushMetric {
-    /// The learned metric.
-    Learned,
-    /// Mahalanobis error to the GMR reference.
-    Mle,
-    /// The learned metric plus a weighted constraint-error term.
-    LearnedConstrained,
-}
-
 /// `cargo xtask sim push` flags.
 #[derive(Args)]
 pub struct PushArgs {
     /// Scenario file.
     #[arg(long, default_value = "scenarios/push.toml")]
     scenario: PathBuf,
-    /// Metric(s) to tune with; both by default.
+    /// Metric(s) to tune with: the learned metric and the task's classic one (MSE for the
+    /// peg's DMP, MLE for pushing's KMP) by default.
     #[arg(long, value_enum)]
-    metric: Vec<PushMetric>,
+    metric: Vec<MetricArg>,
     #[command(flatten)]
     run: RunFlags,
 }
@@ -133,26 +125,16 @@ pub enum OptimizerArg {
     GdLs,
 }
 
-/// Metric flag (DMP task: learned or MSE).
-#[derive(Clone, Copy, Debug, ValueEnum, PartialEq, Eq)]
-pub enum SimMetric {
-    /// The learned metric.
-    Learned,
-    /// Mean squared error to the demonstration.
-    Mse,
-    /// The learned metric plus a weighted constraint-error term.
-    LearnedConstrained,
-}
-
 /// `cargo xtask sim peg` flags.
 #[derive(Args)]
 pub struct PegArgs {
     /// Scenario file.
     #[arg(long, default_value = "scenarios/peg.toml")]
     scenario: PathBuf,
-    /// Metric(s) to tune with; both by default.
+    /// Metric(s) to tune with: the learned metric and the task's classic one (MSE for the
+    /// peg's DMP, MLE for pushing's KMP) by default.
     #[arg(long, value_enum)]
-    metric: Vec<SimMetric>,
+    metric: Vec<MetricArg>,
     #[command(flatten)]
     run: RunFlags,
 }
@@ -248,28 +230,52 @@ impl SettingCeiling {
     }
 }
 
-/// Executes the references of every setting (in parallel over the references) and sums up
-/// each setting's ceiling; `execute` runs one reference plan and returns success and class.
-fn ceilings<S: Sync>(
-    settings: &[S],
-    name: impl Fn(&S) -> &str,
+/// The metrics `sim` tunes `task` with: those asked for, or the learned metric and the task's
+/// baseline; a metric the task cannot be compared with is refused before any run.
+fn task_metrics<T: sim::Task>(task: &T, asked: &[MetricArg]) -> Result<Vec<MetricKind>> {
+    let metrics: Vec<MetricKind> = if asked.is_empty() {
+        vec![MetricKind::Learned, harness::baseline(task.primitive())]
+    } else {
+        asked.iter().map(|&m| m.into()).collect()
+    };
+    for &metric in &metrics {
+        harness::run::check_metric::<T>(task.primitive(), metric)
+            .with_context(|| format!("--metric {}", metric.name()))?;
+    }
+    Ok(metrics)
+}
+
+/// Executes the references of every setting of `task` (in parallel over the references) and
+/// sums up each setting's ceiling.
+fn ceilings<T: sim::Task>(
+    task: &T,
+    demos: &TaskDemos,
+    encoder: &siamese::Encoder,
     bar: &ProgressBar,
-    execute: impl Fn(&S, &Plan) -> sim::Result<(bool, &'static str)> + Sync,
 ) -> Result<Vec<SettingCeiling>> {
     let references = reference_plans();
-    settings
+    task.settings()
         .iter()
         .map(|setting| {
+            let name = T::setting_name(setting);
             let outcomes = references
                 .par_iter()
                 .map(|plan| {
-                    let outcome = execute(setting, plan);
+                    let run = run_setting(
+                        task,
+                        demos,
+                        setting,
+                        MetricKind::Learned,
+                        plan,
+                        Some(encoder),
+                        |_| {},
+                    );
                     bar.inc(1);
-                    outcome
+                    run.map(|r| (r.outcome.success(), r.outcome.class_name()))
                 })
-                .collect::<sim::Result<Vec<_>>>()
-                .with_context(|| format!("references of setting `{}`", name(setting)))?;
-            Ok(SettingCeiling::new(name(setting), &outcomes))
+                .collect::<harness::Result<Vec<_>>>()
+                .with_context(|| format!("references of setting `{name}`"))?;
+            Ok(SettingCeiling::new(name, &outcomes))
         })
         .collect()
 }
@@ -367,8 +373,7 @@ fn block_outline(centre: [f64; 2], half: f64, yaw: f64) -> Result<lfd_core::Traj
 }
 
 fn push(args: &PushArgs) -> Result<()> {
-    use sim::push_run::{PushReference, run_setting, scenario_demos};
-    use sim::scenario::PushScenario;
+    use sim::push::PushScenario;
     let started = Instant::now();
     args.run.check_outputs()?;
     let path = resolve(&args.scenario);
@@ -376,29 +381,20 @@ fn push(args: &PushArgs) -> Result<()> {
     if let Some(seed) = args.run.seed {
         scenario.seed = seed;
     }
-    let metrics = if args.metric.is_empty() {
-        vec![PushMetric::Learned, PushMetric::Mle]
-    } else {
-        args.metric.clone()
-    };
+    let metrics = task_metrics(&scenario, &args.metric)?;
     let optimiser = optimiser_for(args.run.optimizer, args.run.iters, scenario.seed);
     let (encoder, _) = crate::models::load_encoder(args.run.weights.as_deref(), 3)?;
-    let demos = scenario_demos(&scenario)?;
-    let reference = PushReference::new(&scenario, args.run.frame.choice())?;
+    let reference = TaskDemos::new(&scenario, args.run.frame.choice())?;
+    let demos = &reference.world;
     let mut recorder = crate::record::Recorder::new(args.run.rerun.as_deref())?;
-    recorder.static_scene(&demos)?;
+    recorder.static_scene(demos)?;
     let bar = progress(
         scenario.settings.len() * (metrics.len() + reference_plans().len()),
         args.run.json,
     );
     let mut runs = Vec::new();
     for setting in &scenario.settings {
-        for metric in &metrics {
-            let kind = match metric {
-                PushMetric::Learned => MetricKind::Learned,
-                PushMetric::Mle => MetricKind::Mle,
-                PushMetric::LearnedConstrained => MetricKind::LearnedConstrained,
-            };
+        for &kind in &metrics {
             bar.set_message(format!("{} / {}", setting.name, kind.name()));
             let run_name = format!("{}/{}", setting.name, kind.name());
             let h = scenario.demo.push_height;
@@ -423,42 +419,24 @@ fn push(args: &PushArgs) -> Result<()> {
             .with_context(|| format!("setting `{}` with {}", setting.name, kind.name()))?;
             recorder.end_run(
                 &run_name,
-                run.adapted.as_ref(),
+                Some(&run.adapted),
                 run.tuning.as_ref(),
-                run.frame.as_ref(),
+                Some(&run.frame),
             )?;
             runs.push(run);
             bar.inc(1);
         }
     }
     bar.set_message("references");
-    let ceilings = ceilings(
-        &scenario.settings,
-        |s| &s.name,
-        &bar,
-        |setting, plan| {
-            let run = run_setting(
-                &scenario,
-                &reference,
-                setting,
-                MetricKind::Learned,
-                plan,
-                Some(&encoder),
-                |_| {},
-            )?;
-            Ok((run.outcome.success, run.outcome.class.name()))
-        },
-    )?;
+    let ceilings = ceilings(&scenario, &reference, &encoder, &bar)?;
     bar.finish_and_clear();
     recorder.finish()?;
     if let Some(dir) = &args.run.plot {
         for setting in &scenario.settings {
-            let mut curves = plot::demo_curves(&demos);
+            let mut curves = plot::demo_curves(demos);
             let mut axes = Vec::new();
             for run in runs.iter().filter(|r| r.setting == setting.name) {
-                let Some(adapted) = &run.adapted else {
-                    continue;
-                };
+                let adapted = &run.adapted;
                 curves.push(Curve {
                     label: format!(
                         "{} ({}, via {:.1} mm)",
@@ -479,10 +457,8 @@ fn push(args: &PushArgs) -> Result<()> {
                     },
                     width: 2,
                 });
-                if axes.is_empty()
-                    && let Some(frame) = &run.frame
-                {
-                    axes = plot::frame_axes(frame, 0.08)?;
+                if axes.is_empty() {
+                    axes = plot::frame_axes(&run.frame, 0.08)?;
                 }
             }
             curves.extend(plot::frame_curves(&axes, "task frame"));
@@ -531,7 +507,7 @@ fn push(args: &PushArgs) -> Result<()> {
                 "contact_steps": r.outcome.contact_steps,
                 "tracking_rms": r.outcome.tracking_rms,
                 "constraint_errors": r.constraint_errors,
-                "costs": { "learned": r.learned_cost, "mle": r.mle_cost },
+                "costs": { "learned": r.learned_cost, "mle": r.baseline_cost },
                 "abort": r.outcome.abort,
                 "wall_seconds": r.tuning_seconds + r.physics_seconds,
             })).collect::<Vec<_>>(),
@@ -572,7 +548,7 @@ fn push(args: &PushArgs) -> Result<()> {
                 e.via.first().copied().unwrap_or(f64::NAN) * 1e3,
                 e.end.unwrap_or(f64::NAN) * 1e3,
                 r.learned_cost.unwrap_or(f64::NAN),
-                r.mle_cost,
+                r.baseline_cost,
                 r.tuning_seconds + r.physics_seconds
             )?;
         }
@@ -597,16 +573,12 @@ fn peg(args: &PegArgs) -> Result<()> {
     if let Some(seed) = args.run.seed {
         scenario.seed = seed;
     }
-    let metrics = if args.metric.is_empty() {
-        vec![SimMetric::Learned, SimMetric::Mse]
-    } else {
-        args.metric.clone()
-    };
+    let metrics = task_metrics(&scenario, &args.metric)?;
     let optimiser = optimiser_for(args.run.optimizer, args.run.iters, scenario.seed);
     // The shipped letter weights are 2-D; a 3-D path is scored over its coordinate planes.
     let (encoder, _) = crate::models::load_encoder(args.run.weights.as_deref(), 3)?;
-    let demo_world = scenario_demo(&scenario)?;
-    let demo = PegDemo::new(&scenario, &demo_world, args.run.frame.choice())?;
+    let demo = TaskDemos::new(&scenario, args.run.frame.choice())?;
+    let demo_world = &demo.world[0];
     let jobs: Vec<_> = scenario
         .settings
         .iter()
@@ -617,14 +589,9 @@ fn peg(args: &PegArgs) -> Result<()> {
         args.run.json,
     );
     let mut recorder = crate::record::Recorder::new(args.run.rerun.as_deref())?;
-    recorder.static_scene(std::slice::from_ref(&demo_world))?;
+    recorder.static_scene(&demo.world)?;
     let mut runs = Vec::new();
-    for (setting, metric) in &jobs {
-        let kind = match metric {
-            SimMetric::Learned => MetricKind::Learned,
-            SimMetric::Mse => MetricKind::Mse,
-            SimMetric::LearnedConstrained => MetricKind::LearnedConstrained,
-        };
+    for &(setting, kind) in &jobs {
         bar.set_message(format!("{} / {}", setting.name, kind.name()));
         let run_name = format!("{}/{}", setting.name, kind.name());
         let hole = scenario.hole_for(setting);
@@ -651,35 +618,19 @@ fn peg(args: &PegArgs) -> Result<()> {
         .with_context(|| format!("setting `{}` with {}", setting.name, kind.name()))?;
         recorder.end_run(
             &run_name,
-            run.adapted.as_ref(),
+            Some(&run.adapted),
             run.tuning.as_ref(),
-            run.frame.as_ref(),
+            Some(&run.frame),
         )?;
         runs.push(run);
         bar.inc(1);
     }
     bar.set_message("references");
-    let ceilings = ceilings(
-        &scenario.settings,
-        |s| &s.name,
-        &bar,
-        |setting, plan| {
-            let run = run_setting(
-                &scenario,
-                &demo,
-                setting,
-                MetricKind::Learned,
-                plan,
-                Some(&encoder),
-                |_| {},
-            )?;
-            Ok((run.outcome.success, run.outcome.class.name()))
-        },
-    )?;
+    let ceilings = ceilings(&scenario, &demo, &encoder, &bar)?;
     bar.finish_and_clear();
     recorder.finish()?;
     if let Some(dir) = &args.run.plot {
-        figures(dir, &scenario, &demo_world, &runs)?;
+        figures(dir, &scenario, demo_world, &runs)?;
     }
     let summary = || {
         runs.iter()
@@ -720,7 +671,7 @@ fn peg(args: &PegArgs) -> Result<()> {
     Ok(())
 }
 
-fn run_json(run: &PegRun) -> serde_json::Value {
+fn run_json(run: &TaskRun<PegOutcome>) -> serde_json::Value {
     let o = &run.outcome;
     serde_json::json!({
         "setting": run.setting,
@@ -736,7 +687,7 @@ fn run_json(run: &PegRun) -> serde_json::Value {
         "max_contact_force": o.max_contact_force,
         "protective_stop": o.protective_stop,
         "tracking_rms": o.tracking_rms,
-        "costs": { "learned": run.learned_cost, "mse": run.mse_cost },
+        "costs": { "learned": run.learned_cost, "mse": run.baseline_cost },
         "tuned_cost": run.tuning.as_ref().map(|t| t.best_cost),
         "evaluations": run.tuning.as_ref().map_or(0, |t| t.history.len()),
         "abort": o.abort,
@@ -746,7 +697,7 @@ fn run_json(run: &PegRun) -> serde_json::Value {
     })
 }
 
-fn print_table(runs: &[PegRun]) -> Result<()> {
+fn print_table(runs: &[TaskRun<PegOutcome>]) -> Result<()> {
     outln!(
         "{:<20} {:<8} {:<8} {:<12} {:>9} {:>9} {:>9} {:>9} {:>10} {:>7}",
         "setting",
@@ -772,7 +723,7 @@ fn print_table(runs: &[PegRun]) -> Result<()> {
             o.lateral_error * 1e3,
             o.max_contact_force,
             run.learned_cost.unwrap_or(f64::NAN),
-            run.mse_cost,
+            run.baseline_cost,
             run.tuning_seconds + run.physics_seconds
         )?;
     }
@@ -783,19 +734,17 @@ fn figures(
     dir: &std::path::Path,
     scenario: &PegScenario,
     demo: &lfd_core::Trajectory,
-    runs: &[PegRun],
+    runs: &[TaskRun<PegOutcome>],
 ) -> Result<()> {
     for setting in &scenario.settings {
         let mut curves = plot::demo_curves(std::slice::from_ref(demo));
         let frame = runs
             .iter()
             .find(|r| r.setting == setting.name)
-            .and_then(|r| r.frame.as_ref());
+            .map(|r| &r.frame);
         let axes = frame.map_or(Ok(Vec::new()), |f| plot::frame_axes(f, 0.08))?;
         for run in runs.iter().filter(|r| r.setting == setting.name) {
-            let Some(adapted) = &run.adapted else {
-                continue;
-            };
+            let adapted = &run.adapted;
             curves.push(Curve {
                 label: format!(
                     "{} ({}, depth {:.0} mm)",

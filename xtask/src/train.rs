@@ -220,17 +220,31 @@ fn recorded_letters(dir: &std::path::Path) -> Result<BTreeMap<char, Vec<lfd_core
     Ok(letters)
 }
 
-/// Runs `cargo xtask train`.
-pub fn run(args: &TrainArgs) -> Result<()> {
-    use crate::regress::Task;
-    match (args.task.as_str(), args.labels.as_str()) {
-        ("letters", "generation") => {}
-        ("peg", "physics") => return crate::physics_training::run(args, Task::Peg),
-        ("push", "physics") => return crate::physics_training::run(args, Task::Push),
-        ("peg" | "push", _) => bail!("`train {}` needs `--labels physics`", args.task),
-        ("letters", other) => bail!("letters are labelled by generation, not `{other}`"),
-        (other, _) => bail!("unknown task `{other}`: use letters, peg or push"),
+/// What `cargo xtask train TASK --labels LABELS` trains.
+pub enum Training {
+    /// Letter triplets labelled by generation.
+    Letters,
+    /// A task's encoder from physics-labelled triplets.
+    Physics(harness::suite::TaskKind),
+}
+
+impl TrainArgs {
+    /// The training the task and labels name.
+    pub fn training(&self) -> Result<Training> {
+        use harness::suite::TaskKind;
+        Ok(match (self.task.as_str(), self.labels.as_str()) {
+            ("letters", "generation") => Training::Letters,
+            ("peg", "physics") => Training::Physics(TaskKind::Peg),
+            ("push", "physics") => Training::Physics(TaskKind::Push),
+            ("peg" | "push", _) => bail!("`train {}` needs `--labels physics`", self.task),
+            ("letters", other) => bail!("letters are labelled by generation, not `{other}`"),
+            (other, _) => bail!("unknown task `{other}`: use letters, peg or push"),
+        })
     }
+}
+
+/// Runs `cargo xtask train letters` (`train peg|push` is [`crate::physics_training`]).
+pub fn run(args: &TrainArgs) -> Result<()> {
     let out = args
         .out
         .clone()

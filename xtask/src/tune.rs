@@ -15,7 +15,8 @@ use serde_json::json;
 use tuner::{Adapter, BoConfig, GdConfig, MetricKind, Objective, TuneReport};
 
 use crate::adapt::{Model, PointArgs, desired_positions};
-use crate::args::parse_point;
+
+use crate::args::{MetricArg, parse_point};
 use crate::demos::DemoArgs;
 use crate::plot::{self, Curve};
 
@@ -31,33 +32,6 @@ pub enum Optimizer {
     Adam,
     /// Bayesian optimisation (Matérn 5/2, expected improvement).
     Bo,
-}
-
-/// Metric flag.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
-pub enum MetricArg {
-    /// The learned metric.
-    Learned,
-    /// MSE to the demo / reference.
-    Mse,
-    /// MLE with the reference covariances (KMP).
-    Mle,
-    /// Discrete Fréchet distance (BO only).
-    Frechet,
-    /// The learned metric plus a weighted constraint-error term (documented in the tuner).
-    LearnedConstrained,
-}
-
-impl From<MetricArg> for MetricKind {
-    fn from(m: MetricArg) -> Self {
-        match m {
-            MetricArg::Learned => MetricKind::Learned,
-            MetricArg::Mse => MetricKind::Mse,
-            MetricArg::Mle => MetricKind::Mle,
-            MetricArg::Frechet => MetricKind::Frechet,
-            MetricArg::LearnedConstrained => MetricKind::LearnedConstrained,
-        }
-    }
 }
 
 /// Flags of `cargo xtask tune`.

@@ -15,44 +15,19 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde::Serialize;
 use serde_json::json;
-use siamese::judge::{Judgement, judge};
 use tuner::{
     BoConfig, GdConfig, MetricKind, Objective, TuneReport, bayesian_optimisation, gradient_descent,
 };
 
-use crate::experiments::{Case, ExperimentArgs, demo_sets, dmp_case, kmp_case};
+use harness::experiments::{
+    ABRUPT_JERK_RATIO, Case, DISTORTED_SHAPE, MISSED_CONSTRAINT, Verdict, dmp_case, kmp_case,
+    verdict,
+};
+use harness::stats::median;
+
+use crate::args::{ExperimentArgs, demo_sets};
 use crate::models::load_encoder;
 use crate::plot::{self, Curve};
-use crate::stats::median;
-
-/// Jerk ratio above which an adaptation has an abrupt change.
-pub(crate) const ABRUPT_JERK_RATIO: f64 = 3.0;
-/// Shape residual (fraction of the demo's RMS radius) above which it is distorted.
-const DISTORTED_SHAPE: f64 = 0.10;
-/// Constraint error (fraction of the letter's size) above which a desired point is missed.
-const MISSED_CONSTRAINT: f64 = 0.02;
-
-#[derive(Serialize, Clone)]
-pub(crate) struct Verdict {
-    pub(crate) judge: Judgement,
-    /// Largest desired-point error / letter size.
-    constraint_error: f64,
-    pub(crate) abrupt: bool,
-    distorted: bool,
-    misses: bool,
-}
-
-pub(crate) fn verdict(case: &Case, adapted: &Trajectory) -> Result<Verdict> {
-    let j = judge(&case.reference, adapted, &case.constraints)?;
-    let constraint_error = case.constraints.errors(adapted).max() / case.reference.extent();
-    Ok(Verdict {
-        abrupt: j.jerk_ratio > ABRUPT_JERK_RATIO,
-        distorted: j.shape > DISTORTED_SHAPE,
-        misses: constraint_error > MISSED_CONSTRAINT,
-        judge: j,
-        constraint_error,
-    })
-}
 
 #[derive(Serialize)]
 struct TunedRun {

@@ -728,3 +728,19 @@ fn letters_refuses_an_empty_or_huge_count() {
     let err = fail(&["letters", "--letters", "12", "--out", out.to_str().unwrap()]);
     assert!(err.contains("names no letter"), "{err}");
 }
+
+/// `sim` takes the one `--metric` flag `tune` takes; a metric the task is not compared with
+/// (MLE for the peg's DMP, MSE for pushing's KMP) is refused before any run, naming the flag.
+#[test]
+fn sim_refuses_the_other_primitives_metric_before_running() {
+    let err = fail(&["sim", "peg", "--metric", "mle", "--json"]);
+    assert!(
+        err.contains("--metric mle") && err.contains("DMP") && err.contains("mse"),
+        "{err}"
+    );
+    let err = fail(&["sim", "push", "--metric", "mse", "--json"]);
+    assert!(
+        err.contains("--metric mse") && err.contains("KMP") && err.contains("mle"),
+        "{err}"
+    );
+}

@@ -15,7 +15,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::error::{Result, SiameseError};
 use crate::frame::{FrameKind, VELOCITY_WEIGHT};
-use crate::network::{self, Cache, Geometry, PARAMETER_NAMES, Wrt};
+use crate::network::{self, Cache, EncoderConfig, Geometry, PARAMETER_NAMES, Wrt};
 
 thread_local! {
     /// Buffers of this thread's inference forwards: scoring a trajectory allocates none.
@@ -27,44 +27,6 @@ const EMBED_CHUNK: usize = 150;
 
 /// Format tag of the metadata file.
 pub const FORMAT: &str = "autolfd-trajectory-encoder-v1";
-
-/// Shape of the network.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-pub struct EncoderConfig {
-    /// Position dimension `O` (input channels are `2·O`, `3·O` with accelerations).
-    pub dim: usize,
-    /// Points per trajectory `N`.
-    pub n_points: usize,
-    /// Channels of the three convolutions.
-    pub channels: [usize; 3],
-    /// Width of the hidden dense layer.
-    pub hidden: usize,
-    /// Embedding size `h`.
-    pub embedding: usize,
-    /// Whether accelerations are input channels too (a recipe's `accelerations`; measured,
-    /// not shipped: see the crate README).
-    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
-    pub accelerations: bool,
-}
-
-impl EncoderConfig {
-    /// The architecture shipped for letters: O = 2, N = 100, 32/64/64, 128, 16.
-    pub fn letters() -> Self {
-        EncoderConfig {
-            dim: 2,
-            n_points: 100,
-            channels: [32, 64, 64],
-            hidden: 128,
-            embedding: 16,
-            accelerations: false,
-        }
-    }
-
-    /// Input channels: positions and velocities (and accelerations) of each dimension.
-    pub fn input_channels(&self) -> usize {
-        self.dim * crate::frame::channels_per_dim(self.accelerations)
-    }
-}
 
 /// Everything a weights file must declare; checked on load.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]

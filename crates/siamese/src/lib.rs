@@ -20,10 +20,11 @@ pub mod shape;
 pub mod train;
 pub mod triplets;
 
-pub use encoder::{Encoder, EncoderConfig, EncoderMetadata};
+pub use encoder::{Encoder, EncoderMetadata};
 pub use error::{Result, SiameseError};
 pub use frame::{DemoFrame, FrameKind};
 pub use metric::LearnedMetric;
+pub use network::EncoderConfig;
 pub use triplets::{Triplet, TripletConfig, TripletSet};
 
 /// Letters held out of encoder training: the experiments (E1–E4) run on them.

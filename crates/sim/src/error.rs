@@ -29,12 +29,6 @@ pub enum SimError {
     /// Invalid arguments passed to the simulation (wrong dimensions, NaN ...).
     #[error("{0}")]
     Invalid(String),
-    /// Tuning `Theta` failed.
-    #[error("tuning failed: {0}")]
-    Tuning(#[from] tuner::TuneError),
-    /// The learned metric failed.
-    #[error(transparent)]
-    Siamese(#[from] siamese::SiameseError),
     /// An error from the movement-primitive library.
     #[error(transparent)]
     Core(#[from] lfd_core::LfdError),

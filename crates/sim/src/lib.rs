@@ -2,8 +2,10 @@
 //! with its peg or pusher, and tasks are scored by what the contacts do.
 //!
 //! [`arm`] is the arm's kinematic model in our own maths, [`ik`] its inverse kinematics,
-//! [`world`] the rapier world with settings that make tight contacts right, [`convert`] the one
-//! place where nalgebra meets rapier's glam types.
+//! [`world`] the rapier world with settings that make tight contacts right, [`tool`] what the
+//! arm holds, [`convert`] the one place where nalgebra meets rapier's glam types. A task is one
+//! module implementing [`task::Task`] ([`peg`], [`push`]); tuning and scoring a run is the
+//! `harness` crate's, so this crate depends on `lfd-core` and rapier only.
 
 pub mod arm;
 pub mod controller;
@@ -11,20 +13,17 @@ pub mod convert;
 pub mod error;
 pub mod ik;
 pub mod peg;
-pub mod peg_demo;
-pub mod peg_run;
 pub mod perturbation;
-pub mod physics_labels;
 pub mod push;
-pub mod push_demo;
-pub mod push_run;
 pub mod reach;
 pub mod scenario;
 pub mod suite;
+pub mod task;
 pub mod task_frame;
-pub mod tuning;
+pub mod tool;
 pub mod world;
 
 pub use error::{Result, SimError};
 /// rapier, re-exported so that recorders read shapes with the same version.
 pub use rapier3d;
+pub use task::{Primitive, Task, TaskOutcome};

@@ -16,7 +16,9 @@ use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
 use crate::error::{Result, SimError};
-use crate::scenario::{PegScenario, PegSetting, PushScenario, PushSetting, beside, read_toml};
+use crate::peg::{PegScenario, PegSetting};
+use crate::push::{PushScenario, PushSetting};
+use crate::scenario::{beside, read_toml};
 
 /// Which set of a suite.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
@@ -242,7 +244,7 @@ impl Suite {
     /// and its demonstration, which the settings are drawn around.
     pub fn peg_scenario(&self, set: SetKind) -> Result<(PegScenario, Trajectory)> {
         let mut scenario = PegScenario::load(&self.peg.base)?;
-        let demo = crate::peg_run::scenario_demo(&scenario)?;
+        let demo = scenario.demonstration()?;
         let shifts = if set.extrapolates() {
             self.peg.extrapolation
         } else {

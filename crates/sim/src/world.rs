@@ -515,24 +515,3 @@ impl World {
         self.physics.integration_parameters.dt as f64
     }
 }
-
-/// The repository's arm with its peg as the tool, at its home posture: the world, the tip's pose
-/// in the tool link (which the loader merges the tip into) and the home posture.
-pub fn panda_with_peg(
-    urdf: &Path,
-    physics: &PhysicsSettings,
-) -> Result<(World, Isometry3<f64>, DVector<f64>)> {
-    use crate::peg::{PEG_LINK, PEG_TIP};
-    let model = ArmModel::from_urdf_file(urdf, "link0", PEG_TIP, Isometry3::identity())?;
-    let spec = ArmSpec::panda7();
-    let posture = DVector::from_row_slice(&spec.home);
-    let world = World::with_arm(urdf, model, &spec, physics, &posture)?;
-    let tip_offset = world
-        .model
-        .tip_in_link(PEG_LINK)
-        .ok_or_else(|| SimError::Urdf {
-            path: urdf.to_path_buf(),
-            message: format!("`{PEG_TIP}` must be fixed to `{PEG_LINK}`"),
-        })?;
-    Ok((world, tip_offset, posture))
-}

@@ -2,8 +2,7 @@
 
 use std::path::{Path, PathBuf};
 
-use sim::peg_run::scenario_demo;
-use sim::scenario::PegScenario;
+use sim::peg::PegScenario;
 
 fn shipped() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../scenarios/peg.toml")
@@ -20,7 +19,7 @@ fn the_shipped_scenario_loads_and_its_demo_ends_with_a_vertical_descent() {
     let scenario = PegScenario::load(&shipped()).unwrap();
     assert_eq!(scenario.settings.len(), 2);
     assert!(scenario.urdf.exists(), "{}", scenario.urdf.display());
-    let demo = scenario_demo(&scenario).unwrap();
+    let demo = scenario.demonstration().unwrap();
     assert_eq!(demo.dim(), 3);
     let p = demo.positions();
     let n = demo.len();
@@ -37,10 +36,10 @@ fn the_shipped_scenario_loads_and_its_demo_ends_with_a_vertical_descent() {
         }
     }
     // the same seed gives the same demonstration, another seed another one
-    assert_eq!(scenario_demo(&scenario).unwrap(), demo);
+    assert_eq!(scenario.demonstration().unwrap(), demo);
     let mut other = scenario.clone();
     other.seed += 1;
-    assert_ne!(scenario_demo(&other).unwrap(), demo);
+    assert_ne!(other.demonstration().unwrap(), demo);
 }
 
 #[test]

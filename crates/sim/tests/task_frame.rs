@@ -6,9 +6,9 @@ use std::path::PathBuf;
 
 use lfd_core::Trajectory;
 use nalgebra::DVector;
-use sim::peg_run::{PegDemo, scenario_demo};
-use sim::push_run::PushReference;
-use sim::scenario::{PegScenario, PushScenario};
+use sim::Task;
+use sim::peg::PegScenario;
+use sim::push::PushScenario;
 use sim::task_frame::{FrameChoice, shape_map};
 
 fn scenario(name: &str) -> PathBuf {
@@ -37,16 +37,19 @@ fn the_peg_frame_keeps_the_vertical_descent_at_a_new_hole() {
         .iter()
         .find(|s| s.name == "new_start_and_hole")
         .unwrap();
-    let world = scenario_demo(&scenario).unwrap();
-    let demo = PegDemo::new(&scenario, &world, FrameChoice::Task).unwrap();
-    let frame = demo.frame_for(&scenario, setting).unwrap();
+    let world = scenario.demonstrations().unwrap();
+    let demo_frame = scenario.demo_frame(FrameChoice::Task, &world).unwrap();
+    let demo = demo_frame.trajectory_to_frame(&world[0]).unwrap();
+    let frame = scenario
+        .setting_frame(FrameChoice::Task, &world, setting)
+        .unwrap();
     let goal = scenario
         .hole_for(setting)
         .axis_point(scenario.task.insertion);
     let goal = DVector::from_column_slice(goal.coords.as_slice());
 
     // The demonstration carried by the frames alone ends at the new hole's goal, vertically.
-    let carried = frame.trajectory_to_world(&demo.demo).unwrap();
+    let carried = frame.trajectory_to_world(&demo).unwrap();
     assert!((carried.end() - &goal).norm() < 1e-12);
     let drift = final_descent_drift(&carried, 0.06);
     assert!(
@@ -65,7 +68,7 @@ fn the_peg_frame_keeps_the_vertical_descent_at_a_new_hole() {
     let mapped = frame
         .trajectory_to_world(
             &shape_map(
-                &demo.demo,
+                &demo,
                 frame.point_to_frame(&start).as_slice(),
                 frame.point_to_frame(&goal).as_slice(),
             )
@@ -81,16 +84,22 @@ fn the_peg_frame_keeps_the_vertical_descent_at_a_new_hole() {
     );
 
     // In the world frame the coordinates are the world's.
-    let world_demo = PegDemo::new(&scenario, &world, FrameChoice::World).unwrap();
-    assert_eq!(world_demo.demo, world);
+    let world_frame = scenario.demo_frame(FrameChoice::World, &world).unwrap();
+    assert_eq!(
+        world_frame.trajectory_to_frame(&world[0]).unwrap(),
+        world[0]
+    );
 }
 
 #[test]
 fn the_push_frame_points_from_the_block_to_the_target() {
     let scenario = PushScenario::load(&scenario("push.toml")).unwrap();
-    let reference = PushReference::new(&scenario, FrameChoice::Task).unwrap();
+    let world = scenario.demonstrations().unwrap();
+    let demo_frame = scenario.demo_frame(FrameChoice::Task, &world).unwrap();
     for setting in &scenario.settings {
-        let frame = reference.frame_for(&scenario, setting).unwrap();
+        let frame = scenario
+            .setting_frame(FrameChoice::Task, &world, setting)
+            .unwrap();
         let target = frame.point_to_frame(&DVector::from_row_slice(&[
             setting.target[0],
             setting.target[1],
@@ -102,8 +111,8 @@ fn the_push_frame_points_from_the_block_to_the_target() {
     }
     // The demonstrations' strokes lie along the frame's x axis (up to the demonstrator's
     // spread) at the pushing height.
-    for demo in &reference.demos {
-        let end = demo.end();
+    for demo in &world {
+        let end = demo_frame.trajectory_to_frame(demo).unwrap().end();
         assert!(end[1].abs() <= 2.0 * scenario.demo.stroke_spread, "{end}");
         assert!((end[2] - scenario.demo.push_height).abs() < 1e-9);
     }

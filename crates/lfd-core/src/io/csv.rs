@@ -176,5 +176,5 @@ pub fn to_string(demos: &[Trajectory]) -> String {
 
 /// Writes `demos` as CSV to `path` atomically.
 pub fn write(path: &Path, demos: &[Trajectory]) -> Result<()> {
-    super::write_output(path, to_string(demos).as_bytes())
+    super::output::write_output(path, to_string(demos).as_bytes())
 }

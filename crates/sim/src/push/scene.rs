@@ -11,8 +11,8 @@ use serde::{Deserialize, Serialize};
 use crate::controller::{Command, SceneFrame, TipPath, Tracker, follow};
 use crate::convert::{from_glam_pose, to_glam_pose};
 use crate::error::{Result, SimError};
-use crate::peg::{PEG_LINK, peg_down};
-use crate::world::{PhysicsSettings, World, groups, panda_with_peg};
+use crate::tool::{PEG_LINK, panda_with_peg, peg_down};
+use crate::world::{PhysicsSettings, World, groups};
 
 /// The pushed block.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]

@@ -8,8 +8,8 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
+use super::scene::PushBlock;
 use crate::error::{Result, SimError};
-use crate::push::PushBlock;
 
 /// How the pushing demonstrations are scripted.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
@@ -63,7 +63,7 @@ impl PushDemoSpec {
                 ),
             ));
         }
-        crate::peg_demo::check_timing(self.duration, self.rate, bad)?;
+        crate::scenario::check_timing(self.duration, self.rate, bad)?;
         if !(self.push_height > 0.003 && self.push_height < block.side) {
             return Err(bad(
                 "push_height",

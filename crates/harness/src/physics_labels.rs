@@ -9,7 +9,7 @@ use rand::seq::SliceRandom;
 use rand_chacha::ChaCha8Rng;
 use siamese::{DemoFrame, Triplet, TripletSet};
 
-use crate::error::{Result, SimError};
+use crate::error::{HarnessError, Result};
 
 /// One adaptation executed in physics.
 #[derive(Clone, Debug)]
@@ -67,7 +67,7 @@ pub fn triplets(
         }
     }
     if out.is_empty() {
-        return Err(SimError::Invalid(
+        return Err(HarnessError::Invalid(
             "no setting had both a success and a failure: no physics-labelled triplets; \
              draw more settings or more Theta per setting"
                 .into(),

@@ -7,14 +7,15 @@
 
 use std::path::{Path, PathBuf};
 
-use nalgebra::{DVector, Isometry3, Point3, Translation3, UnitQuaternion, Vector3};
+use nalgebra::{DVector, Isometry3, Point3, Translation3, UnitQuaternion};
 use rapier3d::prelude::ColliderHandle;
 use serde::{Deserialize, Serialize};
 
 use crate::controller::{Command, SceneFrame, TipPath, Tracker, follow};
 use crate::error::{Result, SimError};
 use crate::perturbation::Perturbation;
-use crate::world::{PhysicsSettings, World, groups, panda_with_peg};
+use crate::tool::{PEG_LINK, panda_with_peg, peg_down};
+use crate::world::{PhysicsSettings, World, groups};
 
 /// The hole block: a square through-hole in a block standing on the table (z = 0).
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
@@ -151,11 +152,6 @@ impl PegTask {
     }
 }
 
-/// The tool orientation of the task: peg axis pointing down (-Z), its sides along world X and Y.
-pub fn peg_down() -> UnitQuaternion<f64> {
-    UnitQuaternion::from_axis_angle(&Vector3::x_axis(), std::f64::consts::PI)
-}
-
 /// How an episode ended.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
@@ -222,11 +218,6 @@ pub struct PegScene {
     /// The arm's home posture (IK's null-space target).
     pub posture: DVector<f64>,
 }
-
-/// The name of the arm's tool link and its tip link in the repository's URDF.
-pub const PEG_LINK: &str = "peg";
-/// The tip frame of the peg.
-pub const PEG_TIP: &str = "peg_tip";
 
 impl PegScene {
     /// Builds the scene: the arm at its home posture, a table, the hole block.

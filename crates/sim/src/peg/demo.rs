@@ -49,7 +49,7 @@ impl PegDemoSpec {
         if !self.start.iter().all(|v| v.is_finite()) {
             return Err(bad("start", "must be finite"));
         }
-        check_timing(self.duration, self.rate, bad)?;
+        crate::scenario::check_timing(self.duration, self.rate, bad)?;
         if !(self.hover.is_finite() && self.hover > 0.005) {
             return Err(bad("hover", "must be above 5 mm"));
         }
@@ -58,33 +58,6 @@ impl PegDemoSpec {
         }
         Ok(())
     }
-}
-
-/// Checks a scripted demonstration's timing, shared by both tasks: at least 1 s, 10–1000 Hz,
-/// and no more points than a primitive factors. `bad(field, message)` makes the error.
-pub(crate) fn check_timing(
-    duration: f64,
-    rate: f64,
-    bad: impl Fn(&str, &str) -> SimError,
-) -> Result<()> {
-    if !(duration.is_finite() && duration >= 1.0) {
-        return Err(bad("duration", "must be at least 1 s"));
-    }
-    if !(rate.is_finite() && (10.0..=1000.0).contains(&rate)) {
-        return Err(bad("rate", "must be between 10 and 1000 Hz"));
-    }
-    let points = duration * rate;
-    if points > lfd_core::linalg::MAX_DENSE_SYSTEM as f64 {
-        return Err(bad(
-            "duration",
-            &format!(
-                "{duration:e} s at {rate} Hz is {points:.3e} points; a primitive factors at most \
-                 {} (shorten the demonstration or lower its rate)",
-                lfd_core::linalg::MAX_DENSE_SYSTEM
-            ),
-        ));
-    }
-    Ok(())
 }
 
 /// Minimum-jerk blend from 0 to 1 over `s` in [0, 1].

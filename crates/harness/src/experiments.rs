@@ -1,0 +1,226 @@
+//! The letter experiments' cases (E1–E4): a primitive adapted to drawn constraints as a
+//! function of `Theta`, the sweep grids, and the judge's verdict on an adaptation.
+
+use lfd_core::gmm::GmmConfig;
+use lfd_core::gmr::{self, DEFAULT_REFERENCE_POINTS};
+use lfd_core::kmp::{Kmp, KmpConfig};
+use lfd_core::{Constraints, GpDmp, Theta, Trajectory, ViaPoint, Waypoint, metrics};
+use nalgebra::{DMatrix, DVector};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use serde::Serialize;
+use siamese::judge::{Judgement, judge};
+use tuner::Adapter;
+
+use crate::error::{HarnessError, Result};
+
+/// Demonstrations of one letter (or any 2-D motion) that the experiments adapt.
+pub struct DemoSet {
+    /// The name its cases carry (`A-dmp-seed0`).
+    pub name: String,
+    /// The demonstrations: DMP draws take one each, KMP draws a window of up to five.
+    pub demos: Vec<Trajectory>,
+}
+
+/// A model adapted to fixed constraints, as a function of Theta.
+pub struct Case {
+    /// Name, e.g. `A-dmp-seed0`.
+    pub name: String,
+    /// The demo (DMP) or reference mean (KMP) the metrics compare with.
+    pub reference: Trajectory,
+    /// Demonstrations to draw.
+    pub demos: Vec<Trajectory>,
+    /// The constraints.
+    pub constraints: Constraints,
+    /// KMP reference precisions, for MLE.
+    pub precisions: Option<Vec<DMatrix<f64>>>,
+    /// KMP reference covariances (the MLE objective builds its own precisions).
+    pub covariances: Option<Vec<DMatrix<f64>>>,
+    /// The model behind the adaptation.
+    pub model: CaseModel,
+}
+
+/// The movement primitive of a [`Case`] with its constraints applied.
+pub enum CaseModel {
+    /// DMP with a new start and goal.
+    Dmp(GpDmp, DVector<f64>, DVector<f64>),
+    /// KMP with its desired points inserted.
+    Kmp(Kmp),
+}
+
+impl Case {
+    /// The adapted trajectory at `theta`.
+    pub fn adapt(&self, theta: Theta) -> lfd_core::Result<Trajectory> {
+        match &self.model {
+            CaseModel::Dmp(dmp, start, goal) => dmp.adapt(theta, start, goal),
+            CaseModel::Kmp(kmp) => kmp.predict(theta),
+        }
+    }
+
+    /// The reference mapped onto the new start and end by the similarity transform: with only
+    /// a start and end to meet, the judge's ideal adaptation (via-points are ignored, so for
+    /// KMP cases it is a reference, not a target). `None` when the constraints lack a start or
+    /// end.
+    pub fn shape_preserving(&self) -> Result<Option<Trajectory>> {
+        let (Some(start), Some(end)) = (&self.constraints.start, &self.constraints.end) else {
+            return Ok(None);
+        };
+        let r = &self.reference;
+        let Some(mapped) = siamese::shape::similarity_map(
+            r.positions(),
+            (&r.start(), &r.end()),
+            (&start.position, &end.position),
+            f64::INFINITY,
+        ) else {
+            return Ok(None);
+        };
+        Ok(Some(Trajectory::from_positions(
+            r.times().to_vec(),
+            mapped,
+        )?))
+    }
+
+    /// The tuner's view of the model.
+    pub fn adapter(&self) -> Adapter<'_> {
+        match &self.model {
+            CaseModel::Dmp(dmp, start, goal) => Adapter::Dmp {
+                dmp,
+                start: start.clone(),
+                goal: goal.clone(),
+            },
+            CaseModel::Kmp(kmp) => Adapter::Kmp(kmp),
+        }
+    }
+}
+
+fn offset(rng: &mut ChaCha8Rng, size: f64, lo: f64, hi: f64) -> DVector<f64> {
+    let a = rng.random_range(0.0..std::f64::consts::TAU);
+    let r = rng.random_range(lo..hi) * size;
+    DVector::from_vec(vec![r * a.cos(), r * a.sin()])
+}
+
+/// DMP on one demo of `set` (the `seed`-th, cyclically) with a new start and end drawn from
+/// `seed` (moved 10–25 % of the size).
+pub fn dmp_case(set: &DemoSet, seed: u64, scaling: lfd_core::ForcingScaling) -> Result<Case> {
+    let index = seed as usize % set.demos.len();
+    let demo = set.demos[index].clone();
+    let mut rng = ChaCha8Rng::seed_from_u64(100 + seed);
+    let size = demo.extent();
+    let start = demo.start() + offset(&mut rng, size, 0.1, 0.25);
+    let end = demo.end() + offset(&mut rng, size, 0.1, 0.25);
+    let dmp = GpDmp::fit_scaled(&demo, scaling).map_err(|e| {
+        HarnessError::Invalid(format!(
+            "fitting the DMP to demonstration {index} of {}: {e}",
+            set.name
+        ))
+    })?;
+    Ok(Case {
+        name: format!("{}-dmp-seed{seed}", set.name),
+        reference: dmp.demo().clone(),
+        demos: vec![demo],
+        constraints: Constraints::start_end(start.clone(), end.clone()),
+        precisions: None,
+        covariances: None,
+        model: CaseModel::Dmp(dmp, start, end),
+    })
+}
+
+/// Demonstrations a KMP case fits its GMM/GMR reference to.
+const KMP_DEMOS: usize = 5;
+
+/// KMP on a window of five demos of `set` (fewer if it has fewer; the window moves with
+/// `seed`) with a new start, a via-point and a new end from `seed`.
+pub fn kmp_case(set: &DemoSet, seed: u64) -> Result<Case> {
+    let all = &set.demos;
+    if all.len() < 2 {
+        return Err(HarnessError::Invalid(format!(
+            "{}: KMP learns from several demonstrations, the set holds {}",
+            set.name,
+            all.len()
+        )));
+    }
+    let window = all.len().min(KMP_DEMOS);
+    let k = seed as usize % (all.len() - window + 1);
+    let demos: Vec<Trajectory> = all[k..k + window].to_vec();
+    let reference =
+        gmr::reference_from_demos(&demos, &GmmConfig::default(), DEFAULT_REFERENCE_POINTS)?;
+    let mut rng = ChaCha8Rng::seed_from_u64(200 + seed);
+    let mean = &reference.mean;
+    let size = mean.extent();
+    let t_via = mean.start_time() + rng.random_range(0.35..0.65) * mean.duration();
+    let via_pos = mean.sample(t_via).0 + offset(&mut rng, size, 0.05, 0.15);
+    let constraints = Constraints {
+        start: Some(Waypoint::position(
+            mean.start() + offset(&mut rng, size, 0.1, 0.25),
+        )),
+        via: vec![ViaPoint {
+            t: t_via,
+            point: Waypoint::position(via_pos),
+        }],
+        end: Some(Waypoint::position(
+            mean.end() + offset(&mut rng, size, 0.1, 0.25),
+        )),
+    };
+    let kmp = Kmp::new(&reference, &constraints, KmpConfig::default())?;
+    Ok(Case {
+        name: format!("{}-kmp-seed{seed}", set.name),
+        reference: reference.mean.clone(),
+        precisions: Some(metrics::precisions(&reference.covariances)?),
+        covariances: Some(reference.covariances.clone()),
+        demos,
+        constraints,
+        model: CaseModel::Kmp(kmp),
+    })
+}
+
+/// The sweep grids: 5 x 5 values of Theta.
+pub fn sweep_grid(kmp: bool) -> Vec<Theta> {
+    let ks: [f64; 5] = if kmp {
+        [1.0, 10.0, 100.0, 1e3, 1e4]
+    } else {
+        [10.0, 100.0, 1e3, 1e4, 1e5]
+    };
+    let ls: [f64; 5] = if kmp {
+        [1e-4, 1e-2, 1.0, 10.0, 100.0]
+    } else {
+        [1e-6, 1e-4, 1e-2, 1.0, 100.0]
+    };
+    ks.iter()
+        .flat_map(|&k| ls.iter().map(move |&l| Theta::new(k, l)))
+        .collect()
+}
+
+/// Jerk ratio above which an adaptation has an abrupt change.
+pub const ABRUPT_JERK_RATIO: f64 = 3.0;
+/// Shape residual (fraction of the demo's RMS radius) above which it is distorted.
+pub const DISTORTED_SHAPE: f64 = 0.10;
+/// Constraint error (fraction of the letter's size) above which a desired point is missed.
+pub const MISSED_CONSTRAINT: f64 = 0.02;
+
+/// What the judge says of one adaptation, with the thresholds above applied.
+#[derive(Serialize, Clone)]
+pub struct Verdict {
+    /// The judge's scores.
+    pub judge: Judgement,
+    /// Largest desired-point error / letter size.
+    pub constraint_error: f64,
+    /// Jerk ratio above [`ABRUPT_JERK_RATIO`].
+    pub abrupt: bool,
+    /// Shape residual above [`DISTORTED_SHAPE`].
+    pub distorted: bool,
+    /// A desired point missed by more than [`MISSED_CONSTRAINT`].
+    pub misses: bool,
+}
+
+/// The judge's verdict on `adapted` as an adaptation of `case`.
+pub fn verdict(case: &Case, adapted: &Trajectory) -> Result<Verdict> {
+    let j = judge(&case.reference, adapted, &case.constraints)?;
+    let constraint_error = case.constraints.errors(adapted).max() / case.reference.extent();
+    Ok(Verdict {
+        abrupt: j.jerk_ratio > ABRUPT_JERK_RATIO,
+        distorted: j.shape > DISTORTED_SHAPE,
+        misses: constraint_error > MISSED_CONSTRAINT,
+        judge: j,
+        constraint_error,
+    })
+}

@@ -1,0 +1,262 @@
+//! One run of a task (experiments E5 and E6): adapt the task's demonstrations to a setting with
+//! its primitive, tune `Theta` with a metric and an optimiser (or take the shape-preserving
+//! map), execute the result in physics and report the costs beside what the contacts did.
+//!
+//! The primitive fits and adapts in the coordinates of a [`FrameChoice`]: the world, or the
+//! task frame of the setting's objects; the adapted path is mapped back to the world before the
+//! arm executes it, and every metric compares reference and adaptation in the frame they were
+//! adapted in.
+
+use std::time::Instant;
+
+use lfd_core::gmm::GmmConfig;
+use lfd_core::gmr::{self, Reference};
+use lfd_core::kmp::{Kmp, KmpConfig};
+use lfd_core::{ConstraintErrors, GpDmp, TaskFrame, Trajectory, Waypoint, metrics};
+use serde::Serialize;
+use sim::controller::SceneFrame;
+use sim::task_frame::{FrameChoice, shape_map};
+use sim::{Primitive, Task, TaskOutcome};
+use tuner::{Adapter, MetricKind, Objective, TuneReport};
+
+use crate::error::{HarnessError, Result};
+use crate::tuning::{Plan, learned_cost};
+
+/// The classic metric the paper compares the learned one with for a primitive: MSE against
+/// the demonstration (DMP), MLE against the GMR reference (KMP).
+pub fn baseline(primitive: Primitive) -> MetricKind {
+    match primitive {
+        Primitive::Dmp => MetricKind::Mse,
+        Primitive::Kmp { .. } => MetricKind::Mle,
+    }
+}
+
+/// A task's demonstrations in the coordinates they are fitted in, with what its metrics
+/// compare against.
+#[derive(Clone, Debug)]
+pub struct TaskDemos {
+    /// Which coordinates.
+    pub choice: FrameChoice,
+    /// The demonstrations' own frame (the world for [`FrameChoice::World`]).
+    pub frame: TaskFrame,
+    /// The demonstrations in world coordinates (setting frames may depend on them).
+    pub world: Vec<Trajectory>,
+    /// The demonstrations in `frame`'s coordinates.
+    pub demos: Vec<Trajectory>,
+    /// The GMM/GMR reference in `frame`'s coordinates ([`Primitive::Kmp`] only).
+    pub reference: Option<Reference>,
+}
+
+impl TaskDemos {
+    /// `task`'s demonstrations in the coordinates of `choice` (with their GMR reference for a
+    /// KMP task).
+    pub fn new<T: Task>(task: &T, choice: FrameChoice) -> Result<Self> {
+        let world = task.demonstrations()?;
+        let frame = task.demo_frame(choice, &world)?;
+        let demos = world
+            .iter()
+            .map(|d| frame.trajectory_to_frame(d))
+            .collect::<lfd_core::Result<Vec<_>>>()?;
+        let reference = match task.primitive() {
+            Primitive::Dmp if demos.len() != 1 => {
+                return Err(HarnessError::Invalid(format!(
+                    "the {} task adapts a DMP, which fits one demonstration; it gave {}",
+                    T::NAME,
+                    demos.len()
+                )));
+            }
+            Primitive::Dmp => None,
+            Primitive::Kmp { reference_points } => Some(gmr::reference_from_demos(
+                &demos,
+                &GmmConfig::default(),
+                reference_points,
+            )?),
+        };
+        Ok(TaskDemos {
+            choice,
+            frame,
+            world,
+            demos,
+            reference,
+        })
+    }
+
+    /// What the metrics compare an adaptation with (in the frame): the demonstration of a DMP
+    /// task, the GMR mean of a KMP task.
+    pub fn target(&self) -> &Trajectory {
+        match &self.reference {
+            Some(reference) => &reference.mean,
+            None => &self.demos[0],
+        }
+    }
+
+    /// The baseline cost of `adapted` (in the frame): MSE against the demonstration, or MLE
+    /// against the GMR reference.
+    pub fn baseline_cost(&self, adapted: &Trajectory) -> Result<f64> {
+        Ok(match &self.reference {
+            Some(reference) => metrics::mle(
+                adapted,
+                &reference.mean,
+                &metrics::precisions(&reference.covariances)?,
+            )?,
+            None => metrics::mse(adapted, &self.demos[0])?,
+        })
+    }
+}
+
+/// Everything one run produced.
+#[derive(Clone, Debug, Serialize)]
+pub struct TaskRun<O> {
+    /// The setting's name.
+    pub setting: String,
+    /// The metric tuned.
+    pub metric: MetricKind,
+    /// The optimiser's name, or `shape_map`.
+    pub optimizer: String,
+    /// The coordinates the adaptation was made in.
+    pub frame_choice: FrameChoice,
+    /// The tuning history and optimum (none for the shape-preserving map).
+    pub tuning: Option<TuneReport>,
+    /// Learned cost of the executed trajectory (when weights were given), in the frame.
+    pub learned_cost: Option<f64>,
+    /// Baseline cost ([`baseline`]) of the executed trajectory, in the frame.
+    pub baseline_cost: f64,
+    /// Distance of the executed path from each desired point (start, via-points, end; m).
+    pub constraint_errors: ConstraintErrors,
+    /// What physics made of it.
+    pub outcome: O,
+    /// Wall time of tuning (s).
+    pub tuning_seconds: f64,
+    /// Wall time of the physics episode (s).
+    pub physics_seconds: f64,
+    /// The setting's frame (world from frame coordinates).
+    #[serde(skip)]
+    pub frame: TaskFrame,
+    /// The executed trajectory (world).
+    #[serde(skip)]
+    pub adapted: Trajectory,
+    /// The executed trajectory in the frame it was adapted in.
+    #[serde(skip)]
+    pub adapted_in_frame: Trajectory,
+}
+
+/// Adapts `demos` to `setting` as `plan` says (tuning `Theta` with `metric`, or the
+/// shape-preserving map), then executes the result; `observe` sees every physics step.
+pub fn run_setting<T: Task>(
+    task: &T,
+    demos: &TaskDemos,
+    setting: &T::Setting,
+    metric: MetricKind,
+    plan: &Plan,
+    encoder: Option<&siamese::Encoder>,
+    observe: impl FnMut(&SceneFrame<'_>),
+) -> Result<TaskRun<T::Outcome>> {
+    check_metric::<T>(task.primitive(), metric)?;
+    let started = Instant::now();
+    let frame = task.setting_frame(demos.choice, &demos.world, setting)?;
+    let target = demos.target();
+    let world_constraints = task.constraints(setting, target)?;
+    let constraints = frame.constraints_to_frame(&world_constraints)?;
+    let point = |w: &Option<Waypoint>| w.as_ref().map(|w| w.position.clone());
+    let (tuning, adapted_in_frame) = match plan {
+        Plan::Adapt(optimiser) => match &demos.reference {
+            None => {
+                let (Some(start), Some(goal)) =
+                    (point(&constraints.start), point(&constraints.end))
+                else {
+                    return Err(HarnessError::Invalid(format!(
+                        "a {} setting needs a start and an end for the DMP",
+                        T::NAME
+                    )));
+                };
+                let dmp = GpDmp::fit(target)?;
+                let adapter = Adapter::Dmp {
+                    dmp: &dmp,
+                    start,
+                    goal,
+                };
+                let objective = Objective::new(adapter, target, metric, encoder, None)?;
+                let tuning = optimiser.minimise(&objective)?;
+                let adapted = objective.adapter().adapt(tuning.best_theta)?;
+                (Some(tuning), adapted)
+            }
+            Some(reference) => {
+                let kmp = Kmp::new(reference, &constraints, KmpConfig::default())?;
+                let objective = Objective::new(
+                    Adapter::Kmp(&kmp),
+                    &reference.mean,
+                    metric,
+                    encoder,
+                    Some(&reference.covariances),
+                )?;
+                let tuning = optimiser.minimise(&objective)?;
+                let adapted = kmp.predict(tuning.best_theta)?;
+                (Some(tuning), adapted)
+            }
+        },
+        Plan::ShapeMap => {
+            let (Some(start), Some(end)) = (point(&constraints.start), point(&constraints.end))
+            else {
+                return Err(HarnessError::Invalid(format!(
+                    "the shape-preserving map needs a {} setting's start and end",
+                    T::NAME
+                )));
+            };
+            (None, shape_map(target, start.as_slice(), end.as_slice())?)
+        }
+    };
+    let adapted = frame.trajectory_to_world(&adapted_in_frame)?;
+    let tuning_seconds = started.elapsed().as_secs_f64();
+    let learned_cost = learned_cost(encoder, target, &adapted_in_frame)?;
+    let baseline_cost = demos.baseline_cost(&adapted_in_frame)?;
+    let constraint_errors = world_constraints.errors(&adapted);
+    let physics_started = Instant::now();
+    let outcome = task.execute(setting, &adapted, observe)?;
+    Ok(TaskRun {
+        setting: T::setting_name(setting).to_string(),
+        metric,
+        optimizer: plan.name().to_string(),
+        frame_choice: demos.choice,
+        tuning,
+        learned_cost,
+        baseline_cost,
+        constraint_errors,
+        outcome,
+        tuning_seconds,
+        physics_seconds: physics_started.elapsed().as_secs_f64(),
+        frame,
+        adapted,
+        adapted_in_frame,
+    })
+}
+
+/// Refuses the other primitive's classic metric for `T`: MLE needs a KMP's covariances, and a
+/// KMP task is compared with MLE, not MSE. The learned metrics and Fréchet suit both.
+pub fn check_metric<T: Task>(primitive: Primitive, metric: MetricKind) -> Result<()> {
+    let other = match baseline(primitive) {
+        MetricKind::Mse => MetricKind::Mle,
+        _ => MetricKind::Mse,
+    };
+    if metric != other {
+        return Ok(());
+    }
+    let why = match primitive {
+        Primitive::Dmp => "MLE needs a probabilistic reference (KMP)".to_string(),
+        Primitive::Kmp { .. } => "a KMP task compares the learned metric with MLE".to_string(),
+    };
+    Err(HarnessError::Invalid(format!(
+        "the {} task adapts a {}: {why}; tune with {} or a learned metric",
+        T::NAME,
+        match primitive {
+            Primitive::Dmp => "DMP",
+            Primitive::Kmp { .. } => "KMP",
+        },
+        baseline(primitive).name()
+    )))
+}
+
+/// Whether an outcome's task error is a measurement (finite).
+pub fn measured_error(outcome: &impl TaskOutcome) -> Option<f64> {
+    let e = outcome.task_error();
+    e.is_finite().then_some(e)
+}

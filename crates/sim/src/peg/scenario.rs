@@ -1,0 +1,203 @@
+//! The peg-in-hole scenario file: the demonstration, the hole, tolerances and the settings.
+
+use std::path::{Path, PathBuf};
+
+use serde::{Deserialize, Serialize};
+
+use super::demo::PegDemoSpec;
+use super::scene::{HoleBlock, PegTask};
+use crate::error::Result;
+use crate::perturbation::Perturbation;
+use crate::scenario::{beside, default_urdf, field_error, read_toml};
+
+/// A peg-in-hole scenario file.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PegScenario {
+    /// Seed of the demonstration and of every random choice of a run.
+    pub seed: u64,
+    /// The arm's URDF, relative to the scenario file.
+    #[serde(default = "default_urdf")]
+    pub urdf: PathBuf,
+    /// How the demonstration is scripted.
+    pub demo: PegDemoSpec,
+    /// The hole the demonstration goes into.
+    pub hole: HoleBlock,
+    /// Tolerances and timing.
+    #[serde(default)]
+    pub task: PegTolerances,
+    /// The task frame demonstration and constraints are expressed in (`--frame task`).
+    #[serde(default)]
+    pub frame: crate::task_frame::PegFrameSpec,
+    /// Faults every run of the scenario is executed under (none by default).
+    #[serde(default, skip_serializing_if = "Perturbation::is_none")]
+    pub perturbation: Perturbation,
+    /// What the adaptation is asked to do.
+    pub settings: Vec<PegSetting>,
+}
+
+/// Tolerances and timing of the peg task.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PegTolerances {
+    /// Depth below the hole's top the tip must reach (m).
+    pub success_depth: f64,
+    /// Depth below the hole's top the demonstration (and every adaptation's goal) ends at (m).
+    pub insertion: f64,
+    /// Time held at the end before scoring (s).
+    pub settle: f64,
+    /// Contact force that triggers the protective stop (N).
+    pub force_limit: f64,
+}
+
+impl Default for PegTolerances {
+    fn default() -> Self {
+        Self {
+            success_depth: 0.02,
+            insertion: 0.03,
+            settle: 0.5,
+            force_limit: 100.0,
+        }
+    }
+}
+
+/// One setting: a new start and optionally a new hole position.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PegSetting {
+    /// Short name used in tables.
+    pub name: String,
+    /// New start of the tip (m, world).
+    pub start: [f64; 3],
+    /// New hole centre on the table (m); the demonstration's hole when absent.
+    #[serde(default)]
+    pub hole: Option<[f64; 2]>,
+}
+
+impl PegScenario {
+    /// Reads and checks a scenario file.
+    pub fn load(path: &Path) -> Result<Self> {
+        let mut scenario: PegScenario = read_toml(path)?;
+        scenario.urdf = beside(path, &scenario.urdf);
+        scenario.validate(path)?;
+        scenario.check_reach(path)?;
+        Ok(scenario)
+    }
+
+    /// Checks every value; errors name the field.
+    pub fn validate(&self, path: &Path) -> Result<()> {
+        self.demo
+            .validate("demo")
+            .map_err(|e| field_error(path, "demo", e.to_string()))?;
+        self.hole
+            .validate("hole")
+            .map_err(|m| field_error(path, "hole", m))?;
+        self.perturbation
+            .validate("perturbation")
+            .map_err(|m| field_error(path, "perturbation", m))?;
+        let t = &self.task;
+        for (name, value) in [
+            ("task.success_depth", t.success_depth),
+            ("task.insertion", t.insertion),
+            ("task.settle", t.settle),
+            ("task.force_limit", t.force_limit),
+        ] {
+            if !(value.is_finite() && value > 0.0) {
+                return Err(field_error(
+                    path,
+                    name,
+                    format!("must be a positive number, got {value}"),
+                ));
+            }
+        }
+        if t.insertion < t.success_depth || t.insertion >= self.hole.depth {
+            return Err(field_error(
+                path,
+                "task.insertion",
+                format!(
+                    "must lie between success_depth ({}) and the hole's depth ({})",
+                    t.success_depth, self.hole.depth
+                ),
+            ));
+        }
+        if self.settings.is_empty() {
+            return Err(field_error(
+                path,
+                "settings",
+                "at least one [[settings]] entry is needed",
+            ));
+        }
+        for (i, s) in self.settings.iter().enumerate() {
+            if !s.start.iter().all(|v| v.is_finite()) {
+                return Err(field_error(
+                    path,
+                    &format!("settings[{i}].start"),
+                    "must be finite",
+                ));
+            }
+            if s.start[2] <= self.hole.depth + 0.02 {
+                return Err(field_error(
+                    path,
+                    &format!("settings[{i}].start"),
+                    "must be at least 20 mm above the hole block's top",
+                ));
+            }
+            if let Some(h) = s.hole
+                && !h.iter().all(|v| v.is_finite())
+            {
+                return Err(field_error(
+                    path,
+                    &format!("settings[{i}].hole"),
+                    "must be finite",
+                ));
+            }
+        }
+        Ok(())
+    }
+
+    /// Refuses a scenario whose demonstration or settings put the peg where the arm cannot
+    /// place it (the start, the hole's top, the insertion's end) or a hole block inside the
+    /// arm's base; the error names the field.
+    pub fn check_reach(&self, path: &Path) -> Result<()> {
+        let (world, _, home) = crate::tool::panda_with_peg(&self.urdf, &Default::default())?;
+        let arm = crate::reach::Workspace::of(&world, &home);
+        let down = crate::tool::peg_down();
+        // the block's corner is its farthest point from the centre
+        let half = 0.5 * self.hole.outer_side * std::f64::consts::SQRT_2;
+        let check_hole = |field: &str, hole: &HoleBlock| {
+            arm.clear_of_base(hole.centre, half)
+                .and_then(|()| arm.reach(hole.axis_point(0.0).coords.into(), down))
+                .and_then(|()| arm.reach(hole.axis_point(self.task.insertion).coords.into(), down))
+                .map_err(|m| field_error(path, field, m))
+        };
+        arm.reach(self.demo.start, down)
+            .map_err(|m| field_error(path, "demo.start", m))?;
+        check_hole("hole.centre", &self.hole)?;
+        for (i, setting) in self.settings.iter().enumerate() {
+            arm.reach(setting.start, down)
+                .map_err(|m| field_error(path, &format!("settings[{i}].start"), m))?;
+            if setting.hole.is_some() {
+                check_hole(&format!("settings[{i}].hole"), &self.hole_for(setting))?;
+            }
+        }
+        Ok(())
+    }
+
+    /// The hole of `setting`.
+    pub fn hole_for(&self, setting: &PegSetting) -> HoleBlock {
+        HoleBlock {
+            centre: setting.hole.unwrap_or(self.hole.centre),
+            ..self.hole
+        }
+    }
+
+    /// The physics task of `setting`.
+    pub fn task_for(&self, setting: &PegSetting) -> PegTask {
+        let mut task = PegTask::new(&self.urdf, self.hole_for(setting));
+        task.success_depth = self.task.success_depth;
+        task.settle = self.task.settle;
+        task.force_limit = self.task.force_limit;
+        task.perturbation = self.perturbation;
+        task
+    }
+}

@@ -1,0 +1,229 @@
+//! The pushing scenario file: the demonstrations, the block, tolerances and the settings.
+
+use std::path::{Path, PathBuf};
+
+use serde::{Deserialize, Serialize};
+
+use super::demo::PushDemoSpec;
+use super::scene::{PushBlock, PushTask};
+use crate::error::Result;
+use crate::perturbation::Perturbation;
+use crate::scenario::{beside, default_urdf, field_error, read_toml};
+
+/// A pushing scenario file.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PushScenario {
+    /// Seed of the demonstrations and of every random choice of a run.
+    pub seed: u64,
+    /// The arm's URDF, relative to the scenario file.
+    #[serde(default = "default_urdf")]
+    pub urdf: PathBuf,
+    /// How the demonstrations are scripted.
+    pub demo: PushDemoSpec,
+    /// The block the demonstrations push (its `centre` is where they find it).
+    pub block: PushBlock,
+    /// Points of the GMR reference the KMP adapts.
+    #[serde(default = "default_reference_points")]
+    pub reference_points: usize,
+    /// Tolerances and timing.
+    #[serde(default)]
+    pub task: PushTolerances,
+    /// The task frame demonstrations and constraints are expressed in (`--frame task`).
+    #[serde(default)]
+    pub frame: crate::task_frame::PushFrameSpec,
+    /// Faults every run of the scenario is executed under (none by default).
+    #[serde(default, skip_serializing_if = "Perturbation::is_none")]
+    pub perturbation: Perturbation,
+    /// What the adaptation is asked to do.
+    pub settings: Vec<PushSetting>,
+}
+
+fn default_reference_points() -> usize {
+    100
+}
+
+/// Tolerances and timing of the pushing task.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PushTolerances {
+    /// Largest distance of the block's centre from the target (m).
+    pub tolerance: f64,
+    /// Tilt beyond which the block counts as toppled (degrees).
+    pub topple_degrees: f64,
+    /// Time held at the end before scoring (s).
+    pub settle: f64,
+}
+
+impl Default for PushTolerances {
+    fn default() -> Self {
+        Self {
+            tolerance: 0.02,
+            topple_degrees: 30.0,
+            settle: 0.5,
+        }
+    }
+}
+
+/// One pushing setting: where the tool starts, where the block is, where it must go.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PushSetting {
+    /// Short name used in tables.
+    pub name: String,
+    /// New start of the tool tip (m, world).
+    pub start: [f64; 3],
+    /// New block position on the table (m).
+    pub block: [f64; 2],
+    /// New push target (m).
+    pub target: [f64; 2],
+}
+
+impl PushScenario {
+    /// Reads and checks a scenario file.
+    pub fn load(path: &Path) -> Result<Self> {
+        let mut scenario: PushScenario = read_toml(path)?;
+        scenario.urdf = beside(path, &scenario.urdf);
+        scenario.validate(path)?;
+        scenario.check_reach(path)?;
+        Ok(scenario)
+    }
+
+    /// Refuses a scenario whose demonstrations or settings put the tool where the arm cannot
+    /// place it (the start, the contact on the block's face, the push's end) or a block inside
+    /// the arm's base; the error names the field.
+    pub fn check_reach(&self, path: &Path) -> Result<()> {
+        let (world, _, home) = crate::tool::panda_with_peg(&self.urdf, &Default::default())?;
+        let arm = crate::reach::Workspace::of(&world, &home);
+        let half = 0.5 * self.block.side * std::f64::consts::SQRT_2;
+        let check = |start_field: &str,
+                     block_field: &str,
+                     target_field: &str,
+                     start: [f64; 3],
+                     centre: [f64; 2],
+                     target: [f64; 2]|
+         -> Result<()> {
+            let block = PushBlock {
+                centre,
+                ..self.block
+            };
+            let task = PushTask::new(&self.urdf, block, target);
+            let tool = task.tool_orientation();
+            arm.reach(start, tool)
+                .map_err(|m| field_error(path, start_field, m))?;
+            arm.clear_of_base(centre, half)
+                .map_err(|m| field_error(path, block_field, m))?;
+            let (contact, end) = super::demo::push_points(
+                &block,
+                target,
+                self.demo.push_height,
+                crate::tool::TOOL_HALF_WIDTH,
+            )
+            .map_err(|e| field_error(path, target_field, e.to_string()))?;
+            arm.reach(contact.into(), tool)
+                .map_err(|m| field_error(path, block_field, m))?;
+            arm.clear_of_base(target, half)
+                .and_then(|()| arm.reach(end.into(), tool))
+                .map_err(|m| field_error(path, target_field, m))
+        };
+        check(
+            "demo.start",
+            "block.centre",
+            "demo.target",
+            self.demo.start,
+            self.block.centre,
+            self.demo.target,
+        )?;
+        for (i, s) in self.settings.iter().enumerate() {
+            check(
+                &format!("settings[{i}].start"),
+                &format!("settings[{i}].block"),
+                &format!("settings[{i}].target"),
+                s.start,
+                s.block,
+                s.target,
+            )?;
+        }
+        Ok(())
+    }
+
+    /// Checks every value; errors name the field.
+    pub fn validate(&self, path: &Path) -> Result<()> {
+        self.block
+            .validate("block")
+            .map_err(|m| field_error(path, "block", m))?;
+        self.perturbation
+            .validate("perturbation")
+            .map_err(|m| field_error(path, "perturbation", m))?;
+        self.demo
+            .validate("demo", &self.block)
+            .map_err(|e| field_error(path, "demo", e.to_string()))?;
+        if !(10..=400).contains(&self.reference_points) {
+            return Err(field_error(
+                path,
+                "reference_points",
+                "must be between 10 and 400",
+            ));
+        }
+        let t = &self.task;
+        for (name, value) in [
+            ("task.tolerance", t.tolerance),
+            ("task.topple_degrees", t.topple_degrees),
+            ("task.settle", t.settle),
+        ] {
+            if !(value.is_finite() && value > 0.0) {
+                return Err(field_error(
+                    path,
+                    name,
+                    format!("must be a positive number, got {value}"),
+                ));
+            }
+        }
+        if self.settings.is_empty() {
+            return Err(field_error(
+                path,
+                "settings",
+                "at least one [[settings]] entry is needed",
+            ));
+        }
+        for (i, s) in self.settings.iter().enumerate() {
+            let finite = s
+                .start
+                .iter()
+                .chain(&s.block)
+                .chain(&s.target)
+                .all(|v| v.is_finite());
+            if !finite {
+                return Err(field_error(
+                    path,
+                    &format!("settings[{i}]"),
+                    "start, block and target must be finite",
+                ));
+            }
+            let d =
+                ((s.block[0] - s.target[0]).powi(2) + (s.block[1] - s.target[1]).powi(2)).sqrt();
+            if d < 0.01 {
+                return Err(field_error(
+                    path,
+                    &format!("settings[{i}].target"),
+                    "must be at least 1 cm from the block",
+                ));
+            }
+        }
+        Ok(())
+    }
+
+    /// The physics task of `setting`.
+    pub fn task_for(&self, setting: &PushSetting) -> PushTask {
+        let block = PushBlock {
+            centre: setting.block,
+            ..self.block
+        };
+        let mut task = PushTask::new(&self.urdf, block, setting.target);
+        task.tolerance = self.task.tolerance;
+        task.topple_angle = self.task.topple_degrees.to_radians();
+        task.settle = self.task.settle;
+        task.perturbation = self.perturbation;
+        task
+    }
+}

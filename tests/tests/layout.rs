@@ -1,0 +1,255 @@
+//! The workspace's layout holds: crates depend in one direction (`lfd-core` <- `siamese` <-
+//! `tuner`; `sim` on `lfd-core` only; `harness` on all four; `xtask` on `harness`), and no two
+//! modules of a crate use each other, directly or around a cycle.
+
+use std::collections::{BTreeMap, BTreeSet};
+use std::path::{Path, PathBuf};
+
+const CRATES: [&str; 6] = ["lfd-core", "siamese", "tuner", "sim", "harness", "xtask"];
+
+fn root() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("..")
+}
+
+fn crate_dir(name: &str) -> PathBuf {
+    match name {
+        "xtask" => root().join("xtask"),
+        _ => root().join("crates").join(name),
+    }
+}
+
+/// The workspace crates named in `[dependencies]` of a crate's manifest.
+fn dependencies(name: &str) -> BTreeSet<String> {
+    let text = std::fs::read_to_string(crate_dir(name).join("Cargo.toml")).unwrap();
+    let manifest: toml::Table = toml::from_str(&text).unwrap();
+    manifest
+        .get("dependencies")
+        .and_then(|d| d.as_table())
+        .map(|d| {
+            d.keys()
+                .filter(|k| CRATES.contains(&k.as_str()))
+                .cloned()
+                .collect()
+        })
+        .unwrap_or_default()
+}
+
+#[test]
+fn crates_depend_in_the_documented_direction() {
+    let allowed: BTreeMap<&str, &[&str]> = BTreeMap::from([
+        ("lfd-core", &[][..]),
+        ("siamese", &["lfd-core"][..]),
+        ("tuner", &["lfd-core", "siamese"][..]),
+        ("sim", &["lfd-core"][..]),
+        ("harness", &["lfd-core", "siamese", "tuner", "sim"][..]),
+        (
+            "xtask",
+            &["lfd-core", "siamese", "tuner", "sim", "harness"][..],
+        ),
+    ]);
+    for (name, allowed) in &allowed {
+        let deps = dependencies(name);
+        let extra: Vec<_> = deps
+            .iter()
+            .filter(|d| !allowed.contains(&d.as_str()))
+            .collect();
+        assert!(
+            extra.is_empty(),
+            "{name} depends on {extra:?} against the direction"
+        );
+    }
+    assert!(dependencies("xtask").contains("harness"));
+    assert!(dependencies("harness").contains("sim"));
+}
+
+/// Every module of a crate (path from the crate root) and its file.
+fn modules(src: &Path) -> BTreeMap<Vec<String>, PathBuf> {
+    let mut out = BTreeMap::new();
+    let mut stack = vec![src.to_path_buf()];
+    while let Some(dir) = stack.pop() {
+        for entry in std::fs::read_dir(&dir).unwrap() {
+            let path = entry.unwrap().path();
+            if path.is_dir() {
+                stack.push(path);
+                continue;
+            }
+            if path.extension().is_none_or(|e| e != "rs") {
+                continue;
+            }
+            let relative = path.strip_prefix(src).unwrap().with_extension("");
+            let mut parts: Vec<String> = relative
+                .components()
+                .map(|c| c.as_os_str().to_string_lossy().into_owned())
+                .collect();
+            if matches!(
+                parts.last().map(String::as_str),
+                Some("mod" | "lib" | "main")
+            ) {
+                parts.pop();
+            }
+            out.insert(parts, path);
+        }
+    }
+    out
+}
+
+/// The paths a file names through `crate::` and `super::` (tests at the file's end excluded),
+/// resolved from the crate root.
+fn references(module: &[String], text: &str) -> Vec<Vec<String>> {
+    let code = text.split("#[cfg(test)]").next().unwrap_or("");
+    let mut out = Vec::new();
+    for line in code.lines() {
+        let line = line.trim_start();
+        if line.starts_with("//") {
+            continue;
+        }
+        for (prefix, base) in [
+            ("crate::", Vec::new()),
+            ("super::", module[..module.len().saturating_sub(1)].to_vec()),
+        ] {
+            let mut rest = line;
+            while let Some(i) = rest.find(prefix) {
+                let before = rest[..i].chars().last();
+                rest = &rest[i + prefix.len()..];
+                if before.is_some_and(|c| c.is_alphanumeric() || c == '_') {
+                    continue;
+                }
+                let mut path = base.clone();
+                let mut tail = rest;
+                loop {
+                    let end = tail
+                        .find(|c: char| !(c.is_alphanumeric() || c == '_'))
+                        .unwrap_or(tail.len());
+                    if end == 0 {
+                        break;
+                    }
+                    path.push(tail[..end].to_string());
+                    tail = &tail[end..];
+                    match tail.strip_prefix("::") {
+                        Some(t) => tail = t,
+                        None => break,
+                    }
+                }
+                out.push(path);
+            }
+        }
+    }
+    out
+}
+
+/// `(user, used)` pairs of sibling modules, keyed by their parent's path.
+type SiblingEdges = BTreeMap<Vec<String>, BTreeSet<(String, String)>>;
+
+/// Edges between sibling modules, keyed by the parent: `a` uses `b` when an item of `a` (or
+/// below it) names an item of `b` (or below it).
+fn sibling_edges(src: &Path) -> (SiblingEdges, Vec<String>) {
+    let modules = modules(src);
+    let mut edges = SiblingEdges::new();
+    let mut parent_uses = Vec::new();
+    for (module, file) in &modules {
+        let text = std::fs::read_to_string(file).unwrap();
+        for reference in references(module, &text) {
+            // the longest prefix of the reference that is a module
+            let target = (0..=reference.len())
+                .rev()
+                .map(|n| reference[..n].to_vec())
+                .find(|p| modules.contains_key(p))
+                .unwrap_or_default();
+            let common = module
+                .iter()
+                .zip(&target)
+                .take_while(|(a, b)| a == b)
+                .count();
+            if common == target.len() {
+                // an item of the module itself or of an ancestor; the crate root's re-exports
+                // (`crate::Result`) are aliases of its children's items
+                if !target.is_empty() && common < module.len() {
+                    parent_uses.push(format!(
+                        "{} uses an item of its parent module {}",
+                        module.join("::"),
+                        target.join("::")
+                    ));
+                }
+                continue;
+            }
+            if common == module.len() {
+                continue; // a module naming its own children
+            }
+            edges
+                .entry(module[..common].to_vec())
+                .or_default()
+                .insert((module[common].clone(), target[common].clone()));
+        }
+    }
+    (edges, parent_uses)
+}
+
+/// A cycle among `edges`, if there is one.
+fn cycle(edges: &BTreeSet<(String, String)>) -> Option<Vec<String>> {
+    let nodes: BTreeSet<&String> = edges.iter().flat_map(|(a, b)| [a, b]).collect();
+    fn visit<'a>(
+        node: &'a String,
+        edges: &'a BTreeSet<(String, String)>,
+        path: &mut Vec<&'a String>,
+        done: &mut BTreeSet<&'a String>,
+    ) -> Option<Vec<String>> {
+        if let Some(i) = path.iter().position(|n| *n == node) {
+            let mut c: Vec<String> = path[i..].iter().map(|s| s.to_string()).collect();
+            c.push(node.clone());
+            return Some(c);
+        }
+        if done.contains(node) {
+            return None;
+        }
+        path.push(node);
+        for (_, next) in edges.iter().filter(|(a, _)| a == node) {
+            if let Some(c) = visit(next, edges, path, done) {
+                return Some(c);
+            }
+        }
+        path.pop();
+        done.insert(node);
+        None
+    }
+    let mut done = BTreeSet::new();
+    nodes
+        .into_iter()
+        .find_map(|n| visit(n, edges, &mut Vec::new(), &mut done))
+}
+
+#[test]
+fn no_module_cycle_within_a_crate() {
+    let mut problems = Vec::new();
+    for name in CRATES {
+        let (edges, parent_uses) = sibling_edges(&crate_dir(name).join("src"));
+        problems.extend(parent_uses.into_iter().map(|p| format!("{name}: {p}")));
+        for (parent, edges) in &edges {
+            if let Some(c) = cycle(edges) {
+                problems.push(format!(
+                    "{name}: modules of `{}` use each other: {}",
+                    if parent.is_empty() {
+                        "crate".to_string()
+                    } else {
+                        parent.join("::")
+                    },
+                    c.join(" -> ")
+                ));
+            }
+        }
+    }
+    assert!(problems.is_empty(), "{}", problems.join("\n"));
+}
+
+#[test]
+fn the_cycle_finder_finds_a_cycle() {
+    let edges: BTreeSet<(String, String)> = [("a", "b"), ("b", "c"), ("c", "a"), ("c", "d")]
+        .iter()
+        .map(|(a, b)| (a.to_string(), b.to_string()))
+        .collect();
+    assert!(cycle(&edges).is_some());
+    let acyclic: BTreeSet<(String, String)> = [("a", "b"), ("b", "c"), ("a", "c")]
+        .iter()
+        .map(|(a, b)| (a.to_string(), b.to_string()))
+        .collect();
+    assert_eq!(cycle(&acyclic), None);
+}
