@@ -3,42 +3,16 @@
 
 use std::fmt::Write as _;
 
-use anyhow::{Context, Result, bail};
-use lfd_core::{Theta, metrics};
-use serde::Serialize;
-use serde_json::json;
-use siamese::LearnedMetric;
+use std::collections::BTreeMap;
 
-use harness::experiments::{ABRUPT_JERK_RATIO, dmp_case, kmp_case, sweep_grid, verdict};
-use harness::stats::{argmin, median, ranks, spearman};
+use anyhow::{Context, Result, bail};
+use harness::experiments::{ABRUPT_JERK_RATIO, SweepSummary, dmp_case, kmp_case, sweep};
+use harness::stats::median;
+use serde_json::json;
 
 use crate::args::{ExperimentArgs, demo_sets};
 use crate::models::load_encoder;
 use crate::plot::{self, Curve};
-
-#[derive(Serialize)]
-struct SweepPoint {
-    theta: Theta,
-    learned: f64,
-    mse: f64,
-    mle: Option<f64>,
-    frechet: f64,
-    judge: f64,
-    /// The judge's verdict: an abrupt change (jerk ratio above the E2/E3 threshold).
-    abrupt: bool,
-}
-
-#[derive(Serialize)]
-struct SweepSummary {
-    case: String,
-    spearman: serde_json::Value,
-    argmin_judge_rank: serde_json::Value,
-    /// `(J(argmin) - J_best) / (J_worst - J_best)` over the sweep: 0 when the metric's minimum is
-    /// the judge's best, small when it sits on a plateau of near-equal good adaptations.
-    argmin_judge_regret: serde_json::Value,
-    points: Vec<SweepPoint>,
-    pair: Option<(usize, usize)>,
-}
 
 /// Runs `cargo xtask experiments`.
 pub fn run(args: &ExperimentArgs) -> Result<()> {
@@ -72,76 +46,9 @@ fn metric(args: &ExperimentArgs) -> Result<()> {
             dmp_case(&sets[0], seed, args.dmp_scaling)?,
             kmp_case(&sets[1], seed)?,
         ] {
-            let learned = LearnedMetric::new(&encoder, &case.reference)?;
-            let mut pts = Vec::new();
-            let mut trajs = Vec::new();
-            for theta in sweep_grid(case.precisions.is_some()) {
-                let t = case.adapt(theta)?;
-                let verdict = verdict(&case, &t)?;
-                pts.push(SweepPoint {
-                    theta,
-                    learned: learned.cost(&t)?,
-                    mse: metrics::mse(&t, &case.reference)?,
-                    mle: case
-                        .precisions
-                        .as_ref()
-                        .map(|p| metrics::mle(&t, &case.reference, p))
-                        .transpose()?,
-                    frechet: metrics::frechet(&t, &case.reference)?,
-                    judge: verdict.judge.total,
-                    abrupt: verdict.abrupt,
-                });
-                trajs.push(t);
-            }
-            let col = |f: &dyn Fn(&SweepPoint) -> f64| pts.iter().map(f).collect::<Vec<f64>>();
-            let j = col(&|p| p.judge);
-            let judge_rank = ranks(&j);
-            let mut corr = serde_json::Map::new();
-            let mut rank = serde_json::Map::new();
-            let mut regret = serde_json::Map::new();
-            let (j_best, j_worst) = j
-                .iter()
-                .fold((f64::MAX, f64::MIN), |(lo, hi), &v| (lo.min(v), hi.max(v)));
-            let mut metrics_list: Vec<(&str, Vec<f64>)> = vec![
-                ("learned", col(&|p| p.learned)),
-                ("mse", col(&|p| p.mse)),
-                ("frechet", col(&|p| p.frechet)),
-            ];
-            if case.precisions.is_some() {
-                metrics_list.push(("mle", col(&|p| p.mle.unwrap_or(f64::NAN))));
-            }
-            for (name, v) in &metrics_list {
-                corr.insert(name.to_string(), json!(spearman(v, &j)));
-                rank.insert(name.to_string(), json!(judge_rank[argmin(v)]));
-                regret.insert(
-                    name.to_string(),
-                    json!((j[argmin(v)] - j_best) / (j_worst - j_best).max(1e-300)),
-                );
-            }
-            // a pair where the classic metric prefers the worse adaptation and the learned one the
-            // better, the better one free of abrupt changes (a spiky "better" shows nothing)
-            let classic = if case.precisions.is_some() {
-                col(&|p| p.mle.unwrap_or(f64::NAN))
-            } else {
-                col(&|p| p.mse)
-            };
-            let lc = col(&|p| p.learned);
-            let mut pair = None;
-            let mut best_gap = 0.0;
-            for a in 0..pts.len() {
-                for b in 0..pts.len() {
-                    if j[a] < j[b]
-                        && !pts[a].abrupt
-                        && classic[a] > classic[b]
-                        && lc[a] < lc[b]
-                        && j[b] - j[a] > best_gap
-                    {
-                        best_gap = j[b] - j[a];
-                        pair = Some((a, b));
-                    }
-                }
-            }
-            if let Some((good, bad)) = pair {
+            let (summary, trajs) = sweep(&case, &encoder)?;
+            let pts = &summary.points;
+            if let Some((good, bad)) = summary.pair {
                 let mut curves = plot::demo_curves(&case.demos);
                 let name_of = |i: usize| {
                     format!(
@@ -176,14 +83,7 @@ fn metric(args: &ExperimentArgs) -> Result<()> {
                     &crate::adapt::desired_xy(&case.constraints),
                 )?;
             }
-            summaries.push(SweepSummary {
-                case: case.name.clone(),
-                spearman: corr.into(),
-                argmin_judge_rank: rank.into(),
-                argmin_judge_regret: regret.into(),
-                points: pts,
-                pair,
-            });
+            summaries.push(summary);
         }
     }
     let json_path = args.out.join("e1-metric.json");
@@ -206,9 +106,10 @@ fn metric(args: &ExperimentArgs) -> Result<()> {
         "| case | learned | MSE | MLE | Fréchet | rank of min: learned | MSE | MLE | Fréchet |\n|---|---|---|---|---|---|---|---|---|"
     );
     for s in &summaries {
-        let g = |v: &serde_json::Value, k: &str| {
+        let g = |v: &BTreeMap<String, f64>, k: &str| {
             v.get(k)
-                .and_then(|x| x.as_f64())
+                .copied()
+                .filter(|x| x.is_finite())
                 .map(|x| format!("{x:.2}"))
                 .unwrap_or("–".into())
         };
@@ -237,7 +138,7 @@ fn metric(args: &ExperimentArgs) -> Result<()> {
     ];
     for family in &families {
         for metric in ["learned", "mse", "mle", "frechet"] {
-            let of = |v: &serde_json::Value| v.get(metric).and_then(|x| x.as_f64());
+            let of = |v: &BTreeMap<String, f64>| v.get(metric).copied().filter(|x| x.is_finite());
             let rows: Vec<&SweepSummary> = summaries
                 .iter()
                 .filter(|s| {

@@ -8,11 +8,15 @@ use lfd_core::{Constraints, GpDmp, Theta, Trajectory, ViaPoint, Waypoint, metric
 use nalgebra::{DMatrix, DVector};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
+use std::collections::BTreeMap;
+
 use serde::Serialize;
+use siamese::LearnedMetric;
 use siamese::judge::{Judgement, judge};
 use tuner::Adapter;
 
 use crate::error::{HarnessError, Result};
+use crate::stats::{argmin, ranks, spearman};
 
 /// Demonstrations of one letter (or any 2-D motion) that the experiments adapt.
 pub struct DemoSet {
@@ -223,4 +227,126 @@ pub fn verdict(case: &Case, adapted: &Trajectory) -> Result<Verdict> {
         judge: j,
         constraint_error,
     })
+}
+
+/// One `Theta` of an E1 sweep: every metric's cost and the judge's verdict.
+#[derive(Clone, Debug, Serialize)]
+pub struct SweepPoint {
+    /// The swept `Theta`.
+    pub theta: Theta,
+    /// Learned cost.
+    pub learned: f64,
+    /// MSE to the reference.
+    pub mse: f64,
+    /// MLE to the reference (KMP cases).
+    pub mle: Option<f64>,
+    /// Discrete Fréchet distance to the reference.
+    pub frechet: f64,
+    /// The judge's total score (lower is better).
+    pub judge: f64,
+    /// The judge's verdict: an abrupt change (jerk ratio above the E2/E3 threshold).
+    pub abrupt: bool,
+}
+
+/// Experiment E1 on one case: how each metric ranks the sweep against the judge.
+#[derive(Clone, Debug, Serialize)]
+pub struct SweepSummary {
+    /// The case's name.
+    pub case: String,
+    /// Spearman correlation of each metric with the judge over the sweep.
+    pub spearman: BTreeMap<String, f64>,
+    /// The judge's rank (1 = best) of each metric's minimum.
+    pub argmin_judge_rank: BTreeMap<String, f64>,
+    /// `(J(argmin) - J_best) / (J_worst - J_best)` over the sweep: 0 when the metric's minimum is
+    /// the judge's best, small when it sits on a plateau of near-equal good adaptations.
+    pub argmin_judge_regret: BTreeMap<String, f64>,
+    /// Every point of the sweep, in grid order.
+    pub points: Vec<SweepPoint>,
+    /// The pair `(better, worse)` with the largest judge gap on which the classic metric
+    /// prefers the worse and the learned metric the better, the better one free of abrupt
+    /// changes.
+    pub pair: Option<(usize, usize)>,
+}
+
+/// Sweeps `case` over its [`sweep_grid`] with the learned metric of `encoder`: the summary,
+/// and the adapted trajectories in grid order.
+pub fn sweep(case: &Case, encoder: &siamese::Encoder) -> Result<(SweepSummary, Vec<Trajectory>)> {
+    let learned = LearnedMetric::new(encoder, &case.reference)?;
+    let mut pts = Vec::new();
+    let mut trajs = Vec::new();
+    for theta in sweep_grid(case.precisions.is_some()) {
+        let t = case.adapt(theta)?;
+        let verdict = verdict(case, &t)?;
+        pts.push(SweepPoint {
+            theta,
+            learned: learned.cost(&t)?,
+            mse: metrics::mse(&t, &case.reference)?,
+            mle: case
+                .precisions
+                .as_ref()
+                .map(|p| metrics::mle(&t, &case.reference, p))
+                .transpose()?,
+            frechet: metrics::frechet(&t, &case.reference)?,
+            judge: verdict.judge.total,
+            abrupt: verdict.abrupt,
+        });
+        trajs.push(t);
+    }
+    let col = |f: &dyn Fn(&SweepPoint) -> f64| pts.iter().map(f).collect::<Vec<f64>>();
+    let j = col(&|p| p.judge);
+    let judge_rank = ranks(&j);
+    let (mut corr, mut rank, mut regret) = (BTreeMap::new(), BTreeMap::new(), BTreeMap::new());
+    let (j_best, j_worst) = j
+        .iter()
+        .fold((f64::MAX, f64::MIN), |(lo, hi), &v| (lo.min(v), hi.max(v)));
+    let mut metrics_list: Vec<(&str, Vec<f64>)> = vec![
+        ("learned", col(&|p| p.learned)),
+        ("mse", col(&|p| p.mse)),
+        ("frechet", col(&|p| p.frechet)),
+    ];
+    if case.precisions.is_some() {
+        metrics_list.push(("mle", col(&|p| p.mle.unwrap_or(f64::NAN))));
+    }
+    for (name, v) in &metrics_list {
+        corr.insert(name.to_string(), spearman(v, &j));
+        rank.insert(name.to_string(), judge_rank[argmin(v)]);
+        regret.insert(
+            name.to_string(),
+            (j[argmin(v)] - j_best) / (j_worst - j_best).max(1e-300),
+        );
+    }
+    // a pair where the classic metric prefers the worse adaptation and the learned one the
+    // better, the better one free of abrupt changes (a spiky "better" shows nothing)
+    let classic = if case.precisions.is_some() {
+        col(&|p| p.mle.unwrap_or(f64::NAN))
+    } else {
+        col(&|p| p.mse)
+    };
+    let lc = col(&|p| p.learned);
+    let mut pair = None;
+    let mut best_gap = 0.0;
+    for a in 0..pts.len() {
+        for b in 0..pts.len() {
+            if j[a] < j[b]
+                && !pts[a].abrupt
+                && classic[a] > classic[b]
+                && lc[a] < lc[b]
+                && j[b] - j[a] > best_gap
+            {
+                best_gap = j[b] - j[a];
+                pair = Some((a, b));
+            }
+        }
+    }
+    Ok((
+        SweepSummary {
+            case: case.name.clone(),
+            spearman: corr,
+            argmin_judge_rank: rank,
+            argmin_judge_regret: regret,
+            points: pts,
+            pair,
+        },
+        trajs,
+    ))
 }
