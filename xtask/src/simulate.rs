@@ -230,6 +230,53 @@ impl SettingCeiling {
     }
 }
 
+/// What a recording shows of a setting besides the arm: boxes, and named desired points.
+type SceneMarks = (crate::record::StaticBoxes, Vec<(&'static str, [f64; 3])>);
+
+/// Tunes every setting of `task` with each of `metrics` and executes the result, recording each
+/// run (named `setting/metric`) with the boxes and points `marks` gives for its setting.
+#[allow(clippy::too_many_arguments)]
+fn tuned_runs<T: sim::Task>(
+    task: &T,
+    demos: &TaskDemos,
+    metrics: &[MetricKind],
+    optimiser: Optimiser,
+    encoder: &siamese::Encoder,
+    recorder: &mut crate::record::Recorder,
+    bar: &ProgressBar,
+    marks: impl Fn(&T::Setting) -> SceneMarks,
+) -> Result<Vec<TaskRun<T::Outcome>>> {
+    let mut runs = Vec::new();
+    for setting in task.settings() {
+        let name = T::setting_name(setting);
+        for &kind in metrics {
+            bar.set_message(format!("{name} / {}", kind.name()));
+            let run_name = format!("{name}/{}", kind.name());
+            let (boxes, points) = marks(setting);
+            recorder.begin_run(&run_name, &boxes, &points)?;
+            let run = run_setting(
+                task,
+                demos,
+                setting,
+                kind,
+                &Plan::Adapt(optimiser),
+                Some(encoder),
+                |frame| recorder.frame(&run_name, frame),
+            )
+            .with_context(|| format!("setting `{name}` with {}", kind.name()))?;
+            recorder.end_run(
+                &run_name,
+                Some(&run.adapted),
+                run.tuning.as_ref(),
+                Some(&run.frame),
+            )?;
+            runs.push(run);
+            bar.inc(1);
+        }
+    }
+    Ok(runs)
+}
+
 /// The metrics `sim` tunes `task` with: those asked for, or the learned metric and the task's
 /// baseline; a metric the task cannot be compared with is refused before any run.
 fn task_metrics<T: sim::Task>(task: &T, asked: &[MetricArg]) -> Result<Vec<MetricKind>> {
@@ -392,41 +439,26 @@ fn push(args: &PushArgs) -> Result<()> {
         scenario.settings.len() * (metrics.len() + reference_plans().len()),
         args.run.json,
     );
-    let mut runs = Vec::new();
-    for setting in &scenario.settings {
-        for &kind in &metrics {
-            bar.set_message(format!("{} / {}", setting.name, kind.name()));
-            let run_name = format!("{}/{}", setting.name, kind.name());
-            let h = scenario.demo.push_height;
-            recorder.begin_run(
-                &run_name,
-                &vec![table_box()],
-                &[
+    let h = scenario.demo.push_height;
+    let runs = tuned_runs(
+        &scenario,
+        &reference,
+        &metrics,
+        optimiser,
+        &encoder,
+        &mut recorder,
+        &bar,
+        |setting| {
+            (
+                vec![table_box()],
+                vec![
                     ("start", setting.start),
                     ("block", [setting.block[0], setting.block[1], h]),
                     ("target", [setting.target[0], setting.target[1], h]),
                 ],
-            )?;
-            let run = run_setting(
-                &scenario,
-                &reference,
-                setting,
-                kind,
-                &Plan::Adapt(optimiser),
-                Some(&encoder),
-                |frame| recorder.frame(&run_name, frame),
             )
-            .with_context(|| format!("setting `{}` with {}", setting.name, kind.name()))?;
-            recorder.end_run(
-                &run_name,
-                Some(&run.adapted),
-                run.tuning.as_ref(),
-                Some(&run.frame),
-            )?;
-            runs.push(run);
-            bar.inc(1);
-        }
-    }
+        },
+    )?;
     bar.set_message("references");
     let ceilings = ceilings(&scenario, &reference, &encoder, &bar)?;
     bar.finish_and_clear();
@@ -579,52 +611,34 @@ fn peg(args: &PegArgs) -> Result<()> {
     let (encoder, _) = crate::models::load_encoder(args.run.weights.as_deref(), 3)?;
     let demo = TaskDemos::new(&scenario, args.run.frame.choice())?;
     let demo_world = &demo.world[0];
-    let jobs: Vec<_> = scenario
-        .settings
-        .iter()
-        .flat_map(|s| metrics.iter().map(move |m| (s, *m)))
-        .collect();
     let bar = progress(
-        jobs.len() + scenario.settings.len() * reference_plans().len(),
+        scenario.settings.len() * (metrics.len() + reference_plans().len()),
         args.run.json,
     );
     let mut recorder = crate::record::Recorder::new(args.run.rerun.as_deref())?;
     recorder.static_scene(&demo.world)?;
-    let mut runs = Vec::new();
-    for &(setting, kind) in &jobs {
-        bar.set_message(format!("{} / {}", setting.name, kind.name()));
-        let run_name = format!("{}/{}", setting.name, kind.name());
-        let hole = scenario.hole_for(setting);
-        let (wall_halves, wall_centres): (Vec<[f64; 3]>, Vec<[f64; 3]>) = hole
-            .walls()
-            .iter()
-            .map(|(half, centre)| (*half, [centre.x, centre.y, centre.z]))
-            .unzip();
-        let goal = hole.axis_point(scenario.task.insertion);
-        recorder.begin_run(
-            &run_name,
-            &vec![table_box(), ("block", wall_centres, wall_halves)],
-            &[("start", setting.start), ("goal", [goal.x, goal.y, goal.z])],
-        )?;
-        let run = run_setting(
-            &scenario,
-            &demo,
-            setting,
-            kind,
-            &Plan::Adapt(optimiser),
-            Some(&encoder),
-            |frame| recorder.frame(&run_name, frame),
-        )
-        .with_context(|| format!("setting `{}` with {}", setting.name, kind.name()))?;
-        recorder.end_run(
-            &run_name,
-            Some(&run.adapted),
-            run.tuning.as_ref(),
-            Some(&run.frame),
-        )?;
-        runs.push(run);
-        bar.inc(1);
-    }
+    let runs = tuned_runs(
+        &scenario,
+        &demo,
+        &metrics,
+        optimiser,
+        &encoder,
+        &mut recorder,
+        &bar,
+        |setting| {
+            let hole = scenario.hole_for(setting);
+            let (wall_halves, wall_centres): (Vec<[f64; 3]>, Vec<[f64; 3]>) = hole
+                .walls()
+                .iter()
+                .map(|(half, centre)| (*half, [centre.x, centre.y, centre.z]))
+                .unzip();
+            let goal = hole.axis_point(scenario.task.insertion);
+            (
+                vec![table_box(), ("block", wall_centres, wall_halves)],
+                vec![("start", setting.start), ("goal", [goal.x, goal.y, goal.z])],
+            )
+        },
+    )?;
     bar.set_message("references");
     let ceilings = ceilings(&scenario, &demo, &encoder, &bar)?;
     bar.finish_and_clear();
