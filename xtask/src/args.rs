@@ -4,10 +4,11 @@ use std::path::PathBuf;
 
 use anyhow::{Context, Result, bail};
 use clap::{Args, ValueEnum};
+use harness::Optimiser;
 use harness::experiments::DemoSet;
 use lfd_core::letters::letter_demos;
 use nalgebra::DVector;
-use tuner::MetricKind;
+use tuner::{BoConfig, GdConfig, MetricKind};
 
 /// `X,Y[,Z…]` as a vector.
 pub fn parse_point(text: &str) -> Result<DVector<f64>> {
@@ -70,6 +71,41 @@ pub fn check_count(
         );
     }
     Ok(())
+}
+
+/// The optimiser flag of `tune` and `sim` (clap's mirror of [`Optimiser`]).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum OptimizerArg {
+    /// Plain gradient descent with exact gradients (30 updates unless `--iters`).
+    Gd,
+    /// Gradient descent with a backtracking (Armijo) line search: only descending steps.
+    #[value(name = "gd-ls")]
+    GdLs,
+    /// Adam with exact gradients.
+    Adam,
+    /// Bayesian optimisation (Matérn 5/2, expected improvement; 100 evaluations unless
+    /// `--iters`).
+    Bo,
+}
+
+impl OptimizerArg {
+    /// The optimiser a run tunes with: `iters` updates or evaluations (default 30 and 100),
+    /// BO seeded by `seed`.
+    pub fn optimiser(self, iters: Option<usize>, seed: u64) -> Optimiser {
+        match self {
+            OptimizerArg::Bo => Optimiser::Bo(BoConfig {
+                evaluations: iters.unwrap_or(100),
+                seed,
+                ..BoConfig::default()
+            }),
+            OptimizerArg::Gd | OptimizerArg::GdLs | OptimizerArg::Adam => Optimiser::Gd(GdConfig {
+                iterations: iters.unwrap_or(30),
+                line_search: self == OptimizerArg::GdLs,
+                adam: self == OptimizerArg::Adam,
+                ..GdConfig::default()
+            }),
+        }
+    }
 }
 
 /// The metric flag of `tune` and `sim` (clap's mirror of `tuner::MetricKind`).

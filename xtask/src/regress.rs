@@ -16,7 +16,8 @@ use harness::suite::{
 use sim::suite::{SetKind, Suite};
 use sim::task_frame::FrameChoice;
 
-use crate::simulate::{FrameArg, OptimizerArg, optimiser_for, progress, resolve};
+use crate::args::OptimizerArg;
+use crate::simulate::{FrameArg, progress, resolve};
 
 /// Flags of `cargo xtask regress`.
 #[derive(Args, Debug)]
@@ -216,7 +217,7 @@ fn run_jobs(args: &RegressArgs) -> Result<Vec<Record>> {
     let scenarios = Scenarios::draw(&suite, set, &frames)?;
     let options = PlanOptions {
         optimisers: [OptimizerArg::Bo, OptimizerArg::Gd]
-            .map(|opt| optimiser_for(opt, None, suite.seed))
+            .map(|opt| opt.optimiser(None, suite.seed))
             .to_vec(),
         random_thetas: args.random_thetas,
         perturb: args.perturb,

@@ -14,9 +14,9 @@ use rayon::prelude::*;
 use sim::TaskOutcome as _;
 use sim::peg::{PegOutcome, PegScenario};
 use sim::task_frame::FrameChoice;
-use tuner::{BoConfig, GdConfig, MetricKind};
+use tuner::MetricKind;
 
-use crate::args::MetricArg;
+use crate::args::{MetricArg, OptimizerArg};
 use crate::plot::{self, Curve};
 
 /// `cargo xtask sim …`
@@ -113,18 +113,6 @@ impl FrameArg {
     }
 }
 
-/// Optimiser flag.
-#[derive(Clone, Copy, Debug, ValueEnum, PartialEq, Eq)]
-pub enum OptimizerArg {
-    /// Bayesian optimisation (100 evaluations unless --iters).
-    Bo,
-    /// Gradient descent with exact gradients (30 updates unless --iters).
-    Gd,
-    /// Gradient descent with a backtracking line search (30 updates unless --iters).
-    #[value(name = "gd-ls")]
-    GdLs,
-}
-
 /// `cargo xtask sim peg` flags.
 #[derive(Args)]
 pub struct PegArgs {
@@ -175,21 +163,6 @@ fn table_box() -> (&'static str, Vec<[f64; 3]>, Vec<[f64; 3]>) {
         vec![sim::world::TABLE_CENTRE],
         vec![sim::world::TABLE_HALF_EXTENTS],
     )
-}
-
-pub(crate) fn optimiser_for(arg: OptimizerArg, iters: Option<usize>, seed: u64) -> Optimiser {
-    match arg {
-        OptimizerArg::Bo => Optimiser::Bo(BoConfig {
-            evaluations: iters.unwrap_or(100),
-            seed,
-            ..BoConfig::default()
-        }),
-        OptimizerArg::Gd | OptimizerArg::GdLs => Optimiser::Gd(GdConfig {
-            iterations: iters.unwrap_or(30),
-            line_search: arg == OptimizerArg::GdLs,
-            ..GdConfig::default()
-        }),
-    }
 }
 
 /// What the references of one setting showed (its part of the attainable ceiling).
@@ -429,7 +402,7 @@ fn push(args: &PushArgs) -> Result<()> {
         scenario.seed = seed;
     }
     let metrics = task_metrics(&scenario, &args.metric)?;
-    let optimiser = optimiser_for(args.run.optimizer, args.run.iters, scenario.seed);
+    let optimiser = args.run.optimizer.optimiser(args.run.iters, scenario.seed);
     let (encoder, _) = crate::models::load_encoder(args.run.weights.as_deref(), 3)?;
     let reference = TaskDemos::new(&scenario, args.run.frame.choice())?;
     let demos = &reference.world;
@@ -606,7 +579,7 @@ fn peg(args: &PegArgs) -> Result<()> {
         scenario.seed = seed;
     }
     let metrics = task_metrics(&scenario, &args.metric)?;
-    let optimiser = optimiser_for(args.run.optimizer, args.run.iters, scenario.seed);
+    let optimiser = args.run.optimizer.optimiser(args.run.iters, scenario.seed);
     // The shipped letter weights are 2-D; a 3-D path is scored over its coordinate planes.
     let (encoder, _) = crate::models::load_encoder(args.run.weights.as_deref(), 3)?;
     let demo = TaskDemos::new(&scenario, args.run.frame.choice())?;

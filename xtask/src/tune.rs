@@ -4,7 +4,7 @@ use std::path::PathBuf;
 use std::time::Instant;
 
 use anyhow::{Context, Result, bail};
-use clap::{Args, ValueEnum};
+use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
 use lfd_core::gmm::GmmConfig;
 use lfd_core::gmr::{self, DEFAULT_REFERENCE_POINTS};
@@ -16,23 +16,9 @@ use tuner::{Adapter, BoConfig, GdConfig, MetricKind, Objective, TuneReport};
 
 use crate::adapt::{Model, PointArgs, desired_positions};
 
-use crate::args::{MetricArg, parse_point};
+use crate::args::{MetricArg, OptimizerArg, parse_point};
 use crate::demos::DemoArgs;
 use crate::plot::{self, Curve};
-
-/// Optimiser.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
-pub enum Optimizer {
-    /// Plain gradient descent with exact gradients.
-    Gd,
-    /// Gradient descent with a backtracking (Armijo) line search: only descending steps.
-    #[value(name = "gd-ls")]
-    GdLs,
-    /// Adam with exact gradients.
-    Adam,
-    /// Bayesian optimisation (Matérn 5/2, expected improvement).
-    Bo,
-}
 
 /// Flags of `cargo xtask tune`.
 #[derive(Args, Debug)]
@@ -50,7 +36,7 @@ pub struct TuneArgs {
     pub points: PointArgs,
     /// gd, gd-ls, adam or bo.
     #[arg(long, value_enum, default_value = "bo")]
-    pub optimizer: Optimizer,
+    pub optimizer: OptimizerArg,
     /// learned, mse, mle or frechet.
     #[arg(long, value_enum, default_value = "learned")]
     pub metric: MetricArg,
@@ -175,14 +161,14 @@ pub fn run(args: &TuneArgs) -> Result<()> {
     ));
     bar.enable_steady_tick(std::time::Duration::from_millis(120));
     let report: TuneReport = match args.optimizer {
-        Optimizer::Gd | Optimizer::GdLs | Optimizer::Adam => tuner::gradient_descent(
+        OptimizerArg::Gd | OptimizerArg::GdLs | OptimizerArg::Adam => tuner::gradient_descent(
             &objective,
             &bounds,
             &GdConfig {
                 iterations: args.iters.unwrap_or(30),
                 learning_rate: args.learning_rate,
-                adam: args.optimizer == Optimizer::Adam,
-                line_search: args.optimizer == Optimizer::GdLs,
+                adam: args.optimizer == OptimizerArg::Adam,
+                line_search: args.optimizer == OptimizerArg::GdLs,
                 init,
                 ..Default::default()
             },
@@ -196,7 +182,7 @@ pub fn run(args: &TuneArgs) -> Result<()> {
                 e
             }
         })?,
-        Optimizer::Bo => tuner::bayesian_optimisation(
+        OptimizerArg::Bo => tuner::bayesian_optimisation(
             &objective,
             &bounds,
             &BoConfig {

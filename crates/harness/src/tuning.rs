@@ -22,9 +22,11 @@ pub enum Optimiser {
 }
 
 impl Optimiser {
-    /// `gd`, `gd-ls`, `bo` or `fixed`.
+    /// `gd`, `gd-ls`, `adam`, `adam-ls`, `bo` or `fixed`.
     pub fn name(&self) -> &'static str {
         match self {
+            Optimiser::Gd(c) if c.adam && c.line_search => "adam-ls",
+            Optimiser::Gd(c) if c.adam => "adam",
             Optimiser::Gd(c) if c.line_search => "gd-ls",
             Optimiser::Gd(_) => "gd",
             Optimiser::Bo(_) => "bo",
