@@ -16,7 +16,7 @@ use lfd_core::{ConstraintErrors, GpDmp, TaskFrame, Trajectory, Waypoint, metrics
 use serde::Serialize;
 use sim::controller::SceneFrame;
 use sim::task_frame::{FrameChoice, shape_map};
-use sim::{Primitive, Task, TaskOutcome};
+use sim::{Primitive, Task};
 use tuner::{Adapter, MetricKind, Objective, TuneReport};
 
 use crate::error::{HarnessError, Result};
@@ -233,30 +233,24 @@ pub fn run_setting<T: Task>(
 /// Refuses the other primitive's classic metric for `T`: MLE needs a KMP's covariances, and a
 /// KMP task is compared with MLE, not MSE. The learned metrics and Fréchet suit both.
 pub fn check_metric<T: Task>(primitive: Primitive, metric: MetricKind) -> Result<()> {
-    let other = match baseline(primitive) {
-        MetricKind::Mse => MetricKind::Mle,
-        _ => MetricKind::Mse,
+    let (name, refused, why) = match primitive {
+        Primitive::Dmp => (
+            "DMP",
+            MetricKind::Mle,
+            "MLE needs a probabilistic reference (KMP)",
+        ),
+        Primitive::Kmp { .. } => (
+            "KMP",
+            MetricKind::Mse,
+            "a KMP task compares the learned metric with MLE",
+        ),
     };
-    if metric != other {
+    if metric != refused {
         return Ok(());
     }
-    let why = match primitive {
-        Primitive::Dmp => "MLE needs a probabilistic reference (KMP)".to_string(),
-        Primitive::Kmp { .. } => "a KMP task compares the learned metric with MLE".to_string(),
-    };
     Err(HarnessError::Invalid(format!(
-        "the {} task adapts a {}: {why}; tune with {} or a learned metric",
+        "the {} task adapts a {name}: {why}; tune with {} or a learned metric",
         T::NAME,
-        match primitive {
-            Primitive::Dmp => "DMP",
-            Primitive::Kmp { .. } => "KMP",
-        },
         baseline(primitive).name()
     )))
-}
-
-/// Whether an outcome's task error is a measurement (finite).
-pub fn measured_error(outcome: &impl TaskOutcome) -> Option<f64> {
-    let e = outcome.task_error();
-    e.is_finite().then_some(e)
 }
