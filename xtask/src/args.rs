@@ -172,6 +172,20 @@ pub struct ExperimentArgs {
     /// first with DMP and the second with KMP; E2–E4 adapt both with both.
     #[arg(long, default_value = "A,G", value_delimiter = ',')]
     pub letters: Vec<String>,
+    /// Recorded letters (a folder of `<L>.mat|csv|npy`): cross-validate instead — an encoder
+    /// trained per fold without the fold's letters scores each of them (E1 sweeps, DMP and KMP;
+    /// `letters` adds where BO with the learned metric lands).
+    #[arg(long)]
+    pub human: Option<PathBuf>,
+    /// Folds of the letter-level cross-validation (`--human`).
+    #[arg(long, default_value_t = 3)]
+    pub folds: usize,
+    /// Training seeds per fold (`--human`): the spread of every figure over them.
+    #[arg(long, default_value_t = 1)]
+    pub train_seeds: u64,
+    /// Training triplets per fold's encoder (`--human`).
+    #[arg(long, default_value_t = 60000)]
+    pub triplets: usize,
 }
 
 /// The two sets `--letters` names.
@@ -201,7 +215,8 @@ pub fn demo_set(entry: &str) -> Result<DemoSet> {
             if file.trim().is_empty() {
                 bail!("--letters entry `{entry}`: give a demonstration file after `=`");
             }
-            let demos = crate::demos::load_letter_file(std::path::Path::new(file.trim()))?;
+            let demos =
+                harness::letter_training::load_letter_file(std::path::Path::new(file.trim()))?;
             (name.to_string(), demos)
         }
         None => {

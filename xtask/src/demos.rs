@@ -167,16 +167,3 @@ pub fn write_letters(args: &LettersArgs) -> Result<()> {
     }
     Ok(())
 }
-
-/// The demonstrations of a 2-D letter file (what the letter encoder and experiments take).
-pub fn load_letter_file(path: &std::path::Path) -> Result<Vec<Trajectory>> {
-    let demos = io::load_demos(path)?;
-    if let Some(d) = demos.iter().position(|d| d.dim() != 2) {
-        bail!(
-            "{}: demonstration {d} is {}-D; letters are 2-D (the letter encoder's)",
-            path.display(),
-            demos[d].dim()
-        );
-    }
-    Ok(demos)
-}

@@ -25,6 +25,13 @@ pub fn run(args: &ExperimentArgs) -> Result<()> {
     }
     lfd_core::io::check_output_dir(&args.out)
         .with_context(|| format!("--out {}: the report cannot be written", args.out.display()))?;
+    if let Some(dir) = &args.human {
+        return match args.which.as_str() {
+            "metric" => crate::cross_validation::run(args, dir, false),
+            "letters" => crate::cross_validation::run(args, dir, true),
+            other => bail!("unknown experiment `{other}`: use `metric` (E1) or `letters` (E1–E4)"),
+        };
+    }
     match args.which.as_str() {
         "metric" => metric(args),
         "letters" => {

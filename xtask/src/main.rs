@@ -21,6 +21,7 @@ macro_rules! out {
 
 mod adapt;
 mod args;
+mod cross_validation;
 mod demos;
 mod experiments;
 mod journal;

@@ -1,9 +1,13 @@
-//! Where the shipped encoder weights live, and loading them for a task's dimension.
+//! Where the shipped encoder weights live; loading them ([`harness::models`]) with the flag that
+//! fixes a failure.
 
 use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result};
+use harness::suite::Encoders;
 use siamese::{Encoder, EncoderMetadata};
+
+pub use harness::models::learned_metric_supports;
 
 /// The workspace root (the xtask crate's parent).
 pub fn workspace_root() -> PathBuf {
@@ -18,31 +22,28 @@ pub fn letters_weights() -> PathBuf {
     workspace_root().join("assets/models/letters.safetensors")
 }
 
-/// Loads `path` (default: the letters weights) for `dim`-D trajectories: weights of that
-/// dimension, and for 3-D trajectories also 2-D ones (scored over the coordinate planes, see
-/// [`siamese::LearnedMetric`]).
+/// Loads `path` (default: the letters weights) for `dim`-D trajectories.
 pub fn load_encoder(path: Option<&Path>, dim: usize) -> Result<(Encoder, EncoderMetadata)> {
-    let p = path.map(Path::to_path_buf).unwrap_or_else(letters_weights);
     if !learned_metric_supports(dim) {
         anyhow::bail!(
             "the learned metric scores 2-D and 3-D trajectories, these are {dim}-D; choose a \
              classic metric (`--metric mse|mle|frechet`)"
         );
     }
-    Encoder::load_accepting(&p, scorable_from(dim))
+    let p = path.map(Path::to_path_buf).unwrap_or_else(letters_weights);
+    harness::models::load_encoder(&p, dim)
         .with_context(|| format!("loading the learned metric from {}", p.display()))
 }
 
-/// The weight dimensions that can score `dim`-D trajectories.
-fn scorable_from(dim: usize) -> &'static [usize] {
-    match dim {
-        2 => &[2],
-        3 => &[3, 2],
-        _ => &[],
-    }
-}
-
-/// Whether the learned metric can score `dim`-D trajectories with some weights.
-pub fn learned_metric_supports(dim: usize) -> bool {
-    !scorable_from(dim).is_empty()
+/// The letter weights (default: shipped; `--weights`) and the physics weights in `physics_dir`.
+pub fn load_encoders(letters: Option<&Path>, physics_dir: Option<&Path>) -> Result<Encoders> {
+    let p = letters
+        .map(Path::to_path_buf)
+        .unwrap_or_else(letters_weights);
+    harness::models::load_encoders(&p, physics_dir).with_context(|| {
+        format!(
+            "loading the learned metrics ({} and the physics weights)",
+            p.display()
+        )
+    })
 }

@@ -1,76 +1,19 @@
-//! `cargo xtask train peg|push --labels physics`: executes random-`Theta` adaptations of the
-//! suite's `training` settings in physics, pairs a success with a failure under the same
-//! constraints into triplets `<demo, success, failure>`, trains a 3-D encoder on them and writes
-//! its weights. Validation: held-out settings (the last fifth); extrapolation accuracy: the
-//! `training_extrapolation` settings (other draws than `regress --extrapolation`).
+//! `cargo xtask train peg|push --labels physics` ([`harness::physics_training`]): flags, progress
+//! and the report beside the weights.
 
 use std::path::PathBuf;
 use std::time::Instant;
 
-use anyhow::{Result, bail};
-use harness::physics_labels::{LabelledRun, triplets};
-use harness::suite::{
-    Encoders, Job, JobKind, Scenarios, TaskKind, Weights, execute_all, physics_weights_name,
-    random_thetas,
-};
-use harness::tuning::{Optimiser, Plan};
+use anyhow::{Context, Result, bail};
+use harness::physics_training::{PhysicsEvent, PhysicsTraining, train_physics};
+use harness::suite::{TaskKind, physics_weights_name};
 use serde_json::json;
-use siamese::encoder::{EncoderMetadata, FORMAT, Normalisation};
-use siamese::train::{self, TrainConfig};
-use siamese::{Encoder, EncoderConfig};
-use sim::suite::{SetKind, Suite};
+use sim::suite::Suite;
 use sim::task_frame::FrameChoice;
-use tuner::MetricKind;
 
-use crate::regress::load_encoders;
+use crate::models::load_encoders;
 use crate::simulate::{progress, resolve};
-use crate::train::{TrainArgs, train_with_progress, write_report};
-
-/// Executes `thetas` random adaptations of every setting of `set` in `frame`; returns the
-/// scenarios' demo (or reference mean) and the labelled runs, both in the frame's coordinates.
-fn labelled_runs(
-    suite: &Suite,
-    set: SetKind,
-    (task, frame): (TaskKind, FrameChoice),
-    thetas: usize,
-    encoders: &Encoders,
-) -> Result<(lfd_core::Trajectory, Vec<LabelledRun>)> {
-    let scenarios = Scenarios::draw(suite, set, &[frame])?;
-    let jobs: Vec<Job> = (0..scenarios.settings(task))
-        .flat_map(|setting| {
-            random_thetas(suite.seed ^ 0x7a11, task, setting, thetas)
-                .into_iter()
-                .map(move |theta| Job {
-                    task,
-                    setting,
-                    frame,
-                    metric: MetricKind::Learned,
-                    weights: Weights::Letters,
-                    plan: Plan::Adapt(Optimiser::Fixed(theta)),
-                    kind: JobKind::Random,
-                    perturbation: sim::perturbation::Perturbation::NONE,
-                })
-        })
-        .collect();
-    let bar = progress(jobs.len(), false);
-    bar.set_message(format!("{} {} in physics", task.name(), set.name()));
-    let executed = execute_all::<anyhow::Error>(&scenarios, &jobs, encoders, None, &|_, _| {
-        bar.inc(1);
-        Ok(())
-    })?;
-    bar.finish_and_clear();
-    let runs = jobs
-        .iter()
-        .zip(executed)
-        .map(|(job, e)| LabelledRun {
-            setting: job.setting,
-            success: e.record.success,
-            adapted: e.adapted,
-            class: e.class,
-        })
-        .collect();
-    Ok((scenarios.reference(task, frame)?.clone(), runs))
-}
+use crate::train::{EpochBar, TrainArgs, write_report};
 
 /// Runs `cargo xtask train peg|push --labels physics`.
 pub fn run(args: &TrainArgs, task: TaskKind) -> Result<()> {
@@ -95,12 +38,6 @@ pub fn run(args: &TrainArgs, task: TaskKind) -> Result<()> {
     )?;
     crate::train::check_epochs(args)?;
     let suite = Suite::load(&resolve(&args.suite))?;
-    if suite.size(SetKind::Training) < 5 {
-        bail!(
-            "{}: sets.training must be at least 5 settings to hold some out for validation",
-            args.suite.display()
-        );
-    }
     let encoders = load_encoders(None, None)?;
     let frame = match args.frame.as_deref() {
         None | Some("task") => FrameChoice::Task,
@@ -110,103 +47,58 @@ pub fn run(args: &TrainArgs, task: TaskKind) -> Result<()> {
             task.name()
         ),
     };
-    let task_frame = (task, frame);
-    let (demo, runs) = labelled_runs(
-        &suite,
-        SetKind::Training,
-        task_frame,
-        args.thetas,
-        &encoders,
-    )?;
-    let (_, extra_runs) = labelled_runs(
-        &suite,
-        SetKind::TrainingExtrapolation,
-        task_frame,
-        args.thetas,
-        &encoders,
-    )?;
-    let simulated = started.elapsed().as_secs_f64();
-    let n_settings = suite.size(SetKind::Training);
-    let split = n_settings - n_settings / 5;
-    let (train_runs, val_runs): (Vec<LabelledRun>, Vec<LabelledRun>) =
-        runs.iter().cloned().partition(|r| r.setting < split);
-    let config = EncoderConfig {
-        dim: demo.dim(),
-        ..EncoderConfig::letters()
-    };
-    let tag = task.name().chars().next().unwrap_or('t');
-    let pairs = args.pairs_per_setting;
-    let train_set = triplets(&demo, &train_runs, config.n_points, pairs, tag, args.seed)?;
-    let val_set = triplets(&demo, &val_runs, config.n_points, pairs, tag, args.seed + 1)?;
-    // Random Theta far outside the demonstrations' region may never succeed: then there is no
-    // extrapolation triplet and no accuracy to report.
-    let extra_set = triplets(
-        &demo,
-        &extra_runs,
-        config.n_points,
-        pairs,
-        tag,
-        args.seed + 2,
-    )
-    .ok();
-    let success_rate = |rs: &[LabelledRun]| {
-        rs.iter().filter(|r| r.success).count() as f64 / rs.len().max(1) as f64
-    };
-    eprintln!(
-        "{} runs ({:.0} % succeeded) -> {} training, {} validation (held-out settings), {} extrapolation triplets",
-        runs.len(),
-        100.0 * success_rate(&runs),
-        train_set.triplets.len(),
-        val_set.triplets.len(),
-        extra_set.as_ref().map_or(0, |s| s.triplets.len())
-    );
-    let mut encoder = Encoder::new(config, args.seed)?;
-    let train_config = TrainConfig {
+    let training = PhysicsTraining {
+        suite: &suite,
+        task,
+        frame,
+        thetas: args.thetas,
+        pairs_per_setting: args.pairs_per_setting,
         epochs: args.epochs,
         seed: args.seed,
-        ..Default::default()
     };
-    let (reports, best) = train_with_progress(&mut encoder, &train_set, &val_set, &train_config)?;
-    let extrapolation = extra_set
-        .as_ref()
-        .map(|s| train::accuracy(&encoder, &s.triplets))
-        .transpose()?;
-    let meta = EncoderMetadata {
-        format: FORMAT.into(),
-        config: encoder.config.clone(),
-        normalisation: Normalisation::current(siamese::FrameKind::Demo),
-        seed: args.seed,
-        data_hash: train_set.hash(),
-        validation_accuracy: best,
-        extrapolation_accuracy: extrapolation,
-        train_letters: format!(
-            "{} physics labels, {} frame: training settings 0..{split}",
-            task.name(),
-            frame.name()
+    let episodes = progress(0, false);
+    let epochs = EpochBar::new();
+    let trained = train_physics(&training, &encoders, &|event| match event {
+        PhysicsEvent::Executing(set, jobs) => {
+            episodes.reset();
+            episodes.set_length(jobs as u64);
+            episodes.set_message(format!("{} {} in physics", task.name(), set.name()));
+        }
+        PhysicsEvent::Executed => episodes.inc(1),
+        PhysicsEvent::SetDone => episodes.finish_and_clear(),
+        PhysicsEvent::Labelled {
+            runs,
+            success_rate,
+            train,
+            validation,
+            extrapolation,
+        } => eprintln!(
+            "{runs} runs ({:.0} % succeeded) -> {train} training, {validation} validation \
+             (held-out settings), {extrapolation} extrapolation triplets",
+            100.0 * success_rate
         ),
-        heldout_letters: format!("training settings {split}..{n_settings}"),
-        triplets: train_set.triplets.len(),
-        epochs: reports.len(),
-        members: 1,
-        demos: None,
-    };
-    encoder.save(&out, &meta)?;
+        PhysicsEvent::Train(p) => epochs.update(p),
+    })
+    .with_context(|| format!("--suite {}", args.suite.display()))?;
+    drop(epochs);
+    trained.encoder.save(&out, &trained.metadata)?;
+    let (best, extrapolation) = (trained.validation_accuracy, trained.extrapolation_accuracy);
     let report = json!({
         "weights": out.display().to_string(),
         "task": task.name(),
         "labels": "physics",
         "frame": frame.name(),
         "seed": args.seed,
-        "runs": {"training": runs.len(), "extrapolation": extra_runs.len(),
-                 "training_success_rate": success_rate(&runs),
-                 "extrapolation_success_rate": success_rate(&extra_runs)},
-        "triplets": {"train": train_set.triplets.len(), "validation": val_set.triplets.len(),
-                     "extrapolation": extra_set.as_ref().map_or(0, |s| s.triplets.len())},
-        "negative_kinds": train_set.negative_kinds(),
+        "runs": {"training": trained.runs.0, "extrapolation": trained.extrapolation_runs.0,
+                 "training_success_rate": trained.runs.1,
+                 "extrapolation_success_rate": trained.extrapolation_runs.1},
+        "triplets": {"train": trained.train_set.triplets.len(), "validation": trained.validation_triplets,
+                     "extrapolation": trained.extrapolation_triplets},
+        "negative_kinds": trained.train_set.negative_kinds(),
         "validation_accuracy": best,
         "extrapolation_accuracy": extrapolation,
-        "epochs": reports,
-        "seconds": {"simulate": simulated, "total": started.elapsed().as_secs_f64()},
+        "epochs": trained.epochs,
+        "seconds": {"simulate": trained.simulate_seconds, "total": started.elapsed().as_secs_f64()},
     });
     write_report(&out, &report, args.json)?;
     if !args.json {

@@ -9,10 +9,7 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result, bail};
 use clap::Args;
-use harness::suite::{
-    self, Encoders, Job, PlanOptions, Record, Scenarios, TaskKind, execute_all,
-    physics_weights_name, report,
-};
+use harness::suite::{self, Job, PlanOptions, Record, Scenarios, execute_all, report};
 use sim::suite::{SetKind, Suite};
 use sim::task_frame::FrameChoice;
 
@@ -182,33 +179,10 @@ fn parse_shard(text: &str) -> Result<(usize, usize)> {
     }
 }
 
-/// The letter weights (default: shipped) and the physics weights in `physics_dir`, if any.
-pub(crate) fn load_encoders(
-    letters: Option<&Path>,
-    physics_dir: Option<&Path>,
-) -> Result<Encoders> {
-    let (letters, _) = crate::models::load_encoder(letters, 2)?;
-    let physics = |task: TaskKind| -> Result<Option<siamese::Encoder>> {
-        let Some(dir) = physics_dir else {
-            return Ok(None);
-        };
-        let path = dir.join(physics_weights_name(task));
-        if !path.exists() {
-            return Ok(None);
-        }
-        Ok(Some(crate::models::load_encoder(Some(&path), 3)?.0))
-    };
-    Ok(Encoders::new(
-        letters,
-        physics(TaskKind::Peg)?,
-        physics(TaskKind::Push)?,
-    ))
-}
-
 fn run_jobs(args: &RegressArgs) -> Result<Vec<Record>> {
     let set = set_kind(args);
     let suite = Suite::load(&resolve(&args.suite))?;
-    let encoders = load_encoders(
+    let encoders = crate::models::load_encoders(
         args.weights.as_deref(),
         Some(&resolve(&args.physics_weights)),
     )?;

@@ -7,12 +7,14 @@ use std::time::Instant;
 
 use anyhow::{Context, Result, bail};
 use clap::Args;
+use harness::letter_training::{
+    LetterRecipe, LetterTraining, TrainedLetters, TrainingEvent, read_letter_folder, train_letters,
+};
 use indicatif::{ProgressBar, ProgressStyle};
 use serde_json::json;
-use siamese::encoder::{EncoderMetadata, FORMAT, Normalisation};
-use siamese::train::{self, Progress, TrainConfig};
-use siamese::triplets::{self, DemoSource, TripletConfig};
-use siamese::{Encoder, EncoderConfig, FrameKind, HELDOUT_LETTERS, train_letters};
+use siamese::train::Progress;
+use siamese::triplets::DemoSource;
+use siamese::{HELDOUT_LETTERS, train_letters as handwriting_train_letters};
 
 /// Default location of the shipped letter encoder.
 pub const LETTERS_WEIGHTS: &str = "assets/models/letters.safetensors";
@@ -73,130 +75,9 @@ pub struct TrainArgs {
     pub demos: Option<PathBuf>,
 }
 
-/// A letter recipe's departures from the shipped one (`train letters --recipe FILE`); a field
-/// left out keeps the shipped value.
-#[derive(Clone, Debug, Default, serde::Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct LetterRecipe {
-    /// Fraction of the graded triplets that are graded GP-DMP pairs.
-    pub dmp_pairs: Option<f64>,
-    /// Fraction of the graded triplets that are graded blends.
-    pub blend_pairs: Option<f64>,
-    /// Fraction of triplets whose anchor is a GMR reference mean of five demos.
-    pub gmr_anchors: Option<f64>,
-    /// Fraction of plain positives that are wide endpoint warps of the demo.
-    pub endpoint_warps: Option<f64>,
-    /// Fraction of plain negatives that are the demo shrunk in place.
-    pub shrunk: Option<f64>,
-    /// Fraction of plain negatives that are KMP failing its own GMR reference.
-    pub kmp_lost: Option<f64>,
-    /// Forcing scaling of the GP-DMP behind the DMP negatives.
-    pub dmp_negatives: Option<lfd_core::ForcingScaling>,
-    /// `demo` (the shipped frame) or `endpoints`.
-    pub frame: Option<String>,
-    /// Accelerations as input channels, with this weight.
-    pub accelerations: Option<f64>,
-    /// Largest scale factor of the start–end map behind letter settings.
-    pub max_map_scale: Option<f64>,
-    /// Weights averaged over this many epochs ending at the best one.
-    pub average_epochs: Option<usize>,
-    /// Weight of the positive pull added to the triplet loss.
-    pub positive_pull: Option<f64>,
-}
-
-impl LetterRecipe {
-    /// Reads and checks `path`; errors name the file and the field.
-    pub fn load(path: &std::path::Path) -> Result<Self> {
-        let text = std::fs::read_to_string(path)
-            .with_context(|| format!("--recipe {}: cannot read the recipe", path.display()))?;
-        let recipe: LetterRecipe = toml::from_str(&text)
-            .with_context(|| format!("{}: not a letter recipe", path.display()))?;
-        recipe
-            .validate()
-            .map_err(|m| anyhow::anyhow!("{}: {m}", path.display()))?;
-        Ok(recipe)
-    }
-
-    fn validate(&self) -> std::result::Result<(), String> {
-        for (field, value) in [
-            ("dmp_pairs", self.dmp_pairs),
-            ("blend_pairs", self.blend_pairs),
-            ("gmr_anchors", self.gmr_anchors),
-            ("endpoint_warps", self.endpoint_warps),
-            ("shrunk", self.shrunk),
-            ("kmp_lost", self.kmp_lost),
-        ] {
-            if let Some(f) = value
-                && !(0.0..=1.0).contains(&f)
-            {
-                return Err(format!("{field} must be a fraction in [0, 1], got {f}"));
-            }
-        }
-        if let Some(w) = self.accelerations
-            && !(w.is_finite() && w > 0.0)
-        {
-            return Err(format!("accelerations takes a positive weight, got {w}"));
-        }
-        if let Some(scale) = self.max_map_scale
-            && !(scale.is_finite() && scale > 1.0)
-        {
-            return Err(format!(
-                "max_map_scale must be a factor above 1, got {scale}"
-            ));
-        }
-        if let Some(b) = self.positive_pull
-            && !(b.is_finite() && b >= 0.0)
-        {
-            return Err(format!(
-                "positive_pull must be a weight of 0 or more, got {b}"
-            ));
-        }
-        if self.average_epochs == Some(0) {
-            return Err("average_epochs must be at least 1".into());
-        }
-        match self.frame.as_deref() {
-            None | Some("demo" | "endpoints") => Ok(()),
-            Some(other) => Err(format!(
-                "frame must be `demo` or `endpoints`, got `{other}`"
-            )),
-        }
-    }
-}
-
-/// The recorded letters of `dir`: every `<L>.mat|csv|npy` whose stem is one letter or digit.
+/// The recorded letters of `--demos DIR`; A and G (the validation split) must be among them.
 fn recorded_letters(dir: &std::path::Path) -> Result<BTreeMap<char, Vec<lfd_core::Trajectory>>> {
-    let entries = std::fs::read_dir(dir)
-        .with_context(|| format!("--demos {}: cannot read the folder", dir.display()))?;
-    let mut letters = BTreeMap::new();
-    let mut paths: Vec<PathBuf> = entries.filter_map(|e| e.ok().map(|e| e.path())).collect();
-    paths.sort();
-    for path in paths {
-        let ext = path.extension().and_then(|e| e.to_str()).unwrap_or("");
-        let stem = path.file_stem().and_then(|s| s.to_str()).unwrap_or("");
-        let mut chars = stem.chars();
-        let (Some(c), None) = (chars.next(), chars.next()) else {
-            continue;
-        };
-        if !c.is_ascii_alphanumeric() || !matches!(ext, "mat" | "csv" | "npy") {
-            continue;
-        }
-        let letter = c.to_ascii_uppercase();
-        if letters.contains_key(&letter) {
-            bail!(
-                "--demos {}: two files for letter {letter}; keep one",
-                dir.display()
-            );
-        }
-        let demos = crate::demos::load_letter_file(&path)?;
-        if demos.len() < 2 {
-            bail!(
-                "{}: {} demonstration(s); triplets need at least 2 per letter",
-                path.display(),
-                demos.len()
-            );
-        }
-        letters.insert(letter, demos);
-    }
+    let letters = read_letter_folder(dir).with_context(|| format!("--demos {}", dir.display()))?;
     let missing: String = HELDOUT_LETTERS
         .iter()
         .filter(|c| !letters.contains_key(c))
@@ -273,56 +154,18 @@ pub fn run(args: &TrainArgs) -> Result<()> {
                 .collect();
             (train, all)
         }
-        DemoSource::Handwriting => (train_letters(), lfd_core::letters::available_letters()),
+        DemoSource::Handwriting => (
+            handwriting_train_letters(),
+            lfd_core::letters::available_letters(),
+        ),
     };
-    // the seed is set per member below
-    let mut train_cfg = TripletConfig::letters(&letters, args.triplets, args.seed);
-    let mut val_cfg = TripletConfig::letters(&HELDOUT_LETTERS, 3000, args.seed + 1);
-    val_cfg.seed = args.seed.wrapping_add(1);
-    // extrapolation: start and end moved 30–60 % of the letter's size, beyond training's 0–25 %
-    let mut extra_cfg = TripletConfig::letters(&letters, 3000, args.seed.wrapping_add(2));
-    extra_cfg.offset = (0.3, 0.6);
     if args.frame.is_some() {
         bail!("--frame is for `train peg|push`; a letter recipe sets `frame` in --recipe FILE");
     }
     let recipe = match &args.recipe {
-        Some(path) => LetterRecipe::load(path)?,
+        Some(path) => LetterRecipe::load(path).context("--recipe")?,
         None => LetterRecipe::default(),
     };
-    let frame = match recipe.frame.as_deref() {
-        Some("endpoints") => FrameKind::EndpointAligned,
-        _ => FrameKind::Demo,
-    };
-    for cfg in [&mut train_cfg, &mut val_cfg, &mut extra_cfg] {
-        cfg.frame = frame;
-        cfg.acceleration_weight = recipe.accelerations;
-        cfg.dmp_scaling = recipe.dmp_negatives.unwrap_or_default();
-        if let Some(scale) = recipe.max_map_scale {
-            cfg.max_map_scale = scale;
-        }
-    }
-    // Recipe fractions: each one given sets one field of every split's config.
-    type SetFraction = fn(&mut TripletConfig, f64);
-    let fractions: [(Option<f64>, SetFraction); 6] = [
-        (recipe.dmp_pairs, |c, f| c.dmp_graded_fraction = f),
-        (recipe.gmr_anchors, |c, f| c.gmr_anchor_fraction = f),
-        (recipe.endpoint_warps, |c, f| c.endpoint_warp_fraction = f),
-        (recipe.shrunk, |c, f| c.shrunk_fraction = f),
-        (recipe.kmp_lost, |c, f| c.kmp_lost_fraction = f),
-        (recipe.blend_pairs, |c, f| c.blend_graded_fraction = f),
-    ];
-    for (value, set) in fractions {
-        let Some(f) = value else { continue };
-        for cfg in [&mut train_cfg, &mut val_cfg, &mut extra_cfg] {
-            set(cfg, f);
-        }
-    }
-    let average_epochs = recipe.average_epochs.unwrap_or(1);
-    let positive_pull = recipe.positive_pull.unwrap_or(0.0);
-    eprintln!(
-        "generating {} training, {} validation (held-out letters {:?}) and {} extrapolation triplets …",
-        train_cfg.count, val_cfg.count, HELDOUT_LETTERS, extra_cfg.count
-    );
     use crate::args::check_count;
     check_count(
         "--members",
@@ -337,78 +180,42 @@ pub fn run(args: &TrainArgs) -> Result<()> {
         "the training set is held in memory",
     )?;
     check_epochs(args)?;
-    let val_set = triplets::generate_from(&val_cfg, &all, &source)?;
-    let extra_set = triplets::generate_from(&extra_cfg, &letters, &source)?;
-    let mut generated = started.elapsed().as_secs_f64();
-    let mut members = Vec::with_capacity(args.members);
-    let mut member_reports = Vec::with_capacity(args.members);
-    let mut first: Option<(siamese::TripletSet, usize)> = None;
-    for k in 0..args.members as u64 {
-        let seed = args.seed.wrapping_add(k);
-        train_cfg.seed = seed;
-        let t = Instant::now();
-        let set = triplets::generate_from(&train_cfg, &letters, &source)?;
-        generated += t.elapsed().as_secs_f64();
-        let architecture = EncoderConfig {
-            accelerations: recipe.accelerations.is_some(),
-            ..EncoderConfig::letters()
-        };
-        let mut encoder = Encoder::new(architecture, seed)?;
-        encoder.acceleration_weight = recipe.accelerations;
-        encoder.frame = frame;
-        let config = TrainConfig {
-            epochs: args.epochs,
-            average_epochs,
-            positive_pull,
-            seed,
-            ..Default::default()
-        };
-        if args.members > 1 {
-            eprintln!("member {} of {} (seed {seed})", k + 1, args.members);
-        }
-        let (reports, best) = train_with_progress(&mut encoder, &set, &val_set, &config)?;
-        members.push(encoder);
-        let epochs = reports.len();
-        member_reports.push(json!({"seed": seed, "validation_accuracy": best, "epochs": reports}));
-        first.get_or_insert((set, epochs));
-    }
-    let (train_set, epochs) = first.expect("at least one member");
-    let encoder = Encoder::ensemble(members)?;
-    let best = train::accuracy(&encoder, &val_set.triplets)?;
-    let extrapolation = train::accuracy(&encoder, &extra_set.triplets)?;
-    let per_kind = per_kind_accuracy(&encoder, &val_set)?;
-    let (positive_distance, distance_ratio) = train::distance_medians(&encoder, &val_set.triplets)?;
-    let meta = EncoderMetadata {
-        format: FORMAT.into(),
-        config: encoder.config.clone(),
-        normalisation: Normalisation::current(frame).with_accelerations(recipe.accelerations),
-        seed: args.seed,
-        data_hash: train_set.hash(),
-        validation_accuracy: best,
-        extrapolation_accuracy: Some(extrapolation),
-        train_letters: letters.iter().collect(),
-        heldout_letters: HELDOUT_LETTERS.iter().collect(),
-        triplets: train_set.triplets.len(),
-        epochs,
+    let training = LetterTraining {
+        source: &source,
+        train: letters,
+        validation: HELDOUT_LETTERS.to_vec(),
+        all,
+        triplets: args.triplets,
+        epochs: args.epochs,
         members: args.members,
+        seed: args.seed,
+        recipe,
         demos: args.demos.as_ref().map(|d| d.display().to_string()),
     };
-    encoder.save(&out, &meta)?;
+    let trained = train_with_progress(&training)?;
+    trained.encoder.save(&out, &trained.metadata)?;
+    let per_kind: Vec<(&str, f64, usize)> = trained
+        .by_kind
+        .iter()
+        .map(|k| (k.kind.as_str(), k.accuracy, k.triplets))
+        .collect();
+    let (best, extrapolation) = (trained.validation_accuracy, trained.extrapolation_accuracy);
+    let (positive_distance, distance_ratio) = (trained.positive_distance, trained.distance_ratio);
     let report = json!({
         "weights": out.display().to_string(),
         "seed": args.seed,
-        "triplets": {"train": train_set.triplets.len(), "validation": val_set.triplets.len(), "extrapolation": extra_set.triplets.len()},
-        "recipe": &train_cfg,
-        "average_epochs": average_epochs,
-        "positive_pull": positive_pull,
+        "triplets": {"train": trained.train_set.triplets.len(), "validation": trained.validation_triplets, "extrapolation": trained.extrapolation_triplets},
+        "recipe": &trained.train_config,
+        "average_epochs": training.recipe.average_epochs.unwrap_or(1),
+        "positive_pull": training.recipe.positive_pull.unwrap_or(0.0),
         "validation_median_positive_distance": positive_distance,
         "validation_median_distance_ratio": distance_ratio,
-        "negative_kinds": train_set.negative_kinds(),
+        "negative_kinds": trained.train_set.negative_kinds(),
         "validation_accuracy": best,
         "extrapolation_accuracy": extrapolation,
         "validation_accuracy_by_negative_kind": per_kind,
-        "members": member_reports,
-        "seconds": {"generate": generated, "total": started.elapsed().as_secs_f64()},
+        "members": trained.members,
+        "seconds": {"generate": trained.generate_seconds, "total": started.elapsed().as_secs_f64()},
     });
     write_report(&out, &report, args.json)?;
     if !args.json {
@@ -428,33 +235,6 @@ pub fn run(args: &TrainArgs) -> Result<()> {
         )?;
     }
     Ok(())
-}
-
-fn per_kind_accuracy(
-    encoder: &Encoder,
-    set: &siamese::TripletSet,
-) -> Result<Vec<(String, f64, usize)>> {
-    let gaps = train::gaps(encoder, &set.triplets)?;
-    let mut kinds: Vec<&str> = set.triplets.iter().map(|t| t.negative_kind).collect();
-    kinds.sort();
-    kinds.dedup();
-    Ok(kinds
-        .into_iter()
-        .map(|k| {
-            let g: Vec<f64> = set
-                .triplets
-                .iter()
-                .zip(&gaps)
-                .filter(|(t, _)| t.negative_kind == k)
-                .map(|(_, g)| *g)
-                .collect();
-            (
-                k.to_string(),
-                g.iter().filter(|&&x| x > 0.0).count() as f64 / g.len() as f64,
-                g.len(),
-            )
-        })
-        .collect())
 }
 
 /// Both trainings bound `--epochs`: an upper bound on training, at least one pass.
@@ -500,41 +280,68 @@ pub fn write_report(
     Ok(())
 }
 
-/// Trains with a progress bar of steps per epoch and a line per epoch.
-pub fn train_with_progress(
-    encoder: &mut Encoder,
-    train_set: &siamese::TripletSet,
-    val_set: &siamese::TripletSet,
-    config: &TrainConfig,
-) -> Result<(Vec<train::EpochReport>, f64)> {
-    let bar = ProgressBar::new(0);
-    bar.set_style(
-        ProgressStyle::with_template("epoch {prefix} [{bar:30}] {pos}/{len} steps {msg}")
-            .expect("template")
-            .progress_chars("=> "),
-    );
-    let mut epoch = 1;
-    bar.set_prefix("1");
-    let (reports, best) = train::train(encoder, train_set, val_set, config, &mut |p| match p {
-        Progress::Step(s, n) => {
-            bar.set_length(n as u64);
-            bar.set_position(s as u64);
-        }
-        Progress::Epoch(r) => {
-            let line = format!(
-                "epoch {:>2}: loss {:.4}, train accuracy {:.3}, validation accuracy {:.3}",
-                r.epoch, r.train_loss, r.train_accuracy, r.validation_accuracy
-            );
-            if bar.is_hidden() {
-                eprintln!("{line}");
-            } else {
-                bar.println(line);
+/// A progress bar of steps per epoch and a line per epoch.
+pub struct EpochBar(ProgressBar);
+
+impl EpochBar {
+    /// A bar at epoch 1.
+    pub fn new() -> Self {
+        let bar = ProgressBar::new(0);
+        bar.set_style(
+            ProgressStyle::with_template("epoch {prefix} [{bar:30}] {pos}/{len} steps {msg}")
+                .expect("template")
+                .progress_chars("=> "),
+        );
+        bar.set_prefix("1");
+        EpochBar(bar)
+    }
+
+    /// Shows one step or epoch of training.
+    pub fn update(&self, progress: Progress) {
+        let bar = &self.0;
+        match progress {
+            Progress::Step(s, n) => {
+                bar.set_length(n as u64);
+                bar.set_position(s as u64);
             }
-            epoch = r.epoch + 1;
-            bar.set_prefix(epoch.to_string());
-            bar.set_position(0);
+            Progress::Epoch(r) => {
+                let line = format!(
+                    "epoch {:>2}: loss {:.4}, train accuracy {:.3}, validation accuracy {:.3}",
+                    r.epoch, r.train_loss, r.train_accuracy, r.validation_accuracy
+                );
+                if bar.is_hidden() {
+                    eprintln!("{line}");
+                } else {
+                    bar.println(line);
+                }
+                bar.set_prefix((r.epoch + 1).to_string());
+                bar.set_position(0);
+            }
         }
-    })?;
-    bar.finish_and_clear();
-    Ok((reports, best))
+    }
+}
+
+impl Drop for EpochBar {
+    fn drop(&mut self) {
+        self.0.finish_and_clear();
+    }
+}
+
+/// Trains `training` with a progress bar per member.
+pub fn train_with_progress(training: &LetterTraining) -> Result<TrainedLetters> {
+    let mut bar = EpochBar::new();
+    Ok(train_letters(training, &mut |event| match event {
+        TrainingEvent::Generating(train, validation, extrapolation) => eprintln!(
+            "generating {train} training, {validation} validation (held-out letters {:?}) and \
+             {extrapolation} extrapolation triplets …",
+            training.validation
+        ),
+        TrainingEvent::Member(k, members, seed) => {
+            if members > 1 {
+                bar = EpochBar::new();
+                eprintln!("member {} of {members} (seed {seed})", k + 1);
+            }
+        }
+        TrainingEvent::Train(p) => bar.update(p),
+    })?)
 }

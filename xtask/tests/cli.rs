@@ -582,6 +582,101 @@ fn experiments_run_on_demonstrations_from_a_file() {
     }
 }
 
+/// `experiments metric --human DIR` cross-validates on recorded letters: one encoder per fold,
+/// trained without the fold's letters (its metadata says so and names the data), every letter
+/// scored with DMP and KMP; a second run reuses the fold weights; bad folds and folders are
+/// refused naming the flag.
+#[test]
+fn experiments_cross_validate_on_recorded_letters() {
+    let dir = tempfile::tempdir().unwrap();
+    let recorded = dir.path().join("recorded");
+    succeed(&[
+        "letters",
+        "--letters",
+        "B,C,D,E,J,L",
+        "--format",
+        "csv",
+        "--seed",
+        "5",
+        "--out",
+        recorded.to_str().unwrap(),
+    ]);
+    let out = dir.path().join("cv");
+    let run = || {
+        xtask(&[
+            "experiments",
+            "metric",
+            "--human",
+            recorded.to_str().unwrap(),
+            "--folds",
+            "2",
+            "--seeds",
+            "1",
+            "--triplets",
+            "300",
+            "--out",
+            out.to_str().unwrap(),
+        ])
+    };
+    let stderr = |out: std::process::Output| String::from_utf8_lossy(&out.stderr).into_owned();
+    let first = stderr(assert_succeeded(run()));
+    assert!(first.contains("training on"), "{first}");
+    let report: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(out.join("human-cv.json")).unwrap()).unwrap();
+    assert_eq!(report["folds"], serde_json::json!(["BDJ", "CEL"]));
+    let letters = report["runs"][0]["letters"].as_array().unwrap();
+    assert_eq!(letters.len(), 12, "six letters, DMP and KMP each");
+    let criteria = report["runs"][0]["criteria"].as_array().unwrap();
+    let primitives: Vec<&str> = criteria
+        .iter()
+        .map(|c| c["primitive"].as_str().unwrap())
+        .collect();
+    assert_eq!(primitives, ["dmp", "kmp"]);
+    for c in criteria {
+        assert!(c["mean_spearman"]["learned"].is_number(), "{c}");
+    }
+    // fold 0 scores B, D, J: its encoder never saw them
+    let meta: serde_json::Value = serde_json::from_slice(
+        &std::fs::read(out.join("folds/fold0-of2-seed0-BDJ.safetensors.json")).unwrap(),
+    )
+    .unwrap();
+    let trained = format!(
+        "{}{}",
+        meta["train_letters"].as_str().unwrap(),
+        meta["heldout_letters"].as_str().unwrap()
+    );
+    assert!(!trained.contains(['B', 'D', 'J']), "{trained}");
+    assert_eq!(meta["demos"], recorded.to_str().unwrap());
+    let md = std::fs::read_to_string(out.join("human-cv.md")).unwrap();
+    assert!(md.contains("| 0 | kmp | 6 |"), "{md}");
+
+    let second = stderr(assert_succeeded(run()));
+    assert!(
+        !second.contains("training on"),
+        "fold weights are reused: {second}"
+    );
+
+    for (extra, expected) in [
+        (&["--folds", "1"][..], "--folds"),
+        (&["--folds", "7"][..], "--folds"),
+    ] {
+        let args = [
+            &[
+                "experiments",
+                "metric",
+                "--human",
+                recorded.to_str().unwrap(),
+            ][..],
+            extra,
+        ]
+        .concat();
+        let err = fail(&args);
+        assert!(err.contains(expected), "{extra:?}: {err}");
+    }
+    let err = fail(&["experiments", "metric", "--human", "/nonexistent/letters"]);
+    assert!(err.contains("--human /nonexistent/letters"), "{err}");
+}
+
 /// `train letters --demos DIR` trains on recorded letter files: the project's own letters
 /// written to CSV give the built-in triplets exactly (same data hash and accuracy); a folder
 /// without the held-out letters is refused naming them.

@@ -202,7 +202,7 @@ pub const DISTORTED_SHAPE: f64 = 0.10;
 pub const MISSED_CONSTRAINT: f64 = 0.02;
 
 /// What the judge says of one adaptation, with the thresholds above applied.
-#[derive(Serialize, Clone)]
+#[derive(Serialize, Clone, Debug)]
 pub struct Verdict {
     /// The judge's scores.
     pub judge: Judgement,

@@ -1,16 +1,24 @@
 //! The evaluation library of autolfd: everything between a task's physics (`sim`) and the
 //! command line — tune-then-execute runs of any [`sim::Task`] ([`run`]), the optimiser choice
-//! and reference plans ([`tuning`]), physics-labelled triplets ([`physics_labels`]), the
-//! letter experiments' cases and verdicts ([`experiments`]) and the statistics reports quote
-//! ([`stats`]).
+//! and reference plans ([`tuning`]), scenario suites ([`suite`]), the letter experiments E1
+//! ([`experiments`]) and E2–E4 ([`tuning_experiments`]), letter-level cross-validation on
+//! recorded letters ([`cross_validation`]), training the letter encoder
+//! ([`letter_training`]) and a task's encoder on physics labels ([`physics_labels`],
+//! [`physics_training`]), loading weights for a trajectory dimension ([`models`]) and the
+//! statistics reports quote ([`stats`]).
 
+pub mod cross_validation;
 pub mod error;
 pub mod experiments;
+pub mod letter_training;
+pub mod models;
 pub mod physics_labels;
+pub mod physics_training;
 pub mod run;
 pub mod stats;
 pub mod suite;
 pub mod tuning;
+pub mod tuning_experiments;
 
 pub use error::{HarnessError, Result};
 pub use run::{TaskDemos, TaskRun, baseline, run_setting};

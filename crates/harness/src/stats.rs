@@ -120,6 +120,17 @@ pub fn mcnemar_exact(b: usize, c: usize) -> f64 {
     (2.0 * tail).min(1.0)
 }
 
+/// The `q`-quantile of ascending `sorted` by linear interpolation between order statistics
+/// (NaN for an empty slice).
+pub fn quantile(sorted: &[f64], q: f64) -> f64 {
+    if sorted.is_empty() {
+        return f64::NAN;
+    }
+    let x = q * (sorted.len() - 1) as f64;
+    let (lo, hi) = (x.floor() as usize, x.ceil() as usize);
+    sorted[lo] + (sorted[hi] - sorted[lo]) * (x - lo as f64)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -133,6 +144,16 @@ mod tests {
         assert!((mcnemar_exact(1, 5) - 14.0 / 64.0).abs() < 1e-15);
         assert_eq!(mcnemar_exact(3, 3), 1.0);
         assert_eq!(mcnemar_exact(0, 0), 1.0);
+    }
+
+    #[test]
+    fn quantile_interpolates_between_order_statistics() {
+        let sorted = [1.0, 2.0, 4.0, 8.0];
+        assert_eq!(quantile(&sorted, 0.0), 1.0);
+        assert_eq!(quantile(&sorted, 1.0), 8.0);
+        // 0.5 * 3 = 1.5: halfway between 2 and 4
+        assert_eq!(quantile(&sorted, 0.5), 3.0);
+        assert!(quantile(&[], 0.5).is_nan());
     }
 
     #[test]

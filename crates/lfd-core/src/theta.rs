@@ -92,6 +92,17 @@ impl ThetaBounds {
             (self.lambda.0.ln(), self.lambda.1.ln()),
         ]
     }
+
+    /// A `Theta` drawn log-uniformly over the box (`k_h` first, then `lambda`, each from the
+    /// half-open range `[ln min, ln max)`): how random starts, random-Theta runs and triplet
+    /// samples pick a `Theta`.
+    pub fn sample_log_uniform<R: rand::Rng + ?Sized>(&self, rng: &mut R) -> Theta {
+        let [k_h, lambda] = self.log_box();
+        Theta::from_log([
+            rng.random_range(k_h.0..k_h.1),
+            rng.random_range(lambda.0..lambda.1),
+        ])
+    }
 }
 
 impl Default for ThetaBounds {

@@ -243,3 +243,28 @@ proptest! {
         prop_assert!((out.end() - &g).norm() < 0.02 * demo.extent());
     }
 }
+
+#[test]
+fn log_uniform_theta_stays_in_the_bounds_and_follows_its_seed() {
+    use rand::SeedableRng;
+    let bounds = lfd_core::ThetaBounds::DEFAULT;
+    let draw = |seed| {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+        (0..200)
+            .map(|_| bounds.sample_log_uniform(&mut rng))
+            .collect::<Vec<_>>()
+    };
+    let thetas = draw(7);
+    assert_eq!(thetas, draw(7));
+    assert_ne!(thetas, draw(8));
+    for t in &thetas {
+        t.check(&bounds).expect("inside the bounds");
+    }
+    // log-uniform: about half the draws below the log-midpoint of k_h
+    let mid = (bounds.k_h.0.ln() + bounds.k_h.1.ln()) / 2.0;
+    let below = thetas.iter().filter(|t| t.k_h.ln() < mid).count();
+    assert!(
+        (60..140).contains(&below),
+        "{below} of 200 below the midpoint"
+    );
+}

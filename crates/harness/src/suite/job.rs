@@ -2,7 +2,7 @@
 //! uses, [`Job`], [`Record`], and the plan that lists a suite's jobs.
 
 use lfd_core::{Theta, ThetaBounds};
-use rand::{Rng, SeedableRng};
+use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 use sim::perturbation::Perturbation;
@@ -167,15 +167,7 @@ pub fn physics_weights_name(task: TaskKind) -> String {
 pub fn random_thetas(seed: u64, task: TaskKind, setting: usize, count: usize) -> Vec<Theta> {
     let mut rng =
         ChaCha8Rng::seed_from_u64(seed ^ (setting as u64) << 8 ^ (task as u64) << 32 ^ 0x7e7a);
-    let b = ThetaBounds::DEFAULT;
-    let log_uniform =
-        |rng: &mut ChaCha8Rng, (lo, hi): (f64, f64)| rng.random_range(lo.ln()..=hi.ln()).exp();
     (0..count)
-        .map(|_| {
-            Theta::new(
-                log_uniform(&mut rng, b.k_h),
-                log_uniform(&mut rng, b.lambda),
-            )
-        })
+        .map(|_| ThetaBounds::DEFAULT.sample_log_uniform(&mut rng))
         .collect()
 }

@@ -3,7 +3,6 @@
 
 use lfd_core::Trajectory;
 use nalgebra::{DMatrix, DVector};
-use rand::Rng;
 use rand_chacha::ChaCha8Rng;
 
 use super::setting::Setting;
@@ -28,16 +27,6 @@ impl DmpInput<'_> {
     pub(crate) fn unrotate(&self, p: &DVector<f64>) -> DVector<f64> {
         unrotate(p, self.centre, self.angle)
     }
-}
-
-/// A `Theta` drawn log-uniformly over `bounds`.
-pub(crate) fn log_uniform_theta(
-    bounds: &lfd_core::ThetaBounds,
-    rng: &mut ChaCha8Rng,
-) -> lfd_core::Theta {
-    let draw =
-        |rng: &mut ChaCha8Rng, (lo, hi): (f64, f64)| rng.random_range(lo.ln()..hi.ln()).exp();
-    lfd_core::Theta::new(draw(rng, bounds.k_h), draw(rng, bounds.lambda))
 }
 
 /// RMS distance, as a fraction of the demo's RMS radius, by which a GP-DMP at some `Theta` may
@@ -71,7 +60,7 @@ impl<'a> DmpFamily<'a> {
 
     /// A `Theta` drawn log-uniformly over the primitive's bounds.
     pub(crate) fn draw(&self, rng: &mut ChaCha8Rng) -> lfd_core::Theta {
-        log_uniform_theta(&self.dmp.bounds(), rng)
+        self.dmp.bounds().sample_log_uniform(rng)
     }
 
     /// RMS distance between the demo and its own reproduction at `theta`, over the RMS radius.

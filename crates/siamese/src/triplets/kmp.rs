@@ -5,7 +5,7 @@ use lfd_core::Trajectory;
 use nalgebra::{DMatrix, DVector};
 use rand_chacha::ChaCha8Rng;
 
-use super::dmp::{SHAPE_LOST, log_uniform_theta, unrotate};
+use super::dmp::{SHAPE_LOST, unrotate};
 use super::setting::Setting;
 use crate::error::Result;
 use crate::frame::DemoFrame;
@@ -51,7 +51,7 @@ pub(crate) fn kmp_lost_thetas(
     rng: &mut ChaCha8Rng,
 ) -> Vec<lfd_core::Theta> {
     (0..KMP_THETA_DRAWS)
-        .map(|_| log_uniform_theta(&lfd_core::ThetaBounds::DEFAULT, rng))
+        .map(|_| lfd_core::ThetaBounds::DEFAULT.sample_log_uniform(rng))
         .filter(|&t| kmp_reproduction_error(reference, t).is_some_and(|e| e > SHAPE_LOST))
         .collect()
 }

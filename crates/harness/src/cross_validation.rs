@@ -1,0 +1,432 @@
+//! Letter-level cross-validation of the learned metric on recorded letters: the letters split
+//! into folds, an encoder trained per fold without its letters ([`crate::letter_training`]),
+//! and each held-out letter scored by E1's sweeps (DMP and KMP) and, optionally, by where BO
+//! with the learned metric lands against the default `Theta`.
+//!
+//! The criteria: mean Spearman with the judge per metric; whether a metric's sweep minimum is
+//! in the judge's best fifth, strictly (judge rank <= n / 5) or within a tolerance of 1 % of the
+//! sweep's judge range of the fifth-best point ([`BestFifth`]); BO worsening the judge.
+
+use std::collections::BTreeMap;
+
+use lfd_core::{ForcingScaling, Trajectory};
+use rayon::prelude::*;
+use serde::Serialize;
+use tuner::{BoConfig, MetricKind};
+
+use crate::error::{HarnessError, Result};
+use crate::experiments::{Case, DemoSet, SweepSummary, dmp_case, kmp_case, sweep};
+use crate::tuning::Optimiser;
+use crate::tuning_experiments::tuned_run;
+
+/// Tolerance of the tolerant best-fifth count, as a fraction of the sweep's judge range.
+pub const BEST_FIFTH_TOLERANCE: f64 = 0.01;
+
+/// The letters dealt into `k` folds round-robin in the given order (fold `i` holds letters
+/// `i, i + k, …`).
+pub fn letter_folds(letters: &[char], k: usize) -> Result<Vec<Vec<char>>> {
+    if k < 2 || k > letters.len() {
+        return Err(HarnessError::Invalid(format!(
+            "{k} folds of {} letters: cross-validation needs 2 to {} folds",
+            letters.len(),
+            letters.len()
+        )));
+    }
+    let mut folds = vec![Vec::new(); k];
+    for (i, &c) in letters.iter().enumerate() {
+        folds[i % k].push(c);
+    }
+    Ok(folds)
+}
+
+/// Whether a metric's sweep minimum is among the judge's best fifth.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize)]
+pub struct BestFifth {
+    /// Its judge rank is at most `n / 5`.
+    pub strict: bool,
+    /// Its judge score is within [`BEST_FIFTH_TOLERANCE`] of the sweep's judge range of the
+    /// fifth-best point's (near-ties count).
+    pub tolerant: bool,
+}
+
+/// [`BestFifth`] of `metric`'s minimum over `summary`'s sweep (`None` when the sweep has no
+/// such metric, e.g. MLE on a DMP case).
+pub fn best_fifth(summary: &SweepSummary, metric: &str) -> Option<BestFifth> {
+    let values: Vec<f64> = summary
+        .points
+        .iter()
+        .map(|p| match metric {
+            "learned" => Some(p.learned),
+            "mse" => Some(p.mse),
+            "mle" => p.mle,
+            "frechet" => Some(p.frechet),
+            _ => None,
+        })
+        .collect::<Option<_>>()?;
+    if values.is_empty() || values.iter().any(|v| !v.is_finite()) {
+        return None;
+    }
+    let judge: Vec<f64> = summary.points.iter().map(|p| p.judge).collect();
+    let chosen = judge[crate::stats::argmin(&values)];
+    let mut sorted = judge.clone();
+    sorted.sort_by(f64::total_cmp);
+    let fifth = (sorted.len() / 5).max(1);
+    let boundary = sorted[fifth - 1];
+    let range = sorted[sorted.len() - 1] - sorted[0];
+    Some(BestFifth {
+        strict: chosen <= boundary,
+        tolerant: chosen <= boundary + BEST_FIFTH_TOLERANCE * range,
+    })
+}
+
+/// One held-out letter and primitive over its constraint draws.
+#[derive(Clone, Debug, Serialize)]
+pub struct LetterScore {
+    /// The letter.
+    pub letter: String,
+    /// `dmp` or `kmp`.
+    pub primitive: &'static str,
+    /// The fold whose encoder scored it.
+    pub fold: usize,
+    /// Constraint draws.
+    pub draws: usize,
+    /// Mean Spearman with the judge per metric.
+    pub spearman: BTreeMap<String, f64>,
+    /// Draws whose minimum is strictly in the judge's best fifth, per metric.
+    pub strict_best_fifth: BTreeMap<String, usize>,
+    /// Draws whose minimum is in the best fifth with near-ties, per metric.
+    pub tolerant_best_fifth: BTreeMap<String, usize>,
+    /// Median judge regret of each metric's minimum.
+    pub median_regret: BTreeMap<String, f64>,
+    /// Draws where BO with the learned metric landed on a worse judge score than the default
+    /// `Theta`'s (when BO was run).
+    pub bo_worsened: Option<usize>,
+    /// The judge regret of each BO result against the sweep's best and range (when BO was run).
+    pub bo_regret: Vec<f64>,
+    /// Why the primitive could not adapt this letter (e.g. a DMP on a closed letter, whose
+    /// start and goal coincide); the other fields are then empty.
+    pub skipped: Option<String>,
+    /// Draws skipped because the primitive could not adapt the draw's demonstration.
+    pub skipped_draws: usize,
+}
+
+/// What [`score_letter`] does per draw.
+#[derive(Clone, Copy, Debug)]
+pub struct ScoreOptions {
+    /// Constraint draws (seeds `0..draws`).
+    pub draws: u64,
+    /// How the DMP's forcing term follows new endpoints.
+    pub scaling: ForcingScaling,
+    /// Also tune each draw with BO (100 evaluations, seed 0) and the learned metric.
+    pub bo: bool,
+}
+
+/// Scores one held-out letter with `encoder`: its DMP and KMP sweeps over `options.draws`.
+pub fn score_letter(
+    set: &DemoSet,
+    fold: usize,
+    encoder: &siamese::Encoder,
+    options: &ScoreOptions,
+) -> Result<[LetterScore; 2]> {
+    Ok([
+        score_primitive(set, "dmp", fold, encoder, options, &|seed| {
+            dmp_case(set, seed, options.scaling)
+        })?,
+        score_primitive(set, "kmp", fold, encoder, options, &|seed| {
+            kmp_case(set, seed)
+        })?,
+    ])
+}
+
+/// One letter and primitive over the draws; `case_of` builds a draw's case.
+fn score_primitive(
+    set: &DemoSet,
+    primitive: &'static str,
+    fold: usize,
+    encoder: &siamese::Encoder,
+    options: &ScoreOptions,
+    case_of: &dyn Fn(u64) -> Result<Case>,
+) -> Result<LetterScore> {
+    let mut summaries = Vec::new();
+    let mut worsened = 0;
+    let mut bo_regret = Vec::new();
+    let mut skipped_draws = Vec::new();
+    for seed in 0..options.draws {
+        // a primitive that cannot represent a demonstration (a DMP on a closed letter, whose
+        // start and goal coincide) skips that draw
+        let case = match case_of(seed) {
+            Ok(case) => case,
+            Err(e @ HarnessError::Invalid(_)) => {
+                skipped_draws.push(e.to_string());
+                continue;
+            }
+            Err(e) => return Err(e),
+        };
+        let (summary, _) = sweep(&case, encoder)?;
+        if options.bo {
+            let bo = Optimiser::Bo(BoConfig {
+                seed: 0,
+                ..BoConfig::default()
+            });
+            let (run, _, _) = tuned_run(&case, MetricKind::Learned, &bo, encoder)?;
+            worsened += (run.verdict.judge.total > run.default_judge) as usize;
+            let judge: Vec<f64> = summary.points.iter().map(|p| p.judge).collect();
+            let (lo, hi) = judge
+                .iter()
+                .fold((f64::MAX, f64::MIN), |(lo, hi), &v| (lo.min(v), hi.max(v)));
+            bo_regret.push((run.verdict.judge.total - lo) / (hi - lo).max(1e-300));
+        }
+        summaries.push(summary);
+    }
+    let mut score = summarise(
+        &set.name,
+        primitive,
+        fold,
+        &summaries,
+        options.bo.then_some(worsened),
+        bo_regret,
+    );
+    if summaries.is_empty() {
+        score.skipped = skipped_draws.first().cloned();
+    }
+    score.skipped_draws = skipped_draws.len();
+    Ok(score)
+}
+
+/// [`score_letter`] for every set of one fold, in parallel; scores in the sets' order.
+pub fn score_letters(
+    sets: &[DemoSet],
+    fold: usize,
+    encoder: &siamese::Encoder,
+    options: &ScoreOptions,
+) -> Result<Vec<LetterScore>> {
+    let scored: Vec<Result<[LetterScore; 2]>> = sets
+        .par_iter()
+        .map(|set| score_letter(set, fold, encoder, options))
+        .collect();
+    let mut out = Vec::new();
+    for s in scored {
+        out.extend(s?);
+    }
+    Ok(out)
+}
+
+fn summarise(
+    letter: &str,
+    primitive: &'static str,
+    fold: usize,
+    summaries: &[SweepSummary],
+    bo_worsened: Option<usize>,
+    bo_regret: Vec<f64>,
+) -> LetterScore {
+    let mut spearman = BTreeMap::new();
+    let mut strict = BTreeMap::new();
+    let mut tolerant = BTreeMap::new();
+    let mut median_regret = BTreeMap::new();
+    for metric in ["learned", "mse", "mle", "frechet"] {
+        let rhos: Vec<f64> = summaries
+            .iter()
+            .filter_map(|s| s.spearman.get(metric).copied())
+            .filter(|r| r.is_finite())
+            .collect();
+        if rhos.is_empty() {
+            continue;
+        }
+        spearman.insert(
+            metric.to_string(),
+            rhos.iter().sum::<f64>() / rhos.len() as f64,
+        );
+        let fifths: Vec<BestFifth> = summaries
+            .iter()
+            .filter_map(|s| best_fifth(s, metric))
+            .collect();
+        strict.insert(
+            metric.to_string(),
+            fifths.iter().filter(|f| f.strict).count(),
+        );
+        tolerant.insert(
+            metric.to_string(),
+            fifths.iter().filter(|f| f.tolerant).count(),
+        );
+        let regrets: Vec<f64> = summaries
+            .iter()
+            .filter_map(|s| s.argmin_judge_regret.get(metric).copied())
+            .collect();
+        median_regret.insert(metric.to_string(), crate::stats::median(&regrets));
+    }
+    LetterScore {
+        letter: letter.to_string(),
+        primitive,
+        fold,
+        draws: summaries.len(),
+        spearman,
+        strict_best_fifth: strict,
+        tolerant_best_fifth: tolerant,
+        median_regret,
+        bo_worsened,
+        bo_regret,
+        skipped: None,
+        skipped_draws: 0,
+    }
+}
+
+/// One primitive's criteria over every held-out letter.
+#[derive(Clone, Debug, Serialize)]
+pub struct CriteriaSummary {
+    /// `dmp` or `kmp`.
+    pub primitive: &'static str,
+    /// Letters scored.
+    pub letters: usize,
+    /// Mean over letters of the mean Spearman, per metric.
+    pub mean_spearman: BTreeMap<String, f64>,
+    /// Mean over letters of the tolerant best-fifth count (out of the draws), per metric.
+    pub mean_tolerant_best_fifth: BTreeMap<String, f64>,
+    /// Mean over letters of the strict best-fifth count, per metric.
+    pub mean_strict_best_fifth: BTreeMap<String, f64>,
+    /// BO with the learned metric worsened the judge on this many of `bo_draws`.
+    pub bo_worsened: Option<(usize, usize)>,
+    /// The learned metric's mean Spearman is at least every classic metric's and 0.7.
+    pub spearman_bar: bool,
+    /// The learned metric's tolerant best-fifth count is at least 7 in 10 on average.
+    pub best_fifth_bar: bool,
+    /// BO worsens the judge on at most 1 in 10 draws (when BO was run).
+    pub bo_bar: Option<bool>,
+}
+
+/// The criteria per primitive over `scores`.
+pub fn criteria(scores: &[LetterScore]) -> Vec<CriteriaSummary> {
+    ["dmp", "kmp"]
+        .into_iter()
+        .filter_map(|primitive| {
+            let rows: Vec<&LetterScore> = scores
+                .iter()
+                .filter(|s| s.primitive == primitive && s.skipped.is_none())
+                .collect();
+            if rows.is_empty() {
+                return None;
+            }
+            let mean = |f: &dyn Fn(&LetterScore) -> Option<f64>| {
+                let v: Vec<f64> = rows.iter().filter_map(|s| f(s)).collect();
+                (!v.is_empty()).then(|| v.iter().sum::<f64>() / v.len() as f64)
+            };
+            let mut mean_spearman = BTreeMap::new();
+            let mut tolerant = BTreeMap::new();
+            let mut strict = BTreeMap::new();
+            for metric in ["learned", "mse", "mle", "frechet"] {
+                if let Some(m) = mean(&|s| s.spearman.get(metric).copied()) {
+                    mean_spearman.insert(metric.to_string(), m);
+                }
+                // counts scaled to 10 draws, so the bar reads "7 in 10" whatever the draws
+                let per_ten = |counts: &BTreeMap<String, usize>, s: &LetterScore| {
+                    counts
+                        .get(metric)
+                        .map(|&c| 10.0 * c as f64 / s.draws.max(1) as f64)
+                };
+                if let Some(m) = mean(&|s| per_ten(&s.tolerant_best_fifth, s)) {
+                    tolerant.insert(metric.to_string(), m);
+                }
+                if let Some(m) = mean(&|s| per_ten(&s.strict_best_fifth, s)) {
+                    strict.insert(metric.to_string(), m);
+                }
+            }
+            let learned = mean_spearman.get("learned").copied().unwrap_or(f64::NAN);
+            let spearman_bar = learned >= 0.7
+                && mean_spearman
+                    .iter()
+                    .filter(|(k, _)| k.as_str() != "learned")
+                    .all(|(_, &v)| learned >= v);
+            let best_fifth_bar = tolerant.get("learned").is_some_and(|&t| t >= 7.0);
+            let bo = rows
+                .iter()
+                .map(|s| s.bo_worsened.map(|w| (w, s.draws)))
+                .collect::<Option<Vec<_>>>()
+                .map(|v| v.iter().fold((0, 0), |(w, n), &(a, b)| (w + a, n + b)));
+            Some(CriteriaSummary {
+                primitive,
+                letters: rows.len(),
+                mean_spearman,
+                mean_tolerant_best_fifth: tolerant,
+                mean_strict_best_fifth: strict,
+                bo_worsened: bo,
+                spearman_bar,
+                best_fifth_bar,
+                bo_bar: bo.map(|(w, n)| 10 * w <= n),
+            })
+        })
+        .collect()
+}
+
+/// A held-out letter's demonstrations as a [`DemoSet`] named by the letter.
+pub fn demo_set(letter: char, demos: &[Trajectory]) -> DemoSet {
+    DemoSet {
+        name: letter.to_string(),
+        demos: demos.to_vec(),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::experiments::SweepPoint;
+    use lfd_core::Theta;
+
+    fn summary(learned: &[f64], judge: &[f64]) -> SweepSummary {
+        SweepSummary {
+            case: "X-dmp-seed0".into(),
+            spearman: BTreeMap::new(),
+            argmin_judge_rank: BTreeMap::new(),
+            argmin_judge_regret: BTreeMap::new(),
+            points: learned
+                .iter()
+                .zip(judge)
+                .map(|(&l, &j)| SweepPoint {
+                    theta: Theta::DEFAULT,
+                    learned: l,
+                    mse: l,
+                    mle: None,
+                    frechet: l,
+                    judge: j,
+                    abrupt: false,
+                })
+                .collect(),
+            pair: None,
+        }
+    }
+
+    #[test]
+    fn folds_deal_letters_round_robin_and_refuse_one_fold() {
+        let letters: Vec<char> = "BCDEFGH".chars().collect();
+        let folds = letter_folds(&letters, 3).unwrap();
+        assert_eq!(
+            folds,
+            vec![vec!['B', 'E', 'H'], vec!['C', 'F'], vec!['D', 'G']]
+        );
+        assert!(letter_folds(&letters, 1).is_err());
+        assert!(letter_folds(&letters, 8).is_err());
+    }
+
+    #[test]
+    fn best_fifth_counts_near_ties_only_when_tolerant() {
+        // ten points: judge 0..9 (range 9); best fifth = judge <= 1
+        let judge: Vec<f64> = (0..10).map(f64::from).collect();
+        // the learned minimum at judge 1: strictly in the best fifth
+        let mut learned = vec![5.0; 10];
+        learned[1] = 0.0;
+        let at_boundary = best_fifth(&summary(&learned, &judge), "learned").unwrap();
+        assert!(at_boundary.strict && at_boundary.tolerant);
+        // judge 1.05 at the minimum: 0.05 above the boundary, within 1 % of the range (0.09)
+        let mut near = judge.clone();
+        near[2] = 1.05;
+        let mut learned = vec![5.0; 10];
+        learned[2] = 0.0;
+        let near_tie = best_fifth(&summary(&learned, &near), "learned").unwrap();
+        assert!(!near_tie.strict && near_tie.tolerant);
+        // judge 2 at the minimum: outside either way
+        let mut learned = vec![5.0; 10];
+        learned[2] = 0.0;
+        let outside = best_fifth(&summary(&learned, &judge), "learned").unwrap();
+        assert!(!outside.strict && !outside.tolerant);
+        // MLE is absent from a DMP sweep
+        assert!(best_fifth(&summary(&learned, &judge), "mle").is_none());
+    }
+}
