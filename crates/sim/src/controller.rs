@@ -224,7 +224,7 @@ impl Tracker {
         self.q_ik = solution.q;
         world
             .step()
-            .map_err(|message| Abort::Unstable { time, message })
+            .map_err(|e| Abort::Unstable { time, message: e.0 })
     }
 
     /// One tick that holds configuration `q` (with gravity compensation), then one step: what a
@@ -242,7 +242,7 @@ impl Tracker {
         self.q_ik = q.clone();
         world
             .step()
-            .map_err(|message| Abort::Unstable { time, message })
+            .map_err(|e| Abort::Unstable { time, message: e.0 })
     }
 }
 

@@ -42,5 +42,27 @@ pub enum SimError {
     },
 }
 
+impl From<InvalidValue> for SimError {
+    fn from(e: InvalidValue) -> Self {
+        SimError::Invalid(e.0)
+    }
+}
+
+/// A value outside its allowed range; the message names the field (`hole: friction must be a
+/// finite number >= 0, got -1`).
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+#[error("{0}")]
+pub struct InvalidValue(pub String);
+
+/// A pose the arm cannot reach with the task's tool, or an object inside the arm's base.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+#[error("{0}")]
+pub struct OutOfReach(pub String);
+
+/// A physics step that panicked inside rapier or left a non-finite or runaway body state.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+#[error("{0}")]
+pub struct UnstableStep(pub String);
+
 /// Result with [`SimError`].
 pub type Result<T> = std::result::Result<T, SimError>;

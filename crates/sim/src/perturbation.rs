@@ -3,6 +3,7 @@
 //! masses), so a perturbation is a real mismatch, as on a robot whose payload, surfaces,
 //! bus latency or sensing differ from its description.
 
+use crate::error::InvalidValue;
 use std::collections::VecDeque;
 
 use nalgebra::{DVector, Vector3};
@@ -60,28 +61,28 @@ impl Perturbation {
 
     /// Checks every field: scales finite and above 0, delay in [0, 1000] ms, noise finite and
     /// at least 0. The message names the field.
-    pub fn validate(&self, what: &str) -> Result<(), String> {
+    pub fn validate(&self, what: &str) -> Result<(), InvalidValue> {
         for (field, value) in [
             ("link_mass_scale", self.link_mass_scale),
             ("friction_scale", self.friction_scale),
         ] {
             if !(value.is_finite() && value > 0.0) {
-                return Err(format!(
+                return Err(InvalidValue(format!(
                     "{what}.{field} must be a finite factor above 0, got {value}"
-                ));
+                )));
             }
         }
         if !(0.0..=MAX_SERVO_DELAY_MS).contains(&self.servo_delay_ms) {
-            return Err(format!(
+            return Err(InvalidValue(format!(
                 "{what}.servo_delay_ms must lie in [0, {MAX_SERVO_DELAY_MS}], got {}",
                 self.servo_delay_ms
-            ));
+            )));
         }
         if !(self.tip_noise_mm.is_finite() && self.tip_noise_mm >= 0.0) {
-            return Err(format!(
+            return Err(InvalidValue(format!(
                 "{what}.tip_noise_mm must be finite and at least 0, got {}",
                 self.tip_noise_mm
-            ));
+            )));
         }
         Ok(())
     }
@@ -240,6 +241,7 @@ mod tests {
         assert!(
             bad.validate("perturbation")
                 .unwrap_err()
+                .0
                 .contains("friction_scale")
         );
         let bad = Perturbation {
@@ -249,6 +251,7 @@ mod tests {
         assert!(
             bad.validate("perturbation")
                 .unwrap_err()
+                .0
                 .contains("servo_delay_ms")
         );
         assert_eq!(Perturbation::NONE.name(), "nominal");

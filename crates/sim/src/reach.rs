@@ -6,6 +6,7 @@
 //! task's tool orientation); the base is the horizontal extent of the colliders of the links
 //! that rest on the table, taken from the loaded robot.
 
+use crate::error::OutOfReach;
 use nalgebra::{DVector, Isometry3, Point3, Translation3, UnitQuaternion};
 
 use crate::arm::ArmModel;
@@ -48,7 +49,11 @@ impl Workspace {
 
     /// `Err` with the IK's remaining error (mm) when the tool cannot be placed at `point` with
     /// `orientation`.
-    pub fn reach(&self, point: [f64; 3], orientation: UnitQuaternion<f64>) -> Result<(), String> {
+    pub fn reach(
+        &self,
+        point: [f64; 3],
+        orientation: UnitQuaternion<f64>,
+    ) -> Result<(), OutOfReach> {
         let pose =
             Isometry3::from_parts(Translation3::new(point[0], point[1], point[2]), orientation);
         let options = IkOptions {
@@ -59,26 +64,26 @@ impl Workspace {
         if solution.reached {
             Ok(())
         } else {
-            Err(format!(
+            Err(OutOfReach(format!(
                 "{point:?} is out of the arm's reach with the task's tool orientation (IK misses \
                  it by {:.1} mm)",
                 solution.position_error * 1e3
-            ))
+            )))
         }
     }
 
     /// `Err` when an object centred at `centre` (m, horizontal) reaching `half_extent` from it
     /// overlaps the arm's base.
-    pub fn clear_of_base(&self, centre: [f64; 2], half_extent: f64) -> Result<(), String> {
+    pub fn clear_of_base(&self, centre: [f64; 2], half_extent: f64) -> Result<(), OutOfReach> {
         let distance =
             ((centre[0] - self.base.x).powi(2) + (centre[1] - self.base.y).powi(2)).sqrt();
         if distance - half_extent < self.base_radius {
-            Err(format!(
+            Err(OutOfReach(format!(
                 "{centre:?} puts the object inside the arm's base (its edge {:.0} mm from the \
                  base axis; the base occupies {:.0} mm)",
                 (distance - half_extent) * 1e3,
                 self.base_radius * 1e3
-            ))
+            )))
         } else {
             Ok(())
         }

@@ -11,11 +11,11 @@ pub(crate) fn default_urdf() -> PathBuf {
 }
 
 /// The error for `field` of the scenario at `path`.
-pub(crate) fn field_error(path: &Path, field: &str, message: impl Into<String>) -> SimError {
+pub(crate) fn field_error(path: &Path, field: &str, message: impl std::fmt::Display) -> SimError {
     SimError::Scenario {
         path: path.to_path_buf(),
         field: field.to_string(),
-        message: message.into(),
+        message: message.to_string(),
     }
 }
 

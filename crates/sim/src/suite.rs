@@ -18,7 +18,7 @@ use serde::{Deserialize, Serialize};
 use crate::error::{Result, SimError};
 use crate::peg::{PegScenario, PegSetting};
 use crate::push::{PushScenario, PushSetting};
-use crate::scenario::{beside, read_toml};
+use crate::scenario::{beside, field_error, read_toml};
 
 /// Which set of a suite.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
@@ -160,14 +160,6 @@ pub struct Suite {
     pub peg: PegSuite,
     /// Pushing.
     pub push: PushSuite,
-}
-
-fn field_error(path: &Path, field: &str, message: impl Into<String>) -> SimError {
-    SimError::Scenario {
-        path: path.to_path_buf(),
-        field: field.to_string(),
-        message: message.into(),
-    }
 }
 
 fn check_range(path: &Path, field: &str, r: Range, positive: bool) -> Result<()> {

@@ -6,6 +6,7 @@
 //! upward normal; the 2 cm prediction distance produces kilonewton spikes at the rim; soft static
 //! contacts let an offset peg sink into the rim).
 
+use crate::error::UnstableStep;
 use std::collections::HashMap;
 use std::f64::consts::{FRAC_PI_2, FRAC_PI_4};
 use std::path::Path;
@@ -424,21 +425,25 @@ impl World {
 
     /// Advances one step. Returns an error if the step panicked inside rapier or left a
     /// non-finite or runaway body state (the outcome `unstable`).
-    pub fn step(&mut self) -> std::result::Result<(), String> {
+    pub fn step(&mut self) -> std::result::Result<(), UnstableStep> {
         let physics = &mut self.physics;
         std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| physics.step())).map_err(
             |payload| {
-                payload
+                let message = payload
                     .downcast_ref::<String>()
                     .cloned()
                     .or_else(|| payload.downcast_ref::<&str>().map(|s| s.to_string()))
-                    .unwrap_or_else(|| "rapier panicked".into())
+                    .unwrap_or_else(|| "rapier panicked".into());
+                UnstableStep(message)
             },
         )?;
         for (_, body) in self.physics.bodies.iter() {
             let v = body.linvel();
             if !v.is_finite() || v.length() > 20.0 {
-                return Err(format!("a body's speed is {} m/s", v.length()));
+                return Err(UnstableStep(format!(
+                    "a body's speed is {} m/s",
+                    v.length()
+                )));
             }
         }
         Ok(())

@@ -83,7 +83,7 @@ fn out_of_reach_paths_are_unreachable_and_a_diverging_world_is_unstable() {
     let spinning = nalgebra::DVector::from_element(7, 200.0);
     scene.world.set_joint_velocities(&spinning);
     let error = scene.world.step().unwrap_err();
-    assert!(error.contains("speed"), "{error}");
+    assert!(error.to_string().contains("speed"), "{error}");
 }
 
 /// rapier's servos are implicit springs: any positive stiffness stays stable (1e6 x the

@@ -12,7 +12,7 @@ use rapier3d::prelude::ColliderHandle;
 use serde::{Deserialize, Serialize};
 
 use crate::controller::{Command, SceneFrame, TipPath, Tracker, follow};
-use crate::error::{Result, SimError};
+use crate::error::{InvalidValue, Result};
 use crate::perturbation::Perturbation;
 use crate::tool::{PEG_LINK, panda_with_peg, peg_down};
 use crate::world::{PhysicsSettings, World, groups};
@@ -65,7 +65,7 @@ impl HoleBlock {
     }
 
     /// Checks the geometry; `what` names the source in the message.
-    pub fn validate(&self, what: &str) -> std::result::Result<(), String> {
+    pub fn validate(&self, what: &str) -> std::result::Result<(), InvalidValue> {
         let finite = self
             .centre
             .iter()
@@ -77,23 +77,23 @@ impl HoleBlock {
             ])
             .all(|v| v.is_finite());
         if !finite {
-            return Err(format!("{what}: values must be finite"));
+            return Err(InvalidValue(format!("{what}: values must be finite")));
         }
         if self.peg_side <= 0.0 || self.clearance <= 0.0 || self.depth <= 0.0 {
-            return Err(format!(
+            return Err(InvalidValue(format!(
                 "{what}: peg_side, clearance and depth must be positive"
-            ));
+            )));
         }
         if !(self.friction.is_finite() && self.friction >= 0.0) {
-            return Err(format!(
+            return Err(InvalidValue(format!(
                 "{what}: friction must be a finite number >= 0, got {}",
                 self.friction
-            ));
+            )));
         }
         if self.outer_side <= self.peg_side + 2.0 * self.clearance + 0.01 {
-            return Err(format!(
+            return Err(InvalidValue(format!(
                 "{what}: outer_side must exceed the hole by at least 10 mm"
-            ));
+            )));
         }
         Ok(())
     }
@@ -222,10 +222,8 @@ pub struct PegScene {
 impl PegScene {
     /// Builds the scene: the arm at its home posture, a table, the hole block.
     pub fn new(task: &PegTask) -> Result<Self> {
-        task.hole.validate("hole").map_err(SimError::Invalid)?;
-        task.perturbation
-            .validate("perturbation")
-            .map_err(SimError::Invalid)?;
+        task.hole.validate("hole")?;
+        task.perturbation.validate("perturbation")?;
         let (mut world, tip_offset, posture) = panda_with_peg(&task.urdf, &task.physics)?;
         world.add_table(0.5);
         let block = task

@@ -10,7 +10,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::controller::{Command, SceneFrame, TipPath, Tracker, follow};
 use crate::convert::{from_glam_pose, to_glam_pose};
-use crate::error::{Result, SimError};
+use crate::error::{InvalidValue, Result};
 use crate::tool::{PEG_LINK, panda_with_peg, peg_down};
 use crate::world::{PhysicsSettings, World, groups};
 
@@ -45,7 +45,7 @@ impl Default for PushBlock {
 
 impl PushBlock {
     /// Checks the values; `what` names the source.
-    pub fn validate(&self, what: &str) -> std::result::Result<(), String> {
+    pub fn validate(&self, what: &str) -> std::result::Result<(), InvalidValue> {
         if !self
             .centre
             .iter()
@@ -53,12 +53,12 @@ impl PushBlock {
             .chain(self.yaw_degrees.iter())
             .all(|v| v.is_finite())
         {
-            return Err(format!("{what}: values must be finite"));
+            return Err(InvalidValue(format!("{what}: values must be finite")));
         }
         if self.side <= 0.005 || self.mass <= 0.0 || self.friction < 0.0 {
-            return Err(format!(
+            return Err(InvalidValue(format!(
                 "{what}: side must exceed 5 mm, mass be positive, friction >= 0"
-            ));
+            )));
         }
         Ok(())
     }
@@ -184,10 +184,8 @@ pub struct PushScene {
 impl PushScene {
     /// Builds the scene: the arm at home, a table, the block resting on it.
     pub fn new(task: &PushTask) -> Result<Self> {
-        task.block.validate("block").map_err(SimError::Invalid)?;
-        task.perturbation
-            .validate("perturbation")
-            .map_err(SimError::Invalid)?;
+        task.block.validate("block")?;
+        task.perturbation.validate("perturbation")?;
         let (mut world, tip_offset, posture) = panda_with_peg(&task.urdf, &task.physics)?;
         world.add_table(task.block.friction);
         let b = &task.block;
