@@ -186,6 +186,9 @@ pub struct ExperimentArgs {
     /// Training triplets per fold's encoder (`--human`).
     #[arg(long, default_value_t = 60000)]
     pub triplets: usize,
+    /// A letter recipe (TOML) for the fold encoders (`--human`; default: the shipped recipe).
+    #[arg(long)]
+    pub recipe: Option<PathBuf>,
 }
 
 /// The two sets `--letters` names.

@@ -108,6 +108,8 @@ pub struct LetterScore {
     pub skipped: Option<String>,
     /// Draws skipped because the primitive could not adapt the draw's demonstration.
     pub skipped_draws: usize,
+    /// Each scored draw's sweep (every point's costs and judge), in draw order.
+    pub sweeps: Vec<SweepSummary>,
 }
 
 /// What [`score_letter`] does per draw.
@@ -117,8 +119,9 @@ pub struct ScoreOptions {
     pub draws: u64,
     /// How the DMP's forcing term follows new endpoints.
     pub scaling: ForcingScaling,
-    /// Also tune each draw with BO (100 evaluations, seed 0) and the learned metric.
-    pub bo: bool,
+    /// Also tune each draw with BO (100 evaluations, seed 0) and this objective (the learned
+    /// metric, or it plus the desired-point term).
+    pub bo: Option<MetricKind>,
 }
 
 /// Scores one held-out letter with `encoder`: its DMP and KMP sweeps over `options.draws`.
@@ -163,12 +166,12 @@ fn score_primitive(
             Err(e) => return Err(e),
         };
         let (summary, _) = sweep(&case, encoder)?;
-        if options.bo {
+        if let Some(objective) = options.bo {
             let bo = Optimiser::Bo(BoConfig {
                 seed: 0,
                 ..BoConfig::default()
             });
-            let (run, _, _) = tuned_run(&case, MetricKind::Learned, &bo, encoder)?;
+            let (run, _, _) = tuned_run(&case, objective, &bo, encoder)?;
             worsened += (run.verdict.judge.total > run.default_judge) as usize;
             let judge: Vec<f64> = summary.points.iter().map(|p| p.judge).collect();
             let (lo, hi) = judge
@@ -183,7 +186,7 @@ fn score_primitive(
         primitive,
         fold,
         &summaries,
-        options.bo.then_some(worsened),
+        options.bo.map(|_| worsened),
         bo_regret,
     );
     if summaries.is_empty() {
@@ -267,6 +270,7 @@ fn summarise(
         bo_regret,
         skipped: None,
         skipped_draws: 0,
+        sweeps: summaries.to_vec(),
     }
 }
 
@@ -356,6 +360,80 @@ pub fn criteria(scores: &[LetterScore]) -> Vec<CriteriaSummary> {
         .collect()
 }
 
+/// Where on the sweep grid the learned metric and the judge disagree, for one primitive.
+#[derive(Clone, Debug, Serialize)]
+pub struct GridDisagreement {
+    /// `dmp` or `kmp`.
+    pub primitive: &'static str,
+    /// The grid, in sweep order.
+    pub thetas: Vec<lfd_core::Theta>,
+    /// Mean over sweeps of (learned rank - judge rank) per grid point: positive where the
+    /// learned metric ranks the point worse than the judge does.
+    pub rank_gap: Vec<f64>,
+    /// Mean over sweeps of |learned rank - judge rank| per grid point.
+    pub abs_rank_gap: Vec<f64>,
+    /// Fraction of sweeps in which the point's adaptation is abrupt (the judge's verdict).
+    pub abrupt: Vec<f64>,
+    /// Mean rank gap over the abrupt and over the smooth adaptations.
+    pub gap_abrupt_smooth: (f64, f64),
+    /// Sweeps counted.
+    pub sweeps: usize,
+}
+
+/// [`GridDisagreement`] per primitive over every scored sweep of `scores`.
+pub fn grid_disagreement(scores: &[LetterScore]) -> Vec<GridDisagreement> {
+    ["dmp", "kmp"]
+        .into_iter()
+        .filter_map(|primitive| {
+            let sweeps: Vec<&SweepSummary> = scores
+                .iter()
+                .filter(|s| s.primitive == primitive)
+                .flat_map(|s| &s.sweeps)
+                .collect();
+            let first = sweeps.first()?;
+            let n = first.points.len();
+            let mut gap = vec![0.0; n];
+            let mut abs_gap = vec![0.0; n];
+            let mut abrupt = vec![0.0; n];
+            let (mut by_abrupt, mut by_smooth) = ((0.0, 0usize), (0.0, 0usize));
+            let mut counted = 0;
+            for sweep in &sweeps {
+                if sweep.points.len() != n {
+                    continue;
+                }
+                counted += 1;
+                let learned: Vec<f64> = sweep.points.iter().map(|p| p.learned).collect();
+                let judge: Vec<f64> = sweep.points.iter().map(|p| p.judge).collect();
+                let (rl, rj) = (crate::stats::ranks(&learned), crate::stats::ranks(&judge));
+                for i in 0..n {
+                    let d = rl[i] - rj[i];
+                    gap[i] += d;
+                    abs_gap[i] += d.abs();
+                    let side = if sweep.points[i].abrupt {
+                        abrupt[i] += 1.0;
+                        &mut by_abrupt
+                    } else {
+                        &mut by_smooth
+                    };
+                    side.0 += d;
+                    side.1 += 1;
+                }
+            }
+            let scale = 1.0 / counted.max(1) as f64;
+            let mean = |(sum, k): (f64, usize)| if k == 0 { f64::NAN } else { sum / k as f64 };
+            Some(GridDisagreement {
+                primitive,
+                thetas: first.points.iter().map(|p| p.theta).collect(),
+                rank_gap: gap.iter().map(|g| g * scale).collect(),
+                abs_rank_gap: abs_gap.iter().map(|g| g * scale).collect(),
+                abrupt: abrupt.iter().map(|a| a * scale).collect(),
+                gap_abrupt_smooth: (mean(by_abrupt), mean(by_smooth)),
+                sweeps: counted,
+            })
+        })
+        .collect()
+}
+
 /// A held-out letter's demonstrations as a [`DemoSet`] named by the letter.
 pub fn demo_set(letter: char, demos: &[Trajectory]) -> DemoSet {
     DemoSet {
@@ -391,6 +469,34 @@ mod tests {
                 .collect(),
             pair: None,
         }
+    }
+
+    #[test]
+    fn grid_disagreement_is_the_mean_rank_gap_per_point() {
+        // the learned metric ranks point 0 last and point 2 first; the judge the reverse
+        let sweep = summary(&[3.0, 2.0, 1.0], &[1.0, 2.0, 3.0]);
+        let score = LetterScore {
+            letter: "X".into(),
+            primitive: "kmp",
+            fold: 0,
+            draws: 2,
+            spearman: BTreeMap::new(),
+            strict_best_fifth: BTreeMap::new(),
+            tolerant_best_fifth: BTreeMap::new(),
+            median_regret: BTreeMap::new(),
+            bo_worsened: None,
+            bo_regret: vec![],
+            skipped: None,
+            skipped_draws: 0,
+            sweeps: vec![sweep.clone(), sweep],
+        };
+        let grids = grid_disagreement(&[score]);
+        assert_eq!(grids.len(), 1, "no DMP sweeps, no DMP grid");
+        let g = &grids[0];
+        assert_eq!(g.sweeps, 2);
+        assert_eq!(g.rank_gap, vec![2.0, 0.0, -2.0]);
+        assert_eq!(g.abs_rank_gap, vec![2.0, 0.0, 2.0]);
+        assert_eq!(g.abrupt, vec![0.0; 3]);
     }
 
     #[test]
