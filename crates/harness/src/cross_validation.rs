@@ -103,6 +103,9 @@ pub struct LetterScore {
     pub bo_worsened: Option<usize>,
     /// The judge regret of each BO result against the sweep's best and range (when BO was run).
     pub bo_regret: Vec<f64>,
+    /// Each BO result's judge minus the default Theta's, over the sweep's judge range: how much
+    /// BO worsened (positive) or improved the judge (when BO was run).
+    pub bo_judge_change: Vec<f64>,
     /// Why the primitive could not adapt this letter (e.g. a DMP on a closed letter, whose
     /// start and goal coincide); the other fields are then empty.
     pub skipped: Option<String>,
@@ -154,6 +157,7 @@ fn score_primitive(
     let mut worsened = 0;
     let mut bo_regret = Vec::new();
     let mut skipped_draws = Vec::new();
+    let mut bo_change = Vec::new();
     for seed in 0..options.draws {
         // a primitive that cannot represent a demonstration (a DMP on a closed letter, whose
         // start and goal coincide) skips that draw
@@ -178,6 +182,7 @@ fn score_primitive(
                 .iter()
                 .fold((f64::MAX, f64::MIN), |(lo, hi), &v| (lo.min(v), hi.max(v)));
             bo_regret.push((run.verdict.judge.total - lo) / (hi - lo).max(1e-300));
+            bo_change.push((run.verdict.judge.total - run.default_judge) / (hi - lo).max(1e-300));
         }
         summaries.push(summary);
     }
@@ -192,6 +197,7 @@ fn score_primitive(
     if summaries.is_empty() {
         score.skipped = skipped_draws.first().cloned();
     }
+    score.bo_judge_change = bo_change;
     score.skipped_draws = skipped_draws.len();
     Ok(score)
 }
@@ -268,6 +274,7 @@ fn summarise(
         median_regret,
         bo_worsened,
         bo_regret,
+        bo_judge_change: vec![],
         skipped: None,
         skipped_draws: 0,
         sweeps: summaries.to_vec(),
@@ -486,6 +493,7 @@ mod tests {
             median_regret: BTreeMap::new(),
             bo_worsened: None,
             bo_regret: vec![],
+            bo_judge_change: vec![],
             skipped: None,
             skipped_draws: 0,
             sweeps: vec![sweep.clone(), sweep],
