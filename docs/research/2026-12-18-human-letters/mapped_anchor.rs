@@ -5,19 +5,26 @@ use harness::stats::spearman;
 use lfd_core::metrics;
 use siamese::{Encoder, LearnedMetric};
 
+//! The learned metric and MSE against the reference mapped onto a draw's start and end (the
+//! similarity map), beside the same against the reference, over the cross-validated human
+//! letters: mean Spearman with the judge per primitive.
+//!
+//! Run: copy into `examples/`, add it as an `[[example]]` of `tests/Cargo.toml`, then
+//! `cargo run --release -p autolfd-tests --example mapped_anchor -- LETTERS_DIR FOLDS_DIR`
+//! where FOLDS_DIR holds the seed-0 fold weights of `experiments metric --human` (3 folds).
+
 fn main() {
-    let dir = std::path::Path::new("../shared/data/letters-human");
+    let args: Vec<String> = std::env::args().collect();
+    let dir = std::path::Path::new(&args[1]);
+    let folds_dir = std::path::Path::new(&args[2]);
     let rec = read_letter_folder(dir).unwrap();
     let letters: Vec<char> = rec.keys().copied().collect();
     let folds = letter_folds(&letters, 3).unwrap();
     let mut acc: std::collections::BTreeMap<String, Vec<f64>> = Default::default();
     for (f, held) in folds.iter().enumerate() {
         let name: String = held.iter().collect();
-        let (enc, _) = Encoder::load(
-            std::path::Path::new(&format!("/tmp/cv/folds-seed0/fold{f}-of3-seed0-{name}.safetensors")),
-            2,
-        )
-        .unwrap();
+        let weights = folds_dir.join(format!("fold{f}-of3-seed0-{name}.safetensors"));
+        let (enc, _) = Encoder::load(&weights, 2).unwrap();
         for c in held {
             let set = demo_set(*c, &rec[c]);
             for seed in 0..10 {
