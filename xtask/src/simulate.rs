@@ -7,11 +7,10 @@ use std::time::Instant;
 
 use anyhow::{Context, Result};
 use clap::{Args, Subcommand, ValueEnum};
+use harness::ceiling::{SettingCeiling, ceilings};
 use harness::tuning::{Plan, reference_plans};
 use harness::{Optimiser, TaskDemos, TaskRun, run_setting};
 use indicatif::{ProgressBar, ProgressStyle};
-use rayon::prelude::*;
-use sim::TaskOutcome as _;
 use sim::peg::{PegOutcome, PegScenario};
 use sim::task_frame::FrameChoice;
 use tuner::MetricKind;
@@ -165,42 +164,15 @@ fn table_box() -> (&'static str, Vec<[f64; 3]>, Vec<[f64; 3]>) {
     )
 }
 
-/// What the references of one setting showed (its part of the attainable ceiling).
-#[derive(Clone, Debug, serde::Serialize)]
-pub(crate) struct SettingCeiling {
-    setting: String,
-    /// Whether the shape-preserving map succeeded, and its class.
-    shape_map: (bool, &'static str),
-    /// Successes among the reference `Theta` grid.
-    grid_successes: usize,
-    grid_size: usize,
-}
-
-impl SettingCeiling {
-    /// From the outcomes of [`reference_plans`] in order (the map first): success and class.
-    fn new(setting: &str, outcomes: &[(bool, &'static str)]) -> Self {
-        SettingCeiling {
-            setting: setting.to_string(),
-            shape_map: outcomes[0],
-            grid_successes: outcomes[1..].iter().filter(|o| o.0).count(),
-            grid_size: outcomes.len() - 1,
-        }
-    }
-
-    /// Whether any reference succeeded.
-    fn attainable(&self) -> bool {
-        self.shape_map.0 || self.grid_successes > 0
-    }
-
-    fn json(&self) -> serde_json::Value {
-        serde_json::json!({
-            "setting": self.setting,
-            "attainable": self.attainable(),
-            "shape_map": { "success": self.shape_map.0, "class": self.shape_map.1 },
-            "grid_successes": self.grid_successes,
-            "grid_size": self.grid_size,
-        })
-    }
+/// One setting's ceiling as the `--json` report gives it.
+fn ceiling_json(c: &SettingCeiling) -> serde_json::Value {
+    serde_json::json!({
+        "setting": c.setting,
+        "attainable": c.attainable(),
+        "shape_map": { "success": c.shape_map.0, "class": c.shape_map.1 },
+        "grid_successes": c.grid_successes,
+        "grid_size": c.grid_size,
+    })
 }
 
 /// What a recording shows of a setting besides the arm: boxes, and named desired points.
@@ -263,41 +235,6 @@ fn task_metrics<T: sim::Task>(task: &T, asked: &[MetricArg]) -> Result<Vec<Metri
             .with_context(|| format!("--metric {}", metric.name()))?;
     }
     Ok(metrics)
-}
-
-/// Executes the references of every setting of `task` (in parallel over the references) and
-/// sums up each setting's ceiling.
-fn ceilings<T: sim::Task>(
-    task: &T,
-    demos: &TaskDemos,
-    encoder: &siamese::Encoder,
-    bar: &ProgressBar,
-) -> Result<Vec<SettingCeiling>> {
-    let references = reference_plans();
-    task.settings()
-        .iter()
-        .map(|setting| {
-            let name = T::setting_name(setting);
-            let outcomes = references
-                .par_iter()
-                .map(|plan| {
-                    let run = run_setting(
-                        task,
-                        demos,
-                        setting,
-                        MetricKind::Learned,
-                        plan,
-                        Some(encoder),
-                        |_| {},
-                    );
-                    bar.inc(1);
-                    run.map(|r| (r.outcome.success(), r.outcome.class_name()))
-                })
-                .collect::<harness::Result<Vec<_>>>()
-                .with_context(|| format!("references of setting `{name}`"))?;
-            Ok(SettingCeiling::new(name, &outcomes))
-        })
-        .collect()
 }
 
 /// How many of the settings are attainable.
@@ -433,7 +370,7 @@ fn push(args: &PushArgs) -> Result<()> {
         },
     )?;
     bar.set_message("references");
-    let ceilings = ceilings(&scenario, &reference, &encoder, &bar)?;
+    let ceilings = ceilings(&scenario, &reference, &encoder, &|| bar.inc(1))?;
     bar.finish_and_clear();
     recorder.finish()?;
     if let Some(dir) = &args.run.plot {
@@ -516,7 +453,7 @@ fn push(args: &PushArgs) -> Result<()> {
                 "abort": r.outcome.abort,
                 "wall_seconds": r.tuning_seconds + r.physics_seconds,
             })).collect::<Vec<_>>(),
-            "references": ceilings.iter().map(SettingCeiling::json).collect::<Vec<_>>(),
+            "references": ceilings.iter().map(ceiling_json).collect::<Vec<_>>(),
             "attainable": attainable_json(&ceilings),
             "rates": rates_json(&ceilings, summary()),
             "wall_seconds": started.elapsed().as_secs_f64(),
@@ -613,7 +550,7 @@ fn peg(args: &PegArgs) -> Result<()> {
         },
     )?;
     bar.set_message("references");
-    let ceilings = ceilings(&scenario, &demo, &encoder, &bar)?;
+    let ceilings = ceilings(&scenario, &demo, &encoder, &|| bar.inc(1))?;
     bar.finish_and_clear();
     recorder.finish()?;
     if let Some(dir) = &args.run.plot {
@@ -630,7 +567,7 @@ fn peg(args: &PegArgs) -> Result<()> {
             "optimizer": optimiser.name(),
             "frame": args.run.frame.choice().name(),
             "runs": runs.iter().map(run_json).collect::<Vec<_>>(),
-            "references": ceilings.iter().map(SettingCeiling::json).collect::<Vec<_>>(),
+            "references": ceilings.iter().map(ceiling_json).collect::<Vec<_>>(),
             "attainable": attainable_json(&ceilings),
             "rates": rates_json(&ceilings, summary()),
             "wall_seconds": started.elapsed().as_secs_f64(),
