@@ -11,7 +11,7 @@ use harness::cross_validation::{
     BEST_FIFTH_TOLERANCE, CriteriaSummary, GridDisagreement, LetterScore, ScoreOptions, criteria,
     demo_set, grid_disagreement, letter_folds, score_letters,
 };
-use harness::experiments::{dmp_case, kmp_case};
+use harness::experiments::{SweepSummary, dmp_case, kmp_case};
 use harness::letter_training::{LetterRecipe, LetterTraining, read_letter_folder};
 use serde_json::json;
 use siamese::Encoder;
@@ -43,11 +43,15 @@ pub fn run(args: &ExperimentArgs, dir: &Path, bo: bool) -> Result<()> {
             MetricKind::Learned
         }),
     };
+    let recipe = match &args.recipe {
+        Some(path) => LetterRecipe::load(path).context("--recipe")?,
+        None => LetterRecipe::default(),
+    };
     let mut runs = Vec::new();
     for seed in 0..args.train_seeds {
         let mut scores: Vec<LetterScore> = Vec::new();
         for (f, held_out) in folds.iter().enumerate() {
-            let encoder = fold_encoder(args, dir, &source, &letters, held_out, f, seed)?;
+            let encoder = fold_encoder(args, dir, &source, &recipe, &letters, held_out, (f, seed))?;
             eprintln!(
                 "fold {} of {} (seed {seed}): scoring {}",
                 f + 1,
@@ -98,10 +102,10 @@ fn fold_encoder(
     args: &ExperimentArgs,
     dir: &Path,
     source: &DemoSource,
+    recipe: &LetterRecipe,
     letters: &[char],
     held_out: &[char],
-    f: usize,
-    seed: u64,
+    (f, seed): (usize, u64),
 ) -> Result<Encoder> {
     let mut train: Vec<char> = letters
         .iter()
@@ -120,10 +124,6 @@ fn fold_encoder(
         args.folds,
         held_out.iter().collect::<String>()
     ));
-    let recipe = match &args.recipe {
-        Some(path) => LetterRecipe::load(path).context("--recipe")?,
-        None => LetterRecipe::default(),
-    };
     if path.exists()
         && let Ok((encoder, meta)) = Encoder::load(&path, 2)
         && meta.train_letters == train.iter().collect::<String>()
@@ -146,12 +146,25 @@ fn fold_encoder(
         epochs: 20,
         members: 1,
         seed,
-        recipe,
+        recipe: recipe.clone(),
         demos: Some(dir.display().to_string()),
     };
     let trained = crate::train::train_with_progress(&training)?;
     trained.encoder.save(&path, &trained.metadata)?;
     Ok(trained.encoder)
+}
+
+/// One metric's value of `m` with `digits` decimals, or `–`.
+fn cell(m: &std::collections::BTreeMap<String, f64>, metric: &str, digits: usize) -> String {
+    m.get(metric)
+        .map_or("–".to_string(), |v| format!("{v:.digits$}"))
+}
+
+/// The cells of the learned metric, MSE, MLE and Fréchet, in that order.
+fn metric_cells(m: &std::collections::BTreeMap<String, f64>, digits: usize) -> String {
+    ["learned", "mse", "mle", "frechet"]
+        .map(|k| cell(m, k, digits))
+        .join(" | ")
 }
 
 fn markdown(
@@ -186,29 +199,17 @@ fn markdown(
         md,
         "| train seed | primitive | letters | mean Spearman: learned | MSE | MLE | Fréchet | tolerant best fifth (of 10): learned | MSE | MLE | Fréchet | strict: learned | BO worsens judge | bars: Spearman / best fifth / BO |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"
     );
-    let f2 = |m: &std::collections::BTreeMap<String, f64>, k: &str| {
-        m.get(k).map_or("–".to_string(), |v| format!("{v:.2}"))
-    };
-    let f1 = |m: &std::collections::BTreeMap<String, f64>, k: &str| {
-        m.get(k).map_or("–".to_string(), |v| format!("{v:.1}"))
-    };
     let yes = |b: bool| if b { "met" } else { "**missed**" };
     for (seed, _, summary) in runs {
         for c in summary {
             let _ = writeln!(
                 md,
-                "| {seed} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} / {} / {} |",
+                "| {seed} | {} | {} | {} | {} | {} | {} | {} / {} / {} |",
                 c.primitive,
                 c.letters,
-                f2(&c.mean_spearman, "learned"),
-                f2(&c.mean_spearman, "mse"),
-                f2(&c.mean_spearman, "mle"),
-                f2(&c.mean_spearman, "frechet"),
-                f1(&c.mean_tolerant_best_fifth, "learned"),
-                f1(&c.mean_tolerant_best_fifth, "mse"),
-                f1(&c.mean_tolerant_best_fifth, "mle"),
-                f1(&c.mean_tolerant_best_fifth, "frechet"),
-                f1(&c.mean_strict_best_fifth, "learned"),
+                metric_cells(&c.mean_spearman, 2),
+                metric_cells(&c.mean_tolerant_best_fifth, 1),
+                cell(&c.mean_strict_best_fifth, "learned", 1),
                 c.bo_worsened
                     .map_or("–".to_string(), |(w, n)| format!("{w}/{n}")),
                 yes(c.spearman_bar),
@@ -233,14 +234,11 @@ fn markdown(
             }
             let _ = writeln!(
                 md,
-                "| {seed} | {} | {} | {} | {} | {} | {} | {} | {}/{} | {} |",
+                "| {seed} | {} | {} | {} | {} | {}/{} | {} |",
                 s.letter,
                 s.fold,
                 s.primitive,
-                f2(&s.spearman, "learned"),
-                f2(&s.spearman, "mse"),
-                f2(&s.spearman, "mle"),
-                f2(&s.spearman, "frechet"),
+                metric_cells(&s.spearman, 2),
                 s.tolerant_best_fifth.get("learned").copied().unwrap_or(0),
                 s.draws,
                 s.bo_worsened
@@ -298,14 +296,9 @@ fn mistake_figures(
     scores: &[LetterScore],
 ) -> Result<()> {
     for primitive in ["dmp", "kmp"] {
-        let mut mistakes: Vec<(f64, &str, usize, usize, usize)> = Vec::new();
+        let mut mistakes: Vec<(f64, &str, &SweepSummary, usize, usize)> = Vec::new();
         for s in scores.iter().filter(|s| s.primitive == primitive) {
             for sweep in &s.sweeps {
-                let seed: usize = sweep
-                    .case
-                    .rsplit_once("-seed")
-                    .and_then(|(_, n)| n.parse().ok())
-                    .unwrap_or(0);
                 let p = &sweep.points;
                 let mut worst = None;
                 for a in 0..p.len() {
@@ -323,30 +316,28 @@ fn mistake_figures(
                     }
                 }
                 if let Some((gap, a, b)) = worst {
-                    mistakes.push((gap, s.letter.as_str(), seed, a, b));
+                    mistakes.push((gap, s.letter.as_str(), sweep, a, b));
                 }
             }
         }
         mistakes.sort_by(|x, y| y.0.total_cmp(&x.0));
-        for (k, &(gap, letter, seed, a, b)) in mistakes.iter().take(2).enumerate() {
-            let Some(c) = letter.chars().next() else {
+        for (k, &(gap, letter, sweep, a, b)) in mistakes.iter().take(2).enumerate() {
+            let (Some(c), Some(seed)) = (
+                letter.chars().next(),
+                sweep
+                    .case
+                    .rsplit_once("-seed")
+                    .and_then(|(_, n)| n.parse::<u64>().ok()),
+            ) else {
                 continue;
             };
             let set = demo_set(c, &recorded[&c]);
             let case = if primitive == "dmp" {
-                dmp_case(&set, seed as u64, args.dmp_scaling)?
+                dmp_case(&set, seed, args.dmp_scaling)?
             } else {
-                kmp_case(&set, seed as u64)?
+                kmp_case(&set, seed)?
             };
-            let points = &scores
-                .iter()
-                .find(|s| s.letter == letter && s.primitive == primitive)
-                .and_then(|s| s.sweeps.iter().find(|w| w.case == case.name))
-                .map(|w| w.points.clone())
-                .unwrap_or_default();
-            if points.len() <= a.max(b) {
-                continue;
-            }
+            let points = &sweep.points;
             let (good, bad) = (case.adapt(points[a].theta)?, case.adapt(points[b].theta)?);
             let label = |i: usize, who: &str| {
                 let p = &points[i];
