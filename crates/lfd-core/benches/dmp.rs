@@ -22,9 +22,17 @@ fn bench(c: &mut Criterion) {
                 .expect("adapt")
         })
     });
-    c.bench_function("dmp_adapt_theta_6_1", |b| {
-        b.iter(|| dmp.adapt(black_box(Theta::DEFAULT), &s, &g).expect("adapt"))
-    });
+    // the default Theta (a low-rank Gram matrix), a mid value (dense) and a narrow kernel
+    // (an envelope); `dmp_adapt` itself is the peer's constants
+    for (name, theta) in [
+        ("dmp_adapt_theta_6_1", Theta::DEFAULT),
+        ("dmp_adapt_theta_200_1e-2", Theta::new(200.0, 1e-2)),
+        ("dmp_adapt_theta_2e4_1e-2", Theta::new(2e4, 1e-2)),
+    ] {
+        c.bench_function(name, |b| {
+            b.iter(|| dmp.adapt(black_box(theta), &s, &g).expect("adapt"))
+        });
+    }
     let m = dmp.phase().len();
     let a = faer::Mat::<f64>::from_fn(m, m, |i, j| {
         if i == j {

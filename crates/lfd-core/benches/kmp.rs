@@ -43,6 +43,23 @@ fn bench(c: &mut Criterion) {
     c.bench_function("kmp_predict", |b| {
         b.iter(|| kmp.predict(black_box(theta)).expect("predict"))
     });
+    // the default Theta (low rank), a mid value and a narrow kernel (envelopes); `kmp_predict`
+    // itself is the peer's (200, 1)
+    for (name, theta) in [
+        ("kmp_predict_theta_6_1", Theta::DEFAULT),
+        ("kmp_predict_theta_30_1", Theta::new(30.0, 1.0)),
+        ("kmp_predict_theta_2e4_1e-2", Theta::new(2e4, 1e-2)),
+    ] {
+        c.bench_function(name, |b| {
+            b.iter(|| kmp.predict(black_box(theta)).expect("predict"))
+        });
+    }
+    let dense = kmp
+        .clone()
+        .with_solve_options(lfd_core::linalg::SolveOptions::DENSE);
+    c.bench_function("kmp_predict_dense", |b| {
+        b.iter(|| dense.predict(black_box(theta)).expect("predict"))
+    });
     c.bench_function("kmp_predict_with_derivatives", |b| {
         b.iter(|| {
             kmp.predict_with_derivatives(black_box(theta))

@@ -32,6 +32,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::error::{LfdError, Result, ensure_finite};
 use crate::gp;
+use crate::linalg::SolveOptions;
 use crate::theta::{Theta, ThetaBounds};
 use crate::trajectory::{Trajectory, central_differences, evenly_spaced};
 
@@ -110,6 +111,8 @@ pub struct GpDmp {
     /// Training targets `f(s_n)`, `(N-1) x O`.
     targets: Mat<f64>,
     demo: Trajectory,
+    /// Which factors the GP's solve may use.
+    solve: SolveOptions,
 }
 
 /// Derivative of a trajectory's positions and velocities (`O x N` each) along one parameter.
@@ -239,7 +242,21 @@ impl GpDmp {
             phase,
             targets,
             demo,
+            solve: SolveOptions::default(),
         })
+    }
+
+    /// This DMP with its GP solved under `options` (e.g. [`SolveOptions::DENSE`] to compare
+    /// against the dense factor).
+    pub fn with_solve_options(mut self, options: SolveOptions) -> Self {
+        self.solve = options;
+        self
+    }
+
+    /// The factor the GP's solve uses at `theta`.
+    pub fn solver_kind(&self, theta: Theta) -> Result<crate::linalg::SolverKind> {
+        theta.check(&self.bounds)?;
+        gp::solver_kind(&self.phase, theta, self.solve)
     }
 
     /// The demonstration the DMP was learned from (uniformly resampled if it was not).
@@ -271,7 +288,7 @@ impl GpDmp {
     /// The forcing term predicted by the GP at every phase sample, `O x (N-1)`.
     pub fn forcing(&self, theta: Theta) -> Result<DMatrix<f64>> {
         theta.check(&self.bounds)?;
-        let p = gp::predict_at_inputs(&self.phase, &self.targets, theta, false)?;
+        let p = gp::predict_at_inputs_with(&self.phase, &self.targets, theta, false, self.solve)?;
         Ok(to_nalgebra_transposed(&p.mean))
     }
 
@@ -284,7 +301,7 @@ impl GpDmp {
     ) -> Result<Trajectory> {
         self.check_endpoints(start, goal)?;
         theta.check(&self.bounds)?;
-        let p = gp::predict_at_inputs(&self.phase, &self.targets, theta, false)?;
+        let p = gp::predict_at_inputs_with(&self.phase, &self.targets, theta, false, self.solve)?;
         let f = |k: usize, d: usize| p.mean[(k, d)];
         let positions = self.rollout(start, goal, f);
         self.finish(positions)
@@ -299,7 +316,7 @@ impl GpDmp {
     ) -> Result<(Trajectory, ThetaDerivatives)> {
         self.check_endpoints(start, goal)?;
         theta.check(&self.bounds)?;
-        let p = gp::predict_at_inputs(&self.phase, &self.targets, theta, true)?;
+        let p = gp::predict_at_inputs_with(&self.phase, &self.targets, theta, true, self.solve)?;
         let [dk, dl] = p.derivatives.as_ref().expect("derivatives were requested");
         let f = |k: usize, d: usize| {
             DualSVec64::<2>::new(

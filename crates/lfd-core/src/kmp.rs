@@ -23,7 +23,7 @@ use crate::constraints::{Constraints, Waypoint};
 use crate::dmp::{ThetaDerivatives, TrajectoryTangent};
 use crate::error::{LfdError, Result};
 use crate::gmr::Reference;
-use crate::linalg::SpdFactor;
+use crate::linalg::{KernelSystem, SolveOptions, SolverKind, StructuredSolve};
 use crate::theta::{Theta, ThetaBounds};
 use crate::trajectory::Trajectory;
 
@@ -131,6 +131,8 @@ pub struct Kmp {
     warnings: Vec<String>,
     /// The desired points that were inserted.
     constraints: Constraints,
+    /// Which factors the system's solve may use.
+    solve: SolveOptions,
 }
 
 fn check_spd(c: &DMatrix<f64>, what: &str) -> Result<()> {
@@ -280,7 +282,36 @@ impl Kmp {
             grid_index,
             warnings,
             constraints: constraints.clone(),
+            solve: SolveOptions::default(),
         })
+    }
+
+    /// This KMP with its system solved under `options` (e.g. [`SolveOptions::DENSE`] to compare
+    /// against the dense factor).
+    pub fn with_solve_options(mut self, options: SolveOptions) -> Self {
+        self.solve = options;
+        self
+    }
+
+    /// The factor [`Kmp::predict`] uses at `theta`.
+    pub fn solver_kind(&self, theta: Theta) -> Result<SolverKind> {
+        theta.check(&self.config.bounds)?;
+        let table = self.lag_table(theta.k_h);
+        Ok(self.system_solve(theta, &table)?.kind())
+    }
+
+    /// `K + lambda·Sigma_hat` at `theta`, factored.
+    fn system_solve(
+        &self,
+        theta: Theta,
+        table: &Option<Vec<([f64; 4], [f64; 4])>>,
+    ) -> Result<StructuredSolve> {
+        let system = KmpSystem {
+            kmp: self,
+            theta,
+            blocks: self.blocks(theta.k_h, table),
+        };
+        StructuredSolve::new(&system, self.solve, "KMP system K + lambda·Sigma_hat")
     }
 
     /// Messages about regularised covariances.
@@ -371,92 +402,53 @@ impl Kmp {
         let size = m * w2;
         let table = self.lag_table(theta.k_h);
         let blocks = self.blocks(theta.k_h, &table);
-        let mut a = crate::linalg::square_buffer(size);
-        for j in 0..size {
-            a.col_mut(j).subrows_mut(j, size - j).fill(0.0);
-        }
-        let mut dk = if with_derivatives {
-            Mat::<f64>::zeros(size, size)
-        } else {
-            Mat::<f64>::zeros(0, 0)
-        };
-        for j in 0..m {
-            for i in j..m {
-                let (v, dv) = blocks(i, j);
-                for e in 0..o {
-                    let (r, c) = (i * w2 + e, j * w2 + e);
-                    a[(r, c)] = v[0];
-                    a[(r, c + o)] = v[1];
-                    a[(r + o, c)] = v[2];
-                    a[(r + o, c + o)] = v[3];
-                    if with_derivatives {
-                        dk[(r, c)] = dv[0];
-                        dk[(r, c + o)] = dv[1];
-                        dk[(r + o, c)] = dv[2];
-                        dk[(r + o, c + o)] = dv[3];
-                        // mirror: block(j, i) is the transpose of block(i, j)
-                        dk[(c, r)] = dv[0];
-                        dk[(c + o, r)] = dv[1];
-                        dk[(c, r + o)] = dv[2];
-                        dk[(c + o, r + o)] = dv[3];
-                    }
-                }
-            }
-            for p in 0..w2 {
-                for q in 0..=p {
-                    a[(j * w2 + p, j * w2 + q)] += theta.lambda * self.covariances[j][(p, q)];
-                }
-            }
-        }
-        let factor = SpdFactor::factor(a, "KMP system K + lambda·Sigma_hat")?;
+        let factor = self.system_solve(theta, &table)?;
 
         let mu = Mat::<f64>::from_fn(size, 1, |r, _| self.means[r / w2][r % w2]);
         let w = factor.solve(&mu);
-        // Outputs at the grid, except where a desired point replaced a grid point: there at the
-        // desired time, so that the trajectory passes the desired point when it was asked to.
+        // The outputs are the first `n` training points (a desired point that replaced a grid
+        // point is output at its own time), so `k* x = K x` there, and `A w = mu` gives
+        // `K w = mu - lambda·Sigma w` without the `n x m` kernel product. Likewise
+        // `K A^-1 r = r - lambda·Sigma A^-1 r` for the derivatives' solves.
         let out_times = self.output_times();
-        let grid_blocks = |g: usize, j: usize| -> ([f64; 4], [f64; 4]) {
-            match (&table, self.grid_index[g], self.grid_index[j]) {
-                (Some(table), Some(_), Some(b)) => table[g + self.grid.len() - 1 - b],
-                _ => block(self.config.kernel, theta.k_h, out_times[g] - self.times[j]),
-            }
-        };
-        // k* w (and dk* w) on the grid
         let n = self.grid.len();
-        let apply = |vec: &Mat<f64>, derivative: bool| -> DMatrix<f64> {
-            let mut out = DMatrix::zeros(w2, n);
-            for g in 0..n {
-                for j in 0..m {
-                    let (v, dv) = grid_blocks(g, j);
-                    let b = if derivative { dv } else { v };
-                    for e in 0..o {
-                        let (wp, wv) = (vec[(j * w2 + e, 0)], vec[(j * w2 + o + e, 0)]);
-                        out[(e, g)] += b[0] * wp + b[1] * wv;
-                        out[(o + e, g)] += b[2] * wp + b[3] * wv;
-                    }
-                }
-            }
-            out
+        let noise_times = |x: &Mat<f64>| -> DMatrix<f64> {
+            DMatrix::from_fn(w2, n, |p, g| {
+                theta.lambda
+                    * (0..w2)
+                        .map(|q| self.covariances[g][(p, q)] * x[(g * w2 + q, 0)])
+                        .sum::<f64>()
+            })
         };
-
-        let mean = apply(&w, false);
-
-        let traj = split(&out_times, &mean, o)?;
-        if !with_derivatives {
-            return Ok((traj, None));
-        }
-        // dA/dk_h = dK, dA/dlambda = Sigma (block diagonal)
-        let mut dw_k = &dk * &w;
-        factor.solve_in_place(&mut dw_k);
-        let mut dw_l = Mat::<f64>::from_fn(size, 1, |r, _| {
+        let sigma_w = Mat::<f64>::from_fn(size, 1, |r, _| {
             let (j, p) = (r / w2, r % w2);
             (0..w2)
                 .map(|q| self.covariances[j][(p, q)] * w[(j * w2 + q, 0)])
                 .sum()
         });
+        let lambda_sigma_w =
+            DMatrix::from_fn(w2, n, |p, g| theta.lambda * sigma_w[(g * w2 + p, 0)]);
+        let mu_grid = DMatrix::from_fn(w2, n, |p, g| mu[(g * w2 + p, 0)]);
+        let mean = mu_grid - lambda_sigma_w;
+        let traj = split(&out_times, &mean, o)?;
+        if !with_derivatives {
+            return Ok((traj, None));
+        }
+        // dA/dk_h = dK, dA/dlambda = Sigma (block diagonal):
+        // d_k = dK w - K A^-1 dK w = lambda·Sigma A^-1 dK w,
+        // d_l = -K A^-1 Sigma w = lambda·Sigma A^-1 Sigma w - Sigma w
+        let mut dw_k = Mat::<f64>::zeros(size, 1);
+        let w_slice: Vec<f64> = (0..size).map(|r| w[(r, 0)]).collect();
+        let mut dk_w = vec![0.0; size];
+        self.apply_kernel_blocks(&blocks, &w_slice, &mut dk_w, true);
+        for (r, v) in dk_w.iter().enumerate() {
+            dw_k[(r, 0)] = *v;
+        }
+        factor.solve_in_place(&mut dw_k);
+        let mut dw_l = sigma_w.clone();
         factor.solve_in_place(&mut dw_l);
-        let d_k = apply(&w, true) - apply(&dw_k, false);
-        let d_l = -apply(&dw_l, false);
+        let d_k = noise_times(&dw_k);
+        let d_l = noise_times(&dw_l) - DMatrix::from_fn(w2, n, |p, g| sigma_w[(g * w2 + p, 0)]);
         let tangent = |d: DMatrix<f64>| TrajectoryTangent {
             positions: d.rows(0, o).into_owned(),
             velocities: d.rows(o, o).into_owned(),
@@ -477,22 +469,7 @@ impl Kmp {
         let (o, w2, m) = (self.o, 2 * self.o, self.times.len());
         let size = m * w2;
         let table = self.lag_table(theta.k_h);
-        let blocks = self.blocks(theta.k_h, &table);
-        let a = Mat::<f64>::from_fn(size, size, |r, c| {
-            let (i, j) = (r / w2, c / w2);
-            let (p, q) = (r % w2, c % w2);
-            let mut v = if p % o == q % o {
-                let (b, _) = blocks(i, j);
-                b[2 * (p / o) + q / o]
-            } else {
-                0.0
-            };
-            if i == j {
-                v += theta.lambda * self.covariances[i][(p, q)];
-            }
-            v
-        });
-        let factor = SpdFactor::new(&a, "KMP system K + lambda·Sigma_hat")?;
+        let factor = self.system_solve(theta, &table)?;
         let kstar = Mat::<f64>::from_fn(size, w2, |r, c| {
             let (j, p) = (r / w2, r % w2);
             if p % o != c % o {
@@ -513,6 +490,99 @@ impl Kmp {
             let quad: f64 = (0..size).map(|r| kstar[(r, p)] * sol[(r, q)]).sum();
             scale * (prior - quad)
         }))
+    }
+}
+
+/// `K + lambda·Sigma_hat` over a KMP's training points, for [`StructuredSolve`].
+struct KmpSystem<'a, B: Fn(usize, usize) -> ([f64; 4], [f64; 4])> {
+    kmp: &'a Kmp,
+    theta: Theta,
+    blocks: B,
+}
+
+impl<B: Fn(usize, usize) -> ([f64; 4], [f64; 4])> KernelSystem for KmpSystem<'_, B> {
+    fn points(&self) -> usize {
+        self.kmp.times.len()
+    }
+    fn block_size(&self) -> usize {
+        2 * self.kmp.o
+    }
+    fn coordinate(&self, i: usize) -> f64 {
+        self.kmp.times[i]
+    }
+    fn kernel_block(&self, i: usize, j: usize, out: &mut [f64]) {
+        let o = self.kmp.o;
+        let w2 = 2 * o;
+        let (v, _) = (self.blocks)(i, j);
+        out.fill(0.0);
+        for e in 0..o {
+            out[e * w2 + e] = v[0];
+            out[e * w2 + o + e] = v[1];
+            out[(o + e) * w2 + e] = v[2];
+            out[(o + e) * w2 + o + e] = v[3];
+        }
+    }
+    fn apply_kernel(&self, x: &[f64], out: &mut [f64]) {
+        self.kmp.apply_kernel_blocks(&self.blocks, x, out, false);
+    }
+    fn noise_block(&self, i: usize, out: &mut [f64]) {
+        let c = &self.kmp.covariances[i];
+        let w2 = c.nrows();
+        for p in 0..w2 {
+            for q in 0..w2 {
+                out[p * w2 + q] = self.theta.lambda * c[(p, q)];
+            }
+        }
+    }
+    fn kernel_bound(&self, distance: f64) -> f64 {
+        let k_h = self.theta.k_h;
+        match self.kmp.config.kernel {
+            // |k|, |∂k/∂b| = 2 k_h |d| k and |∂²k/∂a∂b| <= (2 k_h + 4 k_h² d²) k
+            DerivativeKernel::Analytic => {
+                let d = distance.abs();
+                let scale = 1.0_f64
+                    .max(2.0 * k_h * d)
+                    .max(2.0 * k_h + 4.0 * k_h * k_h * d * d);
+                scale * (-k_h * d * d).exp()
+            }
+            // differences of k at lags d and d ± delta over delta and delta²
+            DerivativeKernel::FiniteDifference { delta } => {
+                let d = (distance.abs() - delta).max(0.0);
+                let scale = 1.0_f64.max(2.0 / delta).max(4.0 / (delta * delta));
+                scale * (-k_h * d * d).exp()
+            }
+        }
+    }
+}
+
+impl Kmp {
+    /// `out = K x` (or `dK/dk_h x` with `derivative`) over the training points, block by block.
+    fn apply_kernel_blocks(
+        &self,
+        blocks: &impl Fn(usize, usize) -> ([f64; 4], [f64; 4]),
+        x: &[f64],
+        out: &mut [f64],
+        derivative: bool,
+    ) {
+        let (o, m) = (self.o, self.times.len());
+        let w2 = 2 * o;
+        out.fill(0.0);
+        for i in 0..m {
+            let row = &mut out[i * w2..(i + 1) * w2];
+            for j in 0..m {
+                let (v, dv) = blocks(i, j);
+                let b = if derivative { dv } else { v };
+                if b == [0.0; 4] {
+                    continue;
+                }
+                let xj = &x[j * w2..(j + 1) * w2];
+                for e in 0..o {
+                    let (wp, wv) = (xj[e], xj[o + e]);
+                    row[e] += b[0] * wp + b[1] * wv;
+                    row[o + e] += b[2] * wp + b[3] * wv;
+                }
+            }
+        }
     }
 }
 

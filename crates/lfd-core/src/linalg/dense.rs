@@ -1,6 +1,6 @@
 //! Dense symmetric positive-definite solves. faer's Cholesky is about 4x faster than
-//! nalgebra's at the sizes used here (measured in BENCHMARKS.md), so the heavy solves go through
-//! this one module; nalgebra stays the public currency.
+//! nalgebra's at the sizes used here (measured in BENCHMARKS.md); every system the structured
+//! solves cannot take goes through this factor.
 
 use std::cell::RefCell;
 
