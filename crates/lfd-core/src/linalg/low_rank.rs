@@ -13,7 +13,7 @@ use faer::{Accum, Par};
 
 use super::dense::SpdFactor;
 use super::envelope::dot;
-use super::structured::KernelSystem;
+use super::system::KernelSystem;
 use crate::error::Result;
 
 /// `K_RR ≈ L Lᵀ` from pivoted Cholesky, `L` is `|R| x rank`.

@@ -10,6 +10,8 @@ pub mod dense;
 pub mod envelope;
 pub mod low_rank;
 pub mod structured;
+pub mod system;
 
 pub use dense::{FlushSubnormals, MAX_DENSE_SYSTEM, SpdFactor, square_buffer};
-pub use structured::{KernelSystem, SolveOptions, SolverKind, StructuredSolve};
+pub use structured::{SolveOptions, SolverKind, StructuredSolve};
+pub use system::KernelSystem;

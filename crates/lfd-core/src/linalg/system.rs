@@ -1,0 +1,33 @@
+//! [`KernelSystem`]: how a primitive describes its matrix `K + D` to the solvers, block by block.
+
+/// A kernel system `A = K + D` described by its blocks: `w` rows per point, row `i·w + p`.
+pub trait KernelSystem {
+    /// Number of points.
+    fn points(&self) -> usize;
+    /// Rows per point (1 for a GP, `2·O` for a KMP over positions and velocities).
+    fn block_size(&self) -> usize;
+    /// The scalar coordinate of point `i` (a time or a phase) the kernel decays along.
+    fn coordinate(&self, i: usize) -> f64;
+    /// `K`'s `w x w` block between points `i` and `j`, row-major into `out`.
+    fn kernel_block(&self, i: usize, j: usize, out: &mut [f64]);
+    /// `D`'s block of point `i`, row-major into `out`; symmetric positive definite.
+    fn noise_block(&self, i: usize, out: &mut [f64]);
+    /// An upper bound on `|K|` entries between points `distance` apart, non-increasing
+    /// wherever it is below 1e-3.
+    fn kernel_bound(&self, distance: f64) -> f64;
+    /// `out = K x` (a system with structure inside its blocks can do this faster).
+    fn apply_kernel(&self, x: &[f64], out: &mut [f64]) {
+        let (m, w) = (self.points(), self.block_size());
+        let mut block = vec![0.0; w * w];
+        out.fill(0.0);
+        for i in 0..m {
+            for j in 0..m {
+                self.kernel_block(i, j, &mut block);
+                for p in 0..w {
+                    let row = &block[p * w..(p + 1) * w];
+                    out[i * w + p] += super::envelope::dot(row, &x[j * w..(j + 1) * w]);
+                }
+            }
+        }
+    }
+}
