@@ -133,6 +133,8 @@ pub struct Kmp {
     constraints: Constraints,
     /// Which factors the system's solve may use.
     solve: SolveOptions,
+    /// The smallest eigenvalue of each training covariance (`D`'s blocks are `lambda` times them).
+    smallest_variances: Vec<f64>,
 }
 
 fn check_spd(c: &DMatrix<f64>, what: &str) -> Result<()> {
@@ -278,6 +280,10 @@ impl Kmp {
             grid_step: (mean.end_time() - mean.start_time()) / (n - 1) as f64,
             times,
             means,
+            smallest_variances: covariances
+                .iter()
+                .map(|c| c.symmetric_eigenvalues().min())
+                .collect(),
             covariances,
             grid_index,
             warnings,
@@ -412,24 +418,19 @@ impl Kmp {
         // `K A^-1 r = r - lambda·Sigma A^-1 r` for the derivatives' solves.
         let out_times = self.output_times();
         let n = self.grid.len();
-        let noise_times = |x: &Mat<f64>| -> DMatrix<f64> {
-            DMatrix::from_fn(w2, n, |p, g| {
-                theta.lambda
-                    * (0..w2)
-                        .map(|q| self.covariances[g][(p, q)] * x[(g * w2 + q, 0)])
-                        .sum::<f64>()
+        let sigma_times = |x: &Mat<f64>| -> Mat<f64> {
+            Mat::from_fn(size, 1, |r, _| {
+                let (j, p) = (r / w2, r % w2);
+                (0..w2)
+                    .map(|q| self.covariances[j][(p, q)] * x[(j * w2 + q, 0)])
+                    .sum()
             })
         };
-        let sigma_w = Mat::<f64>::from_fn(size, 1, |r, _| {
-            let (j, p) = (r / w2, r % w2);
-            (0..w2)
-                .map(|q| self.covariances[j][(p, q)] * w[(j * w2 + q, 0)])
-                .sum()
-        });
-        let lambda_sigma_w =
-            DMatrix::from_fn(w2, n, |p, g| theta.lambda * sigma_w[(g * w2 + p, 0)]);
-        let mu_grid = DMatrix::from_fn(w2, n, |p, g| mu[(g * w2 + p, 0)]);
-        let mean = mu_grid - lambda_sigma_w;
+        // `scale · x` at the output points, one column a point
+        let on_grid =
+            |x: &Mat<f64>, scale: f64| DMatrix::from_fn(w2, n, |p, g| scale * x[(g * w2 + p, 0)]);
+        let sigma_w = sigma_times(&w);
+        let mean = on_grid(&mu, 1.0) - on_grid(&sigma_w, theta.lambda);
         let traj = split(&out_times, &mean, o)?;
         if !with_derivatives {
             return Ok((traj, None));
@@ -438,17 +439,12 @@ impl Kmp {
         // d_k = dK w - K A^-1 dK w = lambda·Sigma A^-1 dK w,
         // d_l = -K A^-1 Sigma w = lambda·Sigma A^-1 Sigma w - Sigma w
         let mut dw_k = Mat::<f64>::zeros(size, 1);
-        let w_slice: Vec<f64> = (0..size).map(|r| w[(r, 0)]).collect();
-        let mut dk_w = vec![0.0; size];
-        self.apply_kernel_blocks(&blocks, &w_slice, &mut dk_w, true);
-        for (r, v) in dk_w.iter().enumerate() {
-            dw_k[(r, 0)] = *v;
-        }
+        self.apply_kernel_blocks(&blocks, w.col_as_slice(0), dw_k.col_as_slice_mut(0), true);
         factor.solve_in_place(&mut dw_k);
         let mut dw_l = sigma_w.clone();
         factor.solve_in_place(&mut dw_l);
-        let d_k = noise_times(&dw_k);
-        let d_l = noise_times(&dw_l) - DMatrix::from_fn(w2, n, |p, g| sigma_w[(g * w2 + p, 0)]);
+        let d_k = on_grid(&sigma_times(&dw_k), theta.lambda);
+        let d_l = on_grid(&sigma_times(&dw_l), theta.lambda) - on_grid(&sigma_w, 1.0);
         let tangent = |d: DMatrix<f64>| TrajectoryTangent {
             positions: d.rows(0, o).into_owned(),
             velocities: d.rows(o, o).into_owned(),
@@ -524,6 +520,9 @@ impl<B: Fn(usize, usize) -> ([f64; 4], [f64; 4])> KernelSystem for KmpSystem<'_,
     }
     fn apply_kernel(&self, x: &[f64], out: &mut [f64]) {
         self.kmp.apply_kernel_blocks(&self.blocks, x, out, false);
+    }
+    fn noise_smallest_eigenvalue(&self, i: usize, _block: &[f64]) -> f64 {
+        self.theta.lambda * self.kmp.smallest_variances[i]
     }
     fn noise_block(&self, i: usize, out: &mut [f64]) {
         let c = &self.kmp.covariances[i];

@@ -6,7 +6,7 @@ use lfd_core::gmr;
 use lfd_core::kmp::{Kmp, KmpConfig};
 use lfd_core::letters::letter_demos;
 use lfd_core::linalg::{SolveOptions, SolverKind};
-use lfd_core::{Constraints, GpDmp, Theta, Trajectory, ViaPoint, Waypoint};
+use lfd_core::{Constraints, GpDmp, Theta, ThetaDerivatives, Trajectory, ViaPoint, Waypoint};
 use nalgebra::{DMatrix, dvector};
 
 const K_H: [f64; 9] = [0.1, 1.0, 6.0, 30.0, 200.0, 2e3, 2e4, 2e5, 1e6];
@@ -32,38 +32,52 @@ fn kmp_case(n: usize) -> Kmp {
     Kmp::new(&reference, &constraints, KmpConfig::default()).expect("kmp")
 }
 
+/// Over the Theta grid, `run(theta, structured?)` gives the trajectory and its derivatives;
+/// the structured run must agree with the dense one to 1e-9 (mean) and 1e-7 (derivatives).
+fn assert_agreement(
+    what: &str,
+    kind: impl Fn(Theta) -> SolverKind,
+    run: impl Fn(Theta, bool) -> (Trajectory, ThetaDerivatives),
+) {
+    let mut rows = Vec::new();
+    for k_h in K_H {
+        for lambda in LAMBDA {
+            let theta = Theta::new(k_h, lambda);
+            let ((s, sd), (d, dd)) = (run(theta, true), run(theta, false));
+            let mean = relative(s.positions(), d.positions());
+            let dk = relative(&sd.k_h.positions, &dd.k_h.positions);
+            let dl = relative(&sd.lambda.positions, &dd.lambda.positions);
+            let kind = kind(theta);
+            println!(
+                "{what} k_h {k_h:8.1e} lambda {lambda:8.1e} {kind:?}: mean {mean:.1e} dk {dk:.1e} dl {dl:.1e}"
+            );
+            rows.push((theta, kind, mean, dk, dl));
+        }
+    }
+    for (theta, kind, mean, dk, dl) in &rows {
+        assert!(
+            *mean <= 1e-9,
+            "{what} {theta:?} {kind:?}: mean differs by {mean:.2e}"
+        );
+        assert!(
+            *dk <= 1e-7 && *dl <= 1e-7,
+            "{what} {theta:?} {kind:?}: derivatives {dk:.2e} {dl:.2e}"
+        );
+    }
+}
+
 #[test]
 fn kmp_structured_solves_agree_with_dense() {
     let structured = kmp_case(200);
     let dense = structured.clone().with_solve_options(SolveOptions::DENSE);
-    let mut kinds = Vec::new();
-    for k_h in K_H {
-        for lambda in LAMBDA {
-            let theta = Theta::new(k_h, lambda);
-            let kind = structured.solver_kind(theta).expect("kind");
-            let (s, sd) = structured
-                .predict_with_derivatives(theta)
-                .expect("structured");
-            let (d, dd) = dense.predict_with_derivatives(theta).expect("dense");
-            let mean = relative(s.positions(), d.positions());
-            let dk = relative(&sd.k_h.positions, &dd.k_h.positions);
-            let dl = relative(&sd.lambda.positions, &dd.lambda.positions);
-            println!(
-                "k_h {k_h:8.1e} lambda {lambda:8.1e} {kind:?}: mean {mean:.1e} dk {dk:.1e} dl {dl:.1e}"
-            );
-            kinds.push((theta, kind, mean, dk, dl));
-        }
-    }
-    for (theta, kind, mean, dk, dl) in &kinds {
-        assert!(
-            *mean <= 1e-9,
-            "{theta:?} {kind:?}: mean differs by {mean:.2e}"
-        );
-        assert!(
-            *dk <= 1e-7 && *dl <= 1e-7,
-            "{theta:?} {kind:?}: derivatives {dk:.2e} {dl:.2e}"
-        );
-    }
+    assert_agreement(
+        "KMP",
+        |theta| structured.solver_kind(theta).expect("kind"),
+        |theta, with_structure| {
+            let kmp = if with_structure { &structured } else { &dense };
+            kmp.predict_with_derivatives(theta).expect("predict")
+        },
+    );
 }
 
 #[test]
@@ -71,37 +85,16 @@ fn dmp_structured_solves_agree_with_dense() {
     let demo = letter_demos('G', 1, 0).expect("letters").remove(0);
     let structured = GpDmp::fit(&demo).expect("fit");
     let dense = structured.clone().with_solve_options(SolveOptions::DENSE);
-    let (s0, g0) = (dvector![9.5, 7.0], dvector![6.0, 3.5]);
-    let mut kinds = Vec::new();
-    for k_h in K_H {
-        for lambda in LAMBDA {
-            let theta = Theta::new(k_h, lambda);
-            let kind = structured.solver_kind(theta).expect("kind");
-            let (s, sd) = structured
-                .adapt_with_derivatives(theta, &s0, &g0)
-                .expect("structured");
-            let (d, dd) = dense
-                .adapt_with_derivatives(theta, &s0, &g0)
-                .expect("dense");
-            let mean = relative(s.positions(), d.positions());
-            let dk = relative(&sd.k_h.positions, &dd.k_h.positions);
-            let dl = relative(&sd.lambda.positions, &dd.lambda.positions);
-            println!(
-                "k_h {k_h:8.1e} lambda {lambda:8.1e} {kind:?}: mean {mean:.1e} dk {dk:.1e} dl {dl:.1e}"
-            );
-            kinds.push((theta, kind, mean, dk, dl));
-        }
-    }
-    for (theta, kind, mean, dk, dl) in &kinds {
-        assert!(
-            *mean <= 1e-9,
-            "{theta:?} {kind:?}: mean differs by {mean:.2e}"
-        );
-        assert!(
-            *dk <= 1e-7 && *dl <= 1e-7,
-            "{theta:?} {kind:?}: derivatives {dk:.2e} {dl:.2e}"
-        );
-    }
+    let (start, goal) = (dvector![9.5, 7.0], dvector![6.0, 3.5]);
+    assert_agreement(
+        "DMP",
+        |theta| structured.solver_kind(theta).expect("kind"),
+        |theta, with_structure| {
+            let dmp = if with_structure { &structured } else { &dense };
+            dmp.adapt_with_derivatives(theta, &start, &goal)
+                .expect("adapt")
+        },
+    );
 }
 
 #[test]

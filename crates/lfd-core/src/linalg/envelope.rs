@@ -3,6 +3,8 @@
 //! matrix whose entries vanish away from the diagonal — a narrow kernel's Gram matrix with its
 //! points ordered by coordinate — factors in `Σ_i len_i² / 2` multiply-adds instead of `n³/6`.
 
+use super::small::dot;
+
 /// The lower triangle of a symmetric matrix, row by row inside its envelope; factored in place.
 #[derive(Clone, Debug)]
 pub struct Envelope {
@@ -116,24 +118,6 @@ impl Envelope {
             }
         }
     }
-}
-
-/// `Σ a_i b_i` with four accumulators, so that the sum vectorises.
-pub(crate) fn dot(a: &[f64], b: &[f64]) -> f64 {
-    let n = a.len().min(b.len());
-    let (a, b) = (&a[..n], &b[..n]);
-    let mut acc = [0.0; 4];
-    let chunks = n / 4;
-    for c in 0..chunks {
-        for k in 0..4 {
-            acc[k] += a[4 * c + k] * b[4 * c + k];
-        }
-    }
-    let mut s = (acc[0] + acc[1]) + (acc[2] + acc[3]);
-    for k in 4 * chunks..n {
-        s += a[k] * b[k];
-    }
-    s
 }
 
 #[cfg(test)]

@@ -12,7 +12,7 @@ use faer::linalg::matmul::matmul;
 use faer::{Accum, Par};
 
 use super::dense::SpdFactor;
-use super::envelope::dot;
+use super::small::{cholesky_small, dot, solve_small};
 use super::system::KernelSystem;
 use crate::error::Result;
 
@@ -96,10 +96,8 @@ pub fn pivoted_cholesky<S: KernelSystem + ?Sized>(
         for (r, c) in residual.iter_mut().zip(&column) {
             *r = (*r - c * c).max(0.0);
         }
+        // an earlier pivot's residual stays 0: the new column vanishes there
         residual[pivot] = 0.0;
-        for &p in &pivot_rows {
-            residual[p] = 0.0;
-        }
         columns.extend_from_slice(&column);
         pivot_rows.push(pivot);
         trace = residual.iter().sum();
@@ -130,10 +128,6 @@ pub struct LowRankSolve {
     regular_of_sharp: Mat<f64>,
     sharp_rows: Mat<f64>,
     schur: Option<SpdFactor>,
-    /// The residual trace the factor stopped at.
-    pub residual_trace: f64,
-    /// Rank of the factor.
-    pub rank: usize,
 }
 
 impl LowRankSolve {
@@ -185,35 +179,33 @@ impl LowRankSolve {
             }
             noise_factors.extend_from_slice(&inverse);
         }
-        let mut solve = LowRankSolve {
-            size: m * w,
-            block_size: w,
-            regular,
-            sharp,
-            noise_factors,
-            v: factor.l.clone(),
-            l: factor.l,
-            capacitance: SpdFactor::new(&Mat::<f64>::identity(1, 1), what)?,
-            regular_of_sharp: Mat::zeros(0, 0),
-            sharp_rows: Mat::zeros(0, 0),
-            schur: None,
-            residual_trace: factor.residual_trace,
-            rank,
-        };
-        noise_solve(&solve.noise_factors, w, &mut solve.v);
+        let mut v = factor.l.clone();
+        noise_solve(&noise_factors, w, &mut v);
         let mut c = Mat::<f64>::identity(rank, rank);
         matmul(
             c.as_mut(),
             Accum::Add,
-            solve.l.transpose(),
-            solve.v.as_ref(),
+            factor.l.transpose(),
+            v.as_ref(),
             1.0,
             Par::Seq,
         );
         let Ok(capacitance) = SpdFactor::factor(c, what) else {
             return Ok(None);
         };
-        solve.capacitance = capacitance;
+        let mut solve = LowRankSolve {
+            size: m * w,
+            block_size: w,
+            regular,
+            sharp,
+            noise_factors,
+            v,
+            l: factor.l,
+            capacitance,
+            regular_of_sharp: Mat::zeros(0, 0),
+            sharp_rows: Mat::zeros(0, 0),
+            schur: None,
+        };
         if !solve.sharp.is_empty() {
             let np = solve.sharp.len();
             let mut block = vec![0.0; w * w];
@@ -269,7 +261,7 @@ impl LowRankSolve {
     /// `A_RR^-1 x` in place (`x` has `|R|` rows): Woodbury.
     fn solve_regular(&self, x: &mut Mat<f64>) {
         noise_solve(&self.noise_factors, self.block_size, x);
-        let mut u = Mat::<f64>::zeros(self.rank, x.ncols());
+        let mut u = Mat::<f64>::zeros(self.l.ncols(), x.ncols());
         matmul(
             u.as_mut(),
             Accum::Replace,
@@ -348,38 +340,6 @@ fn noise_solve(inverses: &[f64], w: usize, x: &mut Mat<f64>) {
             for (p, v) in x.iter_mut().enumerate() {
                 *v = dot(&inverse[p * w..(p + 1) * w], &block);
             }
-        }
-    }
-}
-
-/// In-place Cholesky of a small row-major SPD matrix (lower triangle); `false` if not SPD.
-pub(crate) fn cholesky_small(a: &mut [f64], w: usize) -> bool {
-    for i in 0..w {
-        for j in 0..=i {
-            let s = a[i * w + j] - dot(&a[i * w..i * w + j], &a[j * w..j * w + j]);
-            if i == j {
-                if s <= 0.0 || !s.is_finite() {
-                    return false;
-                }
-                a[i * w + i] = s.sqrt();
-            } else {
-                a[i * w + j] = s / a[j * w + j];
-            }
-        }
-    }
-    true
-}
-
-/// `(G Gᵀ)^-1 x` in place for a factor from [`cholesky_small`].
-fn solve_small(g: &[f64], w: usize, x: &mut [f64]) {
-    for i in 0..w {
-        x[i] = (x[i] - dot(&g[i * w..i * w + i], &x[..i])) / g[i * w + i];
-    }
-    for i in (0..w).rev() {
-        x[i] /= g[i * w + i];
-        let xi = x[i];
-        for k in 0..i {
-            x[k] -= g[i * w + k] * xi;
         }
     }
 }

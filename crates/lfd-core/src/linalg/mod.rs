@@ -9,6 +9,7 @@
 pub mod dense;
 pub mod envelope;
 pub mod low_rank;
+mod small;
 pub mod structured;
 pub mod system;
 

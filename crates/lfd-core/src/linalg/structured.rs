@@ -25,7 +25,8 @@ use faer::Mat;
 
 use super::dense::{MAX_DENSE_SYSTEM, SpdFactor, square_buffer};
 use super::envelope::Envelope;
-use super::low_rank::{LowRankSolve, cholesky_small};
+use super::low_rank::LowRankSolve;
+use super::small::dot;
 use super::system::KernelSystem;
 use crate::error::{LfdError, Result};
 
@@ -117,27 +118,23 @@ impl StructuredSolve {
         let mut smallest = vec![f64::INFINITY; m];
         for (i, chunk) in noise.chunks_mut(w * w).enumerate() {
             system.noise_block(i, chunk);
-            smallest[i] = smallest_eigenvalue(chunk, w);
+            smallest[i] = system.noise_smallest_eigenvalue(i, chunk);
         }
         let lambda_min = smallest.iter().copied().fold(f64::INFINITY, f64::min);
         let structured = lambda_min > 0.0 && lambda_min.is_finite() && size >= 16;
         let dense_cost = (size as f64).powi(3) / 6.0;
         // The bounds above hold in exact arithmetic; rounding adds about eps·cond(A). Where
         // the cheap bound on cond(A) cannot certify that, a probe with a known solution must.
-        let kernel_trace = |points: &mut dyn Iterator<Item = usize>| -> f64 {
+        let kernel_trace_at = |i: usize| -> f64 {
             let mut diagonal = vec![0.0; w * w];
-            points
-                .map(|i| {
-                    system.kernel_block(i, i, &mut diagonal);
-                    (0..w).map(|p| diagonal[p * w + p]).sum::<f64>()
-                })
-                .sum()
+            system.kernel_block(i, i, &mut diagonal);
+            (0..w).map(|p| diagonal[p * w + p]).sum()
         };
         let noise_trace: f64 = (0..m)
             .map(|i| (0..w).map(|p| noise[i * w * w + p * w + p]).sum::<f64>())
             .sum();
-        let certified =
-            (kernel_trace(&mut (0..m)) + noise_trace) / lambda_min <= MAX_CERTIFIED_CONDITION;
+        let certified = ((0..m).map(kernel_trace_at).sum::<f64>() + noise_trace) / lambda_min
+            <= MAX_CERTIFIED_CONDITION;
         let accept = |factor: Factor| -> Option<StructuredSolve> {
             let solve = StructuredSolve { factor };
             (certified || probe_error(system, &noise, &solve) <= PROBE_TOLERANCE).then_some(solve)
@@ -152,13 +149,14 @@ impl StructuredSolve {
         if structured && options.low_rank {
             let mut sorted = smallest.clone();
             sorted.sort_by(f64::total_cmp);
-            let median = sorted[m / 2];
-            let sharp: Vec<usize> = (0..m).filter(|&i| smallest[i] < 1e-3 * median).collect();
-            let regular_min = (0..m)
-                .filter(|&i| smallest[i] >= 1e-3 * median)
-                .map(|i| smallest[i])
+            let sharp_below = 1e-3 * sorted[m / 2];
+            let (sharp, regular): (Vec<usize>, Vec<usize>) =
+                (0..m).partition(|&i| smallest[i] < sharp_below);
+            let regular_min = regular
+                .iter()
+                .map(|&i| smallest[i])
                 .fold(f64::INFINITY, f64::min);
-            let regular_trace = kernel_trace(&mut (0..m).filter(|&i| smallest[i] >= 1e-3 * median));
+            let regular_trace: f64 = regular.iter().map(|&i| kernel_trace_at(i)).sum();
             let condition = 1.0 + regular_trace / regular_min;
             if sharp.len() * w <= size / 10 && condition <= MAX_CERTIFIED_CONDITION {
                 let stop = options.tolerance * regular_min;
@@ -319,23 +317,10 @@ fn probe_error<S: KernelSystem + ?Sized>(
     let mut b = Mat::<f64>::from_fn(size, 1, |r, _| {
         let (i, p) = (r / w, r % w);
         let noise_row = &noise[i * w * w + p * w..i * w * w + (p + 1) * w];
-        kx[r] + super::envelope::dot(noise_row, &truth[i * w..(i + 1) * w])
+        kx[r] + dot(noise_row, &truth[i * w..(i + 1) * w])
     });
     solve.solve_in_place(&mut b);
     (0..size)
         .map(|r| (b[(r, 0)] - truth[r]).abs())
         .fold(0.0, f64::max)
-}
-
-/// The smallest eigenvalue of a small symmetric row-major matrix (`-inf` if it is not SPD).
-fn smallest_eigenvalue(a: &[f64], w: usize) -> f64 {
-    if w == 1 {
-        return a[0];
-    }
-    let mut g = a.to_vec();
-    if !cholesky_small(&mut g, w) {
-        return f64::NEG_INFINITY;
-    }
-    let m = nalgebra::DMatrix::from_row_slice(w, w, a);
-    m.symmetric_eigenvalues().min()
 }

@@ -1,5 +1,7 @@
 //! [`KernelSystem`]: how a primitive describes its matrix `K + D` to the solvers, block by block.
 
+use super::small::{dot, smallest_eigenvalue};
+
 /// A kernel system `A = K + D` described by its blocks: `w` rows per point, row `i·w + p`.
 pub trait KernelSystem {
     /// Number of points.
@@ -15,6 +17,11 @@ pub trait KernelSystem {
     /// An upper bound on `|K|` entries between points `distance` apart, non-increasing
     /// wherever it is below 1e-3.
     fn kernel_bound(&self, distance: f64) -> f64;
+    /// The smallest eigenvalue of `D`'s block of point `i`, `block` (from
+    /// [`KernelSystem::noise_block`]); a system that knows it without a decomposition says so.
+    fn noise_smallest_eigenvalue(&self, _i: usize, block: &[f64]) -> f64 {
+        smallest_eigenvalue(block, self.block_size())
+    }
     /// `out = K x` (a system with structure inside its blocks can do this faster).
     fn apply_kernel(&self, x: &[f64], out: &mut [f64]) {
         let (m, w) = (self.points(), self.block_size());
@@ -25,7 +32,7 @@ pub trait KernelSystem {
                 self.kernel_block(i, j, &mut block);
                 for p in 0..w {
                     let row = &block[p * w..(p + 1) * w];
-                    out[i * w + p] += super::envelope::dot(row, &x[j * w..(j + 1) * w]);
+                    out[i * w + p] += dot(row, &x[j * w..(j + 1) * w]);
                 }
             }
         }
