@@ -17,9 +17,10 @@
 //! probe with a known solution to [`PROBE_TOLERANCE`].
 //! - [`SolverKind::Dense`]: the whole matrix, faer's Cholesky.
 //!
-//! The envelope is taken when it costs under an eighth of the dense factor's multiply-adds (its
-//! scalar loops run at about a quarter of faer's rate); the low-rank factor
-//! when a rank of at most a sixth of the size meets the bound; the dense factor otherwise.
+//! The envelope is taken when it costs under a sixteenth of the dense factor's multiply-adds (its
+//! scalar loops run at about a sixth of faer's rate, measured); the low-rank factor when a rank
+//! of at most an eighth of the size meets the bound; the dense factor otherwise. A failed
+//! attempt must stay cheap beside the dense factor a tuner falls back to at most of its Theta.
 
 use faer::Mat;
 
@@ -141,7 +142,8 @@ impl StructuredSolve {
         };
         if structured && options.envelope {
             let target = options.tolerance * lambda_min / size as f64;
-            if let Some(solve) = envelope(system, &noise, target, dense_cost / 8.0).and_then(accept)
+            if let Some(solve) =
+                envelope(system, &noise, target, dense_cost / 16.0).and_then(accept)
             {
                 return Ok(solve);
             }
@@ -161,7 +163,7 @@ impl StructuredSolve {
             if sharp.len() * w <= size / 10 && condition <= MAX_CERTIFIED_CONDITION {
                 let stop = options.tolerance * regular_min;
                 if let Some(solve) =
-                    LowRankSolve::new(system, &noise, &sharp, size / 6, stop, what)?
+                    LowRankSolve::new(system, &noise, &sharp, size / 8, stop, what)?
                         .map(|solve| Factor::LowRank(Box::new(solve)))
                         .and_then(accept)
                 {
