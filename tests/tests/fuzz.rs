@@ -173,7 +173,7 @@ proptest! {
         );
         if model.is_ok() {
             // what loads as a model also builds a world, or says why not
-            let _ = sim::tool::panda_with_peg(&path, &sim::world::PhysicsSettings::default());
+            let _ = sim::tool::panda_with_peg(&path, &[], &sim::world::PhysicsSettings::default());
         }
     }
 }

@@ -74,20 +74,22 @@ impl Recorder {
         }
     }
 
-    /// Ends run `name`: logs its adapted path and the cost of each tuning evaluation.
+    /// Ends run `name`: logs its adapted path, the cost of each tuning evaluation and its
+    /// outcome as a markdown text.
     pub fn end_run(
         &mut self,
         _name: &str,
         _adapted: Option<&lfd_core::Trajectory>,
         _tuning: Option<&tuner::TuneReport>,
         _frame: Option<&lfd_core::TaskFrame>,
+        _outcome: &str,
     ) -> Result<()> {
         #[cfg(feature = "rerun")]
         if let Some(a) = &mut self.inner {
             let costs: Vec<f64> = _tuning
                 .map(|t| t.history.iter().map(|e| e.cost).collect())
                 .unwrap_or_default();
-            a.end_run(_name, _adapted, &costs, _frame)?;
+            a.end_run(_name, _adapted, &costs, _frame, _outcome)?;
         }
         Ok(())
     }
@@ -107,12 +109,16 @@ mod active {
     use std::path::Path;
 
     use anyhow::{Context, Result, anyhow};
+    use rerun::blueprint::{
+        Blueprint, BlueprintActivation, Horizontal, Spatial3DView, Tabs, TextDocumentView,
+        TimePanel, TimeSeriesView, Vertical,
+    };
     use rerun::{
-        Arrows3D, Boxes3D, Capsules3D, Color, LineStrips3D, Points3D, RecordingStream,
-        RecordingStreamBuilder, Scalars, Transform3D,
+        Arrows3D, Boxes3D, Capsules3D, Color, LineStrips3D, Mesh3D, Points3D, RecordingStream,
+        RecordingStreamBuilder, Scalars, TextDocument, Transform3D,
     };
     use sim::controller::SceneFrame;
-    use sim::rapier3d::prelude::ShapeType;
+    use sim::rapier3d::prelude::{Pose, Shape, ShapeType};
 
     use super::StaticBoxes;
 
@@ -121,6 +127,30 @@ mod active {
     const ARM: [u8; 3] = [230, 230, 235];
     const TOOL: [u8; 3] = [255, 170, 40];
     const BLOCK: [u8; 3] = [90, 120, 200];
+
+    /// Appends the triangles of a mesh-like `shape` placed at `pose` in its link (a convex
+    /// hull, a triangle mesh, or a compound of them, as URDF meshes load) to `mesh`.
+    fn triangles_of(shape: &dyn Shape, pose: &Pose, mesh: &mut (Vec<[f32; 3]>, Vec<[u32; 3]>)) {
+        let (vertices, triangles) = if let Some(hull) = shape.as_convex_polyhedron() {
+            hull.to_trimesh()
+        } else if let Some(trimesh) = shape.as_trimesh() {
+            (trimesh.vertices().to_vec(), trimesh.indices().to_vec())
+        } else if let Some(compound) = shape.as_compound() {
+            for (part_pose, part) in compound.shapes() {
+                triangles_of(part.as_ref(), &(*pose * *part_pose), mesh);
+            }
+            return;
+        } else {
+            return;
+        };
+        let offset = mesh.0.len() as u32;
+        mesh.0.extend(vertices.into_iter().map(|v| {
+            let w = pose.transform_point(v);
+            [w.x, w.y, w.z]
+        }));
+        mesh.1
+            .extend(triangles.into_iter().map(|t| t.map(|i| i + offset)));
+    }
 
     fn rgb(c: [u8; 3]) -> Color {
         Color::from_rgb(c[0], c[1], c[2])
@@ -132,6 +162,39 @@ mod active {
         step: usize,
         shapes_logged: bool,
         error: Option<anyhow::Error>,
+        /// Names of the runs begun, in order: one blueprint tab each.
+        runs: Vec<String>,
+    }
+
+    /// The layout the recording opens with: a tab per run (`setting/metric`), each with the
+    /// scene in 3-D beside the run's physics series over simulated time, its tuning cost per
+    /// evaluation and its outcome.
+    fn blueprint(runs: &[String]) -> Blueprint {
+        let tabs = runs.iter().map(|run| {
+            let base = format!("/world/runs/{run}");
+            let scene = Spatial3DView::new(format!("{run}: scene"))
+                .with_origin("/world")
+                .with_contents([
+                    "+ /world/**".to_string(),
+                    "- /world/runs/**".to_string(),
+                    format!("+ {base}/**"),
+                ]);
+            let physics = TimeSeriesView::new(format!("{run}: physics over sim_time"))
+                .with_origin(base.as_str())
+                .with_contents([format!("+ {base}/**"), format!("- {base}/tuning/**")]);
+            let tuning = TimeSeriesView::new(format!("{run}: tuning cost per evaluation"))
+                .with_origin(format!("{base}/tuning"));
+            let outcome = TextDocumentView::new(format!("{run}: outcome"))
+                .with_origin(format!("{base}/outcome"));
+            Horizontal::new([
+                scene.into(),
+                Vertical::new([physics.into(), tuning.into(), outcome.into()]).into(),
+            ])
+            .with_name(run.as_str())
+            .with_column_shares([3.0, 2.0])
+            .into()
+        });
+        Blueprint::new(Tabs::new(tabs)).with_time_panel(TimePanel::new().with_timeline("sim_time"))
     }
 
     fn points(trajectory: &lfd_core::Trajectory) -> Vec<[f32; 3]> {
@@ -161,6 +224,7 @@ mod active {
                 output,
                 step: 0,
                 shapes_logged: false,
+                runs: Vec::new(),
                 error: None,
             })
         }
@@ -193,6 +257,7 @@ mod active {
         ) -> Result<()> {
             self.step = 0;
             self.shapes_logged = false;
+            self.runs.push(name.to_string());
             self.stream.reset_time();
             let base = format!("world/runs/{name}");
             let f = |v: &[f64; 3]| [v[0] as f32, v[1] as f32, v[2] as f32];
@@ -229,6 +294,7 @@ mod active {
                     ARM
                 });
                 let (mut capsules, mut boxes) = (Vec::new(), Vec::new());
+                let mut mesh = (Vec::new(), Vec::new());
                 for handle in colliders {
                     let Some(collider) = world.physics.colliders.get(*handle) else {
                         continue;
@@ -247,7 +313,7 @@ mod active {
                                 boxes.push((local, c.half_extents));
                             }
                         }
-                        _ => {}
+                        _ => triangles_of(collider.shape(), &local, &mut mesh),
                     }
                 }
                 let path = format!("{base}/arm/{link}");
@@ -260,6 +326,14 @@ mod active {
                             capsules.iter().map(|c| c.2),
                         )
                         .with_colors([color]),
+                    )?;
+                }
+                if !mesh.1.is_empty() {
+                    self.stream.log_static(
+                        format!("{path}/mesh"),
+                        &Mesh3D::new(mesh.0)
+                            .with_triangle_indices(mesh.1)
+                            .with_albedo_factor(color.0),
                     )?;
                 }
                 if !boxes.is_empty() {
@@ -371,9 +445,14 @@ mod active {
             adapted: Option<&lfd_core::Trajectory>,
             costs: &[f64],
             frame: Option<&lfd_core::TaskFrame>,
+            outcome: &str,
         ) -> Result<()> {
             let base = format!("world/runs/{name}");
             self.stream.reset_time();
+            self.stream.log_static(
+                format!("{base}/outcome"),
+                &TextDocument::from_markdown(outcome),
+            )?;
             if let Some(frame) = frame {
                 // The task frame's x, y and z axes, 8 cm long, at its origin.
                 let o = frame.origin();
@@ -413,6 +492,9 @@ mod active {
         }
 
         pub fn finish(self) -> Result<()> {
+            blueprint(&self.runs)
+                .send(&self.stream, BlueprintActivation::default())
+                .map_err(|e| anyhow!("writing the Rerun blueprint: {e}"))?;
             self.stream
                 .flush_blocking()
                 .map_err(|e| anyhow!("flushing the Rerun recording: {e}"))?;

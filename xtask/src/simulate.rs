@@ -50,6 +50,10 @@ pub struct PushArgs {
 /// Flags every `sim` task takes.
 #[derive(Args)]
 pub struct RunFlags {
+    /// A folder searched for the URDF's `package://NAME/…` meshes (holding `NAME`, or `NAME`
+    /// itself), after the scenario's `package_paths`; repeatable.
+    #[arg(long = "package-path", value_name = "DIR")]
+    package_paths: Vec<PathBuf>,
     /// Optimiser.
     #[arg(long, value_enum, default_value = "bo")]
     optimizer: OptimizerArg,
@@ -214,12 +218,42 @@ fn tuned_runs<T: sim::Task>(
                 Some(&run.adapted),
                 run.tuning.as_ref(),
                 Some(&run.frame),
+                &outcome_text(&run_name, &run),
             )?;
             runs.push(run);
             bar.inc(1);
         }
     }
     Ok(runs)
+}
+
+/// A run's outcome as the recording's text view shows it (markdown).
+fn outcome_text<O: sim::TaskOutcome>(name: &str, run: &TaskRun<O>) -> String {
+    let theta = run
+        .tuning
+        .as_ref()
+        .map(|t| {
+            format!(
+                "k_h = {:.4}, lambda = {:.4e}",
+                t.best_theta.k_h, t.best_theta.lambda
+            )
+        })
+        .unwrap_or_else(|| "none (shape-preserving map)".into());
+    let learned = run
+        .learned_cost
+        .map_or_else(|| "–".to_string(), |c| format!("{c:.4}"));
+    format!(
+        "# {name}\n\n**{}** ({})\n\n| | |\n|---|---|\n| task error | {:.2} mm |\n| tuned Theta | {theta} |\n| learned cost | {learned} |\n| baseline cost | {:.4e} |\n| optimiser | {} |\n",
+        run.outcome.class_name(),
+        if run.outcome.success() {
+            "success"
+        } else {
+            "failure"
+        },
+        run.outcome.task_error() * 1e3,
+        run.baseline_cost,
+        run.optimizer,
+    )
 }
 
 /// The metrics `sim` tunes `task` with: those asked for, or the learned metric and the task's
@@ -334,7 +368,7 @@ fn push(args: &PushArgs) -> Result<()> {
     let started = Instant::now();
     args.run.check_outputs()?;
     let path = resolve(&args.scenario);
-    let mut scenario = PushScenario::load(&path)?;
+    let mut scenario = PushScenario::load_with_packages(&path, &args.run.package_paths)?;
     if let Some(seed) = args.run.seed {
         scenario.seed = seed;
     }
@@ -511,7 +545,7 @@ fn peg(args: &PegArgs) -> Result<()> {
     let started = Instant::now();
     args.run.check_outputs()?;
     let path = resolve(&args.scenario);
-    let mut scenario = PegScenario::load(&path)?;
+    let mut scenario = PegScenario::load_with_packages(&path, &args.run.package_paths)?;
     if let Some(seed) = args.run.seed {
         scenario.seed = seed;
     }

@@ -249,7 +249,20 @@ fn sim_peg_json_and_rerun_recording() {
     {
         let entities = recorded_entities(&rrd);
         let base = "/world/runs/new_start/learned";
+        // the layout it opens with: a tab per run, each a container of the scene beside a
+        // column of two series and the outcome text
+        let layout = blueprint_entities(&rrd);
+        let count = |prefix: &str| {
+            layout
+                .iter()
+                .filter(|e| e.starts_with(prefix) && !e.ends_with("/ViewContents"))
+                .count()
+        };
+        assert_eq!(count("/view/"), 4 * 4, "{layout:?}");
+        assert_eq!(count("/container/"), 1 + 2 * 4, "{layout:?}");
+        assert!(layout.contains("/viewport") && layout.contains("/time_panel"));
         for expected in [
+            format!("{base}/outcome"),
             "/world/demo".to_string(),
             format!("{base}/arm/link4"),
             format!("{base}/arm/peg/boxes"),
@@ -318,6 +331,101 @@ fn sim_peg_refuses_a_hole_out_of_reach_and_reports_the_ceiling() {
     let rates = &v["rates"]["learned"];
     assert_eq!(rates["runs"], 1);
     assert_eq!(rates["attainable_runs"], 1);
+}
+
+/// `sim peg` on an arm whose links are STL, OBJ and COLLADA meshes found through `package://`
+/// and `--package-path` (the repository's arm with each capsule replaced by an enclosing
+/// prism): without the package path the error names the package, with it both settings run and
+/// the recording draws every meshed link as a mesh.
+#[test]
+fn sim_peg_on_a_meshed_arm_records_its_meshes() {
+    let dir = tempfile::tempdir().unwrap();
+    let shipped_urdf =
+        std::fs::read_to_string(common::workspace().join("assets/robots/panda7/panda7.urdf"))
+            .unwrap();
+    let (urdf_text, _) = sim::mesh::capsules_to_meshes(
+        &shipped_urdf,
+        &dir.path().join("panda_meshes/meshes"),
+        |file| format!("package://panda_meshes/meshes/{file}"),
+    )
+    .unwrap();
+    // the URDF outside its package: its meshes are found through `--package-path`
+    let urdf = dir.path().join("robots/panda7.urdf");
+    std::fs::create_dir_all(urdf.parent().unwrap()).unwrap();
+    std::fs::write(&urdf, urdf_text).unwrap();
+    let scenario = dir.path().join("peg.toml");
+    let text = common::scenario_text("peg.toml");
+    let shipped = common::workspace().join("assets/robots/panda7/panda7.urdf");
+    std::fs::write(
+        &scenario,
+        text.replace(&format!("urdf = {shipped:?}"), &format!("urdf = {urdf:?}")),
+    )
+    .unwrap();
+    let err = fail(&["sim", "peg", "--scenario", scenario.to_str().unwrap()]);
+    assert!(
+        err.contains("panda7.urdf") && err.contains("package `panda_meshes`"),
+        "{err}"
+    );
+    let rrd = dir.path().join("meshed.rrd");
+    let v = json(&[
+        "sim",
+        "peg",
+        "--scenario",
+        scenario.to_str().unwrap(),
+        "--package-path",
+        dir.path().to_str().unwrap(),
+        "--metric",
+        "learned",
+        "--iters",
+        "12",
+        "--json",
+        "--rerun",
+        rrd.to_str().unwrap(),
+    ]);
+    let runs = v["runs"].as_array().unwrap();
+    assert_eq!(runs.len(), 2, "{v}");
+    assert!(runs.iter().all(|r| r["class"].is_string()), "{v}");
+    // the same folder named by the scenario itself, relative to the scenario file
+    let with_packages = dir.path().join("peg-packages.toml");
+    let text = std::fs::read_to_string(&scenario).unwrap();
+    let (head, tail) = text.split_once("\n[demo]").unwrap();
+    std::fs::write(
+        &with_packages,
+        format!("{head}\npackage_paths = [\".\"]\n\n[demo]{tail}"),
+    )
+    .unwrap();
+    let again = json(&[
+        "sim",
+        "peg",
+        "--scenario",
+        with_packages.to_str().unwrap(),
+        "--metric",
+        "learned",
+        "--iters",
+        "12",
+        "--json",
+    ]);
+    // the same runs, wall times aside
+    let outcomes = |runs: &serde_json::Value| -> Vec<(String, String)> {
+        runs.as_array()
+            .unwrap()
+            .iter()
+            .map(|r| (r["class"].to_string(), r["insertion_depth"].to_string()))
+            .collect()
+    };
+    assert_eq!(outcomes(&again["runs"]), outcomes(&v["runs"]));
+    #[cfg(feature = "rerun")]
+    {
+        let entities = recorded_entities(&rrd);
+        let base = "/world/runs/new_start/learned";
+        for link in ["link2", "link3", "link4"] {
+            assert!(
+                entities.contains(&format!("{base}/arm/{link}/mesh")),
+                "{link}: {entities:?}"
+            );
+            assert!(!entities.contains(&format!("{base}/arm/{link}/capsules")));
+        }
+    }
 }
 
 /// `sim push` end to end: both metrics on both settings, one JSON object with the outcome fields.
@@ -397,11 +505,24 @@ fn assert_fields(run: &serde_json::Value, fields: &[&str]) {
 /// Entity paths in a Rerun recording.
 #[cfg(feature = "rerun")]
 fn recorded_entities(rrd: &std::path::Path) -> std::collections::BTreeSet<String> {
+    decoded_entities(rrd, false)
+}
+
+/// The entity paths of the blueprint the recording carries (containers, views, panels).
+#[cfg(feature = "rerun")]
+fn blueprint_entities(rrd: &std::path::Path) -> std::collections::BTreeSet<String> {
+    decoded_entities(rrd, true)
+}
+
+#[cfg(feature = "rerun")]
+fn decoded_entities(rrd: &std::path::Path, blueprint: bool) -> std::collections::BTreeSet<String> {
     use rerun::external::re_log_encoding::DecoderApp;
     let file = std::io::BufReader::new(std::fs::File::open(rrd).unwrap());
     let mut entities = std::collections::BTreeSet::new();
     for message in DecoderApp::decode_eager(file).unwrap() {
-        if let rerun::log::LogMsg::ArrowMsg(_, arrow) = message.unwrap() {
+        if let rerun::log::LogMsg::ArrowMsg(store, arrow) = message.unwrap()
+            && store.is_blueprint() == blueprint
+        {
             let chunk = rerun::log::Chunk::from_arrow_msg(&arrow).unwrap();
             entities.insert(chunk.entity_path().to_string());
         }

@@ -182,7 +182,8 @@ fn quick_set_meets_the_floors_and_shards_merge_into_the_same_records() {
 #[test]
 fn physics_labelled_training_writes_weights_a_task_can_load() {
     let dir = tempfile::tempdir().unwrap();
-    // A small suite: 5 training settings, 2 extrapolation settings, 4 Theta each.
+    // A small suite: 5 training settings, 2 extrapolation settings, 6 Theta each (with 4, no
+    // setting need have both a success and a failure, and then there is nothing to train on).
     let suite = suite_variant(
         dir.path(),
         &[
@@ -201,7 +202,7 @@ fn physics_labelled_training_writes_weights_a_task_can_load() {
             "--suite",
             suite.to_str().unwrap(),
             "--thetas",
-            "4",
+            "6",
             "--epochs",
             "2",
             "--out",
@@ -217,7 +218,7 @@ fn physics_labelled_training_writes_weights_a_task_can_load() {
     );
     let report: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     assert_eq!(report["labels"], "physics");
-    assert_eq!(report["runs"]["training"], 20);
+    assert_eq!(report["runs"]["training"], 30);
     assert!(report["triplets"]["train"].as_u64().unwrap() > 0);
     let meta: serde_json::Value = serde_json::from_str(
         &std::fs::read_to_string(dir.path().join("peg-physics.safetensors.json")).unwrap(),

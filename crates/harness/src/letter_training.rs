@@ -411,7 +411,11 @@ pub fn train_letters(
 /// Validation accuracy per negative kind, kinds in name order.
 fn kind_accuracy(encoder: &Encoder, set: &TripletSet) -> Result<Vec<KindAccuracy>> {
     let gaps = train::gaps(encoder, &set.triplets)?;
-    let mut kinds: Vec<&str> = set.triplets.iter().map(|t| t.negative_kind).collect();
+    let mut kinds: Vec<String> = set
+        .triplets
+        .iter()
+        .map(|t| t.negative_kind.name())
+        .collect();
     kinds.sort();
     kinds.dedup();
     Ok(kinds
@@ -421,11 +425,11 @@ fn kind_accuracy(encoder: &Encoder, set: &TripletSet) -> Result<Vec<KindAccuracy
                 .triplets
                 .iter()
                 .zip(&gaps)
-                .filter(|(t, _)| t.negative_kind == kind)
+                .filter(|(t, _)| t.negative_kind.name() == kind)
                 .map(|(_, g)| *g)
                 .collect();
             KindAccuracy {
-                kind: kind.to_string(),
+                kind,
                 accuracy: g.iter().filter(|&&x| x > 0.0).count() as f64 / g.len() as f64,
                 triplets: g.len(),
             }

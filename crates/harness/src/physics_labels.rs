@@ -7,6 +7,7 @@ use lfd_core::Trajectory;
 use rand::SeedableRng;
 use rand::seq::SliceRandom;
 use rand_chacha::ChaCha8Rng;
+use siamese::triplets::{NegativeKind, PositiveKind};
 use siamese::{DemoFrame, Triplet, TripletSet};
 
 use crate::error::{HarnessError, Result};
@@ -60,8 +61,8 @@ pub fn triplets(
                 anchor: anchor.clone(),
                 positive: frame.encode(&good[g].adapted, n_points)?,
                 negative: frame.encode(&bad[b].adapted, n_points)?,
-                positive_kind: "physics_success",
-                negative_kind: bad[b].class,
+                positive_kind: PositiveKind::PhysicsSuccess,
+                negative_kind: NegativeKind::Physics(bad[b].class),
                 letter: task,
             });
         }
@@ -130,7 +131,7 @@ mod tests {
             assert_eq!(t.anchor, enc(&demo));
             assert!(successes.contains(&t.positive));
             assert!(failures.contains(&t.negative));
-            assert_eq!(t.negative_kind, "rim_contact");
+            assert_eq!(t.negative_kind, NegativeKind::Physics("rim_contact"));
         }
         // the same seed picks the same pairs
         assert_eq!(

@@ -143,23 +143,183 @@ fn factor(cov: &DMatrix<f64>, log_weight: f64, k: usize) -> Result<Component> {
     })
 }
 
-impl Component {
-    /// `log w_k + log N(x | mu_k, Sigma_k)`.
-    fn log_density(&self, x: &[f64], mean: &[f64], z: &mut [f64]) -> f64 {
-        let d = x.len();
-        let mut q = 0.0;
-        for i in 0..d {
-            let mut s = x[i] - mean[i];
-            let row = &self.chol[i * d..i * d + i];
-            for (j, l) in row.iter().enumerate() {
-                s -= l * z[j];
+/// Points a component's densities are evaluated over at once: enough independent chains to hide
+/// the latency of the triangular solve, few enough to stay in registers.
+const LANES: usize = 8;
+
+/// The data by coordinate (`D` rows of `P` values, each padded to a multiple of [`LANES`]), so
+/// that one component's densities over [`LANES`] points run side by side.
+struct Columns {
+    d: usize,
+    padded: usize,
+    values: Vec<f64>,
+}
+
+impl Columns {
+    fn new(data: &[f64], d: usize) -> Columns {
+        let p = data.len() / d;
+        let padded = p.div_ceil(LANES) * LANES;
+        let mut values = vec![0.0; d * padded];
+        for (i, x) in data.chunks_exact(d).enumerate() {
+            for (a, v) in x.iter().enumerate() {
+                values[a * padded + i] = *v;
             }
-            z[i] = s * self.inv_diag[i];
-            q += z[i] * z[i];
         }
-        self.log_norm - 0.5 * q
+        Columns { d, padded, values }
     }
 }
+
+/// The data as EM reads them: by coordinate for the E-step, and for the M-step one row of
+/// sufficient statistics per point, `[1, x, x_a x_b (a >= b)]` padded with zeros to a multiple
+/// of [`LANES`] so its sums have no remainder loop (fixed over the iterations, so formed once).
+struct Points {
+    p: usize,
+    d: usize,
+    /// Length of a statistics row after padding.
+    width: usize,
+    statistics: Vec<f64>,
+    columns: Columns,
+}
+
+impl Points {
+    fn new(data: &[f64], d: usize) -> Points {
+        let p = data.len() / d;
+        let width = (1 + d + d * (d + 1) / 2).div_ceil(LANES) * LANES;
+        let mut statistics = Vec::with_capacity(p * width);
+        for x in data.chunks_exact(d) {
+            let start = statistics.len();
+            statistics.push(1.0);
+            statistics.extend_from_slice(x);
+            for a in 0..d {
+                statistics.extend((0..=a).map(|b| x[a] * x[b]));
+            }
+            statistics.resize(start + width, 0.0);
+        }
+        Points {
+            p,
+            d,
+            width,
+            statistics,
+            columns: Columns::new(data, d),
+        }
+    }
+}
+
+impl Component {
+    /// `log w_k + log N(x | mu_k, Sigma_k)` for every point of `columns` (padding included),
+    /// into `out`; per point the same operations in the same order as one point at a time.
+    #[inline(always)]
+    fn log_densities(
+        &self,
+        mean: &[f64],
+        columns: &Columns,
+        z: &mut [[f64; LANES]],
+        out: &mut [f64],
+    ) {
+        let (d, padded) = (columns.d, columns.padded);
+        for start in (0..padded).step_by(LANES) {
+            let mut q = [0.0; LANES];
+            for i in 0..d {
+                let x = &columns.values[i * padded + start..i * padded + start + LANES];
+                let mut s = [0.0; LANES];
+                for l in 0..LANES {
+                    s[l] = x[l] - mean[i];
+                }
+                for j in 0..i {
+                    let lij = self.chol[i * d + j];
+                    for l in 0..LANES {
+                        s[l] -= lij * z[j][l];
+                    }
+                }
+                for l in 0..LANES {
+                    z[i][l] = s[l] * self.inv_diag[i];
+                    q[l] += z[i][l] * z[i][l];
+                }
+            }
+            for l in 0..LANES {
+                out[start + l] = self.log_norm - 0.5 * q[l];
+            }
+        }
+    }
+}
+
+/// Defines `$name` running the `#[inline(always)]` kernel `$lanes` compiled for AVX where the
+/// CPU has it: the same operations (no fused multiply-adds), so the same numbers, twice as wide
+/// as the SSE2 baseline.
+macro_rules! with_avx {
+    ($(#[$doc:meta])* fn $name:ident = $lanes:ident / $avx:ident ($($arg:ident: $ty:ty),*)) => {
+        $(#[$doc])*
+        fn $name($($arg: $ty),*) {
+            #[cfg(target_arch = "x86_64")]
+            if std::arch::is_x86_feature_detected!("avx") {
+                // SAFETY: the CPU has AVX, checked just above.
+                unsafe { $avx($($arg),*) };
+                return;
+            }
+            $lanes($($arg),*)
+        }
+
+        #[cfg(target_arch = "x86_64")]
+        #[target_feature(enable = "avx")]
+        unsafe fn $avx($($arg: $ty),*) {
+            $lanes($($arg),*)
+        }
+    };
+}
+
+with_avx! {
+    /// One component's log densities over every point (see [`Component::log_densities`]).
+    fn log_densities = log_densities_lanes / log_densities_avx(
+        component: &Component, mean: &[f64], columns: &Columns, z: &mut [[f64; LANES]], out: &mut [f64]
+    )
+}
+
+with_avx! {
+    /// `Σ_i r_ik · statistics_i` for every component (see [`sum_statistics_lanes`]).
+    fn sum_statistics = sum_statistics_lanes / sum_statistics_avx(
+        points: &Points, resp: &[f64], sums: &mut [f64]
+    )
+}
+
+#[inline(always)]
+fn log_densities_lanes(
+    component: &Component,
+    mean: &[f64],
+    columns: &Columns,
+    z: &mut [[f64; LANES]],
+    out: &mut [f64],
+) {
+    component.log_densities(mean, columns, z, out);
+}
+
+/// `Σ_i r_ik · statistics_i` for every component `k` over the points in order, into `sums`
+/// (`K` rows of the statistics' width). A point's row is read once for all components; a zero
+/// responsibility (EM's far components underflow to exactly 0) would add `+0`, which leaves a
+/// sum unchanged, so it is skipped.
+#[inline(always)]
+fn sum_statistics_lanes(points: &Points, resp: &[f64], sums: &mut [f64]) {
+    let width = points.width;
+    let kc = sums.len() / width;
+    sums.fill(0.0);
+    for (row, r_i) in points
+        .statistics
+        .chunks_exact(width)
+        .zip(resp.chunks_exact(kc))
+    {
+        for (acc, &r) in sums.chunks_exact_mut(width).zip(r_i) {
+            if r == 0.0 {
+                continue;
+            }
+            for (a, v) in acc.iter_mut().zip(row) {
+                *a += r * v;
+            }
+        }
+    }
+}
+
+/// Below this, `exp` is exactly 0 in f64 (the smallest subnormal is `exp(-744.44)`), so the call
+/// and its underflow path are skipped without changing a bit.
+const EXP_UNDERFLOW: f64 = -746.0;
 
 impl Gmm {
     /// Fits a mixture to `P` points of dimension `d`, given row-major.
@@ -216,26 +376,31 @@ impl Gmm {
             log_likelihood: f64::NEG_INFINITY,
             converged: false,
         };
-        let mut z = vec![0.0; d];
-        let mut logp = vec![0.0; kc];
+        let points = Points::new(data, d);
+        let mut z = vec![[0.0; LANES]; d];
+        let mut logp = vec![0.0; kc * points.columns.padded];
         loop {
-            gmm.m_step(data, d, &resp, config.regularisation);
+            gmm.m_step(&points, &resp, config.regularisation);
             if gmm.iterations >= config.max_iterations {
                 break;
             }
-            // E-step
+            // E-step: densities component by component over all points, then per point
             let comps = gmm.components()?;
+            let padded = points.columns.padded;
+            for (k, c) in comps.iter().enumerate() {
+                let out = &mut logp[k * padded..(k + 1) * padded];
+                log_densities(c, gmm.means[k].as_slice(), &points.columns, &mut z, out);
+            }
             let mut total = 0.0;
             for i in 0..p {
-                let x = &data[i * d..(i + 1) * d];
-                for (k, c) in comps.iter().enumerate() {
-                    logp[k] = c.log_density(x, gmm.means[k].as_slice(), &mut z);
-                }
-                let m = logp.iter().cloned().fold(f64::NEG_INFINITY, f64::max);
+                let m = (0..kc)
+                    .map(|k| logp[k * padded + i])
+                    .fold(f64::NEG_INFINITY, f64::max);
                 let row = &mut resp[i * kc..(i + 1) * kc];
                 let mut s = 0.0;
-                for (r, l) in row.iter_mut().zip(&logp) {
-                    *r = (l - m).exp();
+                for (k, r) in row.iter_mut().enumerate() {
+                    let e = logp[k * padded + i] - m;
+                    *r = if e < EXP_UNDERFLOW { 0.0 } else { e.exp() };
                     s += *r;
                 }
                 row.iter_mut().for_each(|r| *r /= s);
@@ -251,7 +416,7 @@ impl Gmm {
             let improvement = ll - gmm.log_likelihood;
             gmm.log_likelihood = ll;
             if improvement.abs() < config.tolerance {
-                gmm.m_step(data, d, &resp, config.regularisation);
+                gmm.m_step(&points, &resp, config.regularisation);
                 gmm.converged = true;
                 break;
             }
@@ -277,48 +442,25 @@ impl Gmm {
             .collect()
     }
 
-    /// Weights, means and covariances from responsibilities in one pass over the data:
-    /// `Sigma_k = Σ r x xᵀ / N_k - mu_k mu_kᵀ + reg·I` (the data here are O(10–100) with O(1)
-    /// spreads, far from the cancellation this form can suffer).
-    fn m_step(&mut self, data: &[f64], d: usize, resp: &[f64], reg: f64) {
+    /// Weights, means and covariances from responsibilities (`P x K`, point-major), component by
+    /// component: `Sigma_k = Σ r x xᵀ / N_k - mu_k mu_kᵀ + reg·I` (the data here are O(10–100)
+    /// with O(1) spreads, far from the cancellation this form can suffer).
+    fn m_step(&mut self, points: &Points, resp: &[f64], reg: f64) {
         let kc = self.weights.len();
-        let p = data.len() / d;
-        let tri = d * (d + 1) / 2;
-        let mut nk = vec![0.0; kc];
-        let mut sx = vec![0.0; kc * d];
-        let mut sxx = vec![0.0; kc * tri];
-        let mut outer = vec![0.0; tri];
-        for i in 0..p {
-            let x = &data[i * d..(i + 1) * d];
-            let mut idx = 0;
-            for a in 0..d {
-                for b in 0..=a {
-                    outer[idx] = x[a] * x[b];
-                    idx += 1;
-                }
-            }
-            for k in 0..kc {
-                let r = resp[i * kc + k];
-                if r == 0.0 {
-                    continue;
-                }
-                nk[k] += r;
-                for (s, v) in sx[k * d..(k + 1) * d].iter_mut().zip(x) {
-                    *s += r * v;
-                }
-                for (s, v) in sxx[k * tri..(k + 1) * tri].iter_mut().zip(&outer) {
-                    *s += r * v;
-                }
-            }
-        }
-        for k in 0..kc {
-            let n = nk[k].max(1e-300);
-            let mean: Vec<f64> = sx[k * d..(k + 1) * d].iter().map(|s| s / n).collect();
+        let (p, d) = (points.p, points.d);
+        let width = points.width;
+        let mut all_sums = vec![0.0; kc * width];
+        sum_statistics(points, resp, &mut all_sums);
+        for (k, sums) in all_sums.chunks_exact(width).enumerate() {
+            let nk = sums[0];
+            let n = nk.max(1e-300);
+            let mean: Vec<f64> = sums[1..=d].iter().map(|s| s / n).collect();
+            let second = &sums[1 + d..];
             let c = &mut self.covariances[k];
             let mut idx = 0;
             for a in 0..d {
                 for b in 0..=a {
-                    let v = sxx[k * tri + idx] / n - mean[a] * mean[b];
+                    let v = second[idx] / n - mean[a] * mean[b];
                     c[(a, b)] = v;
                     c[(b, a)] = v;
                     idx += 1;
@@ -326,7 +468,7 @@ impl Gmm {
                 c[(a, a)] += reg;
             }
             self.means[k] = DVector::from_vec(mean);
-            self.weights[k] = nk[k] / p as f64;
+            self.weights[k] = nk / p as f64;
         }
     }
 
@@ -370,6 +512,52 @@ mod tests {
             Gmm::fit(&data, 3, &cfg).unwrap(),
             Gmm::fit(&data, 3, &cfg).unwrap()
         );
+    }
+
+    #[test]
+    fn wide_kernels_give_the_baseline_numbers() {
+        let (data, d) = stack_demos(&crate::letters::letter_demos('S', 3, 2).unwrap()).unwrap();
+        let points = Points::new(&data, d);
+        let gmm = Gmm::fit(&data, d, &GmmConfig::default().components(5)).unwrap();
+        let comps = gmm.components().unwrap();
+        let padded = points.columns.padded;
+        let mut z = vec![[0.0; LANES]; d];
+        let (mut wide, mut baseline) = (vec![0.0; padded], vec![0.0; padded]);
+        log_densities(
+            &comps[2],
+            gmm.means[2].as_slice(),
+            &points.columns,
+            &mut z,
+            &mut wide,
+        );
+        log_densities_lanes(
+            &comps[2],
+            gmm.means[2].as_slice(),
+            &points.columns,
+            &mut z,
+            &mut baseline,
+        );
+        assert_eq!(wide, baseline);
+        let mut rng = ChaCha8Rng::seed_from_u64(1);
+        let resp: Vec<f64> = (0..points.p * 5)
+            .map(|_| {
+                if rng.random_bool(0.4) {
+                    0.0
+                } else {
+                    rng.random_range(0.0..1.0)
+                }
+            })
+            .collect();
+        let (mut wide, mut baseline) = (vec![0.0; 5 * points.width], vec![0.0; 5 * points.width]);
+        sum_statistics(&points, &resp, &mut wide);
+        sum_statistics_lanes(&points, &resp, &mut baseline);
+        assert_eq!(wide, baseline);
+        // and the sums are the sums: component 3's weight total and first coordinate
+        let r3 = || (0..points.p).map(|i| resp[i * 5 + 3]);
+        let total: f64 = r3().sum();
+        let first: f64 = r3().zip(data.chunks_exact(d)).map(|(r, x)| r * x[0]).sum();
+        assert_eq!(wide[3 * points.width], total);
+        assert_eq!(wide[3 * points.width + 1], first);
     }
 
     #[test]

@@ -1,7 +1,7 @@
 //! Gaussian mixture regression on time: the reference `{t_n, mu_hat_n, Sigma_hat_n}` that KMP
 //! adapts, from a [`Gmm`] over `[t, outputs…]` (time is the first coordinate).
 
-use nalgebra::{DMatrix, DVector};
+use nalgebra::DMatrix;
 use serde::{Deserialize, Serialize};
 
 use crate::error::{LfdError, Result};
@@ -45,28 +45,49 @@ pub fn regress(gmm: &Gmm, times: &[f64]) -> Result<Reference> {
         gains.push(&sot / stt);
         cond.push(soo - &sot * sot.transpose() / stt);
     }
+    let q = 2 * o;
     let mut pos = DMatrix::zeros(o, n);
     let mut vel = DMatrix::zeros(o, n);
     let mut covariances = Vec::with_capacity(n);
+    // log h_k(t) = log w_k - (dt²/stt + log stt)/2, up to a shared constant; then h_k itself
     let mut logh = vec![0.0; kc];
+    let log_weights: Vec<f64> = gmm
+        .weights
+        .iter()
+        .map(|w| w.max(f64::MIN_POSITIVE).ln())
+        .collect();
+    let log_stt: Vec<f64> = gmm.covariances.iter().map(|c| c[(0, 0)].ln()).collect();
+    let (mut mean, mut mk, mut second) = (vec![0.0; q], vec![0.0; q], vec![0.0; q * q]);
     for (j, &t) in times.iter().enumerate() {
         for k in 0..kc {
             let stt = gmm.covariances[k][(0, 0)];
             let dt = t - gmm.means[k][0];
-            logh[k] = gmm.weights[k].max(f64::MIN_POSITIVE).ln() - 0.5 * (dt * dt / stt + stt.ln());
+            logh[k] = log_weights[k] - 0.5 * (dt * dt / stt + log_stt[k]);
         }
         let m = logh.iter().cloned().fold(f64::NEG_INFINITY, f64::max);
-        let s: f64 = logh.iter().map(|l| (l - m).exp()).sum();
-        let mut mean = DVector::zeros(2 * o);
-        let mut second = DMatrix::zeros(2 * o, 2 * o);
+        logh.iter_mut().for_each(|l| *l = (*l - m).exp());
+        let s: f64 = logh.iter().sum();
+        mean.fill(0.0);
+        second.fill(0.0);
         for k in 0..kc {
-            let h = (logh[k] - m).exp() / s;
-            let mk = gmm.means[k].rows(1, 2 * o) + &gains[k] * (t - gmm.means[k][0]);
-            second += (&cond[k] + &mk * mk.transpose()) * h;
-            mean += mk * h;
+            let h = logh[k] / s;
+            let dt = t - gmm.means[k][0];
+            for (a, v) in mk.iter_mut().enumerate() {
+                *v = gmm.means[k][1 + a] + gains[k][a] * dt;
+            }
+            // Sigma_hat += h·(Sigma_k|t + m_k m_kᵀ), mean += h·m_k
+            for a in 0..q {
+                for b in 0..q {
+                    second[b * q + a] += (cond[k][(a, b)] + mk[a] * mk[b]) * h;
+                }
+                mean[a] += mk[a] * h;
+            }
         }
-        let mut cov = second - &mean * mean.transpose();
-        cov = (&cov + cov.transpose()) * 0.5;
+        let cov = DMatrix::from_fn(q, q, |a, b| {
+            let upper = second[b * q + a] - mean[a] * mean[b];
+            let lower = second[a * q + b] - mean[b] * mean[a];
+            (upper + lower) * 0.5
+        });
         for i in 0..o {
             pos[(i, j)] = mean[i];
             vel[(i, j)] = mean[o + i];

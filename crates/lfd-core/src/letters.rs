@@ -20,7 +20,7 @@ use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, Normal};
 
 use crate::error::{LfdError, Result};
-use crate::trajectory::Trajectory;
+use crate::trajectory::{Trajectory, min_jerk};
 
 /// Key points of each letter's single stroke.
 const STROKES: &[(char, &[[f64; 2]])] = &[
@@ -413,7 +413,7 @@ impl Handwriting {
             let tau = std::f64::consts::TAU;
             let uw = u + a * (tau * u).sin() / tau + b * (2.0 * tau * u).sin() / (2.0 * tau);
             // 3. minimum-jerk progress in effort, then back to arc length
-            let progress = min_jerk(uw.clamp(0.0, 1.0));
+            let progress = min_jerk(uw);
             let [x, y] = point_at_effort(&dense, &arc, &effort, progress);
             let (mut px, mut py) = (sx * (x + shear * y), sy * y);
             (px, py) = (cr * px - sr * py, sr * px + cr * py);
@@ -441,10 +441,6 @@ impl Handwriting {
 /// `count` default demonstrations of `letter` (200 samples over 2 s) for `seed`.
 pub fn letter_demos(letter: char, count: usize, seed: u64) -> Result<Vec<Trajectory>> {
     Handwriting::default().demos(letter, count, seed)
-}
-
-fn min_jerk(u: f64) -> f64 {
-    u * u * u * (10.0 - 15.0 * u + 6.0 * u * u)
 }
 
 /// Centripetal Catmull-Rom through `keys`, `per_segment` samples a segment.

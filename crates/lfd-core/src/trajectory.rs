@@ -16,6 +16,12 @@ pub struct Trajectory {
     velocities: DMatrix<f64>,
 }
 
+/// The minimum-jerk blend `10 s³ - 15 s⁴ + 6 s⁵` from 0 to 1, `s` clamped to `[0, 1]`.
+pub fn min_jerk(s: f64) -> f64 {
+    let s = s.clamp(0.0, 1.0);
+    s * s * s * (10.0 - 15.0 * s + 6.0 * s * s)
+}
+
 impl Trajectory {
     /// Builds a trajectory from times, positions and velocities (`O x N` each), checking shapes,
     /// finiteness and strictly increasing times.
@@ -99,6 +105,19 @@ impl Trajectory {
         (0..n)
             .map(|i| t0 + (t1 - t0) * i as f64 / (n - 1) as f64)
             .collect()
+    }
+
+    /// A straight minimum-jerk line from `from` to `to` (one value per coordinate) in
+    /// `duration` seconds, sampled at `n` equally spaced times from 0.
+    pub fn min_jerk_line(from: &[f64], to: &[f64], duration: f64, n: usize) -> Result<Self> {
+        if from.len() != to.len() {
+            return Err(LfdError::dimension("end of a line", from.len(), to.len()));
+        }
+        let times = Trajectory::uniform_times(0.0, duration, n);
+        let positions = DMatrix::from_fn(from.len(), n, |r, c| {
+            from[r] + (to[r] - from[r]) * min_jerk(times[c] / duration)
+        });
+        Trajectory::from_positions(times, positions)
     }
 
     /// Number of points `N`.

@@ -185,8 +185,8 @@ fn test_triplets(enc: &Encoder) -> Vec<Triplet> {
                 // the positive far, the negative near: every triplet violates the margin
                 positive: input(enc, k + 1.7),
                 negative: input(enc, k + 0.05),
-                positive_kind: "test",
-                negative_kind: "test",
+                positive_kind: siamese::triplets::PositiveKind::Given,
+                negative_kind: siamese::triplets::NegativeKind::Given,
                 letter: 'A',
             }
         })
@@ -228,7 +228,7 @@ fn positive_pull_gradient_matches_finite_differences() {
         .iter()
         .cloned()
         .map(|t| Triplet {
-            positive_kind: siamese::triplets::GRADED_MILDER,
+            positive_kind: siamese::triplets::PositiveKind::GradedMilder,
             ..t
         })
         .collect();

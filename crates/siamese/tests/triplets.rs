@@ -1,6 +1,6 @@
 //! Triplet generation: seeded, sized, labelled by provenance.
 
-use siamese::triplets::{TripletConfig, generate};
+use siamese::triplets::{Failure, NegativeKind, PositiveKind, TripletConfig, generate};
 
 #[test]
 fn generation_is_seeded_and_covers_every_negative_kind() {
@@ -60,11 +60,15 @@ fn graded_dmp_pairs_appear_when_asked_for_and_stay_seeded() {
     let pairs: Vec<_> = a
         .triplets
         .iter()
-        .filter(|t| t.negative_kind == "graded_dmp")
+        .filter(|t| t.negative_kind == NegativeKind::GradedDmp)
         .collect();
     // most graded draws find two Thetas whose reproduction errors differ enough
     assert!(pairs.len() > 100, "{} graded DMP pairs", pairs.len());
-    assert!(pairs.iter().all(|t| t.positive_kind == "dmp_milder"));
+    assert!(
+        pairs
+            .iter()
+            .all(|t| t.positive_kind == PositiveKind::DmpMilder)
+    );
     assert!(pairs.iter().all(|t| t.positive != t.negative));
 }
 
@@ -80,10 +84,14 @@ fn graded_blends_appear_when_asked_for_and_order_their_two_weights() {
     let blends: Vec<_> = a
         .triplets
         .iter()
-        .filter(|t| t.negative_kind.starts_with("blend_"))
+        .filter(|t| matches!(t.negative_kind, NegativeKind::Blend(_)))
         .collect();
     assert!(blends.len() > 150, "{} graded blends", blends.len());
-    assert!(blends.iter().all(|t| t.positive_kind == "graded_milder"));
+    assert!(
+        blends
+            .iter()
+            .all(|t| t.positive_kind == PositiveKind::GradedMilder)
+    );
     assert!(blends.iter().all(|t| !t.positive_preserves_shape()));
     // the milder blend is nearer the demo than the stronger one in the encoder's input in most
     // triplets, not all: both are blends of the *mapped* demo, which moved endpoints already
@@ -124,7 +132,7 @@ fn similarity_scaled_dmp_negatives_change_only_the_dmp_negatives() {
     for (x, y) in a.triplets.iter().zip(&b.triplets) {
         assert_eq!(x.negative_kind, y.negative_kind);
         assert_eq!((&x.anchor, &x.positive), (&y.anchor, &y.positive));
-        if x.negative_kind == "dmp_shape_lost" {
+        if x.negative_kind == NegativeKind::Plain(Failure::DmpShapeLost) {
             changed += (x.negative != y.negative) as usize;
         } else {
             assert_eq!(x.negative, y.negative, "{}", x.negative_kind);
@@ -177,12 +185,12 @@ fn endpoint_warps_and_shrunk_negatives_appear_when_asked_for() {
     let warps = a
         .triplets
         .iter()
-        .filter(|t| t.positive_kind == "endpoint_warp")
+        .filter(|t| t.positive_kind == PositiveKind::EndpointWarp)
         .count();
     let shrunk = a
         .triplets
         .iter()
-        .filter(|t| t.negative_kind == "shrunk")
+        .filter(|t| t.negative_kind == NegativeKind::Plain(Failure::Shrunk))
         .count();
     // about half of the ~225 plain triplets each; a shrunk draw can be refused and redrawn
     assert!((60..170).contains(&warps), "{warps} endpoint warps");
@@ -192,7 +200,8 @@ fn endpoint_warps_and_shrunk_negatives_appear_when_asked_for() {
         plain
             .triplets
             .iter()
-            .all(|t| t.positive_kind != "endpoint_warp" && t.negative_kind != "shrunk")
+            .all(|t| t.positive_kind != PositiveKind::EndpointWarp
+                && t.negative_kind != NegativeKind::Plain(Failure::Shrunk))
     );
 }
 
@@ -207,7 +216,7 @@ fn kmp_shape_lost_negatives_appear_when_asked_for() {
     let lost: Vec<_> = a
         .triplets
         .iter()
-        .filter(|t| t.negative_kind == "kmp_shape_lost")
+        .filter(|t| t.negative_kind == NegativeKind::Plain(Failure::KmpShapeLost))
         .collect();
     // about half of the ~150 plain triplets; a draw with no lost Theta falls back
     assert!(
@@ -221,6 +230,6 @@ fn kmp_shape_lost_negatives_appear_when_asked_for() {
         without
             .triplets
             .iter()
-            .all(|t| t.negative_kind != "kmp_shape_lost")
+            .all(|t| t.negative_kind != NegativeKind::Plain(Failure::KmpShapeLost))
     );
 }

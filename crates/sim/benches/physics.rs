@@ -1,23 +1,18 @@
 //! Real-time factor of the peg scene: the arm tracks a 2 s descent into the hole at 1 kHz
 //! (IK, gravity term and servo update every tick) plus 0.5 s settling, 2500 steps in all.
-//! Real-time factor = 2.5 s / the measured time per episode.
+//! Real-time factor = 2.5 s / the measured time per episode. `_two_substeps` runs the same
+//! episode with the world settings before 2026-12-19.
 
 use std::path::PathBuf;
 
 use criterion::{Criterion, criterion_group, criterion_main};
-use nalgebra::DMatrix;
 use sim::peg::{HoleBlock, PegScene, PegTask};
 
 fn descent(task: &PegTask) -> lfd_core::Trajectory {
     let target = task.hole.axis_point(0.03);
-    let n = 201;
-    let times = lfd_core::Trajectory::uniform_times(0.0, 2.0, n);
-    let positions = DMatrix::from_fn(3, n, |r, c| {
-        let s = times[c] / 2.0;
-        let m = s * s * s * (10.0 - 15.0 * s + 6.0 * s * s);
-        target[r] + if r == 2 { 0.15 * (1.0 - m) } else { 0.0 }
-    });
-    lfd_core::Trajectory::from_positions(times, positions).expect("valid path")
+    let above = target + nalgebra::Vector3::new(0.0, 0.0, 0.15);
+    lfd_core::Trajectory::min_jerk_line(above.coords.as_slice(), target.coords.as_slice(), 2.0, 201)
+        .expect("valid path")
 }
 
 fn bench(c: &mut Criterion) {
@@ -27,13 +22,23 @@ fn bench(c: &mut Criterion) {
     let path = descent(&task);
     let mut group = c.benchmark_group("physics");
     group.sample_size(10);
-    group.bench_function("peg_episode_2500_steps", |b| {
-        b.iter(|| {
-            let mut scene = PegScene::new(&task).expect("scene");
-            let outcome = scene.run(&path, |_| {}).expect("episode");
-            assert!(outcome.success);
-        })
-    });
+    // the shipped settings (one substep, two solver passes) and the ones before 2026-12-19
+    // (two substeps, one pass), so that both are measured in the same sitting
+    let mut two_substeps = task.clone();
+    two_substeps.physics.solver_iterations = 2;
+    two_substeps.physics.pgs_iterations = 1;
+    for (name, task) in [
+        ("peg_episode_2500_steps", &task),
+        ("peg_episode_2500_steps_two_substeps", &two_substeps),
+    ] {
+        group.bench_function(name, |b| {
+            b.iter(|| {
+                let mut scene = PegScene::new(task).expect("scene");
+                let outcome = scene.run(&path, |_| {}).expect("episode");
+                assert!(outcome.success);
+            })
+        });
+    }
     group.bench_function("scene_build", |b| {
         b.iter(|| PegScene::new(&task).expect("scene"))
     });

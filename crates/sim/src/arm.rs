@@ -117,14 +117,7 @@ impl ArmModel {
         tip: &str,
         base: Isometry3<f64>,
     ) -> Result<Self> {
-        let text = std::fs::read_to_string(path).map_err(|source| SimError::Io {
-            path: path.to_path_buf(),
-            source,
-        })?;
-        let robot = urdf_rs::read_from_string(&text).map_err(|e| SimError::Urdf {
-            path: path.to_path_buf(),
-            message: format!("cannot parse URDF: {e}"),
-        })?;
+        let robot = crate::description::parse_robot(path)?;
         Self::from_robot(&robot, path, root, tip, base)
     }
 

@@ -2,7 +2,8 @@
 //! with its peg or pusher, and tasks are scored by what the contacts do.
 //!
 //! [`arm`] is the arm's kinematic model in our own maths, [`ik`] its inverse kinematics,
-//! [`world`] the rapier world with settings that make tight contacts right, [`tool`] what the
+//! [`world`] the rapier world with settings that make tight contacts right, [`description`]
+//! the URDF with its meshes found, [`mesh`] meshes the project writes itself, [`tool`] what the
 //! arm holds, [`convert`] the one place where nalgebra meets rapier's glam types. A task is one
 //! module implementing [`task::Task`] ([`peg`], [`push`]); tuning and scoring a run is the
 //! `harness` crate's, so this crate depends on `lfd-core` and rapier only.
@@ -10,8 +11,10 @@
 pub mod arm;
 pub mod controller;
 pub mod convert;
+pub mod description;
 pub mod error;
 pub mod ik;
+pub mod mesh;
 pub mod peg;
 pub mod perturbation;
 pub mod push;

@@ -1,7 +1,7 @@
 //! The tool the arm holds: the repository's URDF carries a 20 mm square peg on its flange, used
 //! to insert (peg-in-hole) and, with its side face, to push.
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 use nalgebra::{DVector, Isometry3, UnitQuaternion, Vector3};
 
@@ -22,13 +22,18 @@ pub fn peg_down() -> UnitQuaternion<f64> {
 }
 
 /// The repository's arm with its peg as the tool, at its home posture: the world, the tip's pose
-/// in the tool link (which the loader merges the tip into) and the home posture.
+/// in the tool link (which the loader merges the tip into) and the home posture;
+/// `package_paths` are searched for the URDF's `package://` meshes.
 pub fn panda_with_peg(
     urdf: &Path,
+    package_paths: &[PathBuf],
     physics: &PhysicsSettings,
 ) -> Result<(World, Isometry3<f64>, DVector<f64>)> {
     let model = ArmModel::from_urdf_file(urdf, "link0", PEG_TIP, Isometry3::identity())?;
-    let spec = ArmSpec::panda7();
+    let spec = ArmSpec {
+        package_paths: package_paths.to_vec(),
+        ..ArmSpec::panda7()
+    };
     let posture = DVector::from_row_slice(&spec.home);
     let world = World::with_arm(urdf, model, &spec, physics, &posture)?;
     let tip_offset = world

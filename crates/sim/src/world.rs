@@ -9,11 +9,11 @@
 use crate::error::UnstableStep;
 use std::collections::HashMap;
 use std::f64::consts::{FRAC_PI_2, FRAC_PI_4};
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 use nalgebra::{DVector, Isometry3};
 use rapier3d::prelude::*;
-use rapier3d_urdf::{UrdfLoaderOptions, UrdfMultibodyOptions, UrdfRobot, urdf_rs};
+use rapier3d_urdf::{UrdfLoaderOptions, UrdfMultibodyOptions, UrdfRobot};
 
 use crate::arm::{ArmModel, GRAVITY};
 use crate::convert::{to_glam_pose, to_glam_vec};
@@ -60,7 +60,8 @@ pub const TABLE_HALF_EXTENTS: [f64; 3] = [0.9, 0.9, 0.025];
 pub struct PhysicsSettings {
     /// Time step (s); stiff joint motors diverge at 2 ms.
     pub dt: f64,
-    /// Solver iterations per step (1 jitters while holding; 8 is no better than 2–4).
+    /// Solver iterations per step, each a substep of `dt` with the arm's mass matrix rebuilt
+    /// (most of a step's cost); 1 suffices when each runs [`Self::pgs_iterations`] >= 2.
     pub solver_iterations: usize,
     /// Contact prediction distance (m); must stay below the clearance of the tightest fit.
     pub prediction_distance: f64,
@@ -73,18 +74,23 @@ pub struct PhysicsSettings {
     /// Whether rapier may reuse the previous step's contact normals (off: stale normals make a
     /// hole act as if lidded).
     pub contact_recycling: bool,
+    /// Gauss-Seidel passes over the constraints inside each solver iteration: one substep with
+    /// two passes tracks and decides contacts as two substeps with one did (1 x 1 jitters while
+    /// holding and jams a peg offset within the clearance), at about 2/3 of the cost.
+    pub pgs_iterations: usize,
 }
 
 impl Default for PhysicsSettings {
     fn default() -> Self {
         Self {
             dt: 1e-3,
-            solver_iterations: 2,
+            solver_iterations: 1,
             prediction_distance: 3e-4,
             static_contact_hz: 300.0,
             static_contact_damping: 1.0,
             allowed_linear_error: 1e-4,
             contact_recycling: false,
+            pgs_iterations: 2,
         }
     }
 }
@@ -96,6 +102,7 @@ impl PhysicsSettings {
             normalized_prediction_distance: self.prediction_distance as Real,
             normalized_allowed_linear_error: self.allowed_linear_error as Real,
             contact_recycling: self.contact_recycling,
+            num_internal_pgs_iterations: self.pgs_iterations,
             ..IntegrationParameters::default()
         };
         params.dt = self.dt as Real;
@@ -133,6 +140,29 @@ pub struct ArmSpec {
     pub friction: f64,
     /// A comfortable configuration: where episodes start and IK's null space pulls towards.
     pub home: Vec<f64>,
+    /// Folders searched for `package://` meshes besides the URDF's ancestors.
+    pub package_paths: Vec<PathBuf>,
+    /// How mesh collision geometry becomes colliders.
+    pub mesh_collision: MeshCollision,
+}
+
+/// How a link's collision mesh becomes rapier colliders (primitives stay primitives).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum MeshCollision {
+    /// One convex hull per mesh: cheap contacts, concave parts filled in.
+    #[default]
+    ConvexHull,
+    /// A convex decomposition (V-HACD): concave shapes kept, several convex parts per mesh.
+    ConvexDecomposition,
+}
+
+impl MeshCollision {
+    fn converter(self) -> MeshConverter {
+        match self {
+            MeshCollision::ConvexHull => MeshConverter::ConvexHull,
+            MeshCollision::ConvexDecomposition => MeshConverter::ConvexDecomposition,
+        }
+    }
 }
 
 impl ArmSpec {
@@ -157,6 +187,8 @@ impl ArmSpec {
             tool_links: vec!["peg".into()],
             friction: 0.4,
             home: vec![0.0, 0.0, 0.0, -FRAC_PI_2, 0.0, FRAC_PI_2, -FRAC_PI_4],
+            package_paths: Vec::new(),
+            mesh_collision: MeshCollision::default(),
         }
     }
 }
@@ -197,14 +229,7 @@ impl World {
         settings: &PhysicsSettings,
         q0: &DVector<f64>,
     ) -> Result<Self> {
-        let text = std::fs::read_to_string(urdf).map_err(|source| SimError::Io {
-            path: urdf.to_path_buf(),
-            source,
-        })?;
-        let robot = urdf_rs::read_from_string(&text).map_err(|e| SimError::Urdf {
-            path: urdf.to_path_buf(),
-            message: format!("cannot parse URDF: {e}"),
-        })?;
+        let robot = crate::description::read_robot(urdf, &spec.package_paths)?;
         if spec.gains.len() != model.dof() {
             return Err(SimError::Invalid(format!(
                 "{} servo gains given for an arm with {} joints",
@@ -230,10 +255,11 @@ impl World {
             collider_blueprint: ColliderBuilder::default()
                 .density(0.0)
                 .friction(spec.friction as Real),
+            mesh_converter: Some(spec.mesh_collision.converter()),
             ..UrdfLoaderOptions::default()
         };
-        let mesh_dir = urdf.parent().unwrap_or(Path::new("."));
-        let loaded = UrdfRobot::from_robot(&robot, options, mesh_dir);
+        // resolved mesh filenames are absolute or relative to the working directory
+        let loaded = UrdfRobot::from_robot(&robot, options, Path::new("."));
         let link_names: Vec<String> = loaded
             .links
             .iter()

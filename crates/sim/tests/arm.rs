@@ -3,6 +3,7 @@
 
 use std::path::PathBuf;
 
+use lfd_core::trajectory::min_jerk;
 use nalgebra::{DVector, Isometry3, Matrix4, Vector3};
 use sim::arm::ArmModel;
 use sim::world::{ArmSpec, PhysicsSettings, World};
@@ -185,8 +186,7 @@ fn track(trajectory: &lfd_core::Trajectory) -> sim::controller::TrackingReport {
 #[test]
 fn tip_tracks_a_line_and_a_circle_within_two_millimetres_rms() {
     let line = path(2.0, |s| {
-        let m = s * s * s * (10.0 - 15.0 * s + 6.0 * s * s);
-        Vector3::new(0.45, -0.15, 0.30) + Vector3::new(0.0, 0.30, -0.12) * m
+        Vector3::new(0.45, -0.15, 0.30) + Vector3::new(0.0, 0.30, -0.12) * min_jerk(s)
     });
     let report = track(&line);
     println!("line: {report:?}");

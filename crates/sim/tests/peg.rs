@@ -3,7 +3,7 @@
 
 use std::path::PathBuf;
 
-use nalgebra::{DMatrix, Vector3};
+use nalgebra::Vector3;
 use sim::peg::{HoleBlock, PegClass, PegOutcome, PegScene, PegTask};
 
 fn task() -> PegTask {
@@ -15,13 +15,7 @@ fn task() -> PegTask {
 /// A minimum-jerk straight line from `from` to `to` in `duration` seconds at 100 Hz.
 fn line(from: Vector3<f64>, to: Vector3<f64>, duration: f64) -> lfd_core::Trajectory {
     let n = (duration * 100.0) as usize + 1;
-    let times = lfd_core::Trajectory::uniform_times(0.0, duration, n);
-    let positions = DMatrix::from_fn(3, n, |r, c| {
-        let s = times[c] / duration;
-        let m = s * s * s * (10.0 - 15.0 * s + 6.0 * s * s);
-        from[r] + (to[r] - from[r]) * m
-    });
-    lfd_core::Trajectory::from_positions(times, positions).unwrap()
+    lfd_core::Trajectory::min_jerk_line(from.as_slice(), to.as_slice(), duration, n).unwrap()
 }
 
 /// Descends onto the hole's axis point 30 mm below its top, arriving from `angle` off vertical
@@ -64,6 +58,22 @@ fn an_offset_beyond_the_clearance_jams_and_one_within_it_inserts() {
     assert_eq!(jammed.class, PegClass::RimContact, "{jammed:?}");
     let inside = descend(0.0, 0.0003);
     assert_eq!(inside.class, PegClass::Success, "{inside:?}");
+}
+
+/// A fast descent onto the block's solid top, 30 mm beside the hole and 30 mm "into" the
+/// block, stops on the top face: the peg does not pass through it.
+#[test]
+fn a_fast_descent_onto_the_solid_block_does_not_tunnel() {
+    let task = task();
+    let beside = task.hole.axis_point(0.03).coords + Vector3::new(0.03, 0.0, 0.0);
+    let path = line(beside + Vector3::new(0.0, 0.0, 0.15), beside, 0.5);
+    let mut scene = PegScene::new(&task).unwrap();
+    let outcome = scene.run(&path, |_| {}).unwrap();
+    println!("onto the block: {outcome:?}");
+    assert_eq!(outcome.class, PegClass::RimContact, "{outcome:?}");
+    // the tip ends on the top face (within the allowed penetration), never below it
+    assert!(outcome.insertion_depth.abs() < 1e-3, "{outcome:?}");
+    assert!(outcome.max_contact_force > 1.0, "{outcome:?}");
 }
 
 #[test]

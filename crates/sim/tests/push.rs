@@ -25,10 +25,7 @@ fn push_path(block: &PushBlock, push: f64, offset: f64, duration: f64) -> lfd_co
     let end = behind + Vector3::new(push + 0.03, 0.0, 0.0);
     let n = (duration * 100.0) as usize + 1;
     let times = lfd_core::Trajectory::uniform_times(0.0, duration, n);
-    let m = |s: f64| {
-        let s = s.clamp(0.0, 1.0);
-        s * s * s * (10.0 - 15.0 * s + 6.0 * s * s)
-    };
+    let m = lfd_core::trajectory::min_jerk;
     let positions = DMatrix::from_fn(3, n, |r, c| {
         let s = times[c] / duration;
         let p = if s < 0.3 {

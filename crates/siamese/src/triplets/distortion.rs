@@ -7,20 +7,55 @@ use rand_chacha::ChaCha8Rng;
 use super::setting::{Setting, random_offset};
 use crate::shape;
 
-pub(crate) const DISTORTIONS: [&str; 7] = [
-    "flattened",
-    "oversmoothed",
-    "loop",
-    "kink",
-    "jitter",
-    "stretched",
-    "squashed",
-];
+/// A way of distorting an adaptation into a plain negative while keeping its constraints.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub enum Distortion {
+    /// Blended toward the straight line between its endpoints.
+    Flattened,
+    /// Smoothed in time until its corners go.
+    Oversmoothed,
+    /// A full circle traced somewhere along it.
+    Loop,
+    /// A narrow bump.
+    Kink,
+    /// Band-limited jitter (12–40 cycles per trajectory).
+    Jitter,
+    /// Stretched perpendicular to the line from its start to its end.
+    Stretched,
+    /// Squashed toward the line from its start to its end.
+    Squashed,
+}
+
+impl Distortion {
+    /// Every distortion, in the order draws index them (the triplet data hash depends on it).
+    pub const ALL: [Distortion; 7] = [
+        Distortion::Flattened,
+        Distortion::Oversmoothed,
+        Distortion::Loop,
+        Distortion::Kink,
+        Distortion::Jitter,
+        Distortion::Stretched,
+        Distortion::Squashed,
+    ];
+
+    /// The name reports print.
+    pub fn name(self) -> &'static str {
+        match self {
+            Distortion::Flattened => "flattened",
+            Distortion::Oversmoothed => "oversmoothed",
+            Distortion::Loop => "loop",
+            Distortion::Kink => "kink",
+            Distortion::Jitter => "jitter",
+            Distortion::Stretched => "stretched",
+            Distortion::Squashed => "squashed",
+        }
+    }
+}
 
 /// Applies distortion `kind` at `severity` in `[0, 1]` to an adaptation `base`, then re-meets
 /// the via-point widely so that constraints stay met and only the shape differs.
 pub(crate) fn distort(
-    kind: &str,
+    kind: Distortion,
     severity: f64,
     base: &DMatrix<f64>,
     s: &Setting,
@@ -29,15 +64,15 @@ pub(crate) fn distort(
     let o = base.nrows();
     let sev = severity.clamp(0.0, 1.0);
     let out = match kind {
-        "flattened" => shape::flatten(base, 0.9 * sev),
-        "oversmoothed" => shape::oversmooth(base, 0.15 * sev),
-        "loop" => shape::add_loop(
+        Distortion::Flattened => shape::flatten(base, 0.9 * sev),
+        Distortion::Oversmoothed => shape::oversmooth(base, 0.15 * sev),
+        Distortion::Loop => shape::add_loop(
             base,
             rng.random_range(0.2..0.8),
             rng.random_range(0.08..0.2),
             0.3 * sev * s.size,
         ),
-        "kink" => {
+        Distortion::Kink => {
             let d = random_offset(rng, o, 0.4 * sev * s.size, 0.4 * sev * s.size + 1e-9);
             shape::bump(
                 base,
@@ -46,10 +81,9 @@ pub(crate) fn distort(
                 &d,
             )
         }
-        "jitter" => shape::jitter(base, 0.05 * sev * s.size, rng),
-        "stretched" => shape::stretch_across(base, 1.0 + 1.6 * sev),
-        "squashed" => shape::stretch_across(base, 1.0 / (1.0 + 2.0 * sev)),
-        other => unreachable!("unknown distortion {other}"),
+        Distortion::Jitter => shape::jitter(base, 0.05 * sev * s.size, rng),
+        Distortion::Stretched => shape::stretch_across(base, 1.0 + 1.6 * sev),
+        Distortion::Squashed => shape::stretch_across(base, 1.0 / (1.0 + 2.0 * sev)),
     };
     s.through_via(&out, 0.15)
 }

@@ -5,6 +5,7 @@
 mod config;
 mod distortion;
 mod dmp;
+mod kind;
 mod kmp;
 mod negative;
 mod set;
@@ -20,11 +21,13 @@ use rayon::prelude::*;
 
 pub use config::TripletConfig;
 use config::optional_draw;
-use distortion::{DISTORTIONS, distort};
+pub use distortion::Distortion;
+use distortion::distort;
 use dmp::{DmpFamily, DmpInput};
+pub use kind::{Failure, NegativeKind, PositiveKind};
 use kmp::{KmpNegative, Negative};
-use negative::{blend_kind, graded_kind, negative};
-pub use set::{DMP_MILDER, GRADED_MILDER, Triplet, TripletSet};
+use negative::negative;
+pub use set::{Triplet, TripletSet};
 pub use setting::SETTING_DRAWS;
 use setting::Setting;
 use source::Pools;
@@ -107,9 +110,14 @@ pub fn generate_from(
         } else {
             None
         };
-        let (pos, pos_kind, neg, neg_kind): (DMatrix<f64>, &'static str, Negative, &'static str) =
+        let (pos, pos_kind, neg, neg_kind): (DMatrix<f64>, PositiveKind, Negative, NegativeKind) =
             if let Some((p, n)) = dmp_pair {
-                (p, DMP_MILDER, Negative::Path(n), "graded_dmp")
+                (
+                    p,
+                    PositiveKind::DmpMilder,
+                    Negative::Path(n),
+                    NegativeKind::GradedDmp,
+                )
             } else if graded && optional_draw(&mut rng, config.blend_graded_fraction) {
                 let good = setting.through_via(&base, 0.15);
                 let (failure, kind) = negative(
@@ -120,19 +128,24 @@ pub fn generate_from(
                 let blend = |w: f64| &good + (&failure - &good) * w;
                 (
                     blend(a),
-                    GRADED_MILDER,
+                    PositiveKind::GradedMilder,
                     Negative::Path(blend(b)),
-                    blend_kind(kind),
+                    NegativeKind::Blend(kind),
                 )
             } else if graded {
-                let kind = *DISTORTIONS.choose(&mut rng).expect("non-empty");
+                let kind = *Distortion::ALL.choose(&mut rng).expect("non-empty");
                 let a = rng.random_range(0.0..0.45);
                 let b = rng.random_range((a + 0.35)..1.0);
                 let mut r2 = rng.clone();
                 let p = distort(kind, a, &base, &setting, &mut rng);
                 // the same random placement at both severities
                 let n = distort(kind, b, &base, &setting, &mut r2);
-                (p, GRADED_MILDER, Negative::Path(n), graded_kind(kind))
+                (
+                    p,
+                    PositiveKind::GradedMilder,
+                    Negative::Path(n),
+                    NegativeKind::Graded(kind),
+                )
             } else {
                 let kind = if optional_draw(&mut rng, config.endpoint_warp_fraction) {
                     3
@@ -142,9 +155,12 @@ pub fn generate_from(
                 let (p, pk) = match kind {
                     0 => (
                         shape::time_warp(&base, rng.random_range(-0.15..0.15)),
-                        "mapped_demo",
+                        PositiveKind::MappedDemo,
                     ),
-                    1 => (setting.map(&prep(&demos[j]), &mut rng), "other_demo"),
+                    1 => (
+                        setting.map(&prep(&demos[j]), &mut rng),
+                        PositiveKind::OtherDemo,
+                    ),
                     3 => {
                         // wide tapers (the abrupt negatives jump within 1–12 % of the time)
                         let p = shape::snap_from_start(
@@ -153,11 +169,14 @@ pub fn generate_from(
                             rng.random_range(0.35..0.7),
                         );
                         let p = shape::snap_to_end(&p, &setting.e1, rng.random_range(0.35..0.7));
-                        (setting.through_via(&p, 0.15), "endpoint_warp")
+                        (setting.through_via(&p, 0.15), PositiveKind::EndpointWarp)
                     }
                     _ => {
                         let w = shape::low_frequency_warp(&base, 0.03 * setting.size, &mut rng);
-                        (setting.through_via(&w, 0.15), "low_frequency_warp")
+                        (
+                            setting.through_via(&w, 0.15),
+                            PositiveKind::LowFrequencyWarp,
+                        )
                     }
                 };
                 let lost_theta = match run {
@@ -167,13 +186,18 @@ pub fn generate_from(
                     _ => None,
                 };
                 if let (Some(run), Some(theta)) = (run, lost_theta) {
-                    (p, pk, Negative::Kmp(run, theta), "kmp_shape_lost")
+                    (
+                        p,
+                        pk,
+                        Negative::Kmp(run, theta),
+                        NegativeKind::Plain(Failure::KmpShapeLost),
+                    )
                 } else {
                     let (n, nk) = negative(
                         &base, &anchor, &setting, letter, &pools, &prep, &dmp_input, config,
                         &mut rng,
                     );
-                    (p, pk, Negative::Path(n), nk)
+                    (p, pk, Negative::Path(n), NegativeKind::Plain(nk))
                 }
             };
         let demo_traj = Trajectory::from_positions(times.clone(), anchor.clone())?;

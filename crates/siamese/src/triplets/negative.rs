@@ -1,5 +1,4 @@
-//! The plain negatives: what a failed adaptation to the same constraints looks like, and the
-//! names of graded and blended kinds.
+//! The plain negatives: what a failed adaptation to the same constraints looks like.
 
 use lfd_core::Trajectory;
 use nalgebra::DMatrix;
@@ -8,37 +7,12 @@ use rand::seq::IndexedRandom;
 use rand_chacha::ChaCha8Rng;
 
 use super::config::{TripletConfig, optional_draw};
-use super::distortion::{DISTORTIONS, distort};
+use super::distortion::{Distortion, distort};
 use super::dmp::{DmpFamily, DmpInput};
+use super::kind::Failure;
 use super::setting::{Setting, random_offset};
 use super::source::Pools;
 use crate::shape;
-
-pub(crate) fn graded_kind(kind: &str) -> &'static str {
-    match kind {
-        "flattened" => "graded_flattened",
-        "oversmoothed" => "graded_oversmoothed",
-        "loop" => "graded_loop",
-        "kink" => "graded_kink",
-        "jitter" => "graded_jitter",
-        "stretched" => "graded_stretched",
-        _ => "graded_squashed",
-    }
-}
-
-/// Negative kind of a graded blend toward a plain negative of `kind`.
-pub(crate) fn blend_kind(kind: &str) -> &'static str {
-    match kind {
-        "other_letter" => "blend_other_letter",
-        "abrupt_end" => "blend_abrupt_end",
-        "abrupt_start" => "blend_abrupt_start",
-        "narrow_via" => "blend_narrow_via",
-        "spiked_points" => "blend_spiked_points",
-        "dmp_shape_lost" => "blend_dmp_shape_lost",
-        "shrunk" => "blend_shrunk",
-        _ => "blend_distortion",
-    }
-}
 
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn negative(
@@ -51,7 +25,7 @@ pub(crate) fn negative(
     dmp_input: &DmpInput,
     config: &TripletConfig,
     rng: &mut ChaCha8Rng,
-) -> (DMatrix<f64>, &'static str) {
+) -> (DMatrix<f64>, Failure) {
     while optional_draw(rng, config.shrunk_fraction) {
         let o = anchor.nrows();
         let centre =
@@ -65,7 +39,7 @@ pub(crate) fn negative(
             .max((&s.e1 - shrunk.column(n - 1)).norm());
         if correction >= 0.15 * s.size {
             let pinned = shape::repin(&shrunk, &s.s1, &s.e1);
-            return (s.through_via(&pinned, 0.15), "shrunk");
+            return (s.through_via(&pinned, 0.15), Failure::Shrunk);
         }
     }
     loop {
@@ -80,7 +54,7 @@ pub(crate) fn negative(
                 if let Some(&c) = others.choose(rng) {
                     let d = &pools.demos[&c];
                     let pick = &d[rng.random_range(0..d.len())];
-                    return (s.map(&prep(pick), rng), "other_letter");
+                    return (s.map(&prep(pick), rng), Failure::OtherLetter);
                 }
             }
             2 => {
@@ -95,7 +69,10 @@ pub(crate) fn negative(
                     let reached =
                         shape::endpoint_map(anchor, (&s.s0, &s.e0), (&s.s1, &translated_end));
                     let reached = s.through_via(&reached, 0.15);
-                    return (shape::snap_to_end(&reached, &s.e1, frac), "abrupt_end");
+                    return (
+                        shape::snap_to_end(&reached, &s.e1, frac),
+                        Failure::AbruptEnd,
+                    );
                 }
                 let translated_start = &s.s0 + (&s.e1 - &s.e0);
                 if (&translated_start - &s.s1).norm() < 0.08 * s.size {
@@ -106,12 +83,12 @@ pub(crate) fn negative(
                 let reached = s.through_via(&reached, 0.15);
                 return (
                     shape::snap_from_start(&reached, &s.s1, frac),
-                    "abrupt_start",
+                    Failure::AbruptStart,
                 );
             }
             12 => {
                 if let Some(p) = DmpFamily::new(dmp_input).and_then(|f| f.shape_lost(s, rng)) {
-                    return (p, "dmp_shape_lost");
+                    return (p, Failure::DmpShapeLost);
                 }
             }
             11 => {
@@ -126,7 +103,7 @@ pub(crate) fn negative(
                 if (&s.s1 - &s.s0).norm().max((&s.e1 - &s.e0).norm()) < 0.05 * s.size {
                     continue;
                 }
-                return (p, "spiked_points");
+                return (p, Failure::SpikedPoints);
             }
             3 if s.via.is_some() => {
                 // the via-point met by a narrow warp: a kink at the via
@@ -142,22 +119,13 @@ pub(crate) fn negative(
                 }
                 return (
                     shape::meet_via(&m, *u, p, rng.random_range(0.01..0.03)),
-                    "narrow_via",
+                    Failure::NarrowVia,
                 );
             }
             k => {
-                let kind = DISTORTIONS[(k - 3) % DISTORTIONS.len()];
+                let kind = Distortion::ALL[(k - 3) % Distortion::ALL.len()];
                 let sev = rng.random_range(0.35..1.0);
-                let name = match kind {
-                    "flattened" => "flattened",
-                    "oversmoothed" => "oversmoothed",
-                    "loop" => "loop",
-                    "kink" => "kink",
-                    "jitter" => "jitter",
-                    "stretched" => "stretched",
-                    _ => "squashed",
-                };
-                return (distort(kind, sev, base, s, rng), name);
+                return (distort(kind, sev, base, s, rng), Failure::Distorted(kind));
             }
         }
     }

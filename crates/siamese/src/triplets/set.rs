@@ -4,6 +4,7 @@ use std::collections::HashMap;
 
 use sha2::{Digest, Sha256};
 
+use super::kind::{NegativeKind, PositiveKind};
 use crate::frame::FrameKind;
 
 /// One triplet, each member encoded in the demo's frame (`2·O x N`, row-major).
@@ -16,23 +17,18 @@ pub struct Triplet {
     /// A distorted adaptation to the same constraints.
     pub negative: Vec<f32>,
     /// How the positive was made.
-    pub positive_kind: &'static str,
+    pub positive_kind: PositiveKind,
     /// How the negative was made.
-    pub negative_kind: &'static str,
+    pub negative_kind: NegativeKind,
     /// The letter.
     pub letter: char,
 }
 
-/// Positive kind of a graded triplet: the milder of two severities of one distortion.
-pub const GRADED_MILDER: &str = "graded_milder";
-/// Positive kind of a graded GP-DMP pair: the `Theta` that reproduces its own demo better.
-pub const DMP_MILDER: &str = "dmp_milder";
-
 impl Triplet {
     /// Whether the positive is a shape-preserving adaptation, not merely the milder of two
-    /// distortions ([`GRADED_MILDER`], [`DMP_MILDER`]).
+    /// failures.
     pub fn positive_preserves_shape(&self) -> bool {
-        ![GRADED_MILDER, DMP_MILDER].contains(&self.positive_kind)
+        self.positive_kind.preserves_shape()
     }
 }
 
@@ -61,13 +57,13 @@ impl TripletSet {
         format!("{:x}", h.finalize())
     }
 
-    /// Number of triplets of each negative kind.
+    /// Number of triplets of each negative kind, by name in name order.
     pub fn negative_kinds(&self) -> Vec<(String, usize)> {
-        let mut m: HashMap<&str, usize> = HashMap::new();
+        let mut m: HashMap<String, usize> = HashMap::new();
         for t in &self.triplets {
-            *m.entry(t.negative_kind).or_default() += 1;
+            *m.entry(t.negative_kind.name()).or_default() += 1;
         }
-        let mut v: Vec<(String, usize)> = m.into_iter().map(|(k, c)| (k.to_string(), c)).collect();
+        let mut v: Vec<(String, usize)> = m.into_iter().collect();
         v.sort();
         v
     }

@@ -11,6 +11,7 @@ use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
 use crate::error::{Result, SimError};
+use lfd_core::trajectory::min_jerk;
 
 /// How a peg demonstration is scripted.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
@@ -58,12 +59,6 @@ impl PegDemoSpec {
         }
         Ok(())
     }
-}
-
-/// Minimum-jerk blend from 0 to 1 over `s` in [0, 1].
-fn min_jerk(s: f64) -> f64 {
-    let s = s.clamp(0.0, 1.0);
-    s * s * s * (10.0 - 15.0 * s + 6.0 * s * s)
 }
 
 /// A demonstration that ends `insertion` below the hole's top at `hole_top` (the point on the

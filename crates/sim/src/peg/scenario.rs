@@ -19,6 +19,9 @@ pub struct PegScenario {
     /// The arm's URDF, relative to the scenario file.
     #[serde(default = "default_urdf")]
     pub urdf: PathBuf,
+    /// Folders searched for the URDF's `package://` meshes, relative to the scenario file.
+    #[serde(default)]
+    pub package_paths: Vec<PathBuf>,
     /// How the demonstration is scripted.
     pub demo: PegDemoSpec,
     /// The hole the demonstration goes into.
@@ -77,8 +80,18 @@ pub struct PegSetting {
 impl PegScenario {
     /// Reads and checks a scenario file.
     pub fn load(path: &Path) -> Result<Self> {
+        Self::load_with_packages(path, &[])
+    }
+
+    /// Reads and checks a scenario file, with `package_paths` searched for `package://` meshes
+    /// after the scenario's own.
+    pub fn load_with_packages(path: &Path, package_paths: &[PathBuf]) -> Result<Self> {
         let mut scenario: PegScenario = read_toml(path)?;
         scenario.urdf = beside(path, &scenario.urdf);
+        for package in &mut scenario.package_paths {
+            *package = beside(path, package);
+        }
+        scenario.package_paths.extend_from_slice(package_paths);
         scenario.validate(path)?;
         scenario.check_reach(path)?;
         Ok(scenario)
@@ -159,7 +172,8 @@ impl PegScenario {
     /// place it (the start, the hole's top, the insertion's end) or a hole block inside the
     /// arm's base; the error names the field.
     pub fn check_reach(&self, path: &Path) -> Result<()> {
-        let (world, _, home) = crate::tool::panda_with_peg(&self.urdf, &Default::default())?;
+        let (world, _, home) =
+            crate::tool::panda_with_peg(&self.urdf, &self.package_paths, &Default::default())?;
         let arm = crate::reach::Workspace::of(&world, &home);
         let down = crate::tool::peg_down();
         // the block's corner is its farthest point from the centre
@@ -194,6 +208,7 @@ impl PegScenario {
     /// The physics task of `setting`.
     pub fn task_for(&self, setting: &PegSetting) -> PegTask {
         let mut task = PegTask::new(&self.urdf, self.hole_for(setting));
+        task.package_paths = self.package_paths.clone();
         task.success_depth = self.task.success_depth;
         task.settle = self.task.settle;
         task.force_limit = self.task.force_limit;

@@ -120,6 +120,8 @@ impl HoleBlock {
 pub struct PegTask {
     /// The arm's URDF.
     pub urdf: PathBuf,
+    /// Folders searched for the URDF's `package://` meshes besides its ancestors.
+    pub package_paths: Vec<PathBuf>,
     /// The hole.
     pub hole: HoleBlock,
     /// Depth below the hole's top the tip must reach (m).
@@ -142,6 +144,7 @@ impl PegTask {
     pub fn new(urdf: &Path, hole: HoleBlock) -> Self {
         Self {
             urdf: urdf.to_path_buf(),
+            package_paths: Vec::new(),
             hole,
             success_depth: 0.02,
             settle: 0.5,
@@ -224,7 +227,8 @@ impl PegScene {
     pub fn new(task: &PegTask) -> Result<Self> {
         task.hole.validate("hole")?;
         task.perturbation.validate("perturbation")?;
-        let (mut world, tip_offset, posture) = panda_with_peg(&task.urdf, &task.physics)?;
+        let (mut world, tip_offset, posture) =
+            panda_with_peg(&task.urdf, &task.package_paths, &task.physics)?;
         world.add_table(0.5);
         let block = task
             .hole

@@ -10,6 +10,7 @@ use serde::{Deserialize, Serialize};
 
 use super::scene::PushBlock;
 use crate::error::{Result, SimError};
+use lfd_core::trajectory::min_jerk;
 
 /// How the pushing demonstrations are scripted.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
@@ -104,11 +105,6 @@ pub fn push_points(
     }
     let back = direction.normalize() * (0.5 * block.side + tool_half);
     Ok((from - back, to - back))
-}
-
-fn min_jerk(s: f64) -> f64 {
-    let s = s.clamp(0.0, 1.0);
-    s * s * s * (10.0 - 15.0 * s + 6.0 * s * s)
 }
 
 /// The demonstrations for `block`, seeded by `seed`.

@@ -19,6 +19,9 @@ pub struct PushScenario {
     /// The arm's URDF, relative to the scenario file.
     #[serde(default = "default_urdf")]
     pub urdf: PathBuf,
+    /// Folders searched for the URDF's `package://` meshes, relative to the scenario file.
+    #[serde(default)]
+    pub package_paths: Vec<PathBuf>,
     /// How the demonstrations are scripted.
     pub demo: PushDemoSpec,
     /// The block the demonstrations push (its `centre` is where they find it).
@@ -82,8 +85,18 @@ pub struct PushSetting {
 impl PushScenario {
     /// Reads and checks a scenario file.
     pub fn load(path: &Path) -> Result<Self> {
+        Self::load_with_packages(path, &[])
+    }
+
+    /// Reads and checks a scenario file, with `package_paths` searched for `package://` meshes
+    /// after the scenario's own.
+    pub fn load_with_packages(path: &Path, package_paths: &[PathBuf]) -> Result<Self> {
         let mut scenario: PushScenario = read_toml(path)?;
         scenario.urdf = beside(path, &scenario.urdf);
+        for package in &mut scenario.package_paths {
+            *package = beside(path, package);
+        }
+        scenario.package_paths.extend_from_slice(package_paths);
         scenario.validate(path)?;
         scenario.check_reach(path)?;
         Ok(scenario)
@@ -93,7 +106,8 @@ impl PushScenario {
     /// place it (the start, the contact on the block's face, the push's end) or a block inside
     /// the arm's base; the error names the field.
     pub fn check_reach(&self, path: &Path) -> Result<()> {
-        let (world, _, home) = crate::tool::panda_with_peg(&self.urdf, &Default::default())?;
+        let (world, _, home) =
+            crate::tool::panda_with_peg(&self.urdf, &self.package_paths, &Default::default())?;
         let arm = crate::reach::Workspace::of(&world, &home);
         let half = 0.5 * self.block.side * std::f64::consts::SQRT_2;
         let check = |start_field: &str,
@@ -107,7 +121,8 @@ impl PushScenario {
                 centre,
                 ..self.block
             };
-            let task = PushTask::new(&self.urdf, block, target);
+            let mut task = PushTask::new(&self.urdf, block, target);
+            task.package_paths = self.package_paths.clone();
             let tool = task.tool_orientation();
             arm.reach(start, tool)
                 .map_err(|m| field_error(path, start_field, m))?;
@@ -220,6 +235,7 @@ impl PushScenario {
             ..self.block
         };
         let mut task = PushTask::new(&self.urdf, block, setting.target);
+        task.package_paths = self.package_paths.clone();
         task.tolerance = self.task.tolerance;
         task.topple_angle = self.task.topple_degrees.to_radians();
         task.settle = self.task.settle;

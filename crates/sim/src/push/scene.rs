@@ -69,6 +69,8 @@ impl PushBlock {
 pub struct PushTask {
     /// The arm's URDF.
     pub urdf: PathBuf,
+    /// Folders searched for the URDF's `package://` meshes besides its ancestors.
+    pub package_paths: Vec<PathBuf>,
     /// The block.
     pub block: PushBlock,
     /// Where the block should end (m, world x and y).
@@ -107,6 +109,7 @@ impl PushTask {
     pub fn new(urdf: &Path, block: PushBlock, target: [f64; 2]) -> Self {
         Self {
             urdf: urdf.to_path_buf(),
+            package_paths: Vec::new(),
             block,
             target,
             tolerance: 0.02,
@@ -186,7 +189,8 @@ impl PushScene {
     pub fn new(task: &PushTask) -> Result<Self> {
         task.block.validate("block")?;
         task.perturbation.validate("perturbation")?;
-        let (mut world, tip_offset, posture) = panda_with_peg(&task.urdf, &task.physics)?;
+        let (mut world, tip_offset, posture) =
+            panda_with_peg(&task.urdf, &task.package_paths, &task.physics)?;
         world.add_table(task.block.friction);
         let b = &task.block;
         let half = 0.5 * b.side;

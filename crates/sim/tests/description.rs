@@ -1,0 +1,168 @@
+//! Robot descriptions with mesh geometry: STL, OBJ and COLLADA meshes found through
+//! `package://`, relative paths and package paths, turned into convex colliders, and a missing or
+//! unreadable mesh named with its link.
+
+use std::path::{Path, PathBuf};
+
+use nalgebra::{DVector, Isometry3};
+use sim::arm::ArmModel;
+use sim::description::read_robot;
+use sim::mesh::capsules_to_meshes;
+use sim::peg::{HoleBlock, PegClass, PegScene, PegTask};
+use sim::rapier3d::prelude::ShapeType;
+use sim::world::{ArmSpec, MeshCollision, PhysicsSettings, World};
+
+fn panda7() -> String {
+    let path =
+        PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../assets/robots/panda7/panda7.urdf");
+    std::fs::read_to_string(path).unwrap()
+}
+
+/// The repository's arm with every capsule (collision and visual) replaced by an enclosing
+/// prism mesh, in turn STL, OBJ and DAE, under `root/panda_meshes/meshes/`, named
+/// `reference(file)`; the URDF goes to `urdf`.
+fn meshed_panda(root: &Path, urdf: &Path, reference: impl Fn(&str) -> String) -> Vec<PathBuf> {
+    let (text, written) =
+        capsules_to_meshes(&panda7(), &root.join("panda_meshes/meshes"), reference).unwrap();
+    assert!(
+        written.len() >= 6,
+        "the URDF has {} capsules",
+        written.len()
+    );
+    std::fs::create_dir_all(urdf.parent().unwrap()).unwrap();
+    std::fs::write(urdf, text).unwrap();
+    written
+}
+
+fn spec(package_paths: Vec<PathBuf>, mesh_collision: MeshCollision) -> ArmSpec {
+    ArmSpec {
+        package_paths,
+        mesh_collision,
+        ..ArmSpec::panda7()
+    }
+}
+
+fn world(urdf: &Path, spec: &ArmSpec) -> sim::Result<World> {
+    let model = ArmModel::from_urdf_file(urdf, "link0", "peg_tip", Isometry3::identity())?;
+    let home = DVector::from_row_slice(&spec.home);
+    World::with_arm(urdf, model, spec, &PhysicsSettings::default(), &home)
+}
+
+fn shape_types(world: &World, link: &str) -> Vec<ShapeType> {
+    world.arm.colliders[link]
+        .iter()
+        .map(|h| world.physics.colliders[*h].shape().shape_type())
+        .collect()
+}
+
+#[test]
+fn meshes_of_three_formats_load_through_package_urls_and_the_peg_still_inserts() {
+    let dir = tempfile::tempdir().unwrap();
+    let urdf = dir.path().join("panda_meshes/urdf/panda7.urdf");
+    meshed_panda(dir.path(), &urdf, |f| {
+        format!("package://panda_meshes/meshes/{f}")
+    });
+    // the package is an ancestor of the URDF: no package path needed
+    let robot = read_robot(&urdf, &[]).unwrap();
+    let meshes = robot
+        .links
+        .iter()
+        .flat_map(|l| &l.collision)
+        .filter(|c| matches!(c.geometry, rapier3d_urdf::urdf_rs::Geometry::Mesh { .. }))
+        .count();
+    assert!(meshes >= 3);
+    let hull = world(&urdf, &spec(Vec::new(), MeshCollision::ConvexHull)).unwrap();
+    for link in ["link1", "link2", "link3"] {
+        assert_eq!(
+            shape_types(&hull, link),
+            [ShapeType::ConvexPolyhedron],
+            "{link}"
+        );
+    }
+    // the peg itself is primitive geometry and stays a cuboid pair
+    assert!(
+        shape_types(&hull, "peg")
+            .iter()
+            .all(|s| *s == ShapeType::Cuboid)
+    );
+
+    // a vertical descent into the hole, as in tests/peg.rs, on the meshed arm
+    let task = PegTask::new(&urdf, HoleBlock::default());
+    let target = task.hole.axis_point(0.03).coords;
+    let above = target + nalgebra::Vector3::new(0.0, 0.0, 0.15);
+    let path =
+        lfd_core::Trajectory::min_jerk_line(above.as_slice(), target.as_slice(), 2.0, 201).unwrap();
+    let outcome = PegScene::new(&task).unwrap().run(&path, |_| {}).unwrap();
+    assert_eq!(outcome.class, PegClass::Success, "{outcome:?}");
+}
+
+#[test]
+fn package_paths_relative_paths_and_convex_decomposition() {
+    let dir = tempfile::tempdir().unwrap();
+    // the URDF outside the package: found only through a package path
+    let urdf = dir.path().join("elsewhere/panda7.urdf");
+    meshed_panda(dir.path(), &urdf, |f| {
+        format!("package://panda_meshes/meshes/{f}")
+    });
+    let error = world(&urdf, &spec(Vec::new(), MeshCollision::ConvexHull))
+        .err()
+        .unwrap()
+        .to_string();
+    assert!(
+        error.contains("panda7.urdf")
+            && error.contains("link `link0`")
+            && error.contains("package `panda_meshes`"),
+        "{error}"
+    );
+    let packages = vec![dir.path().to_path_buf()];
+    world(&urdf, &spec(packages.clone(), MeshCollision::ConvexHull)).unwrap();
+    // a package path may also be the package folder itself
+    let itself = vec![dir.path().join("panda_meshes")];
+    world(&urdf, &spec(itself, MeshCollision::ConvexHull)).unwrap();
+    let parts = world(&urdf, &spec(packages, MeshCollision::ConvexDecomposition)).unwrap();
+    // V-HACD gives a compound of convex parts (one part for a prism that is convex already)
+    for handle in &parts.arm.colliders["link2"] {
+        let shape = parts.physics.colliders[*handle].shape();
+        let compound = shape.as_compound().expect("a compound");
+        assert!(
+            compound
+                .shapes()
+                .iter()
+                .all(|(_, part)| part.shape_type() == ShapeType::ConvexPolyhedron)
+        );
+    }
+
+    // relative to the URDF's folder
+    let relative = dir.path().join("panda_meshes/relative.urdf");
+    meshed_panda(dir.path(), &relative, |f| format!("meshes/{f}"));
+    world(&relative, &spec(Vec::new(), MeshCollision::ConvexHull)).unwrap();
+}
+
+#[test]
+fn a_missing_or_unreadable_mesh_names_its_link_and_file() {
+    let dir = tempfile::tempdir().unwrap();
+    let urdf = dir.path().join("panda_meshes/urdf/panda7.urdf");
+    let written = meshed_panda(dir.path(), &urdf, |f| {
+        format!("package://panda_meshes/meshes/{f}")
+    });
+    std::fs::remove_file(&written[2]).unwrap();
+    let error = read_robot(&urdf, &[]).unwrap_err().to_string();
+    assert!(
+        error.contains("panda7.urdf")
+            && error.contains("link `link1`")
+            && error.contains("capsule_2.dae")
+            && error.contains("not found"),
+        "{error}"
+    );
+
+    let ply = dir.path().join("panda_meshes/urdf/ply.urdf");
+    let text = std::fs::read_to_string(&urdf).unwrap();
+    let ply_mesh = dir.path().join("panda_meshes/meshes/capsule_2.ply");
+    std::fs::write(&ply_mesh, "ply\n").unwrap();
+    std::fs::write(&ply, text.replace("capsule_2.dae", "capsule_2.ply")).unwrap();
+    let error = read_robot(&ply, &[]).unwrap_err().to_string();
+    assert!(
+        error.contains("link `link1`") && error.contains("unsupported mesh format `.ply`"),
+        "{error}"
+    );
+}
