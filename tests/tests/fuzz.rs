@@ -173,7 +173,11 @@ proptest! {
         );
         if model.is_ok() {
             // what loads as a model also builds a world, or says why not
-            let _ = sim::tool::panda_with_peg(&path, &[], &sim::world::PhysicsSettings::default());
+            let _ = sim::robot::Rig::new(
+                &sim::robot::RobotSpec::panda7(&path),
+                None,
+                &sim::world::PhysicsSettings::default(),
+            );
         }
     }
 }

@@ -30,6 +30,7 @@ mod physics_training;
 mod plot;
 mod record;
 mod regress;
+mod robot;
 mod simulate;
 mod train;
 mod tune;
@@ -61,6 +62,8 @@ enum Command {
     Train(train::TrainArgs),
     /// Write the project's own handwriting demonstrations to a file (CSV, NPY or MAT).
     Letters(demos::LettersArgs),
+    /// Write a robot description the project generates itself (`robot iiwa14`).
+    Robot(robot::RobotArgs),
 }
 
 fn main() {
@@ -72,6 +75,7 @@ fn main() {
     let result = match cli.command {
         Command::Adapt(a) => adapt::run(&a),
         Command::Letters(a) => demos::write_letters(&a),
+        Command::Robot(a) => robot::run(&a),
         Command::Train(a) => match a.training() {
             Ok(train::Training::Letters) => train::run(&a),
             Ok(train::Training::Physics(task)) => physics_training::run(&a, task),

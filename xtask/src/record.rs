@@ -118,7 +118,7 @@ mod active {
         RecordingStreamBuilder, Scalars, TextDocument, Transform3D,
     };
     use sim::controller::SceneFrame;
-    use sim::rapier3d::prelude::{Pose, Shape, ShapeType};
+    use sim::rapier3d::prelude::{ColliderHandle, Pose, Shape, ShapeType};
 
     use super::StaticBoxes;
 
@@ -288,14 +288,32 @@ mod active {
         ) -> Result<(), rerun::RecordingStreamError> {
             let world = frame.world;
             for (link, colliders) in &world.arm.colliders {
-                let color = rgb(if link == sim::tool::PEG_LINK {
-                    TOOL
+                let path = format!("{base}/arm/{link}");
+                let (tool, arm): (Vec<ColliderHandle>, Vec<ColliderHandle>) =
+                    colliders.iter().partition(|h| world.arm.tool.contains(h));
+                if arm.is_empty() {
+                    self.log_collider_shapes(&path, world, &tool, rgb(TOOL))?;
                 } else {
-                    ARM
-                });
+                    self.log_collider_shapes(&path, world, &arm, rgb(ARM))?;
+                    // a tool the scenario attached rides on its link's transform
+                    self.log_collider_shapes(&format!("{path}/tool"), world, &tool, rgb(TOOL))?;
+                }
+            }
+            Ok(())
+        }
+
+        /// Draws the colliders `handles` (poses relative to their body) at entity `path`.
+        fn log_collider_shapes(
+            &mut self,
+            path: &str,
+            world: &sim::world::World,
+            handles: &[ColliderHandle],
+            color: Color,
+        ) -> Result<(), rerun::RecordingStreamError> {
+            {
                 let (mut capsules, mut boxes) = (Vec::new(), Vec::new());
                 let mut mesh = (Vec::new(), Vec::new());
-                for handle in colliders {
+                for handle in handles {
                     let Some(collider) = world.physics.colliders.get(*handle) else {
                         continue;
                     };
@@ -316,7 +334,6 @@ mod active {
                         _ => triangles_of(collider.shape(), &local, &mut mesh),
                     }
                 }
-                let path = format!("{base}/arm/{link}");
                 if !capsules.is_empty() {
                     self.stream.log_static(
                         format!("{path}/capsules"),

@@ -960,3 +960,134 @@ fn sim_refuses_the_other_primitives_metric_before_running() {
         "{err}"
     );
 }
+
+/// A 6-joint arm of the user's own — OBJ, STL and COLLADA meshes found through `package://`,
+/// a two-finger gripper whose second finger mimics the first, no tool of ours — runs `sim peg`
+/// with the `[tool]` table attaching the peg and `home = "ik"`; the recording draws the
+/// attached peg on its link.
+#[test]
+fn sim_peg_on_a_user_arm_with_a_gripper_and_a_tool_table() {
+    use sim::mesh::{MeshFormat, TriangleMesh};
+    let dir = tempfile::tempdir().unwrap();
+    let package = dir.path().join("my_arm_description");
+    std::fs::create_dir_all(package.join("meshes")).unwrap();
+    std::fs::create_dir_all(package.join("urdf")).unwrap();
+    // (joint height above the previous joint, axis, effort, mass, body length, radius)
+    let links = [
+        (0.0, "0 0 1", 150.0, 4.0, 0.25, 0.07),
+        (0.25, "0 1 0", 150.0, 4.0, 0.40, 0.065),
+        (0.40, "0 1 0", 80.0, 3.0, 0.20, 0.06),
+        (0.20, "0 0 1", 30.0, 1.5, 0.20, 0.05),
+        (0.20, "0 1 0", 30.0, 1.2, 0.08, 0.05),
+        (0.08, "0 0 1", 20.0, 0.5, 0.05, 0.04),
+    ];
+    let formats = [MeshFormat::Obj, MeshFormat::Stl, MeshFormat::Collada];
+    let mut urdf = String::from("<robot name=\"my_arm\">\n");
+    let link = |name: &str, mass: f64, length: f64, radius: f64, k: usize| {
+        let format = formats[k % 3];
+        let file = format!("{name}.{}", format.extension());
+        TriangleMesh::frustum(radius, radius, 0.0, length, 12)
+            .write(&package.join("meshes").join(&file), format)
+            .unwrap();
+        let geometry = format!(
+            "<geometry><mesh filename=\"package://my_arm_description/meshes/{file}\"/></geometry>"
+        );
+        format!(
+            "<link name=\"{name}\"><inertial><origin xyz=\"0 0 {}\"/><mass value=\"{mass}\"/>\
+             <inertia ixx=\"0.02\" ixy=\"0\" ixz=\"0\" iyy=\"0.02\" iyz=\"0\" izz=\"0.01\"/>\
+             </inertial><visual>{geometry}</visual><collision>{geometry}</collision></link>\n",
+            0.5 * length
+        )
+    };
+    urdf += &link("base", 3.0, 0.1, 0.09, 0);
+    for (k, (height, axis, effort, mass, length, radius)) in links.iter().enumerate() {
+        let (parent, child) = (
+            if k == 0 {
+                "base".to_string()
+            } else {
+                format!("link{k}")
+            },
+            format!("link{}", k + 1),
+        );
+        urdf += &link(&child, *mass, *length, *radius, k + 1);
+        let height = if k == 0 { 0.1 } else { *height };
+        urdf += &format!(
+            "<joint name=\"joint{}\" type=\"revolute\"><parent link=\"{parent}\"/>\
+             <child link=\"{child}\"/><origin xyz=\"0 0 {height}\"/><axis xyz=\"{axis}\"/>\
+             <limit lower=\"-2.9\" upper=\"2.9\" velocity=\"2.0\" effort=\"{effort}\"/></joint>\n",
+            k + 1
+        );
+    }
+    // the flange frame, a gripper on it, two fingers (the second mimics the first)
+    urdf += "<link name=\"tool0\"/>\n<joint name=\"flange\" type=\"fixed\"><parent link=\"link6\"/>\
+             <child link=\"tool0\"/><origin xyz=\"0 0 0.05\"/></joint>\n";
+    urdf += &link("gripper", 0.4, 0.04, 0.045, 0);
+    urdf += "<joint name=\"gripper_mount\" type=\"fixed\"><parent link=\"tool0\"/>\
+             <child link=\"gripper\"/></joint>\n";
+    for (finger, side) in [("finger_left", 1.0), ("finger_right", -1.0)] {
+        urdf += &link(finger, 0.05, 0.05, 0.008, 1);
+        let mimic = if side < 0.0 {
+            "<mimic joint=\"finger_left_joint\" multiplier=\"1\"/>"
+        } else {
+            ""
+        };
+        urdf += &format!(
+            "<joint name=\"{finger}_joint\" type=\"prismatic\"><parent link=\"gripper\"/>\
+             <child link=\"{finger}\"/><origin xyz=\"0 {} 0.04\"/><axis xyz=\"0 {side} 0\"/>\
+             <limit lower=\"0\" upper=\"0.03\" velocity=\"0.1\" effort=\"20\"/>{mimic}</joint>\n",
+            0.02 * side
+        );
+    }
+    urdf += "</robot>\n";
+    let urdf_path = package.join("urdf/my_arm.urdf");
+    std::fs::write(&urdf_path, urdf).unwrap();
+    let text = common::scenario_text("peg.toml");
+    let (head, rest) = text.split_once("[robot]").unwrap();
+    let (_, tail) = rest.split_once("\n[demo]").unwrap();
+    let scenario = dir.path().join("peg-my-arm.toml");
+    std::fs::write(
+        &scenario,
+        format!(
+            "{head}[robot]\nurdf = {urdf_path:?}\nend_effector = \"tool0\"\nhome = \"ik\"\n\n\
+             [tool]\nshape = \"square\"\nwidth = 0.02\nlength = 0.12\nmass = 0.3\n\
+             offset = [0.0, 0.0, 0.09]\n\n[demo]{tail}"
+        ),
+    )
+    .unwrap();
+    let rrd = dir.path().join("my-arm.rrd");
+    let v = json(&[
+        "sim",
+        "peg",
+        "--scenario",
+        scenario.to_str().unwrap(),
+        "--metric",
+        "mse",
+        "--iters",
+        "12",
+        "--json",
+        "--rerun",
+        rrd.to_str().unwrap(),
+    ]);
+    let runs = v["runs"].as_array().unwrap();
+    assert_eq!(runs.len(), 2, "{v}");
+    for run in runs {
+        let class = run["class"].as_str().unwrap();
+        assert!(
+            ["success", "rim_contact", "missed"].contains(&class),
+            "the arm ran the setting: {run}"
+        );
+    }
+    #[cfg(feature = "rerun")]
+    {
+        let entities = recorded_entities(&rrd);
+        let base = "/world/runs/new_start/mse";
+        assert!(
+            entities.contains(&format!("{base}/arm/link6/tool/boxes")),
+            "{entities:?}"
+        );
+        assert!(
+            entities.contains(&format!("{base}/arm/finger_right/mesh")),
+            "{entities:?}"
+        );
+    }
+}

@@ -381,6 +381,19 @@ impl ArmModel {
         Some(offset)
     }
 
+    /// Extends the chain past its tip by a rigid frame `tip` at `pose` in the old tip's frame,
+    /// which becomes the tip, with `mass` attached (a tool the description lacks).
+    pub fn attach(&mut self, tip: &str, pose: Isometry3<f64>, mass: LinkMass) {
+        self.chain.push(ChainJoint {
+            name: format!("{}_{tip}", self.tip),
+            child: tip.to_string(),
+            origin: pose,
+            kind: JointKind::Fixed,
+        });
+        self.tip = tip.to_string();
+        self.masses.push(mass);
+    }
+
     /// Clamps `q` into the joint limits, `margin` radians inside each.
     pub fn clamp(&self, q: &mut [f64], margin: f64) {
         for (value, limit) in q.iter_mut().zip(&self.limits) {

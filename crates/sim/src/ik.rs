@@ -26,6 +26,12 @@ pub struct IkOptions {
     pub reach_linear: f64,
     /// Largest orientation error (rad) at which a target still counts as reached.
     pub reach_angular: f64,
+    /// Weight of the orientation rows against the position rows (m per rad) in each step;
+    /// below 1 a solve first moves the tip into place, which converges from far more seeds.
+    pub orientation_weight: f64,
+    /// Largest joint move of one iteration (rad); longer steps are shortened, so that a solve
+    /// from far away walks instead of jumping onto the joint limits.
+    pub max_step: f64,
 }
 
 impl Default for IkOptions {
@@ -39,6 +45,8 @@ impl Default for IkOptions {
             limit_margin: 1e-3,
             reach_linear: 5e-4,
             reach_angular: 5e-3,
+            orientation_weight: 1.0,
+            max_step: f64::INFINITY,
         }
     }
 }
@@ -78,12 +86,17 @@ pub fn solve(
     let damping2 = options.damping * options.damping;
     let mut error = Vector6::zeros();
     for iteration in 0..options.max_iters {
-        let (tip, jacobian) = arm.tip_jacobian(q.as_slice());
+        let (tip, mut jacobian) = arm.tip_jacobian(q.as_slice());
         error = pose_error(&tip, target);
         if error.fixed_rows::<3>(0).norm() < options.epsilon_linear
             && error.fixed_rows::<3>(3).norm() < options.epsilon_angular
         {
             break;
+        }
+        if options.orientation_weight != 1.0 {
+            let w = options.orientation_weight;
+            jacobian.fixed_rows_mut::<3>(3).scale_mut(w);
+            error.fixed_rows_mut::<3>(3).scale_mut(w);
         }
         let jjt = &jacobian * jacobian.transpose() + Matrix6::identity() * damping2;
         let Some(jjt_inv) = jjt.try_inverse() else {
@@ -96,6 +109,10 @@ pub fn solve(
         if iteration == 0 {
             let null = DVector::from_fn(n, |i, _| posture[i] - q[i]) * options.posture_gain;
             step += &null - &pseudo_inverse * (&jacobian * &null);
+        }
+        let longest = step.amax();
+        if longest > options.max_step {
+            step *= options.max_step / longest;
         }
         q += step;
         arm.clamp(q.as_mut_slice(), options.limit_margin);

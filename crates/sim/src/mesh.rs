@@ -41,16 +41,28 @@ impl TriangleMesh {
     /// A closed prism of `sides` faces around z, circumradius `radius`, from `-half_length` to
     /// `half_length`.
     pub fn prism(radius: f64, half_length: f64, sides: usize) -> TriangleMesh {
+        Self::frustum(radius, radius, -half_length, half_length, sides)
+    }
+
+    /// A closed frustum of `sides` faces around z: circumradius `bottom_radius` at `z0` and
+    /// `top_radius` at `z1` (`z0 < z1`).
+    pub fn frustum(
+        bottom_radius: f64,
+        top_radius: f64,
+        z0: f64,
+        z1: f64,
+        sides: usize,
+    ) -> TriangleMesh {
         let sides = sides.max(3);
         let mut vertices = Vec::with_capacity(2 * sides + 2);
-        for z in [-half_length, half_length] {
+        for (z, radius) in [(z0, bottom_radius), (z1, top_radius)] {
             for k in 0..sides {
                 let a = std::f64::consts::TAU * k as f64 / sides as f64;
                 vertices.push([radius * a.cos(), radius * a.sin(), z]);
             }
         }
-        vertices.push([0.0, 0.0, -half_length]);
-        vertices.push([0.0, 0.0, half_length]);
+        vertices.push([0.0, 0.0, z0]);
+        vertices.push([0.0, 0.0, z1]);
         let (bottom, top) = (2 * sides, 2 * sides + 1);
         let mut triangles = Vec::with_capacity(4 * sides);
         for k in 0..sides {

@@ -5,17 +5,29 @@ use std::path::{Path, PathBuf};
 
 use crate::error::{Result, SimError};
 
-/// The arm a scenario runs when it names none, relative to the `scenarios` folder.
-pub(crate) fn default_urdf() -> PathBuf {
-    PathBuf::from("../assets/robots/panda7/panda7.urdf")
-}
-
 /// The error for `field` of the scenario at `path`.
 pub(crate) fn field_error(path: &Path, field: &str, message: impl std::fmt::Display) -> SimError {
     SimError::Scenario {
         path: path.to_path_buf(),
         field: field.to_string(),
         message: message.to_string(),
+    }
+}
+
+/// An error building the scenario's arm as a scenario error naming the field its message
+/// starts with (`robot.home: ...`, `tool.width: ...`); a URDF error keeps naming the URDF.
+pub(crate) fn arm_error(path: &Path, error: SimError) -> SimError {
+    match error {
+        SimError::Invalid(message) | SimError::Unreachable(message) => {
+            let named = message.split_once(": ").filter(|(field, _)| {
+                (field.starts_with("robot.") || field.starts_with("tool.")) && !field.contains(' ')
+            });
+            match named {
+                Some((field, rest)) => field_error(path, field, rest),
+                None => field_error(path, "robot", message),
+            }
+        }
+        other => other,
     }
 }
 

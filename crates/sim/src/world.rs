@@ -115,7 +115,8 @@ impl PhysicsSettings {
 }
 
 /// Position-servo gains of one joint (N·m/rad and N·m·s/rad).
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct ServoGains {
     /// Stiffness.
     pub kp: f64,
@@ -147,7 +148,8 @@ pub struct ArmSpec {
 }
 
 /// How a link's collision mesh becomes rapier colliders (primitives stay primitives).
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
 pub enum MeshCollision {
     /// One convex hull per mesh: cheap contacts, concave parts filled in.
     #[default]
@@ -205,6 +207,8 @@ pub struct ArmHandles {
     pub bodies: HashMap<String, RigidBodyHandle>,
     /// Colliders of each URDF link.
     pub colliders: HashMap<String, Vec<ColliderHandle>>,
+    /// Colliders of the tool (those of [`ArmSpec::tool_links`], or the bar a scenario attached).
+    pub tool: Vec<ColliderHandle>,
     /// Servo gains, indexed like `q`.
     pub gains: Vec<ServoGains>,
 }
@@ -230,6 +234,19 @@ impl World {
         q0: &DVector<f64>,
     ) -> Result<Self> {
         let robot = crate::description::read_robot(urdf, &spec.package_paths)?;
+        Self::with_robot(&robot, urdf, model, spec, settings, q0)
+    }
+
+    /// Loads the parsed description `robot` (read from `urdf`, its meshes resolved) into a new
+    /// world, as [`Self::with_arm`] does.
+    pub fn with_robot(
+        robot: &rapier3d_urdf::urdf_rs::Robot,
+        urdf: &Path,
+        model: ArmModel,
+        spec: &ArmSpec,
+        settings: &PhysicsSettings,
+        q0: &DVector<f64>,
+    ) -> Result<Self> {
         if spec.gains.len() != model.dof() {
             return Err(SimError::Invalid(format!(
                 "{} servo gains given for an arm with {} joints",
@@ -259,7 +276,7 @@ impl World {
             ..UrdfLoaderOptions::default()
         };
         // resolved mesh filenames are absolute or relative to the working directory
-        let loaded = UrdfRobot::from_robot(&robot, options, Path::new("."));
+        let loaded = UrdfRobot::from_robot(robot, options, Path::new("."));
         let link_names: Vec<String> = loaded
             .links
             .iter()
@@ -273,6 +290,7 @@ impl World {
         );
         let mut bodies = HashMap::new();
         let mut colliders = HashMap::new();
+        let mut tool = Vec::new();
         for (name, link) in link_names.iter().zip(&handles.links) {
             bodies.insert(name.clone(), link.body);
             let group = if spec.base_links.contains(name) {
@@ -283,6 +301,9 @@ impl World {
                 groups::ARM
             };
             let list: Vec<ColliderHandle> = link.colliders.iter().map(|c| c.handle).collect();
+            if group == groups::TOOL {
+                tool.extend_from_slice(&list);
+            }
             for handle in &list {
                 if let Some(collider) = physics.colliders.get_mut(*handle) {
                     collider.set_collision_groups(groups::of(group));
@@ -322,6 +343,7 @@ impl World {
             joint_links,
             bodies,
             colliders,
+            tool,
             gains: spec.gains.clone(),
         };
         let mut world = Self {

@@ -18,7 +18,11 @@ fn error_of(dir: &Path, name: &str, text: &str) -> String {
 fn the_shipped_scenario_loads_and_its_demo_ends_with_a_vertical_descent() {
     let scenario = PegScenario::load(&shipped()).unwrap();
     assert_eq!(scenario.settings.len(), 2);
-    assert!(scenario.urdf.exists(), "{}", scenario.urdf.display());
+    assert!(
+        scenario.robot.urdf.exists(),
+        "{}",
+        scenario.robot.urdf.display()
+    );
     let demo = scenario.demonstration().unwrap();
     assert_eq!(demo.dim(), 3);
     let p = demo.positions();

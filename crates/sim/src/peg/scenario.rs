@@ -2,13 +2,16 @@
 
 use std::path::{Path, PathBuf};
 
+use nalgebra::{Isometry3, Translation3, Vector3};
+
 use serde::{Deserialize, Serialize};
 
 use super::demo::PegDemoSpec;
 use super::scene::{HoleBlock, PegTask};
 use crate::error::Result;
 use crate::perturbation::Perturbation;
-use crate::scenario::{beside, default_urdf, field_error, read_toml};
+use crate::robot::{Rig, RobotSpec, ToolSpec};
+use crate::scenario::{arm_error, field_error, read_toml};
 
 /// A peg-in-hole scenario file.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -16,12 +19,12 @@ use crate::scenario::{beside, default_urdf, field_error, read_toml};
 pub struct PegScenario {
     /// Seed of the demonstration and of every random choice of a run.
     pub seed: u64,
-    /// The arm's URDF, relative to the scenario file.
-    #[serde(default = "default_urdf")]
-    pub urdf: PathBuf,
-    /// Folders searched for the URDF's `package://` meshes, relative to the scenario file.
+    /// The arm (`[robot]`); the repository's panda7, which carries the peg, when absent.
     #[serde(default)]
-    pub package_paths: Vec<PathBuf>,
+    pub robot: RobotSpec,
+    /// The bar attached to the end effector (`[tool]`); absent: the URDF carries the tool.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub tool: Option<ToolSpec>,
     /// How the demonstration is scripted.
     pub demo: PegDemoSpec,
     /// The hole the demonstration goes into.
@@ -87,12 +90,13 @@ impl PegScenario {
     /// after the scenario's own.
     pub fn load_with_packages(path: &Path, package_paths: &[PathBuf]) -> Result<Self> {
         let mut scenario: PegScenario = read_toml(path)?;
-        scenario.urdf = beside(path, &scenario.urdf);
-        for package in &mut scenario.package_paths {
-            *package = beside(path, package);
-        }
-        scenario.package_paths.extend_from_slice(package_paths);
+        scenario.robot.locate_beside(path, package_paths);
         scenario.validate(path)?;
+        let targets = scenario.reach_targets();
+        scenario
+            .robot
+            .resolve_home(scenario.tool.as_mut(), &targets)
+            .map_err(|e| arm_error(path, e))?;
         scenario.check_reach(path)?;
         Ok(scenario)
     }
@@ -172,9 +176,9 @@ impl PegScenario {
     /// place it (the start, the hole's top, the insertion's end) or a hole block inside the
     /// arm's base; the error names the field.
     pub fn check_reach(&self, path: &Path) -> Result<()> {
-        let (world, _, home) =
-            crate::tool::panda_with_peg(&self.urdf, &self.package_paths, &Default::default())?;
-        let arm = crate::reach::Workspace::of(&world, &home);
+        let rig = Rig::new(&self.robot, self.tool.as_ref(), &Default::default())
+            .map_err(|e| arm_error(path, e))?;
+        let arm = crate::reach::Workspace::of(&rig.world, &rig.home);
         let down = crate::tool::peg_down();
         // the block's corner is its farthest point from the centre
         let half = 0.5 * self.hole.outer_side * std::f64::consts::SQRT_2;
@@ -197,6 +201,23 @@ impl PegScenario {
         Ok(())
     }
 
+    /// Where the tool must go, pointing down: the demonstration's start first, then the hole's
+    /// top and insertion end, then each setting's start and hole.
+    pub fn reach_targets(&self) -> Vec<Isometry3<f64>> {
+        let down = crate::tool::peg_down();
+        let at =
+            |p: nalgebra::Point3<f64>| Isometry3::from_parts(Translation3::from(p.coords), down);
+        let point = |v: [f64; 3]| nalgebra::Point3::from(Vector3::from(v));
+        let mut targets = vec![at(point(self.demo.start))];
+        for hole in std::iter::once(self.hole).chain(self.settings.iter().map(|s| self.hole_for(s)))
+        {
+            targets.push(at(hole.axis_point(0.0)));
+            targets.push(at(hole.axis_point(self.task.insertion)));
+        }
+        targets.extend(self.settings.iter().map(|s| at(point(s.start))));
+        targets
+    }
+
     /// The hole of `setting`.
     pub fn hole_for(&self, setting: &PegSetting) -> HoleBlock {
         HoleBlock {
@@ -207,8 +228,9 @@ impl PegScenario {
 
     /// The physics task of `setting`.
     pub fn task_for(&self, setting: &PegSetting) -> PegTask {
-        let mut task = PegTask::new(&self.urdf, self.hole_for(setting));
-        task.package_paths = self.package_paths.clone();
+        let mut task = PegTask::new(&self.robot.urdf, self.hole_for(setting));
+        task.robot = self.robot.clone();
+        task.tool = self.tool;
         task.success_depth = self.task.success_depth;
         task.settle = self.task.settle;
         task.force_limit = self.task.force_limit;

@@ -5,7 +5,7 @@
 //! `success_depth` below the hole's top, inside the hole. Nothing is decided from the
 //! trajectory's geometry alone.
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 use nalgebra::{DVector, Isometry3, Point3, Translation3, UnitQuaternion};
 use rapier3d::prelude::ColliderHandle;
@@ -14,7 +14,8 @@ use serde::{Deserialize, Serialize};
 use crate::controller::{Command, SceneFrame, TipPath, Tracker, follow};
 use crate::error::{InvalidValue, Result};
 use crate::perturbation::Perturbation;
-use crate::tool::{PEG_LINK, panda_with_peg, peg_down};
+use crate::robot::{Rig, RobotSpec, ToolSpec};
+use crate::tool::peg_down;
 use crate::world::{PhysicsSettings, World, groups};
 
 /// The hole block: a square through-hole in a block standing on the table (z = 0).
@@ -118,10 +119,10 @@ impl HoleBlock {
 /// Everything fixed about a peg-in-hole episode except the trajectory.
 #[derive(Clone, Debug)]
 pub struct PegTask {
-    /// The arm's URDF.
-    pub urdf: PathBuf,
-    /// Folders searched for the URDF's `package://` meshes besides its ancestors.
-    pub package_paths: Vec<PathBuf>,
+    /// The arm (its home posture resolved).
+    pub robot: RobotSpec,
+    /// The bar attached to the end effector; `None`: the URDF carries the tool.
+    pub tool: Option<ToolSpec>,
     /// The hole.
     pub hole: HoleBlock,
     /// Depth below the hole's top the tip must reach (m).
@@ -139,12 +140,12 @@ pub struct PegTask {
 }
 
 impl PegTask {
-    /// The task with the arm at `urdf`, the given hole, depth 20 mm, settle 0.5 s, force limit
+    /// The task with the repository's arm at `urdf`, the given hole, depth 20 mm, settle 0.5 s, force limit
     /// 100 N.
     pub fn new(urdf: &Path, hole: HoleBlock) -> Self {
         Self {
-            urdf: urdf.to_path_buf(),
-            package_paths: Vec::new(),
+            robot: RobotSpec::panda7(urdf),
+            tool: None,
             hole,
             success_depth: 0.02,
             settle: 0.5,
@@ -227,8 +228,11 @@ impl PegScene {
     pub fn new(task: &PegTask) -> Result<Self> {
         task.hole.validate("hole")?;
         task.perturbation.validate("perturbation")?;
-        let (mut world, tip_offset, posture) =
-            panda_with_peg(&task.urdf, &task.package_paths, &task.physics)?;
+        let Rig {
+            mut world,
+            tip,
+            home,
+        } = Rig::new(&task.robot, task.tool.as_ref(), &task.physics)?;
         world.add_table(0.5);
         let block = task
             .hole
@@ -251,8 +255,8 @@ impl PegScene {
             world,
             task: task.clone(),
             block,
-            tip_link: (PEG_LINK.to_string(), tip_offset),
-            posture,
+            tip_link: tip,
+            posture: home,
         })
     }
 
@@ -299,13 +303,7 @@ impl PegScene {
         let force_limit = self.task.force_limit;
         let mut protective_stop = None;
         let block = self.block.clone();
-        let peg_colliders = self
-            .world
-            .arm
-            .colliders
-            .get(&link)
-            .cloned()
-            .unwrap_or_default();
+        let peg_colliders = self.world.arm.tool.clone();
         let result = follow(
             &mut self.world,
             &mut tracker,

@@ -19,7 +19,6 @@ use crate::error::Result;
 use crate::perturbation::Perturbation;
 use crate::task::{Primitive, Task, TaskOutcome};
 use crate::task_frame::{FrameChoice, push_frame};
-use crate::tool::TOOL_HALF_WIDTH;
 
 impl TaskOutcome for PushOutcome {
     fn success(&self) -> bool {
@@ -39,7 +38,7 @@ impl TaskOutcome for PushOutcome {
 impl PushScenario {
     /// The scenario's demonstrations, in world coordinates.
     pub fn demonstrations(&self) -> Result<Vec<Trajectory>> {
-        push_demos(&self.demo, &self.block, TOOL_HALF_WIDTH, self.seed)
+        push_demos(&self.demo, &self.block, self.tool_half_width(), self.seed)
     }
 }
 
@@ -95,7 +94,7 @@ impl Task for PushScenario {
             &block,
             setting.target,
             self.demo.push_height,
-            TOOL_HALF_WIDTH,
+            self.tool_half_width(),
         )?;
         let t_contact = reference.start_time() + CONTACT_PHASE * reference.duration();
         let v = |p: nalgebra::Vector3<f64>| DVector::from_column_slice(p.as_slice());

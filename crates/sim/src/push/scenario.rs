@@ -8,7 +8,8 @@ use super::demo::PushDemoSpec;
 use super::scene::{PushBlock, PushTask};
 use crate::error::Result;
 use crate::perturbation::Perturbation;
-use crate::scenario::{beside, default_urdf, field_error, read_toml};
+use crate::robot::{Rig, RobotSpec, ToolSpec};
+use crate::scenario::{arm_error, field_error, read_toml};
 
 /// A pushing scenario file.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -16,12 +17,12 @@ use crate::scenario::{beside, default_urdf, field_error, read_toml};
 pub struct PushScenario {
     /// Seed of the demonstrations and of every random choice of a run.
     pub seed: u64,
-    /// The arm's URDF, relative to the scenario file.
-    #[serde(default = "default_urdf")]
-    pub urdf: PathBuf,
-    /// Folders searched for the URDF's `package://` meshes, relative to the scenario file.
+    /// The arm (`[robot]`); the repository's panda7, which carries the peg, when absent.
     #[serde(default)]
-    pub package_paths: Vec<PathBuf>,
+    pub robot: RobotSpec,
+    /// The bar attached to the end effector (`[tool]`); absent: the URDF carries the tool.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub tool: Option<ToolSpec>,
     /// How the demonstrations are scripted.
     pub demo: PushDemoSpec,
     /// The block the demonstrations push (its `centre` is where they find it).
@@ -92,12 +93,13 @@ impl PushScenario {
     /// after the scenario's own.
     pub fn load_with_packages(path: &Path, package_paths: &[PathBuf]) -> Result<Self> {
         let mut scenario: PushScenario = read_toml(path)?;
-        scenario.urdf = beside(path, &scenario.urdf);
-        for package in &mut scenario.package_paths {
-            *package = beside(path, package);
-        }
-        scenario.package_paths.extend_from_slice(package_paths);
+        scenario.robot.locate_beside(path, package_paths);
         scenario.validate(path)?;
+        let targets = scenario.reach_targets();
+        scenario
+            .robot
+            .resolve_home(scenario.tool.as_mut(), &targets)
+            .map_err(|e| arm_error(path, e))?;
         scenario.check_reach(path)?;
         Ok(scenario)
     }
@@ -106,9 +108,9 @@ impl PushScenario {
     /// place it (the start, the contact on the block's face, the push's end) or a block inside
     /// the arm's base; the error names the field.
     pub fn check_reach(&self, path: &Path) -> Result<()> {
-        let (world, _, home) =
-            crate::tool::panda_with_peg(&self.urdf, &self.package_paths, &Default::default())?;
-        let arm = crate::reach::Workspace::of(&world, &home);
+        let rig = Rig::new(&self.robot, self.tool.as_ref(), &Default::default())
+            .map_err(|e| arm_error(path, e))?;
+        let arm = crate::reach::Workspace::of(&rig.world, &rig.home);
         let half = 0.5 * self.block.side * std::f64::consts::SQRT_2;
         let check = |start_field: &str,
                      block_field: &str,
@@ -121,9 +123,7 @@ impl PushScenario {
                 centre,
                 ..self.block
             };
-            let mut task = PushTask::new(&self.urdf, block, target);
-            task.package_paths = self.package_paths.clone();
-            let tool = task.tool_orientation();
+            let tool = PushTask::new(&self.robot.urdf, block, target).tool_orientation();
             arm.reach(start, tool)
                 .map_err(|m| field_error(path, start_field, m))?;
             arm.clear_of_base(centre, half)
@@ -132,7 +132,7 @@ impl PushScenario {
                 &block,
                 target,
                 self.demo.push_height,
-                crate::tool::TOOL_HALF_WIDTH,
+                self.tool_half_width(),
             )
             .map_err(|e| field_error(path, target_field, e.to_string()))?;
             arm.reach(contact.into(), tool)
@@ -228,14 +228,40 @@ impl PushScenario {
         Ok(())
     }
 
+    /// Where the tool must go, turned to its push: the demonstrations' start first, then each
+    /// setting's start.
+    pub fn reach_targets(&self) -> Vec<nalgebra::Isometry3<f64>> {
+        let at = |start: [f64; 3], block: [f64; 2], target: [f64; 2]| {
+            let block = PushBlock {
+                centre: block,
+                ..self.block
+            };
+            nalgebra::Isometry3::from_parts(
+                nalgebra::Translation3::new(start[0], start[1], start[2]),
+                PushTask::new(&self.robot.urdf, block, target).tool_orientation(),
+            )
+        };
+        std::iter::once(at(self.demo.start, self.block.centre, self.demo.target))
+            .chain(self.settings.iter().map(|s| at(s.start, s.block, s.target)))
+            .collect()
+    }
+
+    /// Half the width of the tool's pushing face (m): the `[tool]` bar's, or the repository
+    /// peg's when the URDF carries the tool.
+    pub fn tool_half_width(&self) -> f64 {
+        self.tool
+            .map_or(crate::tool::TOOL_HALF_WIDTH, |tool| tool.half_width())
+    }
+
     /// The physics task of `setting`.
     pub fn task_for(&self, setting: &PushSetting) -> PushTask {
         let block = PushBlock {
             centre: setting.block,
             ..self.block
         };
-        let mut task = PushTask::new(&self.urdf, block, setting.target);
-        task.package_paths = self.package_paths.clone();
+        let mut task = PushTask::new(&self.robot.urdf, block, setting.target);
+        task.robot = self.robot.clone();
+        task.tool = self.tool;
         task.tolerance = self.task.tolerance;
         task.topple_angle = self.task.topple_degrees.to_radians();
         task.settle = self.task.settle;

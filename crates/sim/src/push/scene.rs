@@ -2,7 +2,7 @@
 //! serves as the pusher) along an adapted tip trajectory; the outcome is where friction and
 //! contacts leave the block.
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 use nalgebra::{DVector, Isometry3, Point3, Vector3};
 use rapier3d::prelude::*;
@@ -11,7 +11,8 @@ use serde::{Deserialize, Serialize};
 use crate::controller::{Command, SceneFrame, TipPath, Tracker, follow};
 use crate::convert::{from_glam_pose, to_glam_pose};
 use crate::error::{InvalidValue, Result};
-use crate::tool::{PEG_LINK, panda_with_peg, peg_down};
+use crate::robot::{Rig, RobotSpec, ToolSpec};
+use crate::tool::peg_down;
 use crate::world::{PhysicsSettings, World, groups};
 
 /// The pushed block.
@@ -67,10 +68,10 @@ impl PushBlock {
 /// A pushing episode's fixed parts.
 #[derive(Clone, Debug)]
 pub struct PushTask {
-    /// The arm's URDF.
-    pub urdf: PathBuf,
-    /// Folders searched for the URDF's `package://` meshes besides its ancestors.
-    pub package_paths: Vec<PathBuf>,
+    /// The arm (its home posture resolved).
+    pub robot: RobotSpec,
+    /// The bar attached to the end effector; `None`: the URDF carries the tool.
+    pub tool: Option<ToolSpec>,
     /// The block.
     pub block: PushBlock,
     /// Where the block should end (m, world x and y).
@@ -105,11 +106,11 @@ impl PushTask {
         nalgebra::UnitQuaternion::from_axis_angle(&Vector3::z_axis(), self.block_yaw()) * peg_down()
     }
 
-    /// A task with a 2 cm tolerance, 30° topple angle and 0.5 s settle.
+    /// A task with the repository's arm at `urdf`, a 2 cm tolerance, 30° topple angle and 0.5 s settle.
     pub fn new(urdf: &Path, block: PushBlock, target: [f64; 2]) -> Self {
         Self {
-            urdf: urdf.to_path_buf(),
-            package_paths: Vec::new(),
+            robot: RobotSpec::panda7(urdf),
+            tool: None,
             block,
             target,
             tolerance: 0.02,
@@ -180,7 +181,7 @@ pub struct PushScene {
     pub task: PushTask,
     /// The block's body and collider.
     pub block: (RigidBodyHandle, ColliderHandle),
-    tip_offset: Isometry3<f64>,
+    tip_link: (String, Isometry3<f64>),
     posture: DVector<f64>,
 }
 
@@ -189,8 +190,11 @@ impl PushScene {
     pub fn new(task: &PushTask) -> Result<Self> {
         task.block.validate("block")?;
         task.perturbation.validate("perturbation")?;
-        let (mut world, tip_offset, posture) =
-            panda_with_peg(&task.urdf, &task.package_paths, &task.physics)?;
+        let Rig {
+            mut world,
+            tip: tip_link,
+            home: posture,
+        } = Rig::new(&task.robot, task.tool.as_ref(), &task.physics)?;
         world.add_table(task.block.friction);
         let b = &task.block;
         let half = 0.5 * b.side;
@@ -219,7 +223,7 @@ impl PushScene {
             world,
             task: task.clone(),
             block: (body, collider),
-            tip_offset,
+            tip_link,
             posture,
         })
     }
@@ -250,16 +254,10 @@ impl PushScene {
                 abort: Some(error.to_string()),
             });
         }
-        let tool = self
-            .world
-            .arm
-            .colliders
-            .get(PEG_LINK)
-            .cloned()
-            .unwrap_or_default();
+        let tool = self.world.arm.tool.clone();
+        let (link, offset) = self.tip_link.clone();
         let block_collider = self.block.1;
         let mut contact_steps = 0;
-        let offset = self.tip_offset;
         let block_body = self.block.0;
         let half = 0.5 * self.task.block.side;
         let target = self.task.target;
@@ -268,7 +266,7 @@ impl PushScene {
             contact_steps += !contacts.is_empty() as usize;
             let pose = from_glam_pose(world.physics.bodies[block_body].position());
             let tip = world
-                .link_pose(PEG_LINK)
+                .link_pose(&link)
                 .map(|p| Point3::from((p * offset).translation.vector))
                 .unwrap_or_else(|| Point3::new(f64::NAN, f64::NAN, f64::NAN));
             let distance = ((pose.translation.x - target[0]).powi(2)
@@ -290,7 +288,7 @@ impl PushScene {
             &mut tracker,
             &path,
             self.task.settle,
-            PEG_LINK,
+            &link,
             &offset,
             observer,
         );
