@@ -136,7 +136,8 @@ impl RobotSpec {
     /// scenario's first demonstration point): IK from the middle of the joint ranges and from
     /// seeded postures about it, for each quarter turn of a `[tool]` bar about its own axis (a symmetry of
     /// its square or round section, so the same tool), keeping the posture from which IK
-    /// reaches the most of `targets`, then the one farthest from every limit; the bar's chosen
+    /// reaches the most of `targets`, then the one whose postures at home and at every target
+    /// stay farthest from the joint limits; the bar's chosen
     /// turn is written into `tool.rpy`. Joint values are checked against the limits.
     pub fn resolve_home(
         &mut self,
@@ -185,11 +186,16 @@ impl RobotSpec {
                     continue;
                 }
                 let q = solution.q;
-                let reached = targets[1..]
-                    .iter()
-                    .filter(|t| ik::solve(&model, t, &q, &q, &options).reached)
-                    .count();
-                let clearance = limit_clearance(&model, q.as_slice());
+                // the paths run between these postures: the worst margin over all of them
+                let mut reached = 0;
+                let mut clearance = limit_clearance(&model, q.as_slice());
+                for target in &targets[1..] {
+                    let there = ik::solve(&model, target, &q, &q, &options);
+                    if there.reached {
+                        reached += 1;
+                        clearance = clearance.min(limit_clearance(&model, there.q.as_slice()));
+                    }
+                }
                 let better = best
                     .as_ref()
                     .is_none_or(|(r, c, _, _)| reached > *r || (reached == *r && clearance > *c));

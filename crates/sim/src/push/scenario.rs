@@ -228,22 +228,35 @@ impl PushScenario {
         Ok(())
     }
 
-    /// Where the tool must go, turned to its push: the demonstrations' start first, then each
-    /// setting's start.
+    /// Where the tool must go, turned to its push: the demonstrations' start first, then their
+    /// contact on the block's face and push end, then each setting's start, contact and end (a
+    /// push whose points cannot be placed contributes its start only).
     pub fn reach_targets(&self) -> Vec<nalgebra::Isometry3<f64>> {
-        let at = |start: [f64; 3], block: [f64; 2], target: [f64; 2]| {
+        let pushes = std::iter::once((self.demo.start, self.block.centre, self.demo.target))
+            .chain(self.settings.iter().map(|s| (s.start, s.block, s.target)));
+        let mut targets = Vec::new();
+        for (start, centre, target) in pushes {
             let block = PushBlock {
-                centre: block,
+                centre,
                 ..self.block
             };
-            nalgebra::Isometry3::from_parts(
-                nalgebra::Translation3::new(start[0], start[1], start[2]),
-                PushTask::new(&self.robot.urdf, block, target).tool_orientation(),
-            )
-        };
-        std::iter::once(at(self.demo.start, self.block.centre, self.demo.target))
-            .chain(self.settings.iter().map(|s| at(s.start, s.block, s.target)))
-            .collect()
+            let tool = PushTask::new(&self.robot.urdf, block, target).tool_orientation();
+            let at = |p: [f64; 3]| {
+                nalgebra::Isometry3::from_parts(nalgebra::Translation3::new(p[0], p[1], p[2]), tool)
+            };
+            targets.push(at(start));
+            let points = super::demo::push_points(
+                &block,
+                target,
+                self.demo.push_height,
+                self.tool_half_width(),
+            );
+            if let Ok((contact, end)) = points {
+                targets.push(at(contact.into()));
+                targets.push(at(end.into()));
+            }
+        }
+        targets
     }
 
     /// Half the width of the tool's pushing face (m): the `[tool]` bar's, or the repository
