@@ -122,6 +122,13 @@ impl RobotSpec {
         }
     }
 
+    /// The arm's name in tables and records: its URDF's file stem (`panda7`, `iiwa14`).
+    pub fn name(&self) -> String {
+        self.urdf
+            .file_stem()
+            .map_or_else(|| "robot".into(), |s| s.to_string_lossy().into_owned())
+    }
+
     /// Paths written in the scenario at `scenario` made relative to its folder, then
     /// `package_paths` (the command line's) appended.
     pub fn locate_beside(&mut self, scenario: &Path, package_paths: &[PathBuf]) {

@@ -243,3 +243,19 @@ fn the_panda7_rig_uses_the_peg_its_description_carries() {
     assert!((tip.translation.vector - model_tip.translation.vector).norm() < 1e-4);
     assert!(Point3::from(tip.translation.vector).z > 0.0);
 }
+
+#[test]
+fn the_iiwa_suite_draws_its_settings_for_the_iiwa() {
+    use sim::suite::{SetKind, Suite};
+    let suite = Suite::load(&workspace().join("scenarios/suite-iiwa.toml")).unwrap();
+    let (peg, _) = suite.peg_scenario(SetKind::Quick).unwrap();
+    let push = suite.push_scenario(SetKind::Quick).unwrap();
+    for (name, settings) in [
+        (peg.robot.name(), peg.settings.len()),
+        (push.robot.name(), push.settings.len()),
+    ] {
+        assert_eq!(name, "iiwa14");
+        assert_eq!(settings, suite.size(SetKind::Quick));
+    }
+    assert!(peg.tool.is_some() && push.tool.is_some());
+}

@@ -179,7 +179,12 @@ fn execute(scenarios: &Scenarios, job: &Job, encoders: &Encoders) -> Result<Exec
             tuned_learned,
         ),
     };
+    let robot = match job.task {
+        TaskKind::Peg => &scenarios.peg.robot,
+        TaskKind::Push => &scenarios.push.robot,
+    };
     let record = Record {
+        robot: robot.name(),
         task: job.task,
         set: scenarios.set,
         setting,

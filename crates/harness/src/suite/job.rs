@@ -108,6 +108,9 @@ impl JobKind {
 /// What one job measured.
 #[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct Record {
+    /// The arm (its URDF's file stem).
+    #[serde(default = "panda7")]
+    pub robot: String,
     /// The task.
     pub task: TaskKind,
     /// The suite set.
@@ -151,6 +154,11 @@ pub struct Record {
     pub frechet: f64,
     /// Wall time of the job (s).
     pub wall_seconds: f64,
+}
+
+/// Records written before the robot was recorded ran the repository's arm.
+fn panda7() -> String {
+    "panda7".into()
 }
 
 /// Records written before task frames existed adapted in the world.

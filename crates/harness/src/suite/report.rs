@@ -18,6 +18,9 @@ use crate::stats::{auc_lower_is_positive, mcnemar_exact, median, wilson_interval
 #[derive(Clone, Debug, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct Floor {
+    /// The arm the floor holds for (its URDF's file stem); absent: the repository's `panda7`.
+    #[serde(default = "primary_robot")]
+    pub robot: String,
     /// The task.
     pub task: TaskKind,
     /// The suite set.
@@ -36,6 +39,10 @@ pub struct Floor {
     pub min_success: f64,
 }
 
+fn primary_robot() -> String {
+    "panda7".into()
+}
+
 fn letters_weights() -> String {
     "letters".into()
 }
@@ -50,6 +57,8 @@ struct FloorsFile {
 /// Success of one combination under each declared perturbation, beside its nominal rate.
 #[derive(Clone, Debug, Serialize)]
 pub struct Robustness {
+    /// The arm (its URDF's file stem).
+    pub robot: String,
     /// The task.
     pub task: TaskKind,
     /// The suite set.
@@ -89,6 +98,8 @@ pub struct PerturbedRate {
 /// Success rate of one combination.
 #[derive(Clone, Debug, Serialize)]
 pub struct Rate {
+    /// The arm (its URDF's file stem).
+    pub robot: String,
     /// The task.
     pub task: TaskKind,
     /// The suite set.
@@ -128,6 +139,8 @@ pub struct Rate {
 /// How many settings of one task, set and frame some reference succeeded on.
 #[derive(Clone, Debug, Serialize)]
 pub struct Ceiling {
+    /// The arm (its URDF's file stem).
+    pub robot: String,
     /// The task.
     pub task: TaskKind,
     /// The suite set.
@@ -150,6 +163,8 @@ pub struct Ceiling {
 /// weights): McNemar's exact test on the discordant pairs.
 #[derive(Clone, Debug, Serialize)]
 pub struct Separation {
+    /// The arm (its URDF's file stem).
+    pub robot: String,
     /// The task.
     pub task: TaskKind,
     /// The suite set.
@@ -177,6 +192,8 @@ pub struct Separation {
 /// ROC AUC of one metric on one task.
 #[derive(Clone, Debug, Serialize)]
 pub struct Auc {
+    /// The arm (its URDF's file stem).
+    pub robot: String,
     /// The task.
     pub task: TaskKind,
     /// The suite set.
@@ -196,13 +213,22 @@ pub struct Auc {
 /// Success per combination under each perturbation (tuned jobs beside their perturbed
 /// executions); empty without `--perturb`.
 pub fn robustness(records: &[Record]) -> Vec<Robustness> {
-    type Key = (TaskKind, SetKind, FrameChoice, &'static str, String, String);
+    type Key = (
+        String,
+        TaskKind,
+        SetKind,
+        FrameChoice,
+        &'static str,
+        String,
+        String,
+    );
     let mut groups: BTreeMap<Key, Vec<&Record>> = BTreeMap::new();
     for r in records
         .iter()
         .filter(|r| r.kind == JobKind::Tuned.name() || r.kind == JobKind::Perturbed.name())
     {
         let key = (
+            r.robot.clone(),
             r.task,
             r.set,
             r.frame,
@@ -251,6 +277,7 @@ pub fn robustness(records: &[Record]) -> Vec<Robustness> {
                 .collect();
             let r = rs[0];
             Robustness {
+                robot: r.robot.clone(),
                 task: r.task,
                 set: r.set,
                 frame: r.frame,
@@ -273,12 +300,12 @@ pub fn robustness_markdown(rows: &[Robustness]) -> String {
         return String::new();
     };
     let mut s = String::from(
-        "\n## Under perturbations\n\nThe tuned adaptations executed again with faults the controller's model does not know; successes of runs (median task error in mm: the peg's lateral error at the hole, the block's distance from its target).\n\n| task | set | frame | metric | optimizer | nominal |",
+        "\n## Under perturbations\n\nThe tuned adaptations executed again with faults the controller's model does not know; successes of runs (median task error in mm: the peg's lateral error at the hole, the block's distance from its target).\n\n| robot | task | set | frame | metric | optimizer | nominal |",
     );
     for p in &first.perturbed {
         let _ = write!(s, " {} |", p.perturbation);
     }
-    s.push_str("\n|---|---|---|---|---|---|");
+    s.push_str("\n|---|---|---|---|---|---|---|");
     s.push_str(&"---|".repeat(first.perturbed.len()));
     s.push('\n');
     for r in rows {
@@ -289,7 +316,8 @@ pub fn robustness_markdown(rows: &[Robustness]) -> String {
         };
         let _ = write!(
             s,
-            "| {} | {} | {} | {metric} | {} | {}/{} ({:.1}) |",
+            "| {} | {} | {} | {} | {metric} | {} | {}/{} ({:.1}) |",
+            r.robot,
             r.task.name(),
             r.set.name(),
             r.frame.name(),
@@ -313,24 +341,33 @@ pub fn robustness_markdown(rows: &[Robustness]) -> String {
 }
 
 /// A setting of one task, set and frame.
-pub type SettingKey = (TaskKind, SetKind, FrameChoice, String);
+pub type SettingKey = (String, TaskKind, SetKind, FrameChoice, String);
 
 /// The settings on which some reference (shape-preserving map or reference grid) succeeded.
 pub fn attainable_settings(records: &[Record]) -> std::collections::BTreeSet<SettingKey> {
     records
         .iter()
         .filter(|r| r.kind == JobKind::Reference.name() && r.success)
-        .map(|r| (r.task, r.set, r.frame, r.setting.clone()))
+        .map(|r| (r.robot.clone(), r.task, r.set, r.frame, r.setting.clone()))
         .collect()
 }
 
 /// Success rate of every tuned combination, over all and over the attainable settings.
 pub fn rates(records: &[Record], attainable: &std::collections::BTreeSet<SettingKey>) -> Vec<Rate> {
-    type Key<'a> = (TaskKind, SetKind, FrameChoice, &'a str, &'a str, String);
+    type Key<'a> = (
+        &'a str,
+        TaskKind,
+        SetKind,
+        FrameChoice,
+        &'a str,
+        &'a str,
+        String,
+    );
     let mut groups: BTreeMap<Key, Vec<&Record>> = BTreeMap::new();
     for r in records.iter().filter(|r| r.kind == JobKind::Tuned.name()) {
         groups
             .entry((
+                r.robot.as_str(),
                 r.task,
                 r.set,
                 r.frame,
@@ -343,11 +380,19 @@ pub fn rates(records: &[Record], attainable: &std::collections::BTreeSet<Setting
     }
     groups
         .into_iter()
-        .map(|((task, set, frame, _, weights, optimizer), rs)| {
+        .map(|((robot, task, set, frame, _, weights, optimizer), rs)| {
             let successes = rs.iter().filter(|r| r.success).count();
             let on_attainable: Vec<&&Record> = rs
                 .iter()
-                .filter(|r| attainable.contains(&(r.task, r.set, r.frame, r.setting.clone())))
+                .filter(|r| {
+                    attainable.contains(&(
+                        r.robot.clone(),
+                        r.task,
+                        r.set,
+                        r.frame,
+                        r.setting.clone(),
+                    ))
+                })
                 .collect();
             let mut classes = BTreeMap::new();
             for r in &rs {
@@ -357,6 +402,7 @@ pub fn rates(records: &[Record], attainable: &std::collections::BTreeSet<Setting
                 median(&rs.iter().filter_map(|r| f(r)).collect::<Vec<_>>())
             };
             Rate {
+                robot: robot.to_string(),
                 task,
                 set,
                 frame,
@@ -384,27 +430,34 @@ pub fn ceilings(
     records: &[Record],
     attainable: &std::collections::BTreeSet<SettingKey>,
 ) -> Vec<Ceiling> {
-    let mut groups: BTreeMap<(TaskKind, SetKind, FrameChoice), Vec<&Record>> = BTreeMap::new();
+    type Key = (String, TaskKind, SetKind, FrameChoice);
+    let mut groups: BTreeMap<Key, Vec<&Record>> = BTreeMap::new();
     for r in records
         .iter()
         .filter(|r| r.kind == JobKind::Reference.name())
     {
-        groups.entry((r.task, r.set, r.frame)).or_default().push(r);
+        groups
+            .entry((r.robot.clone(), r.task, r.set, r.frame))
+            .or_default()
+            .push(r);
     }
     groups
         .into_iter()
-        .map(|((task, set, frame), rs)| {
+        .map(|((robot, task, set, frame), rs)| {
             let settings: std::collections::BTreeSet<&str> =
                 rs.iter().map(|r| r.setting.as_str()).collect();
             let grid: Vec<&&Record> = rs.iter().filter(|r| r.optimizer != "shape_map").collect();
             Ceiling {
+                robot: robot.clone(),
                 task,
                 set,
                 frame,
                 settings: settings.len(),
                 attainable: settings
                     .iter()
-                    .filter(|s| attainable.contains(&(task, set, frame, s.to_string())))
+                    .filter(|s| {
+                        attainable.contains(&(robot.clone(), task, set, frame, s.to_string()))
+                    })
                     .count(),
                 shape_map: rs
                     .iter()
@@ -420,11 +473,11 @@ pub fn ceilings(
 /// Per task, set, frame and optimiser: the learned metric (letter weights) against the task's
 /// classic metric, paired by setting.
 pub fn separations(records: &[Record]) -> Vec<Separation> {
-    type Key = (TaskKind, SetKind, FrameChoice, String);
+    type Key = (String, TaskKind, SetKind, FrameChoice, String);
     let mut learned: BTreeMap<Key, BTreeMap<&str, bool>> = BTreeMap::new();
     let mut baseline: BTreeMap<Key, BTreeMap<&str, bool>> = BTreeMap::new();
     for r in records.iter().filter(|r| r.kind == JobKind::Tuned.name()) {
-        let key = (r.task, r.set, r.frame, r.optimizer.clone());
+        let key = (r.robot.clone(), r.task, r.set, r.frame, r.optimizer.clone());
         if r.metric == MetricKind::Learned && r.weights == Weights::Letters.name() {
             learned
                 .entry(key)
@@ -447,8 +500,9 @@ pub fn separations(records: &[Record]) -> Vec<Separation> {
                 .collect();
             let only_learned = pairs.iter().filter(|p| p.0 && !p.1).count();
             let only_baseline = pairs.iter().filter(|p| !p.0 && p.1).count();
-            let (task, set, frame, optimizer) = key;
+            let (robot, task, set, frame, optimizer) = key;
             Some(Separation {
+                robot,
                 task,
                 set,
                 frame,
@@ -467,17 +521,21 @@ pub fn separations(records: &[Record]) -> Vec<Separation> {
 
 /// ROC AUC of every metric per task, set and frame over the tuned and random-Theta runs.
 pub fn aucs(records: &[Record]) -> Vec<Auc> {
-    let mut groups: BTreeMap<(TaskKind, SetKind, FrameChoice), Vec<&Record>> = BTreeMap::new();
+    let mut groups: BTreeMap<(String, TaskKind, SetKind, FrameChoice), Vec<&Record>> =
+        BTreeMap::new();
     // The references are not a metric's choice, and the grid would weigh them heavily: the AUC
     // stays over tuned and random-Theta runs.
     for r in records
         .iter()
         .filter(|r| r.kind == JobKind::Tuned.name() || r.kind == JobKind::Random.name())
     {
-        groups.entry((r.task, r.set, r.frame)).or_default().push(r);
+        groups
+            .entry((r.robot.clone(), r.task, r.set, r.frame))
+            .or_default()
+            .push(r);
     }
     let mut out = Vec::new();
-    for ((task, set, frame), rs) in groups {
+    for ((robot, task, set, frame), rs) in groups {
         let success: Vec<bool> = rs.iter().map(|r| r.success).collect();
         let mut columns: Vec<(&str, Vec<f64>)> = vec![
             (
@@ -496,6 +554,7 @@ pub fn aucs(records: &[Record]) -> Vec<Auc> {
         }
         for (name, costs) in columns {
             out.push(Auc {
+                robot: robot.clone(),
                 task,
                 set,
                 frame,
@@ -539,7 +598,8 @@ pub fn check_floors(rates: &[Rate], floors: &[Floor]) -> Vec<String> {
         .iter()
         .filter_map(|f| {
             let rate = rates.iter().find(|r| {
-                r.task == f.task
+                r.robot == f.robot
+                    && r.task == f.task
                     && r.set == f.set
                     && r.frame == f.frame
                     && r.metric == f.metric
@@ -548,7 +608,8 @@ pub fn check_floors(rates: &[Rate], floors: &[Floor]) -> Vec<String> {
             })?;
             (rate.rate < f.min_success).then(|| {
                 format!(
-                    "{} {} {} {} {}: {:.0} % < floor {:.0} %",
+                    "{} {} {} {} {} {}: {:.0} % < floor {:.0} %",
+                    f.robot,
                     f.task.name(),
                     f.set.name(),
                     f.frame.name(),
@@ -581,12 +642,13 @@ pub fn markdown(
 ) -> String {
     use std::fmt::Write as _;
     let mut s = String::from(
-        "# Scenario suite\n\nAttainable settings: some reference that no metric chose (the demonstration's shape-preserving map, or one of a fixed 5 x 5 log grid of Theta) succeeded there.\n\n| task | set | frame | settings | attainable | shape map succeeds | grid successes |\n|---|---|---|---|---|---|---|\n",
+        "# Scenario suite\n\nAttainable settings: some reference that no metric chose (the demonstration's shape-preserving map, or one of a fixed 5 x 5 log grid of Theta) succeeded there.\n\n| robot | task | set | frame | settings | attainable | shape map succeeds | grid successes |\n|---|---|---|---|---|---|---|---|\n",
     );
     for c in ceilings {
         let _ = writeln!(
             s,
-            "| {} | {} | {} | {} | {} ({:.0} %) | {} | {}/{} |",
+            "| {} | {} | {} | {} | {} | {} ({:.0} %) | {} | {}/{} |",
+            c.robot,
             c.task.name(),
             c.set.name(),
             c.frame.name(),
@@ -599,7 +661,7 @@ pub fn markdown(
         );
     }
     s.push_str(
-        "\n| task | set | frame | metric | optimizer | runs | success | Wilson 95 % | on attainable | failure classes | median learned | median MSE/MLE | median via mm | median wall s |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n",
+        "\n| robot | task | set | frame | metric | optimizer | runs | success | Wilson 95 % | on attainable | failure classes | median learned | median MSE/MLE | median via mm | median wall s |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n",
     );
     for r in rates {
         let classes: Vec<String> = r
@@ -610,7 +672,8 @@ pub fn markdown(
             .collect();
         let _ = writeln!(
             s,
-            "| {} | {} | {} | {} | {} | {} | {:.0} % | [{:.0}, {:.0}] % | {}/{} | {} | {:.2} | {:.3e} | {} | {:.2} |",
+            "| {} | {} | {} | {} | {} | {} | {} | {:.0} % | [{:.0}, {:.0}] % | {}/{} | {} | {:.2} | {:.3e} | {} | {:.2} |",
+            r.robot,
             r.task.name(),
             r.set.name(),
             r.frame.name(),
@@ -649,7 +712,8 @@ pub fn markdown(
             };
             let _ = writeln!(
                 s,
-                "- {} {} {} {}: learned {}/{} vs {} {}/{}; only learned {}, only {} {}; p = {}: {verdict}",
+                "- {} {} {} {} {}: learned {}/{} vs {} {}/{}; only learned {}, only {} {}; p = {}: {verdict}",
+                p.robot,
                 p.task.name(),
                 p.set.name(),
                 p.frame.name(),
@@ -670,11 +734,12 @@ pub fn markdown(
             );
         }
     }
-    s.push_str("\nROC AUC of each metric for predicting physical success (lower cost = success), over the tuned runs and the random-Theta runs:\n\n| task | set | frame | metric | AUC | successes | failures |\n|---|---|---|---|---|---|---|\n");
+    s.push_str("\nROC AUC of each metric for predicting physical success (lower cost = success), over the tuned runs and the random-Theta runs:\n\n| robot | task | set | frame | metric | AUC | successes | failures |\n|---|---|---|---|---|---|---|---|\n");
     for a in aucs {
         let _ = writeln!(
             s,
-            "| {} | {} | {} | {} | {} | {} | {} |",
+            "| {} | {} | {} | {} | {} | {} | {} | {} |",
+            a.robot,
             a.task.name(),
             a.set.name(),
             a.frame.name(),
@@ -702,6 +767,7 @@ mod tests {
 
     fn rate(weights: &str, value: f64) -> Rate {
         Rate {
+            robot: "panda7".into(),
             task: TaskKind::Peg,
             set: SetKind::Quick,
             frame: FrameChoice::Task,
@@ -724,6 +790,7 @@ mod tests {
 
     fn floor(weights: &str, min_success: f64) -> Floor {
         Floor {
+            robot: "panda7".into(),
             task: TaskKind::Peg,
             set: SetKind::Quick,
             frame: FrameChoice::Task,
@@ -741,5 +808,11 @@ mod tests {
         let breaches = check_floors(&rates, &[floor("letters", 0.5)]);
         assert_eq!(breaches.len(), 1, "{breaches:?}");
         assert!(breaches[0].contains("0 % < floor 50 %"), "{breaches:?}");
+        // a floor holds for its own arm only
+        let other = Floor {
+            robot: "iiwa14".into(),
+            ..floor("letters", 0.5)
+        };
+        assert!(check_floors(&rates, &[other]).is_empty());
     }
 }
