@@ -151,7 +151,12 @@ impl RobotSpec {
         tool: Option<&mut ToolSpec>,
         targets: &[Isometry3<f64>],
     ) -> Result<()> {
-        let (_, model) = self.chain(tool.as_deref())?;
+        // the description is read once; each turn of the bar extends a copy of its chain
+        let (_, bare) = self.chain(None)?;
+        if let Some(bar) = tool.as_deref() {
+            bar.validate()?;
+        }
+        let model = &bare;
         if let Home::Joints(q) = &self.home {
             if q.len() != model.dof() || !model.within_limits(q, 1e-9) {
                 return Err(SimError::Invalid(format!(
@@ -186,7 +191,10 @@ impl RobotSpec {
         // (targets reached, limit clearance, posture, turned bar)
         let mut best: Option<(usize, f64, DVector<f64>, Option<ToolSpec>)> = None;
         for turned in turns {
-            let (_, model) = self.chain(turned.as_ref())?;
+            let mut model = bare.clone();
+            if let Some(bar) = &turned {
+                bar.attach_to(&mut model)?;
+            }
             for seed in home_seeds(&model) {
                 let solution = ik::solve(&model, first, &seed, &seed, &walk);
                 if !solution.reached {
