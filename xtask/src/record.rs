@@ -1,7 +1,10 @@
 //! Rerun recordings of simulated runs (`--rerun FILE.rrd`), behind the `rerun` feature.
 //!
-//! Entity layout, per run under `world/runs/<setting>/<metric>/`: `arm/<link>` (primitive shapes
-//! with a per-step transform), the task's fixed boxes (`table`, `block` …), its moving objects
+//! Entity layout, per run under `world/runs/<setting>/<metric>/`: `arm/<link>` (a per-step
+//! transform) holding `visual/<k>` (the URDF's visuals: meshes as `Mesh3D`, primitives as boxes,
+//! cylinders, capsules and spheres), `collision` (the shapes rapier collides) and `tool` (a tool
+//! the scenario attached); the blueprint's scene view shows the visuals, a tab beside it the
+//! collision shapes. Then the task's fixed boxes (`table`, `block` …), its moving objects
 //! (e.g. the pushed `block`, a box per step), `adapted` (path), `desired` (labelled points),
 //! `target` and `tip` (points per step), `contacts` (tool–object contact points per step), the
 //! task's scalars per step on the `sim_time` timeline (`insertion_depth`,
@@ -114,8 +117,8 @@ mod active {
         TimePanel, TimeSeriesView, Vertical,
     };
     use rerun::{
-        Arrows3D, Boxes3D, Capsules3D, Color, LineStrips3D, Mesh3D, Points3D, RecordingStream,
-        RecordingStreamBuilder, Scalars, TextDocument, Transform3D,
+        Arrows3D, Boxes3D, Capsules3D, Color, Cylinders3D, Ellipsoids3D, LineStrips3D, Mesh3D,
+        Points3D, RecordingStream, RecordingStreamBuilder, Scalars, TextDocument, Transform3D,
     };
     use sim::controller::SceneFrame;
     use sim::rapier3d::prelude::{ColliderHandle, Pose, Shape, ShapeType};
@@ -160,40 +163,72 @@ mod active {
         stream: RecordingStream,
         output: lfd_core::io::StagedOutput,
         step: usize,
-        shapes_logged: bool,
         error: Option<anyhow::Error>,
-        /// Names of the runs begun, in order: one blueprint tab each.
-        runs: Vec<String>,
+        /// The runs begun, in order: one blueprint tab each.
+        runs: Vec<Run>,
+    }
+
+    /// A run of the recording: its name (`setting/metric`) and the links drawn for it (`None`
+    /// until its first step).
+    struct Run {
+        name: String,
+        links: Option<RunLinks>,
+    }
+
+    /// The arm's links a run draws.
+    #[derive(Default)]
+    struct RunLinks {
+        /// Links with any geometry: they get a transform per step.
+        drawn: Vec<String>,
+        /// Links the description gives visuals: the scene view hides their collision shapes.
+        with_visuals: Vec<String>,
     }
 
     /// The layout the recording opens with: a tab per run (`setting/metric`), each with the
-    /// scene in 3-D beside the run's physics series over simulated time, its tuning cost per
-    /// evaluation and its outcome.
-    fn blueprint(runs: &[String]) -> Blueprint {
-        let tabs = runs.iter().map(|run| {
-            let base = format!("/world/runs/{run}");
-            let scene = Spatial3DView::new(format!("{run}: scene"))
-                .with_origin("/world")
-                .with_contents([
+    /// scene in 3-D (the arm as its visuals show it, or tabbed beside it, as it collides) beside
+    /// the run's physics series over simulated time, its tuning cost per evaluation and its
+    /// outcome.
+    fn blueprint(runs: &[Run]) -> Blueprint {
+        let tabs =
+            runs.iter().map(|run| {
+                let name = run.name.as_str();
+                let base = format!("/world/runs/{name}");
+                let contents = [
                     "+ /world/**".to_string(),
                     "- /world/runs/**".to_string(),
                     format!("+ {base}/**"),
-                ]);
-            let physics = TimeSeriesView::new(format!("{run}: physics over sim_time"))
-                .with_origin(base.as_str())
-                .with_contents([format!("+ {base}/**"), format!("- {base}/tuning/**")]);
-            let tuning = TimeSeriesView::new(format!("{run}: tuning cost per evaluation"))
-                .with_origin(format!("{base}/tuning"));
-            let outcome = TextDocumentView::new(format!("{run}: outcome"))
-                .with_origin(format!("{base}/outcome"));
-            Horizontal::new([
-                scene.into(),
-                Vertical::new([physics.into(), tuning.into(), outcome.into()]).into(),
-            ])
-            .with_name(run.as_str())
-            .with_column_shares([3.0, 2.0])
-            .into()
-        });
+                ];
+                let visual_links = run.links.iter().flat_map(|l| &l.with_visuals);
+                let scene = Spatial3DView::new(format!("{name}: scene"))
+                    .with_origin("/world")
+                    .with_contents(
+                        contents.iter().cloned().chain(
+                            visual_links
+                                .clone()
+                                .map(|link| format!("- {base}/arm/{link}/collision/**")),
+                        ),
+                    );
+                let collision =
+                    Spatial3DView::new(format!("{name}: collision geometry"))
+                        .with_origin("/world")
+                        .with_contents(contents.iter().cloned().chain(
+                            visual_links.map(|link| format!("- {base}/arm/{link}/visual/**")),
+                        ));
+                let physics = TimeSeriesView::new(format!("{name}: physics over sim_time"))
+                    .with_origin(base.as_str())
+                    .with_contents([format!("+ {base}/**"), format!("- {base}/tuning/**")]);
+                let tuning = TimeSeriesView::new(format!("{name}: tuning cost per evaluation"))
+                    .with_origin(format!("{base}/tuning"));
+                let outcome = TextDocumentView::new(format!("{name}: outcome"))
+                    .with_origin(format!("{base}/outcome"));
+                Horizontal::new([
+                    Tabs::new([scene.into(), collision.into()]).into(),
+                    Vertical::new([physics.into(), tuning.into(), outcome.into()]).into(),
+                ])
+                .with_name(name)
+                .with_column_shares([3.0, 2.0])
+                .into()
+            });
         Blueprint::new(Tabs::new(tabs)).with_time_panel(TimePanel::new().with_timeline("sim_time"))
     }
 
@@ -223,7 +258,6 @@ mod active {
                 stream,
                 output,
                 step: 0,
-                shapes_logged: false,
                 runs: Vec::new(),
                 error: None,
             })
@@ -235,6 +269,14 @@ mod active {
             {
                 self.error = Some(anyhow!("writing the Rerun recording: {e}"));
             }
+        }
+
+        /// The links drawn for the current run (none before its first step).
+        fn links(&self) -> &[String] {
+            self.runs
+                .last()
+                .and_then(|r| r.links.as_ref())
+                .map_or(&[], |l| l.drawn.as_slice())
         }
 
         pub fn static_scene(&mut self, demos: &[lfd_core::Trajectory]) -> Result<()> {
@@ -256,8 +298,10 @@ mod active {
             desired: &[(&str, [f64; 3])],
         ) -> Result<()> {
             self.step = 0;
-            self.shapes_logged = false;
-            self.runs.push(name.to_string());
+            self.runs.push(Run {
+                name: name.to_string(),
+                links: None,
+            });
             self.stream.reset_time();
             let base = format!("world/runs/{name}");
             let f = |v: &[f64; 3]| [v[0] as f32, v[1] as f32, v[2] as f32];
@@ -281,22 +325,115 @@ mod active {
             Ok(())
         }
 
-        fn log_shapes(
-            &mut self,
-            base: &str,
-            frame: &SceneFrame<'_>,
-        ) -> Result<(), rerun::RecordingStreamError> {
+        /// Logs the arm's fixed geometry, once per run: each link's visuals under
+        /// `arm/<link>/visual/<k>`, its collision shapes under `arm/<link>/collision`, an
+        /// attached tool under `arm/<link>/tool`. Returns the links drawn.
+        fn log_shapes(&mut self, base: &str, frame: &SceneFrame<'_>) -> Result<RunLinks> {
             let world = frame.world;
+            let visuals = world
+                .link_visuals()
+                .context("reading the arm's visual geometry for the recording")?;
+            let mut links = RunLinks::default();
             for (link, colliders) in &world.arm.colliders {
                 let path = format!("{base}/arm/{link}");
                 let (tool, arm): (Vec<ColliderHandle>, Vec<ColliderHandle>) =
                     colliders.iter().partition(|h| world.arm.tool.contains(h));
-                if arm.is_empty() {
-                    self.log_collider_shapes(&path, world, &tool, rgb(TOOL))?;
+                let described = world
+                    .description
+                    .links
+                    .iter()
+                    .any(|l| l.name == *link && !l.collision.is_empty());
+                // a link of the URDF whose every collider is the tool's is the tool the chain
+                // carries past its last joint; other tool colliders are the bar a scenario
+                // attached, riding on its link's transform
+                let tool_link = arm.is_empty() && described;
+                let (own, attached) = if tool_link {
+                    (tool, Vec::new())
                 } else {
-                    self.log_collider_shapes(&path, world, &arm, rgb(ARM))?;
-                    // a tool the scenario attached rides on its link's transform
-                    self.log_collider_shapes(&format!("{path}/tool"), world, &tool, rgb(TOOL))?;
+                    (arm, tool)
+                };
+                let color = rgb(if tool_link { TOOL } else { ARM });
+                self.log_collider_shapes(&format!("{path}/collision"), world, &own, color)?;
+                self.log_collider_shapes(&format!("{path}/tool"), world, &attached, rgb(TOOL))?;
+                let parts = visuals.get(link);
+                if let Some(parts) = parts {
+                    self.log_visuals(&format!("{path}/visual"), parts, color)?;
+                    links.with_visuals.push(link.clone());
+                }
+                if !colliders.is_empty() || parts.is_some() {
+                    links.drawn.push(link.clone());
+                }
+            }
+            links.drawn.sort();
+            links.with_visuals.sort();
+            Ok(links)
+        }
+
+        /// Draws a link's visuals `parts` under `path`, each at `path/<k>` with its origin as a
+        /// static transform; parts without a colour of their own take `fallback`.
+        fn log_visuals(
+            &mut self,
+            path: &str,
+            parts: &[sim::visual::Visual],
+            fallback: Color,
+        ) -> Result<(), rerun::RecordingStreamError> {
+            use sim::visual::VisualGeometry;
+            for (k, part) in parts.iter().enumerate() {
+                let entity = format!("{path}/{k}");
+                let color = part.rgba.map_or(fallback, |[r, g, b, a]| {
+                    let byte = |v: f32| (v * 255.0).round() as u8;
+                    Color::from_unmultiplied_rgba(byte(r), byte(g), byte(b), byte(a))
+                });
+                let t = part.origin.translation.vector;
+                let q = part.origin.rotation.quaternion();
+                self.stream.log_static(
+                    entity.as_str(),
+                    &Transform3D::from_translation_rotation(
+                        [t.x as f32, t.y as f32, t.z as f32],
+                        rerun::Quaternion::from_xyzw([
+                            q.i as f32, q.j as f32, q.k as f32, q.w as f32,
+                        ]),
+                    ),
+                )?;
+                match &part.geometry {
+                    VisualGeometry::Box { half_extents: h } => self.stream.log_static(
+                        entity.as_str(),
+                        &Boxes3D::from_half_sizes([[h.x as f32, h.y as f32, h.z as f32]])
+                            .with_colors([color])
+                            .with_fill_mode(rerun::FillMode::Solid),
+                    )?,
+                    VisualGeometry::Cylinder { radius, length } => self.stream.log_static(
+                        entity.as_str(),
+                        &Cylinders3D::from_lengths_and_radii([*length as f32], [*radius as f32])
+                            .with_colors([color])
+                            .with_fill_mode(rerun::FillMode::Solid),
+                    )?,
+                    VisualGeometry::Capsule { radius, length } => {
+                        let half = 0.5 * *length as f32;
+                        self.stream.log_static(
+                            entity.as_str(),
+                            &Capsules3D::from_endpoints_and_radii(
+                                [[0.0, 0.0, -half]],
+                                [[0.0, 0.0, half]],
+                                [*radius as f32],
+                            )
+                            .with_colors([color])
+                            .with_fill_mode(rerun::FillMode::Solid),
+                        )?
+                    }
+                    VisualGeometry::Sphere { radius } => self.stream.log_static(
+                        entity.as_str(),
+                        &Ellipsoids3D::from_radii([*radius as f32])
+                            .with_colors([color])
+                            .with_fill_mode(rerun::FillMode::Solid),
+                    )?,
+                    VisualGeometry::Mesh(mesh) => self.stream.log_static(
+                        entity.as_str(),
+                        &Mesh3D::new(mesh.vertices.iter().copied())
+                            .with_vertex_normals(mesh.normals.iter().copied())
+                            .with_triangle_indices(mesh.triangles.iter().copied())
+                            .with_albedo_factor(color.0),
+                    )?,
                 }
             }
             Ok(())
@@ -380,8 +517,8 @@ mod active {
             frame: &SceneFrame<'_>,
         ) -> Result<(), rerun::RecordingStreamError> {
             self.stream.set_duration_secs("sim_time", frame.time);
-            for link in frame.world.arm.colliders.keys() {
-                let Some(pose) = frame.world.link_pose(link) else {
+            for link in self.links().to_vec() {
+                let Some(pose) = frame.world.link_pose(&link) else {
                     continue;
                 };
                 let t = pose.translation.vector;
@@ -436,10 +573,14 @@ mod active {
 
         pub fn frame(&mut self, name: &str, frame: &SceneFrame<'_>) {
             let base = format!("world/runs/{name}");
-            if !self.shapes_logged {
-                let result = self.log_shapes(&base, frame);
-                self.keep(result);
-                self.shapes_logged = true;
+            if self.runs.last().is_some_and(|r| r.links.is_none()) {
+                let links = self.log_shapes(&base, frame).unwrap_or_else(|e| {
+                    self.error.get_or_insert(e);
+                    RunLinks::default()
+                });
+                if let Some(run) = self.runs.last_mut() {
+                    run.links = Some(links);
+                }
             }
             // Scalars at every step: contact events are short.
             self.stream.set_duration_secs("sim_time", frame.time);

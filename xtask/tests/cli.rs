@@ -258,15 +258,18 @@ fn sim_peg_json_and_rerun_recording() {
                 .filter(|e| e.starts_with(prefix) && !e.ends_with("/ViewContents"))
                 .count()
         };
-        assert_eq!(count("/view/"), 4 * 4, "{layout:?}");
-        assert_eq!(count("/container/"), 1 + 2 * 4, "{layout:?}");
+        // per run: the scene and the collision geometry (tabbed), two series, the outcome
+        assert_eq!(count("/view/"), 4 * 5, "{layout:?}");
+        assert_eq!(count("/container/"), 1 + 3 * 4, "{layout:?}");
         assert!(layout.contains("/viewport") && layout.contains("/time_panel"));
         for expected in [
             format!("{base}/outcome"),
             "/world/demo".to_string(),
             format!("{base}/arm/link4"),
-            format!("{base}/arm/peg/boxes"),
-            format!("{base}/arm/link3/capsules"),
+            format!("{base}/arm/peg/visual/0"),
+            format!("{base}/arm/peg/collision/boxes"),
+            format!("{base}/arm/link3/visual/0"),
+            format!("{base}/arm/link3/collision/capsules"),
             format!("{base}/block"),
             format!("{base}/adapted"),
             format!("{base}/desired"),
@@ -419,11 +422,13 @@ fn sim_peg_on_a_meshed_arm_records_its_meshes() {
         let entities = recorded_entities(&rrd);
         let base = "/world/runs/new_start/learned";
         for link in ["link2", "link3", "link4"] {
-            assert!(
-                entities.contains(&format!("{base}/arm/{link}/mesh")),
-                "{link}: {entities:?}"
-            );
-            assert!(!entities.contains(&format!("{base}/arm/{link}/capsules")));
+            for drawn in ["visual/0", "collision/mesh"] {
+                assert!(
+                    entities.contains(&format!("{base}/arm/{link}/{drawn}")),
+                    "{link}/{drawn}: {entities:?}"
+                );
+            }
+            assert!(!entities.contains(&format!("{base}/arm/{link}/collision/capsules")));
         }
     }
 }
@@ -512,6 +517,55 @@ fn recorded_entities(rrd: &std::path::Path) -> std::collections::BTreeSet<String
 #[cfg(feature = "rerun")]
 fn blueprint_entities(rrd: &std::path::Path) -> std::collections::BTreeSet<String> {
     decoded_entities(rrd, true)
+}
+
+/// For each entity of a Rerun recording, each component it holds with its number of values.
+#[cfg(feature = "rerun")]
+fn recorded_components(
+    rrd: &std::path::Path,
+) -> std::collections::BTreeMap<String, std::collections::BTreeMap<String, usize>> {
+    let mut components = std::collections::BTreeMap::<_, std::collections::BTreeMap<_, _>>::new();
+    for chunk in decoded_chunks(rrd) {
+        let entity = components
+            .entry(chunk.entity_path().to_string())
+            .or_default();
+        for descriptor in chunk.component_descriptors() {
+            if let Some(values) = chunk.raw_component_array(descriptor.component) {
+                entity.insert(descriptor.component.to_string(), values.len());
+            }
+        }
+    }
+    components
+}
+
+/// The packed RGBA (0xRRGGBBAA) of the Mesh3D at `entity`.
+#[cfg(feature = "rerun")]
+fn albedo(rrd: &std::path::Path, entity: &str) -> Option<u32> {
+    use rerun::external::arrow::array::{Array, UInt32Array};
+    decoded_chunks(rrd)
+        .into_iter()
+        .filter(|c| c.entity_path().to_string() == entity)
+        .find_map(|chunk| {
+            let values = chunk.raw_component_array("Mesh3D:albedo_factor".into())?;
+            let colors = values.as_any().downcast_ref::<UInt32Array>()?;
+            (!colors.is_empty()).then(|| colors.value(0))
+        })
+}
+
+/// The recording's data chunks (the blueprint's aside).
+#[cfg(feature = "rerun")]
+fn decoded_chunks(rrd: &std::path::Path) -> Vec<rerun::log::Chunk> {
+    use rerun::external::re_log_encoding::DecoderApp;
+    let file = std::io::BufReader::new(std::fs::File::open(rrd).unwrap());
+    DecoderApp::decode_eager(file)
+        .unwrap()
+        .filter_map(|message| match message.unwrap() {
+            rerun::log::LogMsg::ArrowMsg(store, arrow) if !store.is_blueprint() => {
+                Some(rerun::log::Chunk::from_arrow_msg(&arrow).unwrap())
+            }
+            _ => None,
+        })
+        .collect()
 }
 
 #[cfg(feature = "rerun")]
@@ -963,8 +1017,9 @@ fn sim_refuses_the_other_primitives_metric_before_running() {
 
 /// A 6-joint arm of the user's own — OBJ, STL and COLLADA meshes found through `package://`,
 /// a two-finger gripper whose second finger mimics the first, no tool of ours — runs `sim peg`
-/// with the `[tool]` table attaching the peg and `home = "ik"`; the recording draws the
-/// attached peg on its link.
+/// with the `[tool]` table attaching the peg and `home = "ik"`; the recording draws the arm
+/// from its visuals (finer meshes than the collision ones, a named material, a sphere), its
+/// collision shapes apart, and the attached peg on its link.
 #[test]
 fn sim_peg_on_a_user_arm_with_a_gripper_and_a_tool_table() {
     use sim::mesh::{MeshFormat, TriangleMesh};
@@ -983,22 +1038,30 @@ fn sim_peg_on_a_user_arm_with_a_gripper_and_a_tool_table() {
     ];
     let formats = [MeshFormat::Obj, MeshFormat::Stl, MeshFormat::Collada];
     let mut urdf = String::from("<robot name=\"my_arm\">\n");
+    // collision meshes of 12 sides, visual meshes of 24 (as a CAD export's finer visuals)
+    const VISUAL_SIDES: usize = 24;
     let link = |name: &str, mass: f64, length: f64, radius: f64, k: usize| {
         let format = formats[k % 3];
-        let file = format!("{name}.{}", format.extension());
-        TriangleMesh::frustum(radius, radius, 0.0, length, 12)
-            .write(&package.join("meshes").join(&file), format)
-            .unwrap();
-        let geometry = format!(
-            "<geometry><mesh filename=\"package://my_arm_description/meshes/{file}\"/></geometry>"
-        );
+        let geometry = |role: &str, sides: usize| {
+            let file = format!("{name}_{role}.{}", format.extension());
+            TriangleMesh::frustum(radius, radius, 0.0, length, sides)
+                .write(&package.join("meshes").join(&file), format)
+                .unwrap();
+            format!(
+                "<geometry><mesh filename=\"package://my_arm_description/meshes/{file}\"/></geometry>"
+            )
+        };
         format!(
             "<link name=\"{name}\"><inertial><origin xyz=\"0 0 {}\"/><mass value=\"{mass}\"/>\
              <inertia ixx=\"0.02\" ixy=\"0\" ixz=\"0\" iyy=\"0.02\" iyz=\"0\" izz=\"0.01\"/>\
-             </inertial><visual>{geometry}</visual><collision>{geometry}</collision></link>\n",
-            0.5 * length
+             </inertial><visual>{}<material name=\"anodised\"/></visual>\
+             <collision>{}</collision></link>\n",
+            0.5 * length,
+            geometry("visual", VISUAL_SIDES),
+            geometry("collision", 12),
         )
     };
+    urdf += "<material name=\"anodised\"><color rgba=\"0.2 0.3 0.8 1\"/></material>\n";
     urdf += &link("base", 3.0, 0.1, 0.09, 0);
     for (k, (height, axis, effort, mass, length, radius)) in links.iter().enumerate() {
         let (parent, child) = (
@@ -1021,7 +1084,12 @@ fn sim_peg_on_a_user_arm_with_a_gripper_and_a_tool_table() {
     // the flange frame, a gripper on it, two fingers (the second mimics the first)
     urdf += "<link name=\"tool0\"/>\n<joint name=\"flange\" type=\"fixed\"><parent link=\"link6\"/>\
              <child link=\"tool0\"/><origin xyz=\"0 0 0.05\"/></joint>\n";
-    urdf += &link("gripper", 0.4, 0.04, 0.045, 0);
+    // the gripper also shows a sphere of its own on top
+    urdf += &link("gripper", 0.4, 0.04, 0.045, 0).replace(
+        "<collision>",
+        "<visual><origin xyz=\"0 0 0.04\"/><geometry><sphere radius=\"0.01\"/></geometry></visual>\
+         <collision>",
+    );
     urdf += "<joint name=\"gripper_mount\" type=\"fixed\"><parent link=\"tool0\"/>\
              <child link=\"gripper\"/></joint>\n";
     for (finger, side) in [("finger_left", 1.0), ("finger_right", -1.0)] {
@@ -1085,9 +1153,40 @@ fn sim_peg_on_a_user_arm_with_a_gripper_and_a_tool_table() {
             entities.contains(&format!("{base}/arm/link6/tool/boxes")),
             "{entities:?}"
         );
-        assert!(
-            entities.contains(&format!("{base}/arm/finger_right/mesh")),
-            "{entities:?}"
+        let components = recorded_components(&rrd);
+        let held = |entity: &str, component: &str| {
+            components
+                .get(&format!("{base}/arm/{entity}"))
+                .and_then(|c| c.get(component))
+                .copied()
+        };
+        // a frustum of n sides: n quads and two n-gon fans
+        let triangles = |sides: usize| 4 * sides;
+        for link in ["base", "link3", "link4", "link5", "finger_right"] {
+            assert_eq!(
+                held(&format!("{link}/visual/0"), "Mesh3D:triangle_indices"),
+                Some(triangles(VISUAL_SIDES)),
+                "{link}: {:?}",
+                components.get(&format!("{base}/arm/{link}/visual/0"))
+            );
+            let vertices = held(&format!("{link}/visual/0"), "Mesh3D:vertex_positions");
+            assert!(vertices.is_some());
+            assert_eq!(
+                held(&format!("{link}/visual/0"), "Mesh3D:vertex_normals"),
+                vertices
+            );
+            assert!(held(&format!("{link}/collision/mesh"), "Mesh3D:triangle_indices").is_some());
+        }
+        assert_eq!(
+            held("gripper/visual/1", "Ellipsoids3D:half_sizes"),
+            Some(1),
+            "{:?}",
+            components.get(&format!("{base}/arm/gripper/visual/1"))
+        );
+        assert_eq!(
+            albedo(&rrd, &format!("{base}/arm/link3/visual/0")),
+            Some(0x334dccff),
+            "the material the visual names"
         );
     }
 }

@@ -4,7 +4,7 @@
 //! [`arm`] is the arm's kinematic model in our own maths, [`ik`] its inverse kinematics,
 //! [`world`] the rapier world with settings that make tight contacts right, [`description`]
 //! the URDF with its meshes found, [`mesh`] meshes the project writes itself, [`tool`] what the
-//! arm holds, [`convert`] the one place where nalgebra meets rapier's glam types. A task is one
+//! arm holds, [`visual`] what it looks like (for drawing), [`convert`] the one place where nalgebra meets rapier's glam types. A task is one
 //! module implementing [`task::Task`] ([`peg`], [`push`]); tuning and scoring a run is the
 //! `harness` crate's, so this crate depends on `lfd-core` and rapier only.
 
@@ -26,6 +26,7 @@ pub mod suite;
 pub mod task;
 pub mod task_frame;
 pub mod tool;
+pub mod visual;
 pub mod world;
 
 pub use error::{Result, SimError};

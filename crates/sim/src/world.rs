@@ -221,6 +221,10 @@ pub struct World {
     pub arm: ArmHandles,
     /// The arm's kinematic model (same URDF).
     pub model: ArmModel,
+    /// The description the arm was loaded from (meshes resolved, joints off the chain fixed).
+    pub description: rapier3d_urdf::urdf_rs::Robot,
+    /// The URDF file it was read from.
+    pub urdf: std::path::PathBuf,
 }
 
 impl World {
@@ -350,6 +354,8 @@ impl World {
             physics,
             arm,
             model,
+            description: robot.clone(),
+            urdf: urdf.to_path_buf(),
         };
         {
             let mb = world.multibody_mut();
@@ -442,6 +448,7 @@ impl World {
             physics,
             arm,
             model,
+            ..
         } = self;
         let mb = physics
             .multibody_joints
@@ -461,6 +468,13 @@ impl World {
                 data.set_motor_max_force(JointAxis::AngX, model.limits[i].effort as Real);
             }
         }
+    }
+
+    /// What each link looks like (its URDF visuals, meshes read), by link name: for drawing.
+    pub fn link_visuals(
+        &self,
+    ) -> Result<std::collections::BTreeMap<String, Vec<crate::visual::Visual>>> {
+        crate::visual::link_visuals(&self.description, &self.urdf)
     }
 
     /// World pose of a URDF link's frame as rapier has it.
