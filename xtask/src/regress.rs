@@ -64,7 +64,8 @@ pub struct RegressArgs {
     #[arg(long, num_args = 1..)]
     merge: Vec<PathBuf>,
     /// Append each finished record to this JSON-lines file as the run goes (default:
-    /// `target/regress/<set>-<frames>[-shard-I-of-N].jsonl`).
+    /// `target/regress/<suite>-<set>-<frames>[-shard-I-of-N].jsonl`, `<suite>` the suite
+    /// file's stem).
     #[arg(long, conflicts_with = "resume")]
     journal: Option<PathBuf>,
     /// Continue the interrupted run whose journal this is: its finished jobs are not run again
@@ -281,8 +282,13 @@ fn run_jobs(args: &RegressArgs) -> Result<Vec<Record>> {
 
 /// Where a run's journal goes unless `--journal` says.
 fn default_journal(args: &RegressArgs, set: SetKind, frames: &[FrameChoice]) -> PathBuf {
+    // the suite's file stem keeps two suites' runs (two arms, say) from sharing a journal
+    let suite = args
+        .suite
+        .file_stem()
+        .map_or_else(|| "suite".into(), |s| s.to_string_lossy());
     let mut name = format!(
-        "{}-{}",
+        "{suite}-{}-{}",
         set.name(),
         frames
             .iter()

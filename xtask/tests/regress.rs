@@ -179,6 +179,55 @@ fn quick_set_meets_the_floors_and_shards_merge_into_the_same_records() {
     assert!(String::from_utf8_lossy(&bad.stderr).contains("--shard must be I/N"));
 }
 
+/// The iiwa 14 suite meets its own floors (`robot = "iiwa14"` in scenarios/floors.toml), and
+/// those floors hold it: raised above what it measured, the same records fail naming the arm.
+#[test]
+fn iiwa_quick_set_meets_its_floors() {
+    let dir = tempfile::tempdir().unwrap();
+    let quick = dir.path().join("iiwa.json");
+    let out = regress(&[
+        "--quick",
+        "--suite",
+        "scenarios/suite-iiwa.toml",
+        "--json",
+        quick.to_str().unwrap(),
+    ]);
+    assert!(
+        out.status.success(),
+        "the iiwa quick set fell below a floor in scenarios/floors.toml or failed:\n{}\n{}",
+        String::from_utf8_lossy(&out.stdout),
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let report = read_json(&quick);
+    let rates = report["rates"].as_array().unwrap();
+    assert_eq!(rates.len(), 12, "{rates:?}");
+    assert!(rates.iter().all(|r| r["robot"] == "iiwa14"), "{rates:?}");
+
+    let floors = std::fs::read_to_string(workspace().join("scenarios/floors.toml")).unwrap();
+    let iiwa_floors = floors.matches("robot = \"iiwa14\"").count();
+    assert!(iiwa_floors >= 10, "{iiwa_floors} iiwa floors");
+    let strict = dir.path().join("strict.toml");
+    std::fs::write(
+        &strict,
+        "[[floor]]\nrobot = \"iiwa14\"\ntask = \"peg\"\nset = \"quick\"\nmetric = \"mse\"\n\
+         optimizer = \"gd\"\nmin_success = 0.9\n",
+    )
+    .unwrap();
+    let out = regress(&[
+        "--merge",
+        quick.to_str().unwrap(),
+        "--floors",
+        strict.to_str().unwrap(),
+    ]);
+    let said = format!(
+        "{}{}",
+        String::from_utf8_lossy(&out.stdout),
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(!out.status.success(), "{said}");
+    assert!(said.contains("iiwa14 peg quick task mse gd"), "{said}");
+}
+
 #[test]
 fn physics_labelled_training_writes_weights_a_task_can_load() {
     let dir = tempfile::tempdir().unwrap();
