@@ -1,0 +1,479 @@
+//! `cargo xtask sim peg|push`: tune a scenario's primitive for each of its settings with the
+//! learned metric and with the task's classic one, execute each result in physics, print a
+//! table or JSON, and optionally record and plot every run. One generic run ([`simulate`])
+//! serves every task; a task adds what it shows ([`Shown`]: its recording marks, figures, JSON
+//! fields and table) in its own module.
+
+mod peg;
+mod push;
+
+use std::io::IsTerminal;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use anyhow::{Context, Result};
+use clap::{Args, Subcommand, ValueEnum};
+use harness::ceiling::{SettingCeiling, ceilings};
+use harness::tuning::{Plan, reference_plans};
+use harness::{Optimiser, TaskDemos, TaskRun, run_setting};
+use indicatif::{ProgressBar, ProgressStyle};
+use sim::TaskOutcome;
+use sim::task_frame::FrameChoice;
+use tuner::MetricKind;
+
+use crate::args::{MetricArg, OptimizerArg};
+
+/// `cargo xtask sim …`
+#[derive(Args)]
+pub struct SimArgs {
+    #[command(subcommand)]
+    task: SimTask,
+}
+
+#[derive(Subcommand)]
+enum SimTask {
+    /// Peg-in-hole with a DMP (experiment E5).
+    Peg(PegArgs),
+    /// Pushing a block with KMP from five demonstrations (experiment E6).
+    Push(PushArgs),
+}
+
+/// `cargo xtask sim push` flags.
+#[derive(Args)]
+pub struct PushArgs {
+    /// Scenario file.
+    #[arg(long, default_value = "scenarios/push.toml")]
+    scenario: PathBuf,
+    /// Metric(s) to tune with: the learned metric and the task's classic one (MSE for the
+    /// peg's DMP, MLE for pushing's KMP) by default.
+    #[arg(long, value_enum)]
+    metric: Vec<MetricArg>,
+    #[command(flatten)]
+    run: RunFlags,
+}
+
+/// Flags every `sim` task takes.
+#[derive(Args)]
+pub struct RunFlags {
+    /// A folder searched for the URDF's `package://NAME/…` meshes (holding `NAME`, or `NAME`
+    /// itself), after the scenario's `package_paths`; repeatable.
+    #[arg(long = "package-path", value_name = "DIR")]
+    package_paths: Vec<PathBuf>,
+    /// Optimiser.
+    #[arg(long, value_enum, default_value = "bo")]
+    optimizer: OptimizerArg,
+    /// Evaluations (BO) or updates (GD).
+    #[arg(long)]
+    iters: Option<usize>,
+    /// Seed of the demonstrations and BO (default: the scenario's).
+    #[arg(long)]
+    seed: Option<u64>,
+    /// Encoder weights (default: assets/models/letters.safetensors, scored over the three
+    /// coordinate planes).
+    #[arg(long)]
+    weights: Option<PathBuf>,
+    /// Write a Rerun recording of every run to this .rrd file.
+    #[arg(long)]
+    rerun: Option<PathBuf>,
+    /// Write figures of demonstrations and adapted paths into this directory.
+    #[arg(long)]
+    plot: Option<PathBuf>,
+    /// Print one JSON object instead of a table.
+    #[arg(long)]
+    json: bool,
+    /// Coordinates the primitive fits and adapts in: the task's frame (the scenario's
+    /// `[frame]`) or the world.
+    #[arg(long, value_enum, default_value = "task")]
+    frame: FrameArg,
+}
+
+impl RunFlags {
+    /// Fails before any tuning when `--rerun` or `--plot` cannot be written.
+    fn check_outputs(&self) -> Result<()> {
+        if let Some(rrd) = &self.rerun {
+            lfd_core::io::check_output(rrd)
+                .with_context(|| format!("--rerun {}: cannot be written", rrd.display()))?;
+        }
+        if let Some(dir) = &self.plot {
+            lfd_core::io::check_output_dir(dir)
+                .with_context(|| format!("--plot {}: cannot be written", dir.display()))?;
+        }
+        Ok(())
+    }
+}
+
+/// `--frame` flag.
+#[derive(Clone, Copy, Debug, ValueEnum, PartialEq, Eq)]
+pub enum FrameArg {
+    /// The task frame: at the hole (peg) or the block, x toward the target (push).
+    Task,
+    /// World coordinates.
+    World,
+}
+
+impl FrameArg {
+    /// The library's choice.
+    pub(crate) fn choice(self) -> FrameChoice {
+        match self {
+            FrameArg::Task => FrameChoice::Task,
+            FrameArg::World => FrameChoice::World,
+        }
+    }
+}
+
+/// `cargo xtask sim peg` flags.
+#[derive(Args)]
+pub struct PegArgs {
+    /// Scenario file.
+    #[arg(long, default_value = "scenarios/peg.toml")]
+    scenario: PathBuf,
+    /// Metric(s) to tune with: the learned metric and the task's classic one (MSE for the
+    /// peg's DMP, MLE for pushing's KMP) by default.
+    #[arg(long, value_enum)]
+    metric: Vec<MetricArg>,
+    #[command(flatten)]
+    run: RunFlags,
+}
+
+/// Runs `cargo xtask sim …`.
+pub fn run(args: &SimArgs) -> Result<()> {
+    match &args.task {
+        SimTask::Peg(a) => simulate::<sim::peg::PegScenario>(&a.scenario, &a.metric, &a.run),
+        SimTask::Push(a) => simulate::<sim::push::PushScenario>(&a.scenario, &a.metric, &a.run),
+    }
+}
+
+pub(crate) fn resolve(path: &std::path::Path) -> PathBuf {
+    if path.is_relative() && !path.exists() {
+        crate::models::workspace_root().join(path)
+    } else {
+        path.to_path_buf()
+    }
+}
+
+/// A progress bar over `len` runs on a terminal, hidden otherwise or with `--json`.
+pub(crate) fn progress(len: usize, json: bool) -> ProgressBar {
+    if !std::io::stderr().is_terminal() || json {
+        return ProgressBar::hidden();
+    }
+    let bar = ProgressBar::new(len as u64);
+    bar.set_style(
+        ProgressStyle::with_template("{bar:30} {pos}/{len} {msg} [{elapsed}]")
+            .unwrap_or_else(|_| ProgressStyle::default_bar()),
+    );
+    bar
+}
+
+/// One setting's ceiling as the `--json` report gives it.
+fn ceiling_json(c: &SettingCeiling) -> serde_json::Value {
+    serde_json::json!({
+        "setting": c.setting,
+        "attainable": c.attainable(),
+        "shape_map": { "success": c.shape_map.0, "class": c.shape_map.1 },
+        "grid_successes": c.grid_successes,
+        "grid_size": c.grid_size,
+    })
+}
+
+/// What a recording shows of a setting besides the arm: boxes, and named desired points.
+type SceneMarks = (crate::record::StaticBoxes, Vec<(&'static str, [f64; 3])>);
+
+/// What `sim` shows of a task beyond what every task shares.
+trait Shown: sim::Task {
+    /// Loads the scenario file at `path`, its `package://` meshes searched in `package_paths`
+    /// too.
+    fn load(path: &Path, package_paths: &[PathBuf]) -> Result<Self>;
+    /// The scenario's seed, to read or to override.
+    fn seed_mut(&mut self) -> &mut u64;
+    /// What a recording shows of `setting` besides the arm.
+    fn marks(&self, setting: &Self::Setting) -> SceneMarks;
+    /// Writes the figures of `runs` (demonstrated in the world as `demos`) into `dir`.
+    fn figures(
+        &self,
+        dir: &Path,
+        demos: &[lfd_core::Trajectory],
+        runs: &[TaskRun<Self::Outcome>],
+    ) -> Result<()>;
+    /// The fields of a run's JSON object that describe this task's outcome.
+    fn outcome_json(run: &TaskRun<Self::Outcome>) -> serde_json::Value;
+    /// Prints `runs` as a table.
+    fn print_table(runs: &[TaskRun<Self::Outcome>]) -> Result<()>;
+}
+
+/// `cargo xtask sim <task>` for the scenario at `scenario`, tuned with `asked` (or the learned
+/// and the classic metric) and the run flags.
+fn simulate<T: Shown>(scenario: &Path, asked: &[MetricArg], flags: &RunFlags) -> Result<()> {
+    let started = Instant::now();
+    flags.check_outputs()?;
+    let path = resolve(scenario);
+    let mut task = T::load(&path, &flags.package_paths)?;
+    if let Some(seed) = flags.seed {
+        *task.seed_mut() = seed;
+    }
+    let seed = *task.seed_mut();
+    let metrics = task_metrics(&task, asked)?;
+    let optimiser = flags.optimizer.optimiser(flags.iters, seed);
+    // The shipped letter weights are 2-D; a 3-D path is scored over its coordinate planes.
+    let (encoder, _) = crate::models::load_encoder(flags.weights.as_deref(), 3)?;
+    let demos = TaskDemos::new(&task, flags.frame.choice())?;
+    let mut recorder = crate::record::Recorder::new(flags.rerun.as_deref())?;
+    recorder.static_scene(&demos.world)?;
+    let bar = progress(
+        task.settings().len() * (metrics.len() + reference_plans().len()),
+        flags.json,
+    );
+    let runs = tuned_runs(
+        &task,
+        &demos,
+        &metrics,
+        optimiser,
+        &encoder,
+        &mut recorder,
+        &bar,
+        |setting| task.marks(setting),
+    )?;
+    bar.set_message("references");
+    let ceilings = ceilings(&task, &demos, &encoder, &|| bar.inc(1))?;
+    bar.finish_and_clear();
+    recorder.finish()?;
+    if let Some(dir) = &flags.plot {
+        task.figures(dir, &demos.world, &runs)?;
+    }
+    let summary = || {
+        runs.iter()
+            .map(|r| (r.setting.as_str(), r.metric.name(), r.outcome.success()))
+    };
+    if flags.json {
+        let baseline = harness::baseline(task.primitive()).name();
+        let value = serde_json::json!({
+            "scenario": path.display().to_string(),
+            "seed": seed,
+            "optimizer": optimiser.name(),
+            "frame": flags.frame.choice().name(),
+            "runs": runs.iter().map(|r| run_json::<T>(r, baseline)).collect::<Vec<_>>(),
+            "references": ceilings.iter().map(ceiling_json).collect::<Vec<_>>(),
+            "attainable": attainable_json(&ceilings),
+            "rates": rates_json(&ceilings, summary()),
+            "wall_seconds": started.elapsed().as_secs_f64(),
+        });
+        outln!("{}", serde_json::to_string_pretty(&value)?)?;
+    } else {
+        T::print_table(&runs)?;
+        print_ceiling(&ceilings, summary())?;
+        outln!(
+            "scenario {} · seed {seed} · optimizer {} · frame {} · {:.1} s",
+            path.display(),
+            optimiser.name(),
+            flags.frame.choice().name(),
+            started.elapsed().as_secs_f64()
+        )?;
+        if let Some(rrd) = &flags.rerun {
+            outln!(
+                "recording: {} (open with `rerun {}`)",
+                rrd.display(),
+                rrd.display()
+            )?;
+        }
+    }
+    Ok(())
+}
+
+/// A run as the `--json` report gives it: what every task's run holds, its outcome's fields,
+/// and its costs under the learned metric and the classic one (`baseline`).
+fn run_json<T: Shown>(run: &TaskRun<T::Outcome>, baseline: &str) -> serde_json::Value {
+    let o = &run.outcome;
+    let mut value = serde_json::json!({
+        "setting": run.setting,
+        "metric": run.metric.name(),
+        "optimizer": run.optimizer,
+        "theta": run.tuning.as_ref().map(|t| t.best_theta),
+        "initial_theta": run.tuning.as_ref().map(|t| t.initial_theta),
+        "success": o.success(),
+        "failure_class": if o.success() { None } else { Some(o.class_name()) },
+        "class": o.class_name(),
+        "costs": { "learned": run.learned_cost, baseline: run.baseline_cost },
+        "tuned_cost": run.tuning.as_ref().map(|t| t.best_cost),
+        "evaluations": run.tuning.as_ref().map_or(0, |t| t.history.len()),
+        "tuning_seconds": run.tuning_seconds,
+        "physics_seconds": run.physics_seconds,
+        "wall_seconds": run.tuning_seconds + run.physics_seconds,
+    });
+    if let (Some(all), serde_json::Value::Object(own)) =
+        (value.as_object_mut(), T::outcome_json(run))
+    {
+        all.extend(own);
+    }
+    value
+}
+
+/// The table as a fixed box of a recording.
+fn table_box() -> (&'static str, Vec<[f64; 3]>, Vec<[f64; 3]>) {
+    (
+        "table",
+        vec![sim::world::TABLE_CENTRE],
+        vec![sim::world::TABLE_HALF_EXTENTS],
+    )
+}
+
+/// Tunes every setting of `task` with each of `metrics` and executes the result, recording each
+/// run (named `setting/metric`) with the boxes and points `marks` gives for its setting.
+#[allow(clippy::too_many_arguments)]
+fn tuned_runs<T: sim::Task>(
+    task: &T,
+    demos: &TaskDemos,
+    metrics: &[MetricKind],
+    optimiser: Optimiser,
+    encoder: &siamese::Encoder,
+    recorder: &mut crate::record::Recorder,
+    bar: &ProgressBar,
+    marks: impl Fn(&T::Setting) -> SceneMarks,
+) -> Result<Vec<TaskRun<T::Outcome>>> {
+    let mut runs = Vec::new();
+    for setting in task.settings() {
+        let name = T::setting_name(setting);
+        for &kind in metrics {
+            bar.set_message(format!("{name} / {}", kind.name()));
+            let run_name = format!("{name}/{}", kind.name());
+            let (boxes, points) = marks(setting);
+            recorder.begin_run(&run_name, &boxes, &points)?;
+            let run = run_setting(
+                task,
+                demos,
+                setting,
+                kind,
+                &Plan::Adapt(optimiser),
+                Some(encoder),
+                |frame| recorder.frame(&run_name, frame),
+            )
+            .with_context(|| format!("setting `{name}` with {}", kind.name()))?;
+            recorder.end_run(
+                &run_name,
+                Some(&run.adapted),
+                run.tuning.as_ref(),
+                Some(&run.frame),
+                &outcome_text(&run_name, &run),
+            )?;
+            runs.push(run);
+            bar.inc(1);
+        }
+    }
+    Ok(runs)
+}
+
+/// A run's outcome as the recording's text view shows it (markdown).
+fn outcome_text<O: sim::TaskOutcome>(name: &str, run: &TaskRun<O>) -> String {
+    let theta = run
+        .tuning
+        .as_ref()
+        .map(|t| {
+            format!(
+                "k_h = {:.4}, lambda = {:.4e}",
+                t.best_theta.k_h, t.best_theta.lambda
+            )
+        })
+        .unwrap_or_else(|| "none (shape-preserving map)".into());
+    let learned = run
+        .learned_cost
+        .map_or_else(|| "–".to_string(), |c| format!("{c:.4}"));
+    format!(
+        "# {name}\n\n**{}** ({})\n\n| | |\n|---|---|\n| task error | {:.2} mm |\n| tuned Theta | {theta} |\n| learned cost | {learned} |\n| baseline cost | {:.4e} |\n| optimiser | {} |\n",
+        run.outcome.class_name(),
+        if run.outcome.success() {
+            "success"
+        } else {
+            "failure"
+        },
+        run.outcome.task_error() * 1e3,
+        run.baseline_cost,
+        run.optimizer,
+    )
+}
+
+/// The metrics `sim` tunes `task` with: those asked for, or the learned metric and the task's
+/// baseline; a metric the task cannot be compared with is refused before any run.
+fn task_metrics<T: sim::Task>(task: &T, asked: &[MetricArg]) -> Result<Vec<MetricKind>> {
+    let metrics: Vec<MetricKind> = if asked.is_empty() {
+        vec![MetricKind::Learned, harness::baseline(task.primitive())]
+    } else {
+        asked.iter().map(|&m| m.into()).collect()
+    };
+    for &metric in &metrics {
+        harness::run::check_metric::<T>(task.primitive(), metric)
+            .with_context(|| format!("--metric {}", metric.name()))?;
+    }
+    Ok(metrics)
+}
+
+/// How many of the settings are attainable.
+fn attainable_json(ceilings: &[SettingCeiling]) -> serde_json::Value {
+    let attainable = ceilings.iter().filter(|c| c.attainable()).count();
+    serde_json::json!({
+        "settings": ceilings.len(),
+        "attainable": attainable,
+        "rate": attainable as f64 / ceilings.len().max(1) as f64,
+    })
+}
+
+/// Per metric: successes over all settings and over the attainable ones.
+fn rates_json<'a>(
+    ceilings: &[SettingCeiling],
+    runs: impl Iterator<Item = (&'a str, &'a str, bool)> + Clone,
+) -> serde_json::Value {
+    let attainable: Vec<&str> = ceilings
+        .iter()
+        .filter(|c| c.attainable())
+        .map(|c| c.setting.as_str())
+        .collect();
+    let mut metrics: Vec<&str> = runs.clone().map(|r| r.1).collect();
+    metrics.dedup();
+    let mut out = serde_json::Map::new();
+    for metric in metrics {
+        let mine: Vec<_> = runs.clone().filter(|r| r.1 == metric).collect();
+        let over_attainable: Vec<_> = mine.iter().filter(|r| attainable.contains(&r.0)).collect();
+        out.insert(
+            metric.to_string(),
+            serde_json::json!({
+                "successes": mine.iter().filter(|r| r.2).count(),
+                "runs": mine.len(),
+                "attainable_successes": over_attainable.iter().filter(|r| r.2).count(),
+                "attainable_runs": over_attainable.len(),
+            }),
+        );
+    }
+    serde_json::Value::Object(out)
+}
+
+/// Prints the ceiling and the rates beside it.
+fn print_ceiling<'a>(
+    ceilings: &[SettingCeiling],
+    runs: impl Iterator<Item = (&'a str, &'a str, bool)> + Clone,
+) -> Result<()> {
+    for c in ceilings {
+        outln!(
+            "reference  {:<20} shape map {:<13} grid {:>2}/{} succeed -> {}",
+            c.setting,
+            c.shape_map.1,
+            c.grid_successes,
+            c.grid_size,
+            if c.attainable() {
+                "attainable"
+            } else {
+                "not attainable"
+            }
+        )?;
+    }
+    let attainable = ceilings.iter().filter(|c| c.attainable()).count();
+    outln!("attainable {attainable}/{} settings", ceilings.len())?;
+    if let serde_json::Value::Object(rates) = rates_json(ceilings, runs) {
+        for (metric, r) in rates {
+            outln!(
+                "{metric:<20} {}/{} over all settings, {}/{} over the attainable ones",
+                r["successes"],
+                r["runs"],
+                r["attainable_successes"],
+                r["attainable_runs"]
+            )?;
+        }
+    }
+    Ok(())
+}
