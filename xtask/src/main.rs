@@ -24,7 +24,6 @@ mod args;
 mod cross_validation;
 mod demos;
 mod experiments;
-mod journal;
 mod models;
 mod physics_training;
 mod plot;

@@ -224,11 +224,12 @@ fn run_jobs(args: &RegressArgs) -> Result<Vec<Record>> {
             .map_or("shipped".into(), |w| w.display().to_string()),
         args.physics_weights.display(),
     );
-    let fingerprint = crate::journal::fingerprint(
+    let fingerprint = suite::journal::fingerprint(
         std::iter::once(run.as_str()).chain(keys.iter().map(String::as_str)),
     );
     let (journal, mut finished) = match &args.resume {
-        Some(path) => crate::journal::Journal::resume::<Record>(path, &fingerprint)?,
+        Some(path) => suite::Journal::resume::<Record>(path, &fingerprint)
+            .with_context(|| format!("--resume {}", path.display()))?,
         None => {
             let path = args
                 .journal
@@ -238,7 +239,8 @@ fn run_jobs(args: &RegressArgs) -> Result<Vec<Record>> {
                 std::fs::create_dir_all(dir)
                     .with_context(|| format!("creating {}", dir.display()))?;
             }
-            let journal = crate::journal::Journal::create(&path, &run, &fingerprint, jobs.len())?;
+            let journal = suite::Journal::create(&path, &run, &fingerprint, jobs.len())
+                .with_context(|| format!("starting the journal {}", path.display()))?;
             (journal, HashMap::new())
         }
     };
@@ -263,7 +265,9 @@ fn run_jobs(args: &RegressArgs) -> Result<Vec<Record>> {
         args.jobs,
         &|k, executed| {
             bar.inc(1);
-            journal.append(&keys[pending[k]], &executed.record)
+            journal
+                .append(&keys[pending[k]], &executed.record)
+                .map_err(anyhow::Error::from)
         },
     )?;
     bar.finish_and_clear();

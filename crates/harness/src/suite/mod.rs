@@ -1,13 +1,16 @@
 //! Scenario suites: randomised settings of every task (`sim::suite`) run for every metric and
 //! optimiser, in parallel — the plan ([`plan`]), the jobs and records ([`job`]), their
-//! execution ([`execute`]) and what the records say ([`report`]). `cargo xtask regress` is this
-//! module with a journal, progress and files around it.
+//! execution ([`execute`]), the journal a long run resumes from ([`journal`]) and what the
+//! records say ([`report`]). `cargo xtask regress` is this module with flags, progress and files
+//! around it.
 
 pub mod execute;
 pub mod job;
+pub mod journal;
 pub mod plan;
 pub mod report;
 
 pub use execute::{Encoders, Executed, Scenarios, execute_all};
 pub use job::{Job, JobKind, Record, TaskKind, Weights, physics_weights_name, random_thetas};
+pub use journal::Journal;
 pub use plan::{PlanOptions, plan};

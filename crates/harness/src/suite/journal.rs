@@ -1,5 +1,5 @@
-//! A run's journal: one JSON line per finished job, appended as it finishes, so that a long run
-//! interrupted by Ctrl-C, a kill or a crash resumes where it stopped (`regress --resume FILE`).
+//! A suite run's journal: one JSON line per finished job, appended as it finishes, so that a
+//! long run interrupted by Ctrl-C, a kill or a crash resumes where it stopped.
 //!
 //! The first line is a header with the fingerprint of the whole job list; a journal resumes
 //! only the run that wrote it. A line torn by the interruption (the last one) is dropped and its
@@ -10,8 +10,9 @@ use std::io::Write as _;
 use std::path::{Path, PathBuf};
 use std::sync::Mutex;
 
-use anyhow::{Context, Result, bail};
 use serde::{Deserialize, Serialize, de::DeserializeOwned};
+
+use crate::error::{HarnessError, Result};
 
 /// Format version of the header line.
 const FORMAT: u32 = 1;
@@ -49,6 +50,29 @@ pub fn fingerprint<'a>(keys: impl IntoIterator<Item = &'a str>) -> String {
     format!("{hash:016x}")
 }
 
+/// The error of journal `path`: `message`.
+fn invalid(path: &Path, message: impl Into<String>) -> HarnessError {
+    HarnessError::File {
+        path: path.to_path_buf(),
+        message: message.into(),
+    }
+}
+
+/// The error of reading or writing journal `path`.
+fn io(path: &Path) -> impl FnOnce(std::io::Error) -> HarnessError + '_ {
+    |source| HarnessError::Io {
+        path: path.to_path_buf(),
+        source,
+    }
+}
+
+/// A line of JSON for journal `path`.
+fn json_line<T: Serialize>(path: &Path, value: &T) -> Result<String> {
+    serde_json::to_string(value)
+        .map(|line| line + "\n")
+        .map_err(|e| invalid(path, format!("cannot write a journal line: {e}")))
+}
+
 impl Journal {
     /// Starts a new journal at `path` (replacing one there) for `jobs` jobs of `run`.
     pub fn create(path: &Path, run: &str, fingerprint: &str, jobs: usize) -> Result<Self> {
@@ -58,9 +82,8 @@ impl Journal {
             fingerprint: fingerprint.into(),
             jobs,
         };
-        let line = serde_json::to_string(&header)? + "\n";
-        lfd_core::io::write_output(path, line.as_bytes())
-            .with_context(|| format!("starting the journal {}", path.display()))?;
+        let line = json_line(path, &header)?;
+        lfd_core::io::write_output(path, line.as_bytes())?;
         Self::append_to(path)
     }
 
@@ -70,33 +93,33 @@ impl Journal {
         path: &Path,
         fingerprint: &str,
     ) -> Result<(Self, HashMap<String, R>)> {
-        let text = std::fs::read_to_string(path)
-            .with_context(|| format!("--resume {}: cannot read the journal", path.display()))?;
+        let text = std::fs::read_to_string(path).map_err(io(path))?;
         let mut lines = text.split_inclusive('\n');
         let header: Header = lines
             .next()
             .and_then(|l| serde_json::from_str(l).ok())
-            .with_context(|| {
-                format!(
-                    "--resume {}: line 1 is not a journal header; resume from the file a run \
-                     wrote with --journal",
-                    path.display()
+            .ok_or_else(|| {
+                invalid(
+                    path,
+                    "line 1 is not a journal header; resume from the file a suite run wrote \
+                     its journal to",
                 )
             })?;
         if header.journal != FORMAT {
-            bail!(
-                "--resume {}: journal format {} is not {FORMAT}",
-                path.display(),
-                header.journal
-            );
+            return Err(invalid(
+                path,
+                format!("journal format {} is not {FORMAT}", header.journal),
+            ));
         }
         if header.fingerprint != fingerprint {
-            bail!(
-                "--resume {}: the journal is of another run ({}); resume with the same set, \
-                 suite, frames, shard, weights and --random-thetas, or start afresh",
-                path.display(),
-                header.run
-            );
+            return Err(invalid(
+                path,
+                format!(
+                    "the journal is of another run ({}); resume with the same job list (set, \
+                     suite, frames, shard, weights and random Theta count), or start afresh",
+                    header.run
+                ),
+            ));
         }
         let mut records = HashMap::new();
         let mut kept = text.len();
@@ -113,14 +136,13 @@ impl Journal {
                     kept = offset;
                     break;
                 }
-                Err(e) => bail!("--resume {}: line {}: {e}", path.display(), k + 2),
+                Err(e) => return Err(invalid(path, format!("line {}: {e}", k + 2))),
                 Ok(_) => unreachable!("only the last line can lack its newline"),
             }
             offset += line.len();
         }
         if kept < text.len() {
-            lfd_core::io::write_output(path, &text.as_bytes()[..kept])
-                .with_context(|| format!("dropping the torn last line of {}", path.display()))?;
+            lfd_core::io::write_output(path, &text.as_bytes()[..kept])?;
         }
         Ok((Self::append_to(path)?, records))
     }
@@ -129,7 +151,7 @@ impl Journal {
         let file = std::fs::OpenOptions::new()
             .append(true)
             .open(path)
-            .with_context(|| format!("opening the journal {}", path.display()))?;
+            .map_err(io(path))?;
         Ok(Self {
             path: path.to_path_buf(),
             file: Mutex::new(file),
@@ -138,15 +160,15 @@ impl Journal {
 
     /// Appends the finished `record` of job `key`, flushed before returning.
     pub fn append<R: Serialize>(&self, key: &str, record: &R) -> Result<()> {
-        let line = serde_json::to_string(&Entry { job: key, record })? + "\n";
+        let line = json_line(&self.path, &Entry { job: key, record })?;
         let mut file = self
             .file
             .lock()
-            .map_err(|_| anyhow::anyhow!("the journal's writer panicked"))?;
+            .map_err(|_| invalid(&self.path, "the journal's writer panicked"))?;
         // one write per line: a kill tears at most the line being written
         file.write_all(line.as_bytes())
             .and_then(|()| file.flush())
-            .with_context(|| format!("appending to the journal {}", self.path.display()))
+            .map_err(io(&self.path))
     }
 
     /// Where the journal is.
