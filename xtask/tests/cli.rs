@@ -500,6 +500,35 @@ fn sim_push_json() {
     }
 }
 
+/// `--setting` runs only the settings it names (and their references); a name the scenario
+/// lacks is refused before any run, listing the ones it has.
+#[test]
+fn sim_runs_only_the_settings_asked_for() {
+    let v = json(&[
+        "sim",
+        "push",
+        "--setting",
+        "far_points",
+        "--metric",
+        "learned",
+        "--iters",
+        "12",
+        "--json",
+    ]);
+    let runs = v["runs"].as_array().unwrap();
+    assert_eq!(runs.len(), 1, "{v}");
+    assert_eq!(runs[0]["setting"], "far_points");
+    assert_eq!(v["references"].as_array().unwrap().len(), 1);
+    assert_eq!(v["attainable"]["settings"], 1);
+    let err = fail(&["sim", "peg", "--setting", "new_start", "--setting", "nope"]);
+    assert!(
+        err.contains("--setting nope")
+            && err.contains("peg.toml")
+            && err.contains("new_start, new_start_and_hole"),
+        "{err}"
+    );
+}
+
 /// Every one of `fields` is present (not null) in `run`.
 fn assert_fields(run: &serde_json::Value, fields: &[&str]) {
     for field in fields {

@@ -78,6 +78,9 @@ pub struct RunFlags {
     /// Write figures of demonstrations and adapted paths into this directory.
     #[arg(long)]
     plot: Option<PathBuf>,
+    /// Run only this setting of the scenario (by name); repeatable.
+    #[arg(long = "setting", value_name = "NAME")]
+    settings: Vec<String>,
     /// Print one JSON object instead of a table.
     #[arg(long)]
     json: bool,
@@ -185,6 +188,8 @@ trait Shown: sim::Task {
     fn load(path: &Path, package_paths: &[PathBuf]) -> Result<Self>;
     /// The scenario's seed, to read or to override.
     fn seed_mut(&mut self) -> &mut u64;
+    /// The scenario's settings, to run a selection of them.
+    fn settings_mut(&mut self) -> &mut Vec<Self::Setting>;
     /// What a recording shows of `setting` besides the arm.
     fn marks(&self, setting: &Self::Setting) -> SceneMarks;
     /// Writes the figures of `runs` (demonstrated in the world as `demos`) into `dir`.
@@ -211,6 +216,7 @@ fn simulate<T: Shown>(scenario: &Path, asked: &[MetricArg], flags: &RunFlags) ->
         *task.seed_mut() = seed;
     }
     let seed = *task.seed_mut();
+    select_settings(&mut task, &flags.settings, &path)?;
     let metrics = task_metrics(&task, asked)?;
     let optimiser = flags.optimizer.optimiser(flags.iters, seed);
     // The shipped letter weights are 2-D; a 3-D path is scored over its coordinate planes.
@@ -275,6 +281,25 @@ fn simulate<T: Shown>(scenario: &Path, asked: &[MetricArg], flags: &RunFlags) ->
             )?;
         }
     }
+    Ok(())
+}
+
+/// Keeps the settings of `task` (read from `path`) that `names` name, in the scenario's order
+/// (all when `names` is empty); a name the scenario lacks is an error listing those it has.
+fn select_settings<T: Shown>(task: &mut T, names: &[String], path: &Path) -> Result<()> {
+    if names.is_empty() {
+        return Ok(());
+    }
+    let settings = task.settings_mut();
+    let known: Vec<&str> = settings.iter().map(|s| T::setting_name(s)).collect();
+    if let Some(unknown) = names.iter().find(|n| !known.contains(&n.as_str())) {
+        anyhow::bail!(
+            "--setting {unknown}: {} has no such setting (it has {})",
+            path.display(),
+            known.join(", ")
+        );
+    }
+    settings.retain(|s| names.iter().any(|n| n == T::setting_name(s)));
     Ok(())
 }
 

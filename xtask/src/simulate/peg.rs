@@ -20,6 +20,10 @@ impl Shown for PegScenario {
         &mut self.seed
     }
 
+    fn settings_mut(&mut self) -> &mut Vec<Self::Setting> {
+        &mut self.settings
+    }
+
     fn marks(&self, setting: &Self::Setting) -> SceneMarks {
         let hole = self.hole_for(setting);
         let (wall_halves, wall_centres): (Vec<[f64; 3]>, Vec<[f64; 3]>) = hole

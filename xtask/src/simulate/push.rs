@@ -20,6 +20,10 @@ impl Shown for PushScenario {
         &mut self.seed
     }
 
+    fn settings_mut(&mut self) -> &mut Vec<Self::Setting> {
+        &mut self.settings
+    }
+
     fn marks(&self, setting: &Self::Setting) -> SceneMarks {
         let h = self.demo.push_height;
         (
