@@ -7,7 +7,7 @@ use clap::{Args, ValueEnum};
 use lfd_core::gmm::GmmConfig;
 use lfd_core::gmr::{self, DEFAULT_REFERENCE_POINTS};
 use lfd_core::kmp::{Kmp, KmpConfig};
-use lfd_core::{Constraints, Theta, Trajectory, ViaPoint, Waypoint, io, metrics};
+use lfd_core::{Constraints, Theta, Trajectory, ViaPoint, Waypoint, io};
 use nalgebra::DVector;
 use serde_json::{Value, json};
 
@@ -108,29 +108,22 @@ pub struct AdaptArgs {
     pub weights: Option<PathBuf>,
 }
 
-/// The learned cost of `adapted` against `reference`, or `None` (with a warning) when no
-/// weights for this dimension exist.
-pub fn learned_cost(
+/// The encoder that scores `dim`-D trajectories with the learned metric, or `None` (with a
+/// note) when no weights were given and the shipped ones do not cover this dimension.
+pub fn learned_encoder(
     weights: Option<&std::path::Path>,
-    reference: &Trajectory,
-    adapted: &Trajectory,
-) -> Result<Option<f64>> {
+    dim: usize,
+) -> Result<Option<siamese::Encoder>> {
     let default = crate::models::letters_weights();
     let path = weights.unwrap_or(&default);
-    if weights.is_none()
-        && (!path.exists() || !crate::models::learned_metric_supports(reference.dim()))
-    {
+    if weights.is_none() && (!path.exists() || !crate::models::learned_metric_supports(dim)) {
         eprintln!(
-            "note: no learned metric for {}-D trajectories at {}; costs.learned is null",
-            reference.dim(),
+            "note: no learned metric for {dim}-D trajectories at {}; costs.learned is null",
             path.display()
         );
         return Ok(None);
     }
-    let (encoder, _) = crate::models::load_encoder(Some(path), reference.dim())?;
-    Ok(Some(
-        siamese::LearnedMetric::new(&encoder, reference)?.cost(adapted)?,
-    ))
+    Ok(Some(crate::models::load_encoder(Some(path), dim)?.0))
 }
 
 /// Builds the constraints from the flags. With `fill_endpoints` (DMP), the demonstration's own
@@ -189,11 +182,8 @@ pub fn run(args: &AdaptArgs) -> Result<()> {
                 &c.end.as_ref().expect("set").position,
             );
             let out = dmp.adapt(theta, s, g)?;
-            let costs = json!({
-                "mse": metrics::mse(&out, dmp.demo())?,
-                "frechet": metrics::frechet(&out, dmp.demo())?,
-                "learned": learned_cost(args.weights.as_deref(), dmp.demo(), &out)?,
-            });
+            let encoder = learned_encoder(args.weights.as_deref(), demo.dim())?;
+            let costs = tuner::Costs::of(&out, dmp.demo(), None, encoder.as_ref())?;
             (out, c, costs, vec![dmp.demo().clone()])
         }
         Model::Kmp => {
@@ -206,13 +196,13 @@ pub fn run(args: &AdaptArgs) -> Result<()> {
                 eprintln!("warning: {w}");
             }
             let out = kmp.predict(theta)?;
-            let precisions = metrics::precisions(&reference.covariances)?;
-            let costs = json!({
-                "mse": metrics::mse(&out, &reference.mean)?,
-                "mle": metrics::mle(&out, &reference.mean, &precisions)?,
-                "frechet": metrics::frechet(&out, &reference.mean)?,
-                "learned": learned_cost(args.weights.as_deref(), &reference.mean, &out)?,
-            });
+            let encoder = learned_encoder(args.weights.as_deref(), reference.mean.dim())?;
+            let costs = tuner::Costs::of(
+                &out,
+                &reference.mean,
+                Some(&reference.covariances),
+                encoder.as_ref(),
+            )?;
             let mut shown = demos;
             shown.push(reference.mean.clone());
             (out, c, costs, shown)

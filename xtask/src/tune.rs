@@ -9,7 +9,7 @@ use indicatif::{ProgressBar, ProgressStyle};
 use lfd_core::gmm::GmmConfig;
 use lfd_core::gmr::{self, DEFAULT_REFERENCE_POINTS};
 use lfd_core::kmp::{Kmp, KmpConfig};
-use lfd_core::{Theta, ThetaBounds, Trajectory, io, metrics};
+use lfd_core::{Theta, ThetaBounds, Trajectory, io};
 use nalgebra::DMatrix;
 use serde_json::json;
 use tuner::{Adapter, BoConfig, GdConfig, MetricKind, Objective, TuneReport};
@@ -198,7 +198,7 @@ pub fn run(args: &TuneArgs) -> Result<()> {
     let seconds = started.elapsed().as_secs_f64();
     let best = objective.adapter().adapt(report.best_theta)?;
     let initial = objective.adapter().adapt(report.initial_theta)?;
-    let costs = all_costs(&best, &reference, covariances.as_deref(), encoder.as_ref())?;
+    let costs = tuner::Costs::of(&best, &reference, covariances.as_deref(), encoder.as_ref())?;
     let judgement = siamese::judge::judge(&reference, &best, &constraints)?;
     if let Some(path) = &args.out {
         io::csv::write(path, std::slice::from_ref(&best))?;
@@ -241,7 +241,7 @@ pub fn run(args: &TuneArgs) -> Result<()> {
             seconds
         )?;
         outln!("constraint errors: {}", json!(constraints.errors(&best)))?;
-        outln!("costs of the result: {costs}")?;
+        outln!("costs of the result: {}", serde_json::to_value(costs)?)?;
         outln!(
             "judge: shape {:.3}, constraints {:.3}, jerk ratio {:.1}, total {:.3}",
             judgement.shape,
@@ -251,29 +251,6 @@ pub fn run(args: &TuneArgs) -> Result<()> {
         )?;
     }
     Ok(())
-}
-
-/// Every metric of `adapted` against `reference`.
-pub fn all_costs(
-    adapted: &Trajectory,
-    reference: &Trajectory,
-    covariances: Option<&[DMatrix<f64>]>,
-    encoder: Option<&siamese::Encoder>,
-) -> Result<serde_json::Value> {
-    let learned = match encoder {
-        Some(e) => Some(siamese::LearnedMetric::new(e, reference)?.cost(adapted)?),
-        None => None,
-    };
-    let mle = match covariances {
-        Some(c) => Some(metrics::mle(adapted, reference, &metrics::precisions(c)?)?),
-        None => None,
-    };
-    Ok(json!({
-        "learned": learned,
-        "mse": metrics::mse(adapted, reference)?,
-        "mle": mle,
-        "frechet": metrics::frechet(adapted, reference)?,
-    }))
 }
 
 fn figures(

@@ -2,6 +2,8 @@
 //! (the shape-preserving map and the reference `Theta` grid); a setting no reference solves is
 //! not attainable by any tuning of the primitive.
 
+use std::collections::BTreeMap;
+
 use rayon::prelude::*;
 use serde::Serialize;
 use sim::{Task, TaskOutcome};
@@ -78,4 +80,103 @@ pub fn ceilings<T: Task>(
             Ok(SettingCeiling::new(name, &outcomes))
         })
         .collect()
+}
+
+/// How many of a task's settings are attainable (some reference succeeds on them).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct Attainable {
+    /// Settings.
+    pub settings: usize,
+    /// Of them, those attainable.
+    pub attainable: usize,
+    /// `attainable / settings` (0 without settings).
+    pub rate: f64,
+}
+
+impl Attainable {
+    /// Counts the attainable settings among `ceilings`.
+    pub fn of(ceilings: &[SettingCeiling]) -> Self {
+        let attainable = ceilings.iter().filter(|c| c.attainable()).count();
+        Attainable {
+            settings: ceilings.len(),
+            attainable,
+            rate: attainable as f64 / ceilings.len().max(1) as f64,
+        }
+    }
+}
+
+/// One metric's successes over all settings and over the attainable ones.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize)]
+pub struct MetricRate {
+    /// Successful runs.
+    pub successes: usize,
+    /// Runs.
+    pub runs: usize,
+    /// Successful runs on attainable settings.
+    pub attainable_successes: usize,
+    /// Runs on attainable settings.
+    pub attainable_runs: usize,
+}
+
+/// Per metric, its [`MetricRate`] over `runs` (setting, metric, success) given the settings'
+/// `ceilings`.
+pub fn metric_rates<'a>(
+    ceilings: &[SettingCeiling],
+    runs: impl IntoIterator<Item = (&'a str, &'a str, bool)>,
+) -> BTreeMap<String, MetricRate> {
+    let attainable: Vec<&str> = ceilings
+        .iter()
+        .filter(|c| c.attainable())
+        .map(|c| c.setting.as_str())
+        .collect();
+    let mut rates = BTreeMap::<String, MetricRate>::new();
+    for (setting, metric, success) in runs {
+        let rate = rates.entry(metric.to_string()).or_default();
+        rate.runs += 1;
+        rate.successes += usize::from(success);
+        if attainable.contains(&setting) {
+            rate.attainable_runs += 1;
+            rate.attainable_successes += usize::from(success);
+        }
+    }
+    rates
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn rates_count_the_attainable_settings_apart() {
+        let ceilings = [
+            SettingCeiling::new("a", &[(true, "success"), (false, "missed")]),
+            SettingCeiling::new("b", &[(false, "missed"), (false, "missed")]),
+        ];
+        assert_eq!(
+            Attainable::of(&ceilings),
+            Attainable {
+                settings: 2,
+                attainable: 1,
+                rate: 0.5
+            }
+        );
+        let runs = [
+            ("a", "learned", true),
+            ("b", "learned", false),
+            ("a", "mse", false),
+            ("b", "mse", true),
+        ];
+        let rates = metric_rates(&ceilings, runs);
+        assert_eq!(
+            rates["learned"],
+            MetricRate {
+                successes: 1,
+                runs: 2,
+                attainable_successes: 1,
+                attainable_runs: 1
+            }
+        );
+        assert_eq!(rates["mse"].attainable_successes, 0);
+        assert_eq!(rates["mse"].successes, 1);
+    }
 }

@@ -122,6 +122,45 @@ impl MetricKind {
     }
 }
 
+/// Every metric's cost of one adaptation against its reference, as the reports quote them.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct Costs {
+    /// The learned metric, when an encoder was given.
+    pub learned: Option<f64>,
+    /// Mean squared error.
+    pub mse: f64,
+    /// Mahalanobis error, when the reference has covariances (a KMP's GMR reference).
+    pub mle: Option<f64>,
+    /// Discrete Fréchet distance.
+    pub frechet: f64,
+}
+
+impl Costs {
+    /// The costs of `adapted` against `reference` (with its `covariances`, if any), the
+    /// learned one under `encoder`.
+    pub fn of(
+        adapted: &Trajectory,
+        reference: &Trajectory,
+        covariances: Option<&[DMatrix<f64>]>,
+        encoder: Option<&siamese::Encoder>,
+    ) -> Result<Self> {
+        let learned = match encoder {
+            Some(e) => Some(LearnedMetric::new(e, reference)?.cost(adapted)?),
+            None => None,
+        };
+        let mle = match covariances {
+            Some(c) => Some(metrics::mle(adapted, reference, &metrics::precisions(c)?)?),
+            None => None,
+        };
+        Ok(Costs {
+            learned,
+            mse: metrics::mse(adapted, reference)?,
+            mle,
+            frechet: metrics::frechet(adapted, reference)?,
+        })
+    }
+}
+
 enum Scorer<'a> {
     Learned(LearnedMetric<'a>),
     /// The learned metric, the desired points and `1 / r^2`.

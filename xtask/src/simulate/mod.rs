@@ -6,6 +6,7 @@
 
 mod peg;
 mod push;
+mod shown;
 
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
@@ -13,7 +14,7 @@ use std::time::Instant;
 
 use anyhow::{Context, Result};
 use clap::{Args, Subcommand, ValueEnum};
-use harness::ceiling::{SettingCeiling, ceilings};
+use harness::ceiling::{Attainable, SettingCeiling, ceilings, metric_rates};
 use harness::tuning::{Plan, reference_plans};
 use harness::{Optimiser, TaskDemos, TaskRun, run_setting};
 use indicatif::{ProgressBar, ProgressStyle};
@@ -22,6 +23,7 @@ use sim::task_frame::FrameChoice;
 use tuner::MetricKind;
 
 use crate::args::{MetricArg, OptimizerArg};
+use shown::{SceneMarks, Shown};
 
 /// `cargo xtask sim …`
 #[derive(Args)]
@@ -178,33 +180,6 @@ fn ceiling_json(c: &SettingCeiling) -> serde_json::Value {
     })
 }
 
-/// What a recording shows of a setting besides the arm: boxes, and named desired points.
-type SceneMarks = (crate::record::StaticBoxes, Vec<(&'static str, [f64; 3])>);
-
-/// What `sim` shows of a task beyond what every task shares.
-trait Shown: sim::Task {
-    /// Loads the scenario file at `path`, its `package://` meshes searched in `package_paths`
-    /// too.
-    fn load(path: &Path, package_paths: &[PathBuf]) -> Result<Self>;
-    /// The scenario's seed, to read or to override.
-    fn seed_mut(&mut self) -> &mut u64;
-    /// The scenario's settings, to run a selection of them.
-    fn settings_mut(&mut self) -> &mut Vec<Self::Setting>;
-    /// What a recording shows of `setting` besides the arm.
-    fn marks(&self, setting: &Self::Setting) -> SceneMarks;
-    /// Writes the figures of `runs` (demonstrated in the world as `demos`) into `dir`.
-    fn figures(
-        &self,
-        dir: &Path,
-        demos: &[lfd_core::Trajectory],
-        runs: &[TaskRun<Self::Outcome>],
-    ) -> Result<()>;
-    /// The fields of a run's JSON object that describe this task's outcome.
-    fn outcome_json(run: &TaskRun<Self::Outcome>) -> serde_json::Value;
-    /// Prints `runs` as a table.
-    fn print_table(runs: &[TaskRun<Self::Outcome>]) -> Result<()>;
-}
-
 /// `cargo xtask sim <task>` for the scenario at `scenario`, tuned with `asked` (or the learned
 /// and the classic metric) and the run flags.
 fn simulate<T: Shown>(scenario: &Path, asked: &[MetricArg], flags: &RunFlags) -> Result<()> {
@@ -258,8 +233,8 @@ fn simulate<T: Shown>(scenario: &Path, asked: &[MetricArg], flags: &RunFlags) ->
             "frame": flags.frame.choice().name(),
             "runs": runs.iter().map(|r| run_json::<T>(r, baseline)).collect::<Vec<_>>(),
             "references": ceilings.iter().map(ceiling_json).collect::<Vec<_>>(),
-            "attainable": attainable_json(&ceilings),
-            "rates": rates_json(&ceilings, summary()),
+            "attainable": Attainable::of(&ceilings),
+            "rates": metric_rates(&ceilings, summary()),
             "wall_seconds": started.elapsed().as_secs_f64(),
         });
         outln!("{}", serde_json::to_string_pretty(&value)?)?;
@@ -329,15 +304,6 @@ fn run_json<T: Shown>(run: &TaskRun<T::Outcome>, baseline: &str) -> serde_json::
         all.extend(own);
     }
     value
-}
-
-/// The table as a fixed box of a recording.
-fn table_box() -> (&'static str, Vec<[f64; 3]>, Vec<[f64; 3]>) {
-    (
-        "table",
-        vec![sim::world::TABLE_CENTRE],
-        vec![sim::world::TABLE_HALF_EXTENTS],
-    )
 }
 
 /// Tunes every setting of `task` with each of `metrics` and executes the result, recording each
@@ -429,49 +395,10 @@ fn task_metrics<T: sim::Task>(task: &T, asked: &[MetricArg]) -> Result<Vec<Metri
     Ok(metrics)
 }
 
-/// How many of the settings are attainable.
-fn attainable_json(ceilings: &[SettingCeiling]) -> serde_json::Value {
-    let attainable = ceilings.iter().filter(|c| c.attainable()).count();
-    serde_json::json!({
-        "settings": ceilings.len(),
-        "attainable": attainable,
-        "rate": attainable as f64 / ceilings.len().max(1) as f64,
-    })
-}
-
-/// Per metric: successes over all settings and over the attainable ones.
-fn rates_json<'a>(
-    ceilings: &[SettingCeiling],
-    runs: impl Iterator<Item = (&'a str, &'a str, bool)> + Clone,
-) -> serde_json::Value {
-    let attainable: Vec<&str> = ceilings
-        .iter()
-        .filter(|c| c.attainable())
-        .map(|c| c.setting.as_str())
-        .collect();
-    let mut metrics: Vec<&str> = runs.clone().map(|r| r.1).collect();
-    metrics.dedup();
-    let mut out = serde_json::Map::new();
-    for metric in metrics {
-        let mine: Vec<_> = runs.clone().filter(|r| r.1 == metric).collect();
-        let over_attainable: Vec<_> = mine.iter().filter(|r| attainable.contains(&r.0)).collect();
-        out.insert(
-            metric.to_string(),
-            serde_json::json!({
-                "successes": mine.iter().filter(|r| r.2).count(),
-                "runs": mine.len(),
-                "attainable_successes": over_attainable.iter().filter(|r| r.2).count(),
-                "attainable_runs": over_attainable.len(),
-            }),
-        );
-    }
-    serde_json::Value::Object(out)
-}
-
 /// Prints the ceiling and the rates beside it.
 fn print_ceiling<'a>(
     ceilings: &[SettingCeiling],
-    runs: impl Iterator<Item = (&'a str, &'a str, bool)> + Clone,
+    runs: impl IntoIterator<Item = (&'a str, &'a str, bool)>,
 ) -> Result<()> {
     for c in ceilings {
         outln!(
@@ -487,18 +414,20 @@ fn print_ceiling<'a>(
             }
         )?;
     }
-    let attainable = ceilings.iter().filter(|c| c.attainable()).count();
-    outln!("attainable {attainable}/{} settings", ceilings.len())?;
-    if let serde_json::Value::Object(rates) = rates_json(ceilings, runs) {
-        for (metric, r) in rates {
-            outln!(
-                "{metric:<20} {}/{} over all settings, {}/{} over the attainable ones",
-                r["successes"],
-                r["runs"],
-                r["attainable_successes"],
-                r["attainable_runs"]
-            )?;
-        }
+    let attainable = Attainable::of(ceilings);
+    outln!(
+        "attainable {}/{} settings",
+        attainable.attainable,
+        attainable.settings
+    )?;
+    for (metric, r) in metric_rates(ceilings, runs) {
+        outln!(
+            "{metric:<20} {}/{} over all settings, {}/{} over the attainable ones",
+            r.successes,
+            r.runs,
+            r.attainable_successes,
+            r.attainable_runs
+        )?;
     }
     Ok(())
 }

@@ -8,7 +8,7 @@ use harness::TaskRun;
 use sim::peg::{PegOutcome, PegScenario};
 use tuner::MetricKind;
 
-use super::{SceneMarks, Shown, table_box};
+use super::shown::{SceneMarks, Shown, table_box};
 use crate::plot::{self, Curve};
 
 impl Shown for PegScenario {
