@@ -31,6 +31,16 @@ pub const BASELINE: RGBColor = RGBColor(31, 119, 180);
 /// Colour of desired points.
 pub const DESIRED: RGBColor = RGBColor(20, 20, 20);
 
+/// The colour of a path tuned with `metric`: [`ADAPTED`] for the learned metric, [`BASELINE`]
+/// for a classic one.
+pub fn metric_color(metric: tuner::MetricKind) -> RGBColor {
+    if metric == tuner::MetricKind::Learned {
+        ADAPTED
+    } else {
+        BASELINE
+    }
+}
+
 /// Demonstrations as grey curves, the first labelled "demonstration".
 pub fn demo_curves(demos: &[Trajectory]) -> Vec<Curve<'_>> {
     demos

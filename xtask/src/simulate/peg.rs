@@ -6,7 +6,6 @@ use std::path::{Path, PathBuf};
 use anyhow::Result;
 use harness::TaskRun;
 use sim::peg::{PegOutcome, PegScenario};
-use tuner::MetricKind;
 
 use super::shown::{SceneMarks, Shown, table_box};
 use crate::plot::{self, Curve};
@@ -60,11 +59,7 @@ impl Shown for PegScenario {
                         run.outcome.insertion_depth * 1e3
                     ),
                     trajectory: &run.adapted,
-                    color: if run.metric == MetricKind::Learned {
-                        plot::ADAPTED
-                    } else {
-                        plot::BASELINE
-                    },
+                    color: plot::metric_color(run.metric),
                     width: 2,
                 });
             }
