@@ -289,16 +289,80 @@ where
         }
     }
     if text {
+        let view = ([cx - span / 2.0, cy - span / 2.0], span);
         chart
             .configure_series_labels()
             .background_style(WHITE.mix(0.85))
             .border_style(BLACK)
-            .position(SeriesLabelPosition::UpperRight)
+            .position(legend_corner(curves, points, axes, view))
             .draw()
             .map_err(|e| anyhow::anyhow!("{e:?}"))?;
     }
     root.present().map_err(|e| anyhow::anyhow!("{e:?}"))?;
     Ok(())
+}
+
+/// The corner of the plane's view (`[x, y]` of its lower left corner, its span) where the
+/// legend hides least: each curve counts the share of its samples under the legend's box, a
+/// desired point under it as much as a whole curve; ties go upper right, upper left, lower
+/// right, lower left.
+fn legend_corner(
+    curves: &[Curve],
+    points: &[(f64, f64)],
+    axes: [usize; 2],
+    ([x0, y0], span): ([f64; 2], f64),
+) -> SeriesLabelPosition {
+    // the legend's size as a share of the view: about 22 px per entry of a 700 px tall plot,
+    // 7 px per label character plus the sample line, of 820 px across
+    let labels: Vec<&str> = curves
+        .iter()
+        .map(|c| c.label.as_str())
+        .filter(|l| !l.is_empty())
+        .chain((!points.is_empty()).then_some("desired points"))
+        .collect();
+    let height = ((labels.len() as f64 * 22.0 + 12.0) / 700.0).min(1.0) * span;
+    let width = ((labels.iter().map(|l| l.len()).max().unwrap_or(0) as f64 * 7.0 + 45.0) / 820.0)
+        .min(1.0)
+        * span;
+    let corners = [
+        (
+            SeriesLabelPosition::UpperRight,
+            [x0 + span - width, y0 + span - height],
+        ),
+        (SeriesLabelPosition::UpperLeft, [x0, y0 + span - height]),
+        (SeriesLabelPosition::LowerRight, [x0 + span - width, y0]),
+        (SeriesLabelPosition::LowerLeft, [x0, y0]),
+    ];
+    let inside = |[bx, by]: [f64; 2], x: f64, y: f64| {
+        (bx..=bx + width).contains(&x) && (by..=by + height).contains(&y)
+    };
+    let hidden = |corner: [f64; 2]| {
+        let by_curves: f64 = curves
+            .iter()
+            .map(|c| {
+                let p = c.trajectory.positions();
+                let at = |axis: usize, k: usize| if axis < p.nrows() { p[(axis, k)] } else { 0.0 };
+                let under = (0..p.ncols())
+                    .filter(|&k| inside(corner, at(axes[0], k), at(axes[1], k)))
+                    .count();
+                under as f64 / p.ncols().max(1) as f64
+            })
+            .sum();
+        by_curves
+            + points
+                .iter()
+                .filter(|&&(x, y)| inside(corner, x, y))
+                .count() as f64
+    };
+    let mut best = (SeriesLabelPosition::UpperRight, f64::INFINITY);
+    for (position, corner) in corners {
+        let cost = hidden(corner);
+        // a strictly better corner only: ties keep the earlier one
+        if cost < best.1 - 1e-12 {
+            best = (position, cost);
+        }
+    }
+    best.0
 }
 
 /// Cost per evaluation with the running minimum, as a PNG.
