@@ -4,7 +4,8 @@
 //! A mesh filename is resolved the way ROS tools resolve it: `package://NAME/rest` against a
 //! folder `NAME` that is one of the URDF's ancestors or lies in one of the package paths (or is
 //! a package path itself), `file://` as a plain path, and a relative path against the URDF's
-//! folder. Meshes are STL, Wavefront OBJ or COLLADA (`.stl`, `.obj`, `.dae`).
+//! folder. Collision meshes are STL, Wavefront OBJ or COLLADA (`.stl`, `.obj`, `.dae`); a
+//! visual mesh of another format is found but not drawn.
 
 use std::path::{Path, PathBuf};
 
@@ -63,7 +64,9 @@ pub fn resolve_meshes(
                 .and_then(|e| e.to_str())
                 .map(str::to_ascii_lowercase)
                 .unwrap_or_default();
-            if !MESH_EXTENSIONS.contains(&extension.as_str()) {
+            // physics reads only the collision meshes; a visual in another format (glTF,
+            // PLY …) is left out of the drawings instead (`crate::visual`)
+            if role == "collision" && !MESH_EXTENSIONS.contains(&extension.as_str()) {
                 return Err(error(format!(
                     "unsupported mesh format `.{extension}` (STL, OBJ or DAE are read)"
                 )));

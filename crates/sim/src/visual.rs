@@ -10,6 +10,7 @@ use rapier3d_meshloader::mesh_loader;
 use rapier3d_urdf::urdf_rs;
 
 use crate::arm::pose_from_urdf;
+use crate::description::MESH_EXTENSIONS;
 use crate::error::{Result, SimError};
 
 /// One `<visual>` element of a link.
@@ -68,7 +69,9 @@ pub struct VisualMesh {
 
 /// The visuals of each link of `robot` (read from `urdf`, its mesh filenames resolved by
 /// [`crate::description::resolve_meshes`]), by link name; links without visuals are absent.
-/// A mesh that cannot be read or holds no valid triangle is an error naming the link and file.
+/// A mesh in a format the loader does not read (anything but STL, OBJ and COLLADA) is left
+/// out; one that cannot be read or holds no valid triangle is an error naming the link and
+/// file.
 pub fn link_visuals(robot: &urdf_rs::Robot, urdf: &Path) -> Result<BTreeMap<String, Vec<Visual>>> {
     let mut visuals = BTreeMap::new();
     for link in &robot.links {
@@ -80,7 +83,9 @@ pub fn link_visuals(robot: &urdf_rs::Robot, urdf: &Path) -> Result<BTreeMap<Stri
             };
             let origin = pose_from_urdf(&visual.origin)
                 .ok_or_else(|| error("its <origin> is not finite".into()))?;
-            let (geometry, file_rgba) = geometry_of(&visual.geometry).map_err(error)?;
+            let Some((geometry, file_rgba)) = geometry_of(&visual.geometry).map_err(error)? else {
+                continue;
+            };
             let rgba = visual
                 .material
                 .as_ref()
@@ -111,10 +116,12 @@ fn material_rgba(material: &urdf_rs::Material, named: &[urdf_rs::Material]) -> O
     rgba.iter().all(|c| c.is_finite()).then_some(rgba)
 }
 
-/// A URDF geometry as a [`VisualGeometry`], with the colour its mesh file declares.
-fn geometry_of(
-    geometry: &urdf_rs::Geometry,
-) -> std::result::Result<(VisualGeometry, Option<[f32; 4]>), String> {
+/// A shape to draw and the colour its file declares.
+type Drawn = (VisualGeometry, Option<[f32; 4]>);
+
+/// A URDF geometry as a [`VisualGeometry`], with the colour its mesh file declares; `None`
+/// for a mesh in a format the loader does not read.
+fn geometry_of(geometry: &urdf_rs::Geometry) -> std::result::Result<Option<Drawn>, String> {
     let positive = |what: &str, v: f64| {
         if v.is_finite() && v > 0.0 {
             Ok(v)
@@ -122,7 +129,7 @@ fn geometry_of(
             Err(format!("{what} {v} must be positive"))
         }
     };
-    Ok(match geometry {
+    Ok(Some(match geometry {
         urdf_rs::Geometry::Box { size } => {
             let [x, y, z] = size.0;
             let half = Vector3::new(
@@ -157,6 +164,14 @@ fn geometry_of(
             None,
         ),
         urdf_rs::Geometry::Mesh { filename, scale } => {
+            let extension = Path::new(filename)
+                .extension()
+                .and_then(|e| e.to_str())
+                .map(str::to_ascii_lowercase)
+                .unwrap_or_default();
+            if !MESH_EXTENSIONS.contains(&extension.as_str()) {
+                return Ok(None);
+            }
             let scale = scale.as_ref().map_or([1.0; 3], |s| s.0);
             if !scale.iter().all(|s| s.is_finite() && *s != 0.0) {
                 return Err(format!(
@@ -167,7 +182,7 @@ fn geometry_of(
                 .map_err(|message| format!("mesh `{filename}`: {message}"))?;
             (VisualGeometry::Mesh(mesh), rgba)
         }
-    })
+    }))
 }
 
 /// Reads the mesh file at `path` (STL, OBJ or COLLADA; every mesh of the file merged), scaled

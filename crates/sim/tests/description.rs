@@ -155,14 +155,27 @@ fn a_missing_or_unreadable_mesh_names_its_link_and_file() {
         "{error}"
     );
 
+    // link1's collision mesh in a format the loader does not read: refused; as its visual
+    // mesh, it is found and only left out of the drawings
     let ply = dir.path().join("panda_meshes/urdf/ply.urdf");
     let text = std::fs::read_to_string(&urdf).unwrap();
-    let ply_mesh = dir.path().join("panda_meshes/meshes/capsule_2.ply");
-    std::fs::write(&ply_mesh, "ply\n").unwrap();
-    std::fs::write(&ply, text.replace("capsule_2.dae", "capsule_2.ply")).unwrap();
+    for name in ["capsule_2.ply", "capsule_3.ply"] {
+        std::fs::write(dir.path().join("panda_meshes/meshes").join(name), "ply\n").unwrap();
+    }
+    std::fs::write(&ply, text.replace("capsule_3.stl", "capsule_3.ply")).unwrap();
     let error = read_robot(&ply, &[]).unwrap_err().to_string();
     assert!(
-        error.contains("link `link1`") && error.contains("unsupported mesh format `.ply`"),
+        error.contains("link `link1`")
+            && error.contains("collision mesh")
+            && error.contains("unsupported mesh format `.ply`"),
         "{error}"
     );
+    std::fs::write(&ply, text.replace("capsule_2.dae", "capsule_2.ply")).unwrap();
+    let robot = read_robot(&ply, &[]).unwrap();
+    let visuals = sim::visual::link_visuals(&robot, &ply).unwrap();
+    assert!(
+        !visuals.contains_key("link1"),
+        "the PLY visual is not drawn"
+    );
+    assert!(visuals.contains_key("link2"));
 }

@@ -394,6 +394,26 @@ fn materials_primitives_scales_and_bad_meshes() {
     assert!(matches!(parts[2].geometry, VisualGeometry::Cylinder { length, .. } if length == 0.3));
     assert_eq!(parts[2].rgba, None);
 
+    // a visual in a format the loader does not read is left out, the link's others kept;
+    // a link with no other visual is drawn by its collision shapes
+    std::fs::write(dir.path().join("scan.glb"), "glTF").unwrap();
+    write(
+        "<link name=\"c\"><visual><geometry><mesh filename=\"scan.glb\"/></geometry></visual>\
+         <visual><geometry><box size=\"0.1 0.1 0.1\"/></geometry></visual></link>\
+         <link name=\"d\"><visual><geometry><mesh filename=\"scan.glb\"/></geometry></visual>\
+         <collision><geometry><box size=\"0.1 0.1 0.1\"/></geometry></collision></link>\
+         <joint name=\"jc\" type=\"fixed\"><parent link=\"a\"/><child link=\"c\"/></joint>\
+         <joint name=\"jd\" type=\"fixed\"><parent link=\"a\"/><child link=\"d\"/></joint>",
+    );
+    let robot = sim::description::read_robot(&urdf, &[]).unwrap();
+    let visuals = sim::visual::link_visuals(&robot, &urdf).unwrap();
+    assert_eq!(visuals["c"].len(), 1);
+    assert!(matches!(
+        visuals["c"][0].geometry,
+        VisualGeometry::Box { .. }
+    ));
+    assert!(!visuals.contains_key("d"));
+
     std::fs::write(dir.path().join("broken.stl"), "solid nothing here\nfacet").unwrap();
     write(
         "<link name=\"b\"><visual><geometry><mesh filename=\"broken.stl\"/></geometry></visual>\
