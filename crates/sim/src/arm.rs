@@ -192,22 +192,26 @@ impl ArmModel {
                 .ok_or_else(|| urdf_err(field("origin is not finite")))?;
             let kind = match joint.joint_type {
                 urdf_rs::JointType::Fixed => JointKind::Fixed,
-                urdf_rs::JointType::Revolute => {
+                urdf_rs::JointType::Revolute | urdf_rs::JointType::Continuous => {
                     let a = joint.axis.xyz.0;
                     let axis = Vector3::new(a[0], a[1], a[2]);
                     if !axis.iter().all(|v| v.is_finite()) || axis.norm() < 1e-9 {
                         return Err(urdf_err(field("axis must be a finite non-zero vector")));
                     }
                     let l = &joint.limit;
-                    if !(l.lower.is_finite() && l.upper.is_finite() && l.lower < l.upper) {
+                    let (lower, upper) = if joint.joint_type == urdf_rs::JointType::Continuous {
+                        (-CONTINUOUS_TRAVEL, CONTINUOUS_TRAVEL)
+                    } else if l.lower.is_finite() && l.upper.is_finite() && l.lower < l.upper {
+                        (l.lower, l.upper)
+                    } else {
                         return Err(urdf_err(field("limit lower must be below upper")));
-                    }
+                    };
                     if !(l.effort.is_finite() && l.effort > 0.0) {
                         return Err(urdf_err(field("limit effort must be positive")));
                     }
                     limits.push(JointLimits {
-                        lower: l.lower,
-                        upper: l.upper,
+                        lower,
+                        upper,
                         effort: l.effort,
                         velocity: l.velocity,
                     });
@@ -219,7 +223,8 @@ impl ArmModel {
                 }
                 ref other => {
                     return Err(urdf_err(field(&format!(
-                        "type {other:?} is not supported on the arm's chain (fixed or revolute only)"
+                        "type {other:?} is not supported on the arm's chain (fixed, revolute or \
+                         continuous only)"
                     ))));
                 }
             };
@@ -408,6 +413,10 @@ impl ArmModel {
             .all(|(v, l)| *v >= l.lower - tol && *v <= l.upper + tol)
     }
 }
+
+/// The range (rad, either side of zero) the model gives a continuous joint: two turns of travel,
+/// so that a path may cross ±π from any start within a turn; rapier leaves the joint unlimited.
+pub const CONTINUOUS_TRAVEL: f64 = std::f64::consts::TAU;
 
 /// A URDF `<origin xyz rpy>` as an isometry (roll about X, then pitch about Y, then yaw about Z,
 /// in fixed axes), or `None` when not finite.

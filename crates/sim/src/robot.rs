@@ -4,7 +4,7 @@
 //! a new world with its tool, the tip frame the controller moves and the tool's colliders.
 //!
 //! Any URDF tree whose path from the base link to the end effector is a serial chain of 6 or 7
-//! revolute joints (and any number of fixed ones) works. Joints off that path — a gripper's
+//! revolute or continuous joints (and any number of fixed ones) works. Joints off that path — a gripper's
 //! fingers, mimic joints — are held fixed at their zero position; a joint of another type on
 //! the path is refused by name.
 
@@ -257,7 +257,7 @@ impl RobotSpec {
         if !SUPPORTED_DOF.contains(&model.dof()) {
             return Err(urdf_err(format!(
                 "the chain from `{root}` to `{}` has {} revolute joints; autolfd drives arms \
-                 with 6 or 7 (is `end_effector` the right link?)",
+                 with 6 or 7, revolute or continuous (is `end_effector` the right link?)",
                 self.end_effector,
                 model.dof()
             )));

@@ -143,9 +143,9 @@ fn chains_the_arm_cannot_drive_are_refused_naming_the_joint() {
     );
     for (name, from, to, words) in [
         (
-            "continuous.urdf",
+            "prismatic.urdf",
             "<joint name=\"j3\" type=\"revolute\">",
-            "<joint name=\"j3\" type=\"continuous\">",
+            "<joint name=\"j3\" type=\"prismatic\">",
             ["j3", "not supported"],
         ),
         (
@@ -177,6 +177,31 @@ fn chains_the_arm_cannot_drive_are_refused_naming_the_joint() {
         ..RobotSpec::panda7(&path)
     };
     assert!(based.chain(None).is_ok());
+}
+
+/// A continuous joint (as Kinova arms have) is a revolute joint of two turns' travel in the
+/// model and unlimited in rapier; the arm stands and the rapier link agrees with the model.
+#[test]
+fn a_continuous_joint_is_revolute_over_two_turns() {
+    let dir = tempfile::tempdir().unwrap();
+    let text = std::fs::read_to_string(panda7()).unwrap();
+    let from = "<joint name=\"j3\" type=\"revolute\">";
+    assert!(text.contains(from));
+    let path = dir.path().join("continuous.urdf");
+    std::fs::write(
+        &path,
+        text.replacen(from, "<joint name=\"j3\" type=\"continuous\">", 1),
+    )
+    .unwrap();
+    let robot = RobotSpec::panda7(&path);
+    let (_, model) = robot.chain(None).unwrap();
+    assert_eq!(model.dof(), 7);
+    let tau = std::f64::consts::TAU;
+    assert_eq!((model.limits[2].lower, model.limits[2].upper), (-tau, tau));
+    let rig = Rig::new(&robot, None, &PhysicsSettings::default()).unwrap();
+    let tip = rig.world.link_pose(&rig.tip.0).unwrap() * rig.tip.1;
+    let model_tip = rig.world.model.tip_pose(rig.home.as_slice());
+    assert!((tip.translation.vector - model_tip.translation.vector).norm() < 1e-4);
 }
 
 #[test]
