@@ -31,6 +31,15 @@ pub fn parse_robot(urdf: &Path) -> Result<urdf_rs::Robot> {
         path: urdf.to_path_buf(),
         source,
     })?;
+    // a xacro file would parse here and there, its macros and `${…}` unexpanded
+    if urdf.extension().is_some_and(|e| e == "xacro") || text.contains("xmlns:xacro") {
+        return Err(SimError::Urdf {
+            path: urdf.to_path_buf(),
+            message: "this is a xacro file, not a URDF: expand it first (ROS: `xacro FILE > \
+                      robot.urdf`) and name the URDF"
+                .into(),
+        });
+    }
     urdf_rs::read_from_string(&text).map_err(|e| SimError::Urdf {
         path: urdf.to_path_buf(),
         message: format!("cannot parse URDF: {e}"),

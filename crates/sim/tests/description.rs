@@ -179,3 +179,21 @@ fn a_missing_or_unreadable_mesh_names_its_link_and_file() {
     );
     assert!(visuals.contains_key("link2"));
 }
+
+/// A xacro file is refused with the command that expands it, not parsed half-way.
+#[test]
+fn a_xacro_file_is_refused_with_how_to_expand_it() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("arm.urdf.xacro");
+    std::fs::write(
+        &path,
+        "<?xml version=\"1.0\"?>\n<robot name=\"arm\" xmlns:xacro=\"http://www.ros.org/wiki/xacro\">\
+         <xacro:property name=\"l\" value=\"0.3\"/><link name=\"base\"/></robot>\n",
+    )
+    .unwrap();
+    let error = read_robot(&path, &[]).unwrap_err().to_string();
+    assert!(
+        error.contains("arm.urdf.xacro") && error.contains("xacro FILE > robot.urdf"),
+        "{error}"
+    );
+}
