@@ -2,8 +2,12 @@
 <!-- iiwa14: a KUKA LBR iiwa 14 R820, written for autolfd by `cargo xtask robot iiwa14`.
      Joint offsets, limits, speeds and torques: KUKA's data sheet; masses and centres of
      mass: published identified values; inertia tensors: solid cylinders; geometry:
-     generated frustums (meshes/). No tool: scenarios attach one with [tool]. -->
+     generated frustums (meshes/), coloured link by link to tell them apart. No tool:
+     scenarios attach one with [tool]. -->
 <robot name="iiwa14">
+  <material name="base_grey"><color rgba="0.35 0.35 0.38 1"/></material>
+  <material name="link_grey"><color rgba="0.85 0.86 0.88 1"/></material>
+  <material name="link_orange"><color rgba="1 0.45 0.05 1"/></material>
   <link name="iiwa_link_0">
     <inertial>
       <origin xyz="0 0 0.07" rpy="0 0 0"/>
@@ -13,6 +17,7 @@
     <visual>
       <origin xyz="0 0 0" rpy="0 0 0"/>
       <geometry><mesh filename="package://iiwa14/meshes/link_0.stl"/></geometry>
+      <material name="base_grey"/>
     </visual>
     <collision>
       <origin xyz="0 0 0" rpy="0 0 0"/>
@@ -28,6 +33,7 @@
     <visual>
       <origin xyz="0 0 0" rpy="0 0 0"/>
       <geometry><mesh filename="package://iiwa14/meshes/link_1.stl"/></geometry>
+      <material name="link_orange"/>
     </visual>
     <collision>
       <origin xyz="0 0 0" rpy="0 0 0"/>
@@ -50,6 +56,7 @@
     <visual>
       <origin xyz="0 0 0" rpy="0 0 0"/>
       <geometry><mesh filename="package://iiwa14/meshes/link_2.stl"/></geometry>
+      <material name="link_grey"/>
     </visual>
     <collision>
       <origin xyz="0 0 0" rpy="0 0 0"/>
@@ -72,6 +79,7 @@
     <visual>
       <origin xyz="0 0 0" rpy="0 0 0"/>
       <geometry><mesh filename="package://iiwa14/meshes/link_3.stl"/></geometry>
+      <material name="link_orange"/>
     </visual>
     <collision>
       <origin xyz="0 0 0" rpy="0 0 0"/>
@@ -94,6 +102,7 @@
     <visual>
       <origin xyz="0 0 0" rpy="0 0 0"/>
       <geometry><mesh filename="package://iiwa14/meshes/link_4.stl"/></geometry>
+      <material name="link_grey"/>
     </visual>
     <collision>
       <origin xyz="0 0 0" rpy="0 0 0"/>
@@ -116,6 +125,7 @@
     <visual>
       <origin xyz="0 0 0" rpy="0 0 0"/>
       <geometry><mesh filename="package://iiwa14/meshes/link_5.stl"/></geometry>
+      <material name="link_orange"/>
     </visual>
     <collision>
       <origin xyz="0 0 0" rpy="0 0 0"/>
@@ -138,6 +148,7 @@
     <visual>
       <origin xyz="0 0 0" rpy="0 0 0"/>
       <geometry><mesh filename="package://iiwa14/meshes/link_6.stl"/></geometry>
+      <material name="link_grey"/>
     </visual>
     <collision>
       <origin xyz="0 0 0" rpy="0 0 0"/>
@@ -160,6 +171,7 @@
     <visual>
       <origin xyz="0 0 0" rpy="0 0 0"/>
       <geometry><mesh filename="package://iiwa14/meshes/link_7.stl"/></geometry>
+      <material name="link_orange"/>
     </visual>
     <collision>
       <origin xyz="0 0 0" rpy="0 0 0"/>

@@ -99,8 +99,12 @@ pub fn urdf_text() -> String {
          <!-- iiwa14: a KUKA LBR iiwa 14 R820, written for autolfd by `cargo xtask robot iiwa14`.\n     \
          Joint offsets, limits, speeds and torques: KUKA's data sheet; masses and centres of\n     \
          mass: published identified values; inertia tensors: solid cylinders; geometry:\n     \
-         generated frustums (meshes/). No tool: scenarios attach one with [tool]. -->\n\
-         <robot name=\"iiwa14\">\n",
+         generated frustums (meshes/), coloured link by link to tell them apart. No tool:\n     \
+         scenarios attach one with [tool]. -->\n\
+         <robot name=\"iiwa14\">\n  \
+         <material name=\"base_grey\"><color rgba=\"0.35 0.35 0.38 1\"/></material>\n  \
+         <material name=\"link_grey\"><color rgba=\"0.85 0.86 0.88 1\"/></material>\n  \
+         <material name=\"link_orange\"><color rgba=\"1 0.45 0.05 1\"/></material>\n",
     );
     let base_inertia = cylinder_inertia(BASE.1, BASE.0[0], LINKS[0].joint_height);
     write_link(
@@ -110,6 +114,7 @@ pub fn urdf_text() -> String {
         [0.0, 0.0, 0.07],
         base_inertia,
         "link_0.stl",
+        "base_grey",
     );
     for (k, l) in LINKS.iter().enumerate() {
         let name = format!("iiwa_link_{}", k + 1);
@@ -121,6 +126,11 @@ pub fn urdf_text() -> String {
             l.com,
             inertia,
             &format!("link_{}.stl", k + 1),
+            if k % 2 == 0 {
+                "link_orange"
+            } else {
+                "link_grey"
+            },
         );
         let _ = write!(
             s,
@@ -175,7 +185,15 @@ fn cylinder_inertia(mass: f64, radius: f64, length: f64) -> [f64; 3] {
     [side, side, 0.5 * mass * radius * radius]
 }
 
-fn write_link(s: &mut String, name: &str, mass: f64, com: [f64; 3], inertia: [f64; 3], mesh: &str) {
+fn write_link(
+    s: &mut String,
+    name: &str,
+    mass: f64,
+    com: [f64; 3],
+    inertia: [f64; 3],
+    mesh: &str,
+    material: &str,
+) {
     let geometry = format!(
         "<origin xyz=\"0 0 0\" rpy=\"0 0 0\"/>\n      <geometry><mesh \
          filename=\"package://iiwa14/meshes/{mesh}\"/></geometry>"
@@ -184,7 +202,7 @@ fn write_link(s: &mut String, name: &str, mass: f64, com: [f64; 3], inertia: [f6
         s,
         "  <link name=\"{name}\">\n    <inertial>\n      <origin xyz=\"{} {} {}\" rpy=\"0 0 0\"/>\n      \
          <mass value=\"{mass}\"/>\n      <inertia ixx=\"{:.6}\" ixy=\"0\" ixz=\"0\" iyy=\"{:.6}\" \
-         iyz=\"0\" izz=\"{:.6}\"/>\n    </inertial>\n    <visual>\n      {geometry}\n    </visual>\n    \
+         iyz=\"0\" izz=\"{:.6}\"/>\n    </inertial>\n    <visual>\n      {geometry}\n      <material name=\"{material}\"/>\n    </visual>\n    \
          <collision>\n      {geometry}\n    </collision>\n  </link>\n",
         com[0], com[1], com[2], inertia[0], inertia[1], inertia[2],
     );

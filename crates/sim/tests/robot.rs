@@ -300,6 +300,12 @@ fn iiwa_visuals_stand_where_its_colliders_are() {
     let world = &rig.world;
     let visuals = world.link_visuals().unwrap();
     assert_eq!(visuals.len(), 8, "{:?}", visuals.keys());
+    // the description's robot-level materials, named by each visual
+    assert_eq!(visuals["iiwa_link_1"][0].rgba, Some([1.0, 0.45, 0.05, 1.0]));
+    assert_eq!(
+        visuals["iiwa_link_2"][0].rgba,
+        Some([0.85, 0.86, 0.88, 1.0])
+    );
     for (link, parts) in &visuals {
         let pose = world.link_pose(link).unwrap();
         let (mut lo, mut hi) = (Point3::from([f64::MAX; 3]), Point3::from([f64::MIN; 3]));
