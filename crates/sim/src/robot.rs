@@ -414,17 +414,12 @@ impl ToolSpec {
     /// Checks the values; errors name the field.
     pub fn validate(&self) -> Result<()> {
         let bad = |field: &str, what: &str| SimError::Invalid(format!("tool.{field}: {what}"));
-        for (field, value) in [
+        if let Some((field, what)) = crate::scenario::first_not_positive(&[
             ("width", self.width),
             ("length", self.length),
             ("mass", self.mass),
-        ] {
-            if !(value.is_finite() && value > 0.0) {
-                return Err(bad(
-                    field,
-                    &format!("must be a positive number, got {value}"),
-                ));
-            }
+        ]) {
+            return Err(bad(field, &what));
         }
         if !self.offset.iter().chain(&self.rpy).all(|v| v.is_finite()) {
             return Err(bad("offset", "offset and rpy must be finite"));
@@ -566,7 +561,7 @@ impl Rig {
             mesh_collision: robot.mesh_collision,
             ..ArmSpec::panda7()
         };
-        let mut world = World::with_robot(&description, &robot.urdf, model, &spec, physics, &home)?;
+        let mut world = World::with_robot(description, &robot.urdf, model, &spec, physics, &home)?;
         // the carrying body: the last link of the chain that the loader kept as a rigid body
         let carrier = world
             .model

@@ -5,6 +5,15 @@ use std::path::{Path, PathBuf};
 
 use crate::error::{Result, SimError};
 
+/// The first of `fields` (name, value) that is not a positive finite number: its name and
+/// what is wrong with it.
+pub(crate) fn first_not_positive<'a>(fields: &[(&'a str, f64)]) -> Option<(&'a str, String)> {
+    fields
+        .iter()
+        .find(|(_, value)| !(value.is_finite() && *value > 0.0))
+        .map(|&(name, value)| (name, format!("must be a positive number, got {value}")))
+}
+
 /// The error for `field` of the scenario at `path`.
 pub(crate) fn field_error(path: &Path, field: &str, message: impl std::fmt::Display) -> SimError {
     SimError::Scenario {

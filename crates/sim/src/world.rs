@@ -238,13 +238,13 @@ impl World {
         q0: &DVector<f64>,
     ) -> Result<Self> {
         let robot = crate::description::read_robot(urdf, &spec.package_paths)?;
-        Self::with_robot(&robot, urdf, model, spec, settings, q0)
+        Self::with_robot(robot, urdf, model, spec, settings, q0)
     }
 
     /// Loads the parsed description `robot` (read from `urdf`, its meshes resolved) into a new
     /// world, as [`Self::with_arm`] does.
     pub fn with_robot(
-        robot: &rapier3d_urdf::urdf_rs::Robot,
+        robot: rapier3d_urdf::urdf_rs::Robot,
         urdf: &Path,
         model: ArmModel,
         spec: &ArmSpec,
@@ -280,7 +280,7 @@ impl World {
             ..UrdfLoaderOptions::default()
         };
         // resolved mesh filenames are absolute or relative to the working directory
-        let loaded = UrdfRobot::from_robot(robot, options, Path::new("."));
+        let loaded = UrdfRobot::from_robot(&robot, options, Path::new("."));
         let link_names: Vec<String> = loaded
             .links
             .iter()
@@ -354,7 +354,7 @@ impl World {
             physics,
             arm,
             model,
-            description: robot.clone(),
+            description: robot,
             urdf: urdf.to_path_buf(),
         };
         {

@@ -18,6 +18,16 @@ fn panda7() -> PathBuf {
     workspace().join("assets/robots/panda7/panda7.urdf")
 }
 
+/// The repository's arm with the peg its description carries.
+fn panda7_rig() -> Rig {
+    Rig::new(
+        &RobotSpec::panda7(&panda7()),
+        None,
+        &PhysicsSettings::default(),
+    )
+    .unwrap()
+}
+
 fn iiwa14() -> RobotSpec {
     RobotSpec {
         urdf: workspace().join("assets/robots/iiwa14/iiwa14.urdf"),
@@ -254,12 +264,7 @@ fn bad_tool_and_gain_values_name_the_field() {
 
 #[test]
 fn the_panda7_rig_uses_the_peg_its_description_carries() {
-    let rig = Rig::new(
-        &RobotSpec::panda7(&panda7()),
-        None,
-        &PhysicsSettings::default(),
-    )
-    .unwrap();
+    let rig = panda7_rig();
     assert_eq!(rig.tip.0, "peg");
     assert_eq!(
         rig.tool_colliders(),
@@ -351,12 +356,7 @@ fn iiwa_visuals_stand_where_its_colliders_are() {
 /// The repository's arm: capsule and box visuals, one set per link that has collision shapes.
 #[test]
 fn panda7_visuals_are_its_primitives() {
-    let rig = Rig::new(
-        &RobotSpec::panda7(&panda7()),
-        None,
-        &PhysicsSettings::default(),
-    )
-    .unwrap();
+    let rig = panda7_rig();
     let visuals = rig.world.link_visuals().unwrap();
     for (link, colliders) in &rig.world.arm.colliders {
         assert_eq!(

@@ -66,21 +66,21 @@ impl Shown for PegScenario {
             curves.extend(plot::frame_curves(&axes, "task frame"));
             let hole = self.hole_for(setting);
             let goal = hole.axis_point(self.task.insertion);
-            let start = setting.start;
-            plot::plane(
-                &dir.join(format!("peg-{}-side.png", setting.name)),
-                &format!("peg {}: side view (x-z, m)", setting.name),
-                &curves,
-                &[(start[0], start[2]), (goal.x, goal.z)],
-                [0, 2],
-            )?;
-            plot::plane(
-                &dir.join(format!("peg-{}-top.png", setting.name)),
-                &format!("peg {}: top view (x-y, m)", setting.name),
-                &curves,
-                &[(start[0], start[1]), (goal.x, goal.y)],
-                [0, 1],
-            )?;
+            let (start, goal) = (setting.start, [goal.x, goal.y, goal.z]);
+            for (view, axes) in [("side", [0, 2]), ("top", [0, 1])] {
+                let [a, b] = axes;
+                plot::plane(
+                    &dir.join(format!("peg-{}-{view}.png", setting.name)),
+                    &format!(
+                        "peg {}: {view} view (x-{}, m)",
+                        setting.name,
+                        ["x", "y", "z"][b]
+                    ),
+                    &curves,
+                    &[(start[a], start[b]), (goal[a], goal[b])],
+                    axes,
+                )?;
+            }
         }
         Ok(())
     }

@@ -11,7 +11,7 @@ use super::scene::{HoleBlock, PegTask};
 use crate::error::Result;
 use crate::perturbation::Perturbation;
 use crate::robot::{Rig, RobotSpec, ToolSpec};
-use crate::scenario::{arm_error, field_error, read_toml};
+use crate::scenario::{arm_error, field_error, first_not_positive, read_toml};
 
 /// A peg-in-hole scenario file.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -113,19 +113,13 @@ impl PegScenario {
             .validate("perturbation")
             .map_err(|m| field_error(path, "perturbation", m))?;
         let t = &self.task;
-        for (name, value) in [
+        if let Some((name, what)) = first_not_positive(&[
             ("task.success_depth", t.success_depth),
             ("task.insertion", t.insertion),
             ("task.settle", t.settle),
             ("task.force_limit", t.force_limit),
-        ] {
-            if !(value.is_finite() && value > 0.0) {
-                return Err(field_error(
-                    path,
-                    name,
-                    format!("must be a positive number, got {value}"),
-                ));
-            }
+        ]) {
+            return Err(field_error(path, name, what));
         }
         if t.insertion < t.success_depth || t.insertion >= self.hole.depth {
             return Err(field_error(

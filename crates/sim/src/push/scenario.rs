@@ -9,7 +9,7 @@ use super::scene::{PushBlock, PushTask};
 use crate::error::Result;
 use crate::perturbation::Perturbation;
 use crate::robot::{Rig, RobotSpec, ToolSpec};
-use crate::scenario::{arm_error, field_error, read_toml};
+use crate::scenario::{arm_error, field_error, first_not_positive, read_toml};
 
 /// A pushing scenario file.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -181,18 +181,12 @@ impl PushScenario {
             ));
         }
         let t = &self.task;
-        for (name, value) in [
+        if let Some((name, what)) = first_not_positive(&[
             ("task.tolerance", t.tolerance),
             ("task.topple_degrees", t.topple_degrees),
             ("task.settle", t.settle),
-        ] {
-            if !(value.is_finite() && value > 0.0) {
-                return Err(field_error(
-                    path,
-                    name,
-                    format!("must be a positive number, got {value}"),
-                ));
-            }
+        ]) {
+            return Err(field_error(path, name, what));
         }
         if self.settings.is_empty() {
             return Err(field_error(
