@@ -1,6 +1,6 @@
 //! [`ArmModel`]: the serial chain of a URDF robot in our own maths (nalgebra, f64): forward
-//! kinematics, the geometric Jacobian of a point, and the joint torques that hold the arm
-//! against gravity.
+//! kinematics, the geometric Jacobian of a point, and the rigid-body dynamics of the chain
+//! (recursive Newton-Euler inverse dynamics, the joint-space mass matrix, the gravity torques).
 //!
 //! rapier simulates the arm; this model is what the controller reasons with. Keeping it separate
 //! lets tests compare rapier's link poses with an independent computation.
@@ -9,7 +9,8 @@ use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 
 use nalgebra::{
-    DVector, Isometry3, Matrix6xX, Point3, Translation3, Unit, UnitQuaternion, Vector3,
+    DMatrix, DVector, Isometry3, Matrix3, Matrix6xX, Point3, Translation3, Unit, UnitQuaternion,
+    Vector3,
 };
 use rapier3d_urdf::urdf_rs;
 
@@ -58,7 +59,7 @@ pub struct JointLimits {
     pub velocity: f64,
 }
 
-/// Mass and centre of mass of one link, attached to a frame of the chain.
+/// Mass, centre of mass and rotational inertia of one link, attached to a frame of the chain.
 #[derive(Clone, Debug)]
 pub struct LinkMass {
     /// The link's name.
@@ -69,6 +70,8 @@ pub struct LinkMass {
     pub mass: f64,
     /// Centre of mass in that frame (m).
     pub com: Point3<f64>,
+    /// Inertia tensor about the centre of mass, in that frame's axes (kg·m²).
+    pub inertia: Matrix3<f64>,
 }
 
 /// A serial arm read from URDF: the chain from `root` to `tip`, actuated-joint limits and masses.
@@ -88,7 +91,8 @@ pub struct ArmModel {
     pub limits: Vec<JointLimits>,
     /// Names of the actuated joints, indexed like `q`.
     pub joint_names: Vec<String>,
-    /// Every link of the chain with a positive mass.
+    /// Every link with a positive mass that the chain carries: the chain's own links and
+    /// every link fixed to one of them (a hand, fingers held still, a flange).
     pub masses: Vec<LinkMass>,
 }
 
@@ -178,7 +182,11 @@ impl ArmModel {
             path_joints.push(joint);
             link = joint.parent.link.clone();
             if path_joints.len() > robot.joints.len() {
-                return Err(urdf_err("the joint graph has a cycle".into()));
+                return Err(urdf_err(format!(
+                    "the joints form a loop through joint `{}` (link `{link}`): URDF arms \
+                     must be trees",
+                    joint.name
+                )));
             }
         }
         path_joints.reverse();
@@ -207,7 +215,17 @@ impl ArmModel {
                         return Err(urdf_err(field("limit lower must be below upper")));
                     };
                     if !(l.effort.is_finite() && l.effort > 0.0) {
-                        return Err(urdf_err(field("limit effort must be positive")));
+                        return Err(urdf_err(field(&format!(
+                            "<limit effort> must be a positive torque (N·m), got {}",
+                            l.effort
+                        ))));
+                    }
+                    if !(l.velocity.is_finite() && l.velocity > 0.0) {
+                        return Err(urdf_err(field(&format!(
+                            "<limit velocity> must be a positive speed (rad/s), got {}; the \
+                             planned joint path is held to it",
+                            l.velocity
+                        ))));
                     }
                     limits.push(JointLimits {
                         lower,
@@ -223,8 +241,9 @@ impl ArmModel {
                 }
                 ref other => {
                     return Err(urdf_err(field(&format!(
-                        "type {other:?} is not supported on the arm's chain (fixed, revolute or \
-                         continuous only)"
+                        "type `{}` is not supported on the arm's chain (fixed, revolute or \
+                         continuous only)",
+                        crate::description::joint_type_name(other)
                     ))));
                 }
             };
@@ -236,35 +255,29 @@ impl ArmModel {
             });
         }
 
+        // every link hangs rigidly off the chain frame nearest up its tree: joints off the
+        // chain are held at zero (as the simulator holds them), so each is its origin alone
+        let frame_of_link: HashMap<&str, usize> = std::iter::once(root)
+            .chain(chain.iter().map(|j| j.child.as_str()))
+            .enumerate()
+            .map(|(frame, name)| (name, frame))
+            .collect();
         let mut masses = Vec::new();
-        let frame_links =
-            std::iter::once(root.to_string()).chain(chain.iter().map(|j| j.child.clone()));
-        for (frame, name) in frame_links.enumerate() {
-            let link =
-                find_link(&name).ok_or_else(|| urdf_err(format!("no link named `{name}`")))?;
+        for link in &robot.links {
+            let name = link.name.as_str();
             let mass = link.inertial.mass.value;
             if !mass.is_finite() || mass < 0.0 {
                 return Err(urdf_err(format!(
-                    "link `{name}`: inertial mass must be finite and >= 0"
+                    "link `{name}`: inertial mass must be finite and >= 0, got {mass}"
                 )));
             }
-            let i = &link.inertial.inertia;
-            if ![i.ixx, i.ixy, i.ixz, i.iyy, i.iyz, i.izz]
-                .iter()
-                .all(|v| v.is_finite())
-                || i.ixx < 0.0
-                || i.iyy < 0.0
-                || i.izz < 0.0
-            {
-                return Err(urdf_err(format!(
-                    "link `{name}`: inertia must be finite with ixx, iyy, izz >= 0"
-                )));
-            }
-            // a body moved by a joint needs mass: a massless link makes the joint's dynamics
-            // singular (rapier drops it, or the servos drive nothing)
+            let inertia = inertia_tensor(&link.inertial.inertia)
+                .map_err(|what| urdf_err(format!("link `{name}`: {what}")))?;
             let moved_by = chain
                 .iter()
                 .find(|j| j.child == name && matches!(j.kind, JointKind::Revolute { .. }));
+            // a body moved by a joint needs mass: a massless link makes the joint's dynamics
+            // singular (rapier drops it, or the servos drive nothing)
             if let Some(joint) = moved_by
                 && mass <= 0.0
             {
@@ -274,17 +287,29 @@ impl ArmModel {
                     joint.name
                 )));
             }
-            if mass > 0.0 {
-                let origin = pose_from_urdf(&link.inertial.origin).ok_or_else(|| {
-                    urdf_err(format!("link `{name}`: inertial origin is not finite"))
-                })?;
-                masses.push(LinkMass {
-                    link: name.clone(),
-                    frame,
-                    mass,
-                    com: Point3::from(origin.translation.vector),
-                });
+            if mass <= 0.0 {
+                continue;
             }
+            check_inertia(&inertia).map_err(|what| {
+                urdf_err(format!(
+                    "link `{name}`: inertia {what}; a rigid body's principal moments are \
+                     positive and each at most the sum of the other two"
+                ))
+            })?;
+            let Some((frame, link_in_frame)) = attachment(robot, name, &frame_of_link) else {
+                continue; // on another tree than the arm's, or above its root
+            };
+            let origin = pose_from_urdf(&link.inertial.origin)
+                .ok_or_else(|| urdf_err(format!("link `{name}`: inertial origin is not finite")))?;
+            let com_pose = link_in_frame * origin;
+            let rotation = com_pose.rotation.to_rotation_matrix();
+            masses.push(LinkMass {
+                link: name.to_string(),
+                frame,
+                mass,
+                com: Point3::from(com_pose.translation.vector),
+                inertia: rotation.matrix() * inertia * rotation.matrix().transpose(),
+            });
         }
         Ok(Self {
             source: source.to_path_buf(),
@@ -357,15 +382,83 @@ impl ArmModel {
 
     /// Joint torques that hold the arm still against `gravity` at `q` (what the motors must add).
     pub fn gravity_torques(&self, q: &[f64], gravity: &Vector3<f64>) -> DVector<f64> {
+        let zeros = vec![0.0; self.dof()];
+        self.inverse_dynamics(q, &zeros, &zeros, gravity)
+    }
+
+    /// Joint torques that move the chain through `q`, `qdot`, `qddot` under `gravity`:
+    /// `M(q) qddot + C(q, qdot) qdot + g(q)`, by the recursive Newton-Euler algorithm in world
+    /// coordinates (joint friction and rotor inertia are not the description's, so not here).
+    pub fn inverse_dynamics(
+        &self,
+        q: &[f64],
+        qdot: &[f64],
+        qddot: &[f64],
+        gravity: &Vector3<f64>,
+    ) -> DVector<f64> {
         let poses = self.poses(q);
-        let mut torques = DVector::zeros(self.dof());
+        let frames = poses.frames.len();
+        // outward: each frame's angular velocity and acceleration, and its origin's linear
+        // acceleration, the root accelerating against gravity (so gravity needs no force term)
+        let mut omega = vec![Vector3::zeros(); frames];
+        let mut alpha = vec![Vector3::zeros(); frames];
+        let mut accel = vec![-gravity; frames];
+        for (k, joint) in self.chain.iter().enumerate() {
+            let lever = poses.frames[k + 1].translation.vector - poses.frames[k].translation.vector;
+            let (w, a) = (omega[k], alpha[k]);
+            accel[k + 1] = accel[k] + a.cross(&lever) + w.cross(&w.cross(&lever));
+            omega[k + 1] = w;
+            alpha[k + 1] = a;
+            if let JointKind::Revolute { index, axis } = &joint.kind {
+                let z = poses.frames[k + 1].rotation * axis.into_inner();
+                omega[k + 1] += z * qdot[*index];
+                alpha[k + 1] += z * qddot[*index] + w.cross(&(z * qdot[*index]));
+            }
+        }
+        // each frame's own load: force and moment about its origin that its links need
+        let mut force = vec![Vector3::zeros(); frames];
+        let mut moment = vec![Vector3::zeros(); frames];
         for link in &self.masses {
-            let com = poses.frames[link.frame] * link.com;
-            let jacobian = self.point_jacobian(&poses, link.frame, &com);
-            let hold_force = -gravity * link.mass;
-            torques += jacobian.fixed_rows::<3>(0).transpose() * hold_force;
+            let pose = &poses.frames[link.frame];
+            let (w, a) = (omega[link.frame], alpha[link.frame]);
+            let r = pose.rotation * link.com.coords;
+            let com_accel = accel[link.frame] + a.cross(&r) + w.cross(&w.cross(&r));
+            let rotation = pose.rotation.to_rotation_matrix();
+            let inertia = rotation.matrix() * link.inertia * rotation.matrix().transpose();
+            let f = com_accel * link.mass;
+            force[link.frame] += f;
+            moment[link.frame] += inertia * a + w.cross(&(inertia * w)) + r.cross(&f);
+        }
+        // inward: what each frame's parent joint transmits, projected on revolute axes
+        let mut torques = DVector::zeros(self.dof());
+        for k in (0..self.chain.len()).rev() {
+            let child = k + 1;
+            let lever = poses.frames[child].translation.vector - poses.frames[k].translation.vector;
+            if let JointKind::Revolute { index, axis } = &self.chain[k].kind {
+                let z = poses.frames[child].rotation * axis.into_inner();
+                torques[*index] = z.dot(&moment[child]);
+            }
+            let (f, n) = (force[child], moment[child]);
+            force[k] += f;
+            moment[k] += n + lever.cross(&f);
         }
         torques
+    }
+
+    /// The joint-space mass matrix `M(q)` (dof x dof, symmetric positive definite).
+    pub fn mass_matrix(&self, q: &[f64]) -> DMatrix<f64> {
+        let n = self.dof();
+        let zeros = vec![0.0; n];
+        let mut matrix = DMatrix::zeros(n, n);
+        let mut unit = vec![0.0; n];
+        for i in 0..n {
+            unit[i] = 1.0;
+            let column = self.inverse_dynamics(q, &zeros, &unit, &Vector3::zeros());
+            matrix.set_column(i, &column);
+            unit[i] = 0.0;
+        }
+        // symmetric by construction; rounding is averaged out
+        (&matrix + matrix.transpose()) * 0.5
     }
 
     /// Pose of the tip in the frame of `link`, when only fixed joints lie between them (the tool
@@ -430,4 +523,59 @@ pub fn pose_from_urdf(pose: &urdf_rs::Pose) -> Option<Isometry3<f64>> {
         Translation3::new(x, y, z),
         UnitQuaternion::from_euler_angles(roll, pitch, yaw),
     ))
+}
+
+/// A URDF `<inertia>` as a symmetric matrix, or why it is not finite.
+fn inertia_tensor(i: &urdf_rs::Inertia) -> std::result::Result<Matrix3<f64>, String> {
+    let values = [i.ixx, i.ixy, i.ixz, i.iyy, i.iyz, i.izz];
+    if !values.iter().all(|v| v.is_finite()) {
+        return Err(format!("inertia must be finite, got {values:?}"));
+    }
+    Ok(Matrix3::new(
+        i.ixx, i.ixy, i.ixz, i.ixy, i.iyy, i.iyz, i.ixz, i.iyz, i.izz,
+    ))
+}
+
+/// Whether `inertia` is a rigid body's: positive definite, its principal moments obeying the
+/// triangle inequality (within a relative 1e-4 for rounded values); else what is wrong.
+fn check_inertia(inertia: &Matrix3<f64>) -> std::result::Result<(), String> {
+    let moments = inertia.symmetric_eigenvalues();
+    let largest = moments.amax();
+    if moments.min() <= 0.0 || largest == 0.0 {
+        return Err(format!(
+            "is not positive definite (principal moments {:.3e}, {:.3e}, {:.3e} kg·m²)",
+            moments[0], moments[1], moments[2]
+        ));
+    }
+    let sum = moments.sum();
+    let tolerance = 1e-4 * largest;
+    if let Some(k) = (0..3).find(|&k| moments[k] > sum - moments[k] + tolerance) {
+        return Err(format!(
+            "violates the triangle inequality: principal moment {:.3e} exceeds the sum {:.3e} \
+             of the other two",
+            moments[k],
+            sum - moments[k]
+        ));
+    }
+    Ok(())
+}
+
+/// The chain frame `link` hangs off (walking up its parent joints, each at its zero position)
+/// and the link's pose in that frame; `None` when the walk never meets the chain.
+fn attachment(
+    robot: &urdf_rs::Robot,
+    link: &str,
+    frame_of_link: &HashMap<&str, usize>,
+) -> Option<(usize, Isometry3<f64>)> {
+    let mut pose = Isometry3::identity();
+    let mut name = link;
+    for _ in 0..=robot.joints.len() {
+        if let Some(frame) = frame_of_link.get(name) {
+            return Some((*frame, pose));
+        }
+        let joint = robot.joints.iter().find(|j| j.child.link == name)?;
+        pose = pose_from_urdf(&joint.origin)? * pose;
+        name = joint.parent.link.as_str();
+    }
+    None
 }

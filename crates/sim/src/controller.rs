@@ -1,10 +1,22 @@
-//! Cartesian tracking: each control tick solves IK for the tip's target on the trajectory and
-//! sets the joint servos to the solution plus the gravity torque divided by the stiffness (without
-//! that term the tip sags by millimetres, more than a hole's clearance).
+//! Joint-space tracking of a tip path. Before an episode runs, IK turns the tip path into a
+//! planned joint path (one solve per control tick, warm-started), whose velocities and
+//! accelerations come from central differences over a few ticks. Each tick then commands, per
+//! joint `i`,
+//!
+//! `tau_i = tau_ff,i + kp_i (q_d - q) + kv_i (qdot_d - qdot) + (kp_i / T_i) ∫ (q_d - q) dt`
+//!
+//! where `tau_ff = M(q_d) qddot_d + C(q_d, qdot_d) qdot_d + g(q_d)` is the inverse dynamics of
+//! the description's own rigid-body model along the plan (plus the rotor inertia and joint
+//! damping the arm is simulated with) and the integral removes what that model does not know
+//! (payload, link masses). The PD part runs inside rapier as an implicit joint motor (stable
+//! at stiff gains), its target offset by `(tau_ff + tau_i) / kp`; rapier clamps the total at
+//! the description's effort limit. The integral is clamped to [`INTEGRAL_SHARE`] of the effort
+//! (anti-windup) and bled off with time constant [`INTEGRAL_BLEED`] during a protective stop,
+//! so that pressing into an obstacle does not store a push released when contact ends.
 
 use nalgebra::{DVector, Isometry3, Point3, Translation3, UnitQuaternion, Vector3};
 
-use crate::arm::GRAVITY;
+use crate::arm::{ArmModel, GRAVITY};
 use crate::error::{Result, SimError};
 use crate::ik::{self, IkOptions};
 use crate::perturbation::ControlFaults;
@@ -93,12 +105,24 @@ impl TipPath {
 /// Why an episode stopped early.
 #[derive(Clone, Debug, PartialEq)]
 pub enum Abort {
-    /// IK could not reach the target at time `time` (error in metres).
+    /// IK could not reach the target at time `time` (error in metres), or the joint path is
+    /// faster than the arm ([`Abort::TooFast`]).
     Unreachable {
         /// Simulated time (s).
         time: f64,
         /// Remaining IK position error (m).
         position_error: f64,
+    },
+    /// The planned joint path needs a joint faster than its velocity limit.
+    TooFast {
+        /// Simulated time (s).
+        time: f64,
+        /// The joint's name.
+        joint: String,
+        /// The speed the plan needs (rad/s).
+        speed: f64,
+        /// The description's velocity limit (rad/s).
+        limit: f64,
     },
     /// The simulation blew up.
     Unstable {
@@ -127,9 +151,43 @@ impl std::fmt::Display for Abort {
                 "IK misses the target by {:.1} mm at t = {time:.3} s",
                 position_error * 1e3
             ),
+            Abort::TooFast {
+                time,
+                joint,
+                speed,
+                limit,
+            } => write!(
+                f,
+                "joint `{joint}` would turn at {speed:.2} rad/s at t = {time:.3} s, above its \
+                 velocity limit of {limit} rad/s (URDF <limit velocity>)"
+            ),
             Abort::Unstable { time, message } => write!(f, "at t = {time:.3} s: {message}"),
         }
     }
+}
+
+/// Share of a joint's effort limit the integral term may hold (anti-windup).
+pub const INTEGRAL_SHARE: f64 = 0.25;
+
+/// Time constant (s) with which a protective stop bleeds the integral term off.
+pub const INTEGRAL_BLEED: f64 = 0.05;
+
+/// Solves at most that [`Tracker::place`] repeats to let the null-space pull settle.
+const NULL_SPACE_SETTLE: usize = 1000;
+
+/// Half-width (ticks) of the central differences that give the plan's velocities and
+/// accelerations: wide enough that IK's sub-micrometre residuals do not become accelerations.
+const DIFFERENCE_TICKS: usize = 4;
+
+/// Tracking error over the ticks of one phase of a path.
+#[derive(Clone, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct PhaseTracking {
+    /// The phase's name (`transfer`, `hover`, `descent` …).
+    pub phase: String,
+    /// Root-mean-square tip error over its ticks (m).
+    pub rms_error: f64,
+    /// Ticks counted.
+    pub ticks: usize,
 }
 
 /// Tracking statistics of one episode.
@@ -142,6 +200,46 @@ pub struct TrackingReport {
     pub max_error: f64,
     /// Ticks simulated.
     pub ticks: usize,
+    /// The same RMS per phase of the path, in the order the task names them (phases the path
+    /// never entered left out).
+    pub phases: Vec<PhaseTracking>,
+}
+
+/// The joint path IK plans for a tip path: a configuration per control tick, with velocities
+/// and accelerations.
+#[derive(Clone, Debug)]
+pub struct JointPlan {
+    /// Configuration at tick `k` (the path's start time plus `k` ticks), `k = 0` the placement.
+    pub positions: Vec<DVector<f64>>,
+    dt: f64,
+}
+
+impl JointPlan {
+    /// Configuration, velocity and acceleration at tick `k` (held at the last tick beyond it).
+    pub fn state(&self, k: usize) -> (DVector<f64>, DVector<f64>, DVector<f64>) {
+        let last = self.positions.len() - 1;
+        let at = |i: isize| &self.positions[i.clamp(0, last as isize) as usize];
+        let k = k.min(last) as isize;
+        let h = DIFFERENCE_TICKS as isize;
+        let span = h as f64 * self.dt;
+        let (before, here, after) = (at(k - h), at(k), at(k + h));
+        let velocity = (after - before) / (2.0 * span);
+        let acceleration = (after - here * 2.0 + before) / (span * span);
+        (here.clone(), velocity, acceleration)
+    }
+
+    /// The first tick at which a joint would exceed its velocity limit: (tick, joint, speed).
+    pub fn too_fast(&self, model: &ArmModel) -> Option<(usize, usize, f64)> {
+        (0..self.positions.len()).find_map(|k| {
+            let (_, velocity, _) = self.state(k);
+            velocity
+                .iter()
+                .zip(&model.limits)
+                .enumerate()
+                .find(|(_, (v, l))| l.velocity > 0.0 && v.abs() > l.velocity)
+                .map(|(j, (v, _))| (k, j, v.abs()))
+        })
+    }
 }
 
 /// Drives the arm's tip along a [`TipPath`].
@@ -154,17 +252,28 @@ pub struct Tracker {
     /// default.
     pub faults: ControlFaults,
     q_ik: DVector<f64>,
+    /// The integral of the joint error (rad·s), indexed like `q`.
+    integral: DVector<f64>,
 }
 
 impl Tracker {
     /// A tracker that starts from the arm's current configuration.
     pub fn new(world: &World, posture: DVector<f64>) -> Self {
+        let q = world.configuration();
         Self {
             ik: IkOptions::default(),
             posture,
             faults: ControlFaults::default(),
-            q_ik: world.configuration(),
+            integral: DVector::zeros(q.len()),
+            q_ik: q,
         }
+    }
+
+    /// The integral term's torques now (N·m), indexed like `q`.
+    pub fn integral_torques(&self, world: &World) -> DVector<f64> {
+        DVector::from_fn(self.integral.len(), |i, _| {
+            world.arm.gains[i].ki() * self.integral[i]
+        })
     }
 
     /// Moves the arm (teleports, at rest) to the configuration that puts the tip at `pose`.
@@ -173,7 +282,20 @@ impl Tracker {
             max_iters: 400,
             ..self.ik
         };
-        let solution = ik::solve(&world.model, pose, &self.posture, &self.posture, &options);
+        let mut solution = ik::solve(&world.model, pose, &self.posture, &self.posture, &options);
+        // settle the redundant motion where the per-tick pull towards the posture would take
+        // it, so that the path does not start with a fast elbow swing
+        for _ in 0..NULL_SPACE_SETTLE {
+            let next = ik::solve(&world.model, pose, &solution.q, &self.posture, &self.ik);
+            let change = (&next.q - &solution.q).amax();
+            if !next.reached {
+                break;
+            }
+            solution = next;
+            if change < 1e-9 {
+                break;
+            }
+        }
         if !solution.reached {
             return Err(SimError::Unreachable(format!(
                 "tip pose {:?} is out of reach (IK error {:.2} mm, {:.3} rad)",
@@ -184,65 +306,130 @@ impl Tracker {
         }
         world.set_configuration(&solution.q);
         self.q_ik = solution.q;
+        self.integral.fill(0.0);
         Ok(())
     }
 
-    /// One control tick towards `target`, then one physics step.
+    /// Plans the joint path of `path` from the current IK configuration: one solve per tick
+    /// of `dt` for `ticks` ticks; fails where IK cannot reach the target or a joint would
+    /// exceed its velocity limit.
+    pub fn plan(
+        &self,
+        model: &ArmModel,
+        path: &TipPath,
+        dt: f64,
+        ticks: usize,
+    ) -> std::result::Result<JointPlan, Abort> {
+        let mut positions = Vec::with_capacity(ticks + 1);
+        positions.push(self.q_ik.clone());
+        for k in 1..=ticks {
+            let time = path.start_time() + k as f64 * dt;
+            let previous = positions.last().expect("the plan starts placed");
+            let solution = ik::solve(model, &path.pose(time), previous, &self.posture, &self.ik);
+            if !solution.reached {
+                return Err(Abort::Unreachable {
+                    time,
+                    position_error: solution.position_error,
+                });
+            }
+            positions.push(solution.q);
+        }
+        let plan = JointPlan { positions, dt };
+        if let Some((k, joint, speed)) = plan.too_fast(model) {
+            return Err(Abort::TooFast {
+                time: path.start_time() + k as f64 * dt,
+                joint: model.joint_names[joint].clone(),
+                speed,
+                limit: model.limits[joint].velocity,
+            });
+        }
+        Ok(plan)
+    }
+
+    /// One control tick towards the plan's tick `k` (`target` its tip pose, for the tip-noise
+    /// fault), then one physics step.
     pub fn tick(
         &mut self,
         world: &mut World,
+        plan: &JointPlan,
+        k: usize,
         target: &Isometry3<f64>,
         time: f64,
     ) -> std::result::Result<(), Abort> {
-        let solution = ik::solve(&world.model, target, &self.q_ik, &self.posture, &self.ik);
-        if !solution.reached {
-            return Err(Abort::Unreachable {
-                time,
-                position_error: solution.position_error,
-            });
-        }
+        let (q_d, qdot_d, qddot_d) = plan.state(k);
         let dt = world.dt();
-        let velocity = (&solution.q - &self.q_ik) / dt;
         let noise = self.faults.tip_noise();
         // the noisy target moves the servos' position targets only; velocities stay those of
-        // the path (differentiated noise would be a 0.2 m/s command from 0.2 mm)
+        // the plan (differentiated noise would be a 0.2 m/s command from 0.2 mm)
         let q_servo = if noise == Vector3::zeros() {
-            solution.q.clone()
+            q_d.clone()
         } else {
             let noisy = Isometry3::from_parts(
                 Translation3::from(target.translation.vector + noise),
                 target.rotation,
             );
-            ik::solve(&world.model, &noisy, &solution.q, &self.posture, &self.ik).q
+            ik::solve(&world.model, &noisy, &q_d, &self.posture, &self.ik).q
         };
-        let gravity = world.model.gravity_torques(q_servo.as_slice(), &GRAVITY);
+        let feed_forward = self.feed_forward(world, &q_servo, &qdot_d, &qddot_d);
+        self.integrate(world, &q_servo, dt);
+        let torques = feed_forward + self.integral_torques(world);
         let targets = DVector::from_fn(q_servo.len(), |i, _| {
-            q_servo[i] + gravity[i] / world.arm.gains[i].kp
+            q_servo[i] + torques[i] / world.arm.gains[i].kp
         });
-        let (targets, velocity) = self.faults.delay(targets, velocity);
+        let (targets, velocity) = self.faults.delay(targets, qdot_d);
         world.set_servo_targets(&targets, &velocity);
-        self.q_ik = solution.q;
+        self.q_ik = q_d;
         world
             .step()
             .map_err(|e| Abort::Unstable { time, message: e.0 })
     }
 
-    /// One tick that holds configuration `q` (with gravity compensation), then one step: what a
-    /// protective stop does.
+    /// One tick that holds configuration `q` (gravity compensated, the integral bleeding off),
+    /// then one step: what a protective stop does.
     pub fn hold(
         &mut self,
         world: &mut World,
         q: &DVector<f64>,
         time: f64,
     ) -> std::result::Result<(), Abort> {
+        let dt = world.dt();
+        self.integral *= (-dt / INTEGRAL_BLEED).exp();
         let gravity = world.model.gravity_torques(q.as_slice(), &GRAVITY);
-        let targets = DVector::from_fn(q.len(), |i, _| q[i] + gravity[i] / world.arm.gains[i].kp);
+        let torques = gravity + self.integral_torques(world);
+        let targets = DVector::from_fn(q.len(), |i, _| q[i] + torques[i] / world.arm.gains[i].kp);
         let (targets, velocity) = self.faults.delay(targets, DVector::zeros(q.len()));
         world.set_servo_targets(&targets, &velocity);
         self.q_ik = q.clone();
         world
             .step()
             .map_err(|e| Abort::Unstable { time, message: e.0 })
+    }
+
+    /// The model's torques along the plan: rigid-body inverse dynamics plus the simulated
+    /// rotor inertia and joint damping.
+    fn feed_forward(
+        &self,
+        world: &World,
+        q: &DVector<f64>,
+        qdot: &DVector<f64>,
+        qddot: &DVector<f64>,
+    ) -> DVector<f64> {
+        let rigid =
+            world
+                .model
+                .inverse_dynamics(q.as_slice(), qdot.as_slice(), qddot.as_slice(), &GRAVITY);
+        rigid + qddot * world.arm.armature + qdot * world.arm.joint_damping
+    }
+
+    /// Adds this tick's joint error to the integral, each joint's held within its share of the
+    /// effort limit.
+    fn integrate(&mut self, world: &World, q_d: &DVector<f64>, dt: f64) {
+        let q = world.configuration();
+        for i in 0..self.integral.len() {
+            let ki = world.arm.gains[i].ki();
+            let bound = INTEGRAL_SHARE * world.model.limits[i].effort / ki.max(f64::MIN_POSITIVE);
+            self.integral[i] = (self.integral[i] + (q_d[i] - q[i]) * dt).clamp(-bound, bound);
+        }
     }
 }
 
@@ -257,8 +444,10 @@ pub enum Command {
 
 /// Follows `path` from its start (the arm already placed there), then holds its end for
 /// `settle` seconds; `observe` sees the world after every step and may order a protective stop
-/// (the arm then holds where it is until the episode's end). Returns tracking statistics or why
-/// the episode ended early.
+/// (the arm then holds where it is until the episode's end); `phase` names the phase of the
+/// path a tip target belongs to (an index into `phases`), for the per-phase tracking errors.
+/// Returns tracking statistics or why the episode ended early.
+#[allow(clippy::too_many_arguments)]
 pub fn follow(
     world: &mut World,
     tracker: &mut Tracker,
@@ -266,12 +455,16 @@ pub fn follow(
     settle: f64,
     tip_link: &str,
     tip_offset: &Isometry3<f64>,
+    phases: (&[&'static str], &dyn Fn(f64, &Point3<f64>) -> usize),
     mut observe: impl FnMut(&World, f64) -> Command,
 ) -> std::result::Result<TrackingReport, Abort> {
     let dt = world.dt();
     let duration = path.end_time() - path.start_time();
     let ticks = ((duration + settle) / dt).ceil() as usize;
     let path_ticks = (duration / dt).ceil() as usize;
+    let plan = tracker.plan(&world.model, path, dt, path_ticks)?;
+    let (names, phase_of) = phases;
+    let mut phase_sums = vec![(0.0, 0usize); names.len()];
     let mut sum2 = 0.0;
     let mut max_error: f64 = 0.0;
     let mut stopped_at: Option<DVector<f64>> = None;
@@ -281,7 +474,7 @@ pub fn follow(
         let target = path.pose(time);
         match &stopped_at {
             Some(q) => tracker.hold(world, q, time)?,
-            None => tracker.tick(world, &target, time)?,
+            None => tracker.tick(world, &plan, k + 1, &target, time)?,
         }
         if k < path_ticks
             && stopped_at.is_none()
@@ -292,6 +485,11 @@ pub fn follow(
             sum2 += error * error;
             max_error = max_error.max(error);
             tracked_ticks += 1;
+            let phase = phase_of(time, &Point3::from(target.translation.vector));
+            if let Some((sum, count)) = phase_sums.get_mut(phase) {
+                *sum += error * error;
+                *count += 1;
+            }
         }
         if observe(world, time) == Command::Stop && stopped_at.is_none() {
             stopped_at = Some(world.configuration());
@@ -301,6 +499,16 @@ pub fn follow(
         rms_error: (sum2 / tracked_ticks.max(1) as f64).sqrt(),
         max_error,
         ticks,
+        phases: names
+            .iter()
+            .zip(phase_sums)
+            .filter(|(_, (_, count))| *count > 0)
+            .map(|(phase, (sum, count))| PhaseTracking {
+                phase: phase.to_string(),
+                rms_error: (sum / count as f64).sqrt(),
+                ticks: count,
+            })
+            .collect(),
     })
 }
 

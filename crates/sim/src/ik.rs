@@ -88,7 +88,10 @@ pub fn solve(
     for iteration in 0..options.max_iters {
         let (tip, mut jacobian) = arm.tip_jacobian(q.as_slice());
         error = pose_error(&tip, target);
-        if error.fixed_rows::<3>(0).norm() < options.epsilon_linear
+        // the first iteration always takes the posture pull: skipped whenever the target
+        // moved less than the tolerance, the redundant joints would lurch in steps
+        if iteration > 0
+            && error.fixed_rows::<3>(0).norm() < options.epsilon_linear
             && error.fixed_rows::<3>(3).norm() < options.epsilon_angular
         {
             break;

@@ -20,6 +20,9 @@ pub struct Perturbation {
     /// Factor on every arm link's mass and rotational inertia (the controller's gravity model
     /// keeps the URDF's).
     pub link_mass_scale: f64,
+    /// Factor on the tool's mass and inertia (a payload the description does not know; the
+    /// controller's model keeps the scenario's tool).
+    pub tool_mass_scale: f64,
     /// Factor on every friction coefficient of the scene (arm, tool, table, objects).
     pub friction_scale: f64,
     /// Time between computing a servo target and the servo receiving it (ms), rounded to
@@ -45,6 +48,7 @@ impl Perturbation {
     /// The nominal scene.
     pub const NONE: Self = Self {
         link_mass_scale: 1.0,
+        tool_mass_scale: 1.0,
         friction_scale: 1.0,
         servo_delay_ms: 0.0,
         tip_noise_mm: 0.0,
@@ -54,6 +58,7 @@ impl Perturbation {
     /// Whether this is the nominal scene.
     pub fn is_none(&self) -> bool {
         self.link_mass_scale == 1.0
+            && self.tool_mass_scale == 1.0
             && self.friction_scale == 1.0
             && self.servo_delay_ms == 0.0
             && self.tip_noise_mm == 0.0
@@ -64,6 +69,7 @@ impl Perturbation {
     pub fn validate(&self, what: &str) -> Result<(), InvalidValue> {
         for (field, value) in [
             ("link_mass_scale", self.link_mass_scale),
+            ("tool_mass_scale", self.tool_mass_scale),
             ("friction_scale", self.friction_scale),
         ] {
             if !(value.is_finite() && value > 0.0) {
@@ -93,6 +99,9 @@ impl Perturbation {
         if self.link_mass_scale != 1.0 {
             parts.push(format!("mass x{}", self.link_mass_scale));
         }
+        if self.tool_mass_scale != 1.0 {
+            parts.push(format!("tool mass x{}", self.tool_mass_scale));
+        }
         if self.friction_scale != 1.0 {
             parts.push(format!("friction x{}", self.friction_scale));
         }
@@ -109,27 +118,64 @@ impl Perturbation {
         }
     }
 
-    /// Scales the arm's link masses and every collider's friction of a built scene.
+    /// Scales the arm's link masses, the tool's mass and every collider's friction of a built
+    /// scene.
     pub fn apply(&self, world: &mut World) {
-        if self.link_mass_scale != 1.0 {
-            let physics = &mut world.physics;
-            for body in world.arm.bodies.values() {
-                if let Some(rb) = physics.bodies.get_mut(*body) {
-                    // a body just inserted has its mass folded in at the first step: do it now
-                    rb.recompute_mass_properties_from_colliders(&physics.colliders);
-                    let mut props = rb.mass_properties().local_mprops;
-                    let mass = props.mass();
-                    if mass > 0.0 {
-                        props.set_mass(mass * self.link_mass_scale as rapier3d::math::Real, true);
-                        rb.set_additional_mass_properties(props, true);
-                    }
+        type Real = rapier3d::math::Real;
+        let physics = &mut world.physics;
+        // a tool is a bar collider with its own mass, or links whose bodies carry it
+        let tool_bodies: Vec<_> = world
+            .arm
+            .tool
+            .iter()
+            .filter_map(|c| physics.colliders.get(*c))
+            .filter(|c| c.mass() == 0.0)
+            .filter_map(|c| c.parent())
+            .collect();
+        for body in world.arm.bodies.values() {
+            let mut scale = self.link_mass_scale;
+            if tool_bodies.contains(body) {
+                scale *= self.tool_mass_scale;
+            }
+            if scale == 1.0 {
+                continue;
+            }
+            let Some(rb) = physics.bodies.get_mut(*body) else {
+                continue;
+            };
+            // a body just inserted has its mass folded in at the first step: do it now; what
+            // the body carries beyond its colliders' own mass is the description's inertial
+            rb.recompute_mass_properties_from_colliders(&physics.colliders);
+            let colliders = rb
+                .colliders()
+                .iter()
+                .filter_map(|c| physics.colliders.get(*c))
+                .map(|c| {
+                    let pose = c.position_wrt_parent().copied().unwrap_or_default();
+                    c.mass_properties().transform_by(&pose)
+                })
+                .fold(rapier3d::prelude::MassProperties::default(), |a, b| a + b);
+            let mut own = rb.mass_properties().local_mprops - colliders;
+            let mass = own.mass();
+            if mass > 0.0 {
+                own.set_mass(mass * scale as Real, true);
+                rb.set_additional_mass_properties(own, true);
+            }
+        }
+        if self.tool_mass_scale != 1.0 {
+            for handle in &world.arm.tool {
+                if let Some(collider) = physics.colliders.get_mut(*handle)
+                    && collider.mass() > 0.0
+                {
+                    let mass = collider.mass();
+                    collider.set_mass(mass * self.tool_mass_scale as Real);
                 }
             }
         }
         if self.friction_scale != 1.0 {
-            for (_, collider) in world.physics.colliders.iter_mut() {
+            for (_, collider) in physics.colliders.iter_mut() {
                 let friction = collider.friction();
-                collider.set_friction(friction * self.friction_scale as rapier3d::math::Real);
+                collider.set_friction(friction * self.friction_scale as Real);
             }
         }
     }
@@ -192,8 +238,9 @@ impl ControlFaults {
     }
 }
 
-/// The declared perturbations of `regress --perturb`: link masses -20 % and +20 %, friction
-/// x0.5 and x1.5, a servo delay of 2 and of 5 ms, tip-target noise of 0.2 mm.
+/// The declared perturbations of `regress --perturb`: link masses -50 %, -20 %, +20 % and
+/// +50 %, the tool's mass doubled (a payload), friction x0.5 and x1.5, a servo delay of 2 and
+/// of 5 ms, tip-target noise of 0.2 mm.
 pub fn declared(seed: u64) -> Vec<Perturbation> {
     let p = |f: &dyn Fn(&mut Perturbation)| {
         let mut q = Perturbation {
@@ -204,8 +251,11 @@ pub fn declared(seed: u64) -> Vec<Perturbation> {
         q
     };
     vec![
+        p(&|q| q.link_mass_scale = 0.5),
         p(&|q| q.link_mass_scale = 0.8),
         p(&|q| q.link_mass_scale = 1.2),
+        p(&|q| q.link_mass_scale = 1.5),
+        p(&|q| q.tool_mass_scale = 2.0),
         p(&|q| q.friction_scale = 0.5),
         p(&|q| q.friction_scale = 1.5),
         p(&|q| q.servo_delay_ms = 2.0),
@@ -255,6 +305,6 @@ mod tests {
                 .contains("servo_delay_ms")
         );
         assert_eq!(Perturbation::NONE.name(), "nominal");
-        assert_eq!(declared(0).len(), 7);
+        assert_eq!(declared(0).len(), 10);
     }
 }

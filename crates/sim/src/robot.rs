@@ -20,7 +20,7 @@ use crate::arm::{ArmModel, JointKind, LinkMass};
 use crate::convert::to_glam_pose;
 use crate::error::{Result, SimError};
 use crate::ik::{self, IkOptions};
-use crate::world::{ArmSpec, MeshCollision, PhysicsSettings, ServoGains, World, groups};
+use crate::world::{ArmSpec, GainRule, MeshCollision, PhysicsSettings, ServoGains, World, groups};
 
 /// The repository's arm, relative to the `scenarios` folder.
 pub(crate) fn default_urdf() -> PathBuf {
@@ -51,8 +51,8 @@ pub struct RobotSpec {
     /// for the scenario's first demonstration point.
     #[serde(default)]
     pub home: Home,
-    /// Per-joint servo gains; absent: `kp` = 25 N·m/rad per N·m of the joint's effort limit
-    /// (within 300–5000), `kv` = `kp` / 10.
+    /// Per-joint gains; absent: derived from the arm's own inertia by [`GainRule`] (each
+    /// joint a critically damped 10 Hz loop on the inertia it moves, capped by its effort).
     #[serde(default)]
     pub gains: Option<Vec<ServoGains>>,
     /// How collision meshes become colliders.
@@ -247,6 +247,22 @@ impl RobotSpec {
             Some(base) => base.clone(),
             None => root_link(&robot).map_err(urdf_err)?,
         };
+        // a link the scenario names that the description lacks is the scenario's error
+        let links: Vec<&str> = robot.links.iter().map(|l| l.name.as_str()).collect();
+        for (field, name) in [
+            ("robot.end_effector", Some(&self.end_effector)),
+            ("robot.base", self.base.as_ref()),
+        ] {
+            if let Some(name) = name
+                && !links.contains(&name.as_str())
+            {
+                return Err(SimError::Invalid(format!(
+                    "{field}: `{}` has no link named `{name}`; its links are {}",
+                    self.urdf.display(),
+                    links.join(", ")
+                )));
+            }
+        }
         let mut model = ArmModel::from_robot(
             &robot,
             &self.urdf,
@@ -283,31 +299,45 @@ impl RobotSpec {
         Ok((robot, model))
     }
 
-    /// The servo gains: the table's, or derived from the joints' effort limits.
-    fn gains_for(&self, model: &ArmModel) -> Result<Vec<ServoGains>> {
+    /// The joint gains: the table's, or derived by [`GainRule`] from the inertia each joint
+    /// moves at `home` (the mass matrix's diagonal plus `armature`) and its effort limit.
+    fn gains_for(
+        &self,
+        model: &ArmModel,
+        home: &DVector<f64>,
+        armature: f64,
+    ) -> Result<Vec<ServoGains>> {
         match &self.gains {
             Some(gains) => {
-                let valid = gains
-                    .iter()
-                    .all(|g| g.kp.is_finite() && g.kv.is_finite() && g.kp > 0.0 && g.kv >= 0.0);
+                let valid = gains.iter().all(|g| {
+                    g.kp.is_finite()
+                        && g.kv.is_finite()
+                        && g.integral_time.is_finite()
+                        && g.kp > 0.0
+                        && g.kv >= 0.0
+                        && g.integral_time > 0.0
+                });
                 if gains.len() != model.dof() || !valid {
                     return Err(SimError::Invalid(format!(
-                        "robot.gains: {} entries for an arm with {} joints, each needs kp > 0 \
-                         and kv >= 0",
+                        "robot.gains: {} entries for an arm with {} joints, each needs kp > 0, \
+                         kv >= 0 and integral_time > 0 (or leave the table out: gains then \
+                         follow from the arm's inertia)",
                         gains.len(),
                         model.dof()
                     )));
                 }
                 Ok(gains.clone())
             }
-            None => Ok(model
-                .limits
-                .iter()
-                .map(|l| {
-                    let kp = (25.0 * l.effort).clamp(300.0, 5000.0);
-                    ServoGains { kp, kv: kp / 10.0 }
-                })
-                .collect()),
+            None => {
+                let inertia = model.mass_matrix(home.as_slice());
+                let rule = GainRule::default();
+                Ok(model
+                    .limits
+                    .iter()
+                    .enumerate()
+                    .map(|(i, l)| rule.gains(inertia[(i, i)] + armature, l.effort))
+                    .collect())
+            }
         }
     }
 }
@@ -360,13 +390,38 @@ fn root_link(robot: &urdf_rs::Robot) -> std::result::Result<String, String> {
         .collect();
     match roots.as_slice() {
         [root] => Ok(root.to_string()),
-        [] => Err("every link is some joint's child (a loop): no root link".into()),
+        [] => Err(format!(
+            "every link is some joint's child, so the joints form a loop{}: no root link; \
+             remove the joint that closes it",
+            robot
+                .joints
+                .first()
+                .map(|j| format!(
+                    " (joint `{}` is on it)",
+                    loop_joint(robot).unwrap_or(&j.name)
+                ))
+                .unwrap_or_default()
+        )),
         many => Err(format!(
             "{} links have no parent ({}): the description is not one tree; name the arm's \
              base link with `robot.base`",
             many.len(),
             many.join(", ")
         )),
+    }
+}
+
+/// A joint on a loop of `robot`'s joint graph: walking up parents from any link repeats one.
+fn loop_joint(robot: &urdf_rs::Robot) -> Option<&String> {
+    let first = robot.links.first()?;
+    let mut seen = std::collections::HashSet::new();
+    let mut link = first.name.as_str();
+    loop {
+        let joint = robot.joints.iter().find(|j| j.child.link == link)?;
+        if !seen.insert(joint.name.as_str()) {
+            return Some(&joint.name);
+        }
+        link = joint.parent.link.as_str();
     }
 }
 
@@ -477,7 +532,9 @@ impl ToolSpec {
     pub fn attach_to(&self, model: &mut ArmModel) -> Result<()> {
         self.validate()?;
         let frame = model.chain.len();
-        let com = self.base_in_end_effector() * Point3::new(0.0, 0.0, 0.5 * self.length);
+        let base = self.base_in_end_effector();
+        let com = base * Point3::new(0.0, 0.0, 0.5 * self.length);
+        let rotation = base.rotation.to_rotation_matrix();
         model.attach(
             "tool_tip",
             self.tip_in_end_effector(),
@@ -486,9 +543,27 @@ impl ToolSpec {
                 frame,
                 mass: self.mass,
                 com,
+                inertia: rotation.matrix() * self.inertia() * rotation.matrix().transpose(),
             },
         );
         Ok(())
+    }
+
+    /// The bar's inertia about its centre, in its own axes (+z along the bar; kg·m²): a solid
+    /// cuboid or cylinder of uniform density, as the simulator derives it from the collider.
+    pub fn inertia(&self) -> nalgebra::Matrix3<f64> {
+        let (m, length) = (self.mass, self.length);
+        let (across, along) = match self.shape {
+            ToolShape::Square => {
+                let w2 = self.width * self.width;
+                (m * (w2 + length * length) / 12.0, m * w2 / 6.0)
+            }
+            ToolShape::Round => {
+                let r2 = self.half_width() * self.half_width();
+                (m * (3.0 * r2 + length * length) / 12.0, m * r2 / 2.0)
+            }
+        };
+        nalgebra::Matrix3::from_diagonal(&Vector3::new(across, across, along))
     }
 
     fn collider(&self, friction: f64) -> ColliderBuilder {
@@ -552,8 +627,15 @@ impl Rig {
             .iter()
             .map(|j| j.child.clone())
             .collect();
+        let armature = ArmSpec::panda7().armature;
+        // the gains see the arm as it will run: with the tool it carries
+        let mut carrying = model.clone();
+        if let Some(tool) = tool {
+            tool.attach_to(&mut carrying)?;
+        }
         let spec = ArmSpec {
-            gains: robot.gains_for(&model)?,
+            gains: robot.gains_for(&carrying, &home, armature)?,
+            armature,
             base_links,
             tool_links,
             home: home.iter().copied().collect(),

@@ -23,6 +23,19 @@ pub(crate) fn field_error(path: &Path, field: &str, message: impl std::fmt::Disp
     }
 }
 
+/// A validation message of the table `table` as a scenario error naming its field: the
+/// dotted field the message starts with (`hole.clearance: ...`), else the table.
+pub(crate) fn table_error(path: &Path, table: &str, message: impl std::fmt::Display) -> SimError {
+    let message = message.to_string();
+    let named = message
+        .split_once(": ")
+        .filter(|(field, _)| field.starts_with(table) && !field.contains(' '));
+    match named {
+        Some((field, rest)) => field_error(path, field, rest),
+        None => field_error(path, table, message.as_str()),
+    }
+}
+
 /// An error building the scenario's arm as a scenario error naming the field its message
 /// starts with (`robot.home: ...`, `tool.width: ...`); a URDF error keeps naming the URDF.
 pub(crate) fn arm_error(path: &Path, error: SimError) -> SimError {
@@ -47,12 +60,50 @@ pub(crate) fn read_toml<T: serde::de::DeserializeOwned>(path: &Path) -> Result<T
         source,
     })?;
     toml::from_str(&text).map_err(|e| {
-        let location = e
-            .span()
-            .map(|span| format!(" (line {})", text[..span.start].matches('\n').count() + 1))
-            .unwrap_or_default();
-        field_error(path, "-", format!("{}{location}", e.message()))
+        let Some(span) = e.span() else {
+            return field_error(path, "-", e.message());
+        };
+        let before = &text[..span.start.min(text.len())];
+        let line = before.matches('\n').count() + 1;
+        field_error(
+            path,
+            &field_at(before, e.message()),
+            format!("{} (line {line})", e.message()),
+        )
     })
+}
+
+/// The dotted field an error at the end of `before` concerns: the table whose header comes
+/// last before it, and the key an "unknown field" message names (`-` for the file as a whole).
+fn field_at(before: &str, message: &str) -> String {
+    let table = before
+        .lines()
+        .rev()
+        .map(str::trim)
+        .find(|l| l.starts_with('['))
+        .map(|header| {
+            header
+                .trim_matches(|c| c == '[' || c == ']')
+                .trim()
+                .to_string()
+        });
+    let key = message
+        .strip_prefix("unknown field `")
+        .and_then(|rest| rest.split_once('`'))
+        .map(|(key, _)| key.to_string())
+        .or_else(|| {
+            // the key on the error's own line (a bad value)
+            let line = before.rsplit('\n').next().unwrap_or("");
+            line.split_once('=')
+                .map(|(key, _)| key.trim().to_string())
+                .filter(|key| !key.is_empty() && !key.starts_with('['))
+        });
+    match (table, key) {
+        (Some(table), Some(key)) => format!("{table}.{key}"),
+        (Some(table), None) => table,
+        (None, Some(key)) => key,
+        (None, None) => "-".into(),
+    }
 }
 
 /// `file` as written in the scenario at `scenario`: relative paths are relative to its folder.

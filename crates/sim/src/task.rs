@@ -31,6 +31,8 @@ pub trait TaskOutcome: Clone + std::fmt::Debug + serde::Serialize + Send {
     fn class_name(&self) -> &'static str;
     /// How far the task ended from its goal (m); NaN when the episode gave no measure.
     fn task_error(&self) -> f64;
+    /// RMS tip tracking error while the path ran (m); NaN when it did not run.
+    fn tracking_rms(&self) -> f64;
 }
 
 /// A task: a scenario file's demonstrations, settings and scene.

@@ -85,7 +85,7 @@ impl Default for PhysicsSettings {
         Self {
             dt: 1e-3,
             solver_iterations: 1,
-            prediction_distance: 3e-4,
+            prediction_distance: 1e-4,
             static_contact_hz: 300.0,
             static_contact_damping: 1.0,
             allowed_linear_error: 1e-4,
@@ -114,7 +114,8 @@ impl PhysicsSettings {
     }
 }
 
-/// Position-servo gains of one joint (N·m/rad and N·m·s/rad).
+/// Feedback gains of one joint: the servo's stiffness and damping (N·m/rad, N·m·s/rad) and
+/// the integral time of its error integral (s).
 #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ServoGains {
@@ -122,6 +123,75 @@ pub struct ServoGains {
     pub kp: f64,
     /// Damping.
     pub kv: f64,
+    /// Integral time `T_i` (s): the integral term is `kp / T_i` times the error's integral.
+    #[serde(default = "default_integral_time")]
+    pub integral_time: f64,
+}
+
+/// The integral time of a gains table that gives none (s).
+pub const DEFAULT_INTEGRAL_TIME: f64 = 0.1;
+
+fn default_integral_time() -> f64 {
+    DEFAULT_INTEGRAL_TIME
+}
+
+impl ServoGains {
+    /// Stiffness `kp` and damping `kp / 10` with the default integral time.
+    pub fn stiffness(kp: f64) -> Self {
+        Self {
+            kp,
+            kv: kp / 10.0,
+            integral_time: DEFAULT_INTEGRAL_TIME,
+        }
+    }
+
+    /// The integral gain `kp / T_i` (N·m/(rad·s)).
+    pub fn ki(&self) -> f64 {
+        self.kp / self.integral_time
+    }
+}
+
+/// How joint gains follow from the arm's own inertia when a scenario gives no table: each
+/// joint is a second-order loop of natural frequency `natural_frequency_hz` and damping ratio
+/// `damping_ratio` on the inertia it moves (the mass matrix's diagonal at home plus the rotor
+/// inertia), `kp = I w²` and `kv = 2 zeta I w`, the stiffness capped so that the feedback
+/// reaches the joint's effort limit no sooner than at `saturation_angle` of error (`w` lowered
+/// to match); the integral time is `integral_periods / w`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct GainRule {
+    /// Natural frequency of each joint's loop (Hz).
+    pub natural_frequency_hz: f64,
+    /// Damping ratio.
+    pub damping_ratio: f64,
+    /// Joint error (rad) at which the stiffness alone reaches the effort limit, at least.
+    pub saturation_angle: f64,
+    /// Integral time in units of `1 / w`.
+    pub integral_periods: f64,
+}
+
+impl Default for GainRule {
+    fn default() -> Self {
+        Self {
+            natural_frequency_hz: 10.0,
+            damping_ratio: 1.0,
+            saturation_angle: 0.02,
+            integral_periods: 4.0,
+        }
+    }
+}
+
+impl GainRule {
+    /// The gains of a joint that moves `inertia` (kg·m²) with effort limit `effort` (N·m).
+    pub fn gains(&self, inertia: f64, effort: f64) -> ServoGains {
+        let wanted = std::f64::consts::TAU * self.natural_frequency_hz;
+        let cap = (effort / (self.saturation_angle * inertia)).sqrt();
+        let w = wanted.min(cap);
+        ServoGains {
+            kp: inertia * w * w,
+            kv: 2.0 * self.damping_ratio * inertia * w,
+            integral_time: self.integral_periods / w,
+        }
+    }
 }
 
 /// How the arm is put into the world.
@@ -172,7 +242,7 @@ impl ArmSpec {
     /// then 2000/200), damping 1, armature 0.1, base links `link0`, `link1`, tool `peg`, home
     /// `(0, 0, 0, -pi/2, 0, pi/2, -pi/4)`.
     pub fn panda7() -> Self {
-        let gain = |kp: f64| ServoGains { kp, kv: kp / 10.0 };
+        let gain = ServoGains::stiffness;
         Self {
             gains: vec![
                 gain(4500.0),
@@ -211,6 +281,10 @@ pub struct ArmHandles {
     pub tool: Vec<ColliderHandle>,
     /// Servo gains, indexed like `q`.
     pub gains: Vec<ServoGains>,
+    /// Rotor inertia added to every joint (kg·m²), as [`ArmSpec::armature`].
+    pub armature: f64,
+    /// Viscous damping of every joint (N·m·s/rad), as [`ArmSpec::joint_damping`].
+    pub joint_damping: f64,
 }
 
 /// A rapier world with the arm in it.
@@ -349,6 +423,8 @@ impl World {
             colliders,
             tool,
             gains: spec.gains.clone(),
+            armature: spec.armature,
+            joint_damping: spec.joint_damping,
         };
         let mut world = Self {
             physics,
@@ -427,6 +503,25 @@ impl World {
             }
         }
         mb.generalized_velocity_mut().copy_from_slice(&velocities);
+    }
+
+    /// rapier's inverse joint-space inertia per joint, `diag((M + armature)^-1)` at the current
+    /// configuration, indexed like `q`: for checking a model of the arm against the simulator.
+    pub fn joint_inverse_inertia(&mut self) -> DVector<f64> {
+        let links = self.arm.joint_links.clone();
+        let physics = &mut self.physics;
+        let mb = physics
+            .multibody_joints
+            .get_multibody_mut(self.arm.multibody)
+            .expect("the arm's multibody lives as long as the world");
+        let all = mb.dof_inverse_inertia(&physics.bodies);
+        DVector::from_iterator(
+            links.len(),
+            links.iter().map(|l| {
+                mb.link(*l)
+                    .map_or(f64::NAN, |link| all[link.assembly_id()] as f64)
+            }),
+        )
     }
 
     /// Joint speeds now (rad/s), indexed like `q`.

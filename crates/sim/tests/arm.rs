@@ -178,6 +178,7 @@ fn track(trajectory: &lfd_core::Trajectory) -> sim::controller::TrackingReport {
         0.2,
         "peg",
         &offset,
+        (&["path"], &|_, _| 0),
         |_, _| Command::Continue,
     )
     .unwrap()
@@ -304,4 +305,82 @@ fn bad_urdf_files_give_errors_naming_the_file_and_field() {
         .unwrap_err()
         .to_string();
     assert!(error.contains("missing.urdf"), "{error}");
+}
+
+#[test]
+fn the_models_mass_matrix_is_rapiers() {
+    // rapier builds its own joint-space inertia from the same description: the model's
+    // inverse diagonal must agree (armature included), at home and at another posture
+    let arm = model();
+    let spec = ArmSpec::panda7();
+    for q in [HOME.to_vec(), vec![0.4, -0.3, 0.5, -2.0, -0.6, 1.2, 0.3]] {
+        let q = DVector::from_vec(q);
+        let mut world =
+            World::with_arm(&urdf(), arm.clone(), &spec, &PhysicsSettings::default(), &q).unwrap();
+        // rapier folds the links' inertials into their bodies at the first step
+        world.step().unwrap();
+        world.set_configuration(&q);
+        let rapier = world.joint_inverse_inertia();
+        let mass =
+            arm.mass_matrix(q.as_slice()) + nalgebra::DMatrix::identity(7, 7) * spec.armature;
+        let ours = mass.try_inverse().unwrap().diagonal();
+        for i in 0..7 {
+            let relative = (ours[i] - rapier[i]).abs() / rapier[i];
+            assert!(
+                relative < 1e-3,
+                "joint {i}: ours {} rapier {}",
+                ours[i],
+                rapier[i]
+            );
+        }
+    }
+}
+
+#[test]
+fn inverse_dynamics_holds_gravity_and_is_linear_in_the_acceleration() {
+    let arm = model();
+    let q = [0.3, -0.5, 0.2, -1.8, 0.4, 1.4, -0.6];
+    let qdot = [0.5, -0.4, 0.3, 0.6, -0.7, 0.2, 0.9];
+    let qddot = [1.0, -2.0, 0.5, 1.5, -1.0, 2.0, -0.5];
+    let g = sim::arm::GRAVITY;
+    let zero = [0.0; 7];
+    // at rest it is the torque that holds the arm: the gradient of potential energy
+    let hold = arm.gravity_torques(&q, &g);
+    let potential = |q: &[f64]| -> f64 {
+        let poses = arm.poses(q);
+        arm.masses
+            .iter()
+            .map(|m| -(poses.frames[m.frame] * m.com).coords.dot(&g) * m.mass)
+            .sum()
+    };
+    for i in 0..7 {
+        let mut up = q;
+        let mut down = q;
+        up[i] += 1e-6;
+        down[i] -= 1e-6;
+        let slope = (potential(&up) - potential(&down)) / 2e-6;
+        assert!(
+            (slope - hold[i]).abs() < 1e-5,
+            "joint {i}: {slope} vs {}",
+            hold[i]
+        );
+    }
+    // M qddot + (the velocity and gravity terms), M from the same recursion
+    let full = arm.inverse_dynamics(&q, &qdot, &qddot, &g);
+    let bias = arm.inverse_dynamics(&q, &qdot, &zero, &g);
+    let mass = arm.mass_matrix(&q);
+    let expected = bias + &mass * DVector::from_row_slice(&qddot);
+    assert!((full - expected).norm() < 1e-9);
+    // the velocity terms do no work: qdot' (C qdot) = qdot' Mdot qdot / 2
+    let coriolis = arm.inverse_dynamics(&q, &qdot, &zero, &nalgebra::Vector3::zeros());
+    let v = DVector::from_row_slice(&qdot);
+    let h = 1e-6;
+    let shifted: Vec<f64> = q.iter().zip(&qdot).map(|(a, b)| a + b * h).collect();
+    let mass_dot = (arm.mass_matrix(&shifted) - &mass) / h;
+    let work = v.dot(&coriolis);
+    let expected = 0.5 * v.dot(&(&mass_dot * &v));
+    assert!(
+        (work - expected).abs() < 1e-4 * expected.abs().max(1.0),
+        "{work} vs {expected}"
+    );
 }

@@ -179,3 +179,120 @@ fn declared_perturbations_change_the_scene_and_still_give_outcomes() {
         .is_err()
     );
 }
+
+#[test]
+fn wrong_inertias_and_a_heavier_tool_still_insert_with_the_nominal_model() {
+    // the physics' links x1.5 (masses and inertias) or x0.5, or the tool x2, while the
+    // controller keeps the description's numbers: the integral removes what the model misses
+    for perturbation in [
+        sim::perturbation::Perturbation {
+            link_mass_scale: 1.5,
+            ..Default::default()
+        },
+        sim::perturbation::Perturbation {
+            link_mass_scale: 0.5,
+            ..Default::default()
+        },
+        sim::perturbation::Perturbation {
+            tool_mass_scale: 2.0,
+            ..Default::default()
+        },
+    ] {
+        let mut task = task();
+        task.perturbation = perturbation;
+        let hole = task.hole;
+        let target = hole.axis_point(0.03).coords;
+        let start = target + Vector3::new(-0.1, 0.05, 0.15);
+        let hover = target + Vector3::new(0.0, 0.0, 0.07);
+        let mut scene = PegScene::new(&task).unwrap();
+        let approach = line(start, hover, 1.5);
+        let descent = line(hover, target, 1.5);
+        let times: Vec<f64> = approach
+            .times()
+            .iter()
+            .copied()
+            .chain(descent.times().iter().skip(1).map(|t| t + 1.5))
+            .collect();
+        let mut positions = nalgebra::DMatrix::zeros(3, times.len());
+        let n = approach.len();
+        for k in 0..times.len() {
+            let column = if k < n {
+                approach.positions().column(k).into_owned()
+            } else {
+                descent.positions().column(k - n + 1).into_owned()
+            };
+            positions.set_column(k, &column);
+        }
+        let path = lfd_core::Trajectory::from_positions(times, positions).unwrap();
+        let outcome = scene.run(&path, |_| {}).unwrap();
+        let name = perturbation.name();
+        assert_eq!(outcome.class, PegClass::Success, "{name}: {outcome:?}");
+        let descent = outcome
+            .tracking_phases
+            .iter()
+            .find(|p| p.phase == "descent")
+            .unwrap();
+        assert!(descent.rms_error < 2e-4, "{name}: {outcome:?}");
+    }
+}
+
+#[test]
+fn the_integral_winds_down_after_a_protective_stop() {
+    use sim::controller::Tracker;
+    // press the peg onto the block's solid top until the force limit, hold, then take the
+    // block away: a push stored in the integral would now drive the arm down
+    let task = task();
+    let hole = task.hole;
+    let beside = hole.axis_point(0.03).coords + Vector3::new(0.03, 0.0, 0.0);
+    let start = beside + Vector3::new(0.0, 0.0, 0.1);
+    let mut scene = PegScene::new(&task).unwrap();
+    let path =
+        sim::controller::TipPath::new(&line(start, beside, 1.0), sim::tool::peg_down()).unwrap();
+    let mut tracker = Tracker::new(&scene.world, scene.posture.clone());
+    tracker
+        .place(&mut scene.world, &path.pose(path.start_time()))
+        .unwrap();
+    let dt = scene.world.dt();
+    let ticks = (1.0 / dt) as usize;
+    let plan = tracker.plan(&scene.world.model, &path, dt, ticks).unwrap();
+    let tool = scene.world.arm.tool.clone();
+    let mut stopped = None;
+    for k in 1..=ticks {
+        let time = k as f64 * dt;
+        tracker
+            .tick(&mut scene.world, &plan, k, &path.pose(time), time)
+            .unwrap();
+        let (_, force) = scene.world.contacts_between(&tool, &scene.block);
+        if force > task.force_limit {
+            stopped = Some(scene.world.configuration());
+            break;
+        }
+    }
+    let q = stopped.expect("the peg reaches the block's top");
+    let pushed = tracker.integral_torques(&scene.world).norm();
+    for k in 0..300 {
+        tracker.hold(&mut scene.world, &q, k as f64 * dt).unwrap();
+    }
+    let held = tracker.integral_torques(&scene.world).norm();
+    assert!(
+        held < 0.01 * pushed,
+        "integral {pushed} N·m at the stop, {held} after"
+    );
+    let before = scene.tip();
+    for handle in scene.block.clone() {
+        let physics = &mut scene.world.physics;
+        physics.colliders.remove(
+            handle,
+            &mut physics.islands,
+            &mut physics.bodies,
+            &mut physics.soft_bodies,
+            false,
+        );
+    }
+    let mut moved: f64 = 0.0;
+    for k in 0..300 {
+        tracker.hold(&mut scene.world, &q, k as f64 * dt).unwrap();
+        moved = moved.max((scene.tip() - before).norm());
+    }
+    assert!(moved < 1e-3, "the tip moved {moved} m when contact ended");
+}

@@ -243,13 +243,7 @@ fn bad_tool_and_gain_values_name_the_field() {
         assert!(error.contains(field), "{error}");
     }
     let robot = RobotSpec {
-        gains: Some(vec![
-            sim::world::ServoGains {
-                kp: 100.0,
-                kv: 10.0
-            };
-            3
-        ]),
+        gains: Some(vec![sim::world::ServoGains::stiffness(100.0); 3]),
         ..RobotSpec::panda7(&panda7())
     };
     let error = Rig::new(&robot, None, &PhysicsSettings::default())

@@ -138,6 +138,9 @@ pub struct Record {
     /// axis at its top; push, the block's final distance from the target.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub task_error: Option<f64>,
+    /// RMS distance of the simulated tip from its target while the path ran (m).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub tracking_rms: Option<f64>,
     /// Push: distance of the executed path from the contact via-point (m).
     #[serde(default)]
     pub via_error: Option<f64>,

@@ -33,6 +33,9 @@ impl TaskOutcome for PegOutcome {
     fn task_error(&self) -> f64 {
         self.lateral_error
     }
+    fn tracking_rms(&self) -> f64 {
+        self.tracking_rms
+    }
 }
 
 impl PegScenario {

@@ -11,7 +11,7 @@ use super::scene::{HoleBlock, PegTask};
 use crate::error::Result;
 use crate::perturbation::Perturbation;
 use crate::robot::{Rig, RobotSpec, ToolSpec};
-use crate::scenario::{arm_error, field_error, first_not_positive, read_toml};
+use crate::scenario::{arm_error, field_error, first_not_positive, read_toml, table_error};
 
 /// A peg-in-hole scenario file.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -105,13 +105,28 @@ impl PegScenario {
     pub fn validate(&self, path: &Path) -> Result<()> {
         self.demo
             .validate("demo")
-            .map_err(|e| field_error(path, "demo", e.to_string()))?;
+            .map_err(|e| table_error(path, "demo", e))?;
         self.hole
             .validate("hole")
-            .map_err(|m| field_error(path, "hole", m))?;
+            .map_err(|m| table_error(path, "hole", m))?;
         self.perturbation
             .validate("perturbation")
-            .map_err(|m| field_error(path, "perturbation", m))?;
+            .map_err(|m| table_error(path, "perturbation", m))?;
+        if let Some(tool) = &self.tool {
+            tool.validate().map_err(|e| arm_error(path, e))?;
+            let hole_side = 2.0 * self.hole.hole_half_side();
+            if tool.width >= hole_side {
+                return Err(field_error(
+                    path,
+                    "tool.width",
+                    format!(
+                        "the tool ({} m) is as wide as the hole ({hole_side} m) or wider: it \
+                         cannot go in (hole.peg_side is the peg this hole is made for)",
+                        tool.width
+                    ),
+                ));
+            }
+        }
         let t = &self.task;
         if let Some((name, what)) = first_not_positive(&[
             ("task.success_depth", t.success_depth),

@@ -11,7 +11,9 @@ use nalgebra::{DVector, Isometry3, Point3, Translation3, UnitQuaternion};
 use rapier3d::prelude::ColliderHandle;
 use serde::{Deserialize, Serialize};
 
-use crate::controller::{Command, SceneFrame, TipPath, Tracker, follow};
+use crate::controller::{
+    Command, PhaseTracking, SceneFrame, TipPath, Tracker, TrackingReport, follow,
+};
 use crate::error::{InvalidValue, Result};
 use crate::perturbation::Perturbation;
 use crate::robot::{Rig, RobotSpec, ToolSpec};
@@ -80,10 +82,12 @@ impl HoleBlock {
         if !finite {
             return Err(InvalidValue(format!("{what}: values must be finite")));
         }
-        if self.peg_side <= 0.0 || self.clearance <= 0.0 || self.depth <= 0.0 {
-            return Err(InvalidValue(format!(
-                "{what}: peg_side, clearance and depth must be positive"
-            )));
+        if let Some((field, message)) = crate::scenario::first_not_positive(&[
+            ("peg_side", self.peg_side),
+            ("clearance", self.clearance),
+            ("depth", self.depth),
+        ]) {
+            return Err(InvalidValue(format!("{what}.{field}: {message}")));
         }
         if !(self.friction.is_finite() && self.friction >= 0.0) {
             return Err(InvalidValue(format!(
@@ -203,6 +207,11 @@ pub struct PegOutcome {
     pub protective_stop: Option<f64>,
     /// RMS tip tracking error while the trajectory ran (m).
     pub tracking_rms: f64,
+    /// The same per phase of the path: `transfer`, `hover` (within [`HOVER_RADIUS`] of the
+    /// hole's axis, higher than [`DESCENT_HEIGHT`] above its top), `descent` (from the first
+    /// target lower than that).
+    #[serde(default)]
+    pub tracking_phases: Vec<PhaseTracking>,
     /// Simulated time (s).
     pub simulated_time: f64,
     /// What stopped the episode early, if anything.
@@ -288,6 +297,7 @@ impl PegScene {
             max_contact_force: 0.0,
             protective_stop: None,
             tracking_rms: f64::NAN,
+            tracking_phases: Vec::new(),
             simulated_time: 0.0,
             abort: Some(message),
         };
@@ -304,6 +314,19 @@ impl PegScene {
         let mut protective_stop = None;
         let block = self.block.clone();
         let peg_colliders = self.world.arm.tool.clone();
+        // the phases run in order: a target that rises again stays in the later phase
+        let reached = std::cell::Cell::new(0);
+        let phase_of = |_: f64, target: &Point3<f64>| {
+            let phase = if target.z < hole.top() + DESCENT_HEIGHT {
+                2
+            } else if horizontal_distance(target, &hole) <= HOVER_RADIUS {
+                1
+            } else {
+                0
+            };
+            reached.set(reached.get().max(phase));
+            reached.get()
+        };
         let result = follow(
             &mut self.world,
             &mut tracker,
@@ -311,6 +334,7 @@ impl PegScene {
             settle,
             &link,
             &offset,
+            (&["transfer", "hover", "descent"], &phase_of),
             |world, time| {
                 last_time = time;
                 let (contacts, force) = world.contacts_between(&peg_colliders, &block);
@@ -347,7 +371,7 @@ impl PegScene {
         let inside = (tip.x - hole.centre[0]).abs() < hole.hole_half_side()
             && (tip.y - hole.centre[1]).abs() < hole.hole_half_side();
         let lateral_error = lateral_at_top.unwrap_or_else(|| horizontal_distance(&tip, &hole));
-        let (class, tracking_rms, abort) = match result {
+        let (class, tracking, abort) = match result {
             Ok(report) => {
                 let class = if inside && insertion_depth >= self.task.success_depth {
                     PegClass::Success
@@ -356,7 +380,7 @@ impl PegScene {
                 } else {
                     PegClass::Missed
                 };
-                (class, report.rms_error, None)
+                (class, report, None)
             }
             Err(abort) => (
                 if abort.is_unstable() {
@@ -364,7 +388,10 @@ impl PegScene {
                 } else {
                     PegClass::Unreachable
                 },
-                f64::NAN,
+                TrackingReport {
+                    rms_error: f64::NAN,
+                    ..TrackingReport::default()
+                },
                 Some(abort.to_string()),
             ),
         };
@@ -375,12 +402,20 @@ impl PegScene {
             lateral_error,
             max_contact_force: max_force,
             protective_stop,
-            tracking_rms,
+            tracking_rms: tracking.rms_error,
+            tracking_phases: tracking.phases,
             simulated_time: last_time - path.start_time(),
             abort,
         })
     }
 }
+
+/// Height above the hole's top (m) below which a tip target belongs to the descent.
+pub const DESCENT_HEIGHT: f64 = 0.03;
+
+/// Horizontal distance from the hole's axis (m) within which a target higher than
+/// [`DESCENT_HEIGHT`] belongs to the hover.
+pub const HOVER_RADIUS: f64 = 0.005;
 
 fn horizontal_distance(tip: &Point3<f64>, hole: &HoleBlock) -> f64 {
     ((tip.x - hole.centre[0]).powi(2) + (tip.y - hole.centre[1]).powi(2)).sqrt()

@@ -33,6 +33,9 @@ impl TaskOutcome for PushOutcome {
     fn task_error(&self) -> f64 {
         self.target_error
     }
+    fn tracking_rms(&self) -> f64 {
+        self.tracking_rms
+    }
 }
 
 impl PushScenario {

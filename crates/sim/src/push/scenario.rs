@@ -9,7 +9,7 @@ use super::scene::{PushBlock, PushTask};
 use crate::error::Result;
 use crate::perturbation::Perturbation;
 use crate::robot::{Rig, RobotSpec, ToolSpec};
-use crate::scenario::{arm_error, field_error, first_not_positive, read_toml};
+use crate::scenario::{arm_error, field_error, first_not_positive, read_toml, table_error};
 
 /// A pushing scenario file.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -166,13 +166,13 @@ impl PushScenario {
     pub fn validate(&self, path: &Path) -> Result<()> {
         self.block
             .validate("block")
-            .map_err(|m| field_error(path, "block", m))?;
+            .map_err(|m| table_error(path, "block", m))?;
         self.perturbation
             .validate("perturbation")
-            .map_err(|m| field_error(path, "perturbation", m))?;
+            .map_err(|m| table_error(path, "perturbation", m))?;
         self.demo
             .validate("demo", &self.block)
-            .map_err(|e| field_error(path, "demo", e.to_string()))?;
+            .map_err(|e| table_error(path, "demo", e))?;
         if !(10..=400).contains(&self.reference_points) {
             return Err(field_error(
                 path,

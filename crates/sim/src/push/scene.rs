@@ -8,7 +8,9 @@ use nalgebra::{DVector, Isometry3, Point3, Vector3};
 use rapier3d::prelude::*;
 use serde::{Deserialize, Serialize};
 
-use crate::controller::{Command, SceneFrame, TipPath, Tracker, follow};
+use crate::controller::{
+    Command, PhaseTracking, SceneFrame, TipPath, Tracker, TrackingReport, follow,
+};
 use crate::convert::{from_glam_pose, to_glam_pose};
 use crate::error::{InvalidValue, Result};
 use crate::robot::{Rig, RobotSpec, ToolSpec};
@@ -169,6 +171,11 @@ pub struct PushOutcome {
     pub contact_steps: usize,
     /// RMS tip tracking error while the trajectory ran (m).
     pub tracking_rms: f64,
+    /// The same per phase of the path: `approach` until the tip's target first comes within
+    /// reach of the block (its half side plus the tool's half width and 5 mm from the
+    /// block's centre, horizontally), `push` from then on.
+    #[serde(default)]
+    pub tracking_phases: Vec<PhaseTracking>,
     /// What stopped the episode early, if anything.
     pub abort: Option<String>,
 }
@@ -251,6 +258,7 @@ impl PushScene {
                 tilt: f64::NAN,
                 contact_steps: 0,
                 tracking_rms: f64::NAN,
+                tracking_phases: Vec::new(),
                 abort: Some(error.to_string()),
             });
         }
@@ -283,6 +291,16 @@ impl PushScene {
             });
             Command::Continue
         };
+        let tool_half_width = (self.task.tool.as_ref())
+            .map_or(crate::tool::TOOL_HALF_WIDTH, |tool| tool.half_width());
+        let reach = half + tool_half_width + 0.005;
+        let start_centre = self.task.block.centre;
+        let pushing = std::cell::Cell::new(false);
+        let phase_of = |_: f64, target: &Point3<f64>| {
+            let distance = (target.x - start_centre[0]).hypot(target.y - start_centre[1]);
+            pushing.set(pushing.get() || distance <= reach);
+            usize::from(pushing.get())
+        };
         let result = follow(
             &mut self.world,
             &mut tracker,
@@ -290,6 +308,7 @@ impl PushScene {
             self.task.settle,
             &link,
             &offset,
+            (&["approach", "push"], &phase_of),
             observer,
         );
         let pose = self.block_pose();
@@ -299,7 +318,7 @@ impl PushScene {
         .sqrt();
         let up = pose.rotation * Vector3::z();
         let tilt = up.z.clamp(-1.0, 1.0).acos();
-        let (class, tracking_rms, abort) = match result {
+        let (class, tracking, abort) = match result {
             Ok(report) => {
                 let class = if tilt > self.task.topple_angle {
                     PushClass::Toppled
@@ -310,7 +329,7 @@ impl PushScene {
                 } else {
                     PushClass::Missed
                 };
-                (class, report.rms_error, None)
+                (class, report, None)
             }
             Err(abort) => (
                 if abort.is_unstable() {
@@ -318,7 +337,10 @@ impl PushScene {
                 } else {
                     PushClass::Unreachable
                 },
-                f64::NAN,
+                TrackingReport {
+                    rms_error: f64::NAN,
+                    ..TrackingReport::default()
+                },
                 Some(abort.to_string()),
             ),
         };
@@ -328,7 +350,8 @@ impl PushScene {
             target_error,
             tilt,
             contact_steps,
-            tracking_rms,
+            tracking_rms: tracking.rms_error,
+            tracking_phases: tracking.phases,
             abort,
         })
     }
