@@ -93,6 +93,17 @@ impl TipPath {
         Point3::from(p)
     }
 
+    /// The same path run `factor` times slower from the same start time.
+    pub fn slowed(&self, factor: f64) -> Self {
+        let t0 = self.start_time();
+        Self {
+            times: self.times.iter().map(|t| t0 + (t - t0) * factor).collect(),
+            positions: self.positions.clone(),
+            velocities: self.velocities.iter().map(|v| v / factor).collect(),
+            orientation: self.orientation,
+        }
+    }
+
     /// Tip pose at time `t`.
     pub fn pose(&self, t: f64) -> Isometry3<f64> {
         Isometry3::from_parts(
@@ -113,7 +124,8 @@ pub enum Abort {
         /// Remaining IK position error (m).
         position_error: f64,
     },
-    /// The planned joint path needs a joint faster than its velocity limit.
+    /// The planned joint path needs a joint faster than its velocity limit, even slowed down
+    /// [`MAX_SLOWDOWN`] times.
     TooFast {
         /// Simulated time (s).
         time: f64,
@@ -158,8 +170,9 @@ impl std::fmt::Display for Abort {
                 limit,
             } => write!(
                 f,
-                "joint `{joint}` would turn at {speed:.2} rad/s at t = {time:.3} s, above its \
-                 velocity limit of {limit} rad/s (URDF <limit velocity>)"
+                "joint `{joint}` would turn at {speed:.2} rad/s at t = {time:.3} s, more than \
+                 {MAX_SLOWDOWN} times its velocity limit of {limit} rad/s (URDF <limit \
+                 velocity>) allows"
             ),
             Abort::Unstable { time, message } => write!(f, "at t = {time:.3} s: {message}"),
         }
@@ -188,6 +201,16 @@ pub struct PhaseTracking {
     pub rms_error: f64,
     /// Ticks counted.
     pub ticks: usize,
+}
+
+impl PhaseTracking {
+    /// The RMS error (m) of the phase named `phase` in `phases`, if the path entered it.
+    pub fn rms_of(phases: &[PhaseTracking], phase: &str) -> Option<f64> {
+        phases
+            .iter()
+            .find(|p| p.phase == phase)
+            .map(|p| p.rms_error)
+    }
 }
 
 /// Tracking statistics of one episode.
@@ -228,19 +251,58 @@ impl JointPlan {
         (here.clone(), velocity, acceleration)
     }
 
-    /// The first tick at which a joint would exceed its velocity limit: (tick, joint, speed).
-    pub fn too_fast(&self, model: &ArmModel) -> Option<(usize, usize, f64)> {
+    /// The first tick at which a joint would exceed `share` of its velocity limit: (tick,
+    /// joint, speed).
+    pub fn too_fast(&self, model: &ArmModel, share: f64) -> Option<(usize, usize, f64)> {
         (0..self.positions.len()).find_map(|k| {
             let (_, velocity, _) = self.state(k);
             velocity
                 .iter()
                 .zip(&model.limits)
                 .enumerate()
-                .find(|(_, (v, l))| l.velocity > 0.0 && v.abs() > l.velocity)
+                .find(|(_, (v, l))| v.abs() > share * l.velocity)
                 .map(|(j, (v, _))| (k, j, v.abs()))
         })
     }
+
+    /// The largest ratio of a joint's planned speed to its velocity limit.
+    pub fn speed_ratio(&self, model: &ArmModel) -> f64 {
+        (0..self.positions.len())
+            .map(|k| {
+                let (_, velocity, _) = self.state(k);
+                velocity
+                    .iter()
+                    .zip(&model.limits)
+                    .map(|(v, l)| v.abs() / l.velocity)
+                    .fold(0.0, f64::max)
+            })
+            .fold(0.0, f64::max)
+    }
 }
+
+/// A tip path with the joint path IK planned for it, slowed down where the arm's velocity
+/// limits asked for it.
+#[derive(Clone, Debug)]
+pub struct PlannedPath {
+    /// The tip path the arm follows (the given one, or it slowed down).
+    pub path: TipPath,
+    /// The joint path, a configuration per control tick.
+    pub joints: JointPlan,
+    /// How many times slower than asked the path runs (1: as asked).
+    pub slowdown: f64,
+}
+
+/// The slowdown of a path that ran as planned (serde's default for older records).
+pub fn as_planned() -> f64 {
+    1.0
+}
+
+/// Share of each joint's velocity limit a planned path may use.
+pub const SPEED_SHARE: f64 = 0.9;
+
+/// The most a path is slowed down to keep within the velocity limits; a path needing more is
+/// refused ([`Abort::TooFast`]).
+pub const MAX_SLOWDOWN: f64 = 4.0;
 
 /// Drives the arm's tip along a [`TipPath`].
 pub struct Tracker {
@@ -310,16 +372,52 @@ impl Tracker {
         Ok(())
     }
 
-    /// Plans the joint path of `path` from the current IK configuration: one solve per tick
-    /// of `dt` for `ticks` ticks; fails where IK cannot reach the target or a joint would
-    /// exceed its velocity limit.
+    /// Plans the joint path of `path` from the current IK configuration, one solve per tick
+    /// of `dt`; where a joint would exceed [`SPEED_SHARE`] of its velocity limit, the path is
+    /// slowed down to keep within it (by at most [`MAX_SLOWDOWN`]: a path that needs more is
+    /// refused). Fails where IK cannot reach a target.
     pub fn plan(
         &self,
         model: &ArmModel,
         path: &TipPath,
         dt: f64,
-        ticks: usize,
+    ) -> std::result::Result<PlannedPath, Abort> {
+        let joints = self.plan_joints(model, path, dt)?;
+        let Some((k, joint, speed)) = joints.too_fast(model, SPEED_SHARE) else {
+            return Ok(PlannedPath {
+                path: path.clone(),
+                joints,
+                slowdown: 1.0,
+            });
+        };
+        let needed = joints.speed_ratio(model) / SPEED_SHARE;
+        if needed > MAX_SLOWDOWN {
+            return Err(Abort::TooFast {
+                time: path.start_time() + k as f64 * dt,
+                joint: model.joint_names[joint].clone(),
+                speed,
+                limit: model.limits[joint].velocity,
+            });
+        }
+        // a little beyond the ratio: the slowed plan's differences round differently
+        let slowdown = needed * 1.02;
+        let slowed = path.slowed(slowdown);
+        let joints = self.plan_joints(model, &slowed, dt)?;
+        Ok(PlannedPath {
+            path: slowed,
+            joints,
+            slowdown,
+        })
+    }
+
+    /// IK at every tick of `path`, warm-started from the current configuration.
+    fn plan_joints(
+        &self,
+        model: &ArmModel,
+        path: &TipPath,
+        dt: f64,
     ) -> std::result::Result<JointPlan, Abort> {
+        let ticks = ((path.end_time() - path.start_time()) / dt).ceil() as usize;
         let mut positions = Vec::with_capacity(ticks + 1);
         positions.push(self.q_ik.clone());
         for k in 1..=ticks {
@@ -334,16 +432,7 @@ impl Tracker {
             }
             positions.push(solution.q);
         }
-        let plan = JointPlan { positions, dt };
-        if let Some((k, joint, speed)) = plan.too_fast(model) {
-            return Err(Abort::TooFast {
-                time: path.start_time() + k as f64 * dt,
-                joint: model.joint_names[joint].clone(),
-                speed,
-                limit: model.limits[joint].velocity,
-            });
-        }
-        Ok(plan)
+        Ok(JointPlan { positions, dt })
     }
 
     /// One control tick towards the plan's tick `k` (`target` its tip pose, for the tip-noise
@@ -442,7 +531,7 @@ pub enum Command {
     Stop,
 }
 
-/// Follows `path` from its start (the arm already placed there), then holds its end for
+/// Follows a planned path from its start (the arm already placed there), then holds its end for
 /// `settle` seconds; `observe` sees the world after every step and may order a protective stop
 /// (the arm then holds where it is until the episode's end); `phase` names the phase of the
 /// path a tip target belongs to (an index into `phases`), for the per-phase tracking errors.
@@ -451,7 +540,7 @@ pub enum Command {
 pub fn follow(
     world: &mut World,
     tracker: &mut Tracker,
-    path: &TipPath,
+    planned: &PlannedPath,
     settle: f64,
     tip_link: &str,
     tip_offset: &Isometry3<f64>,
@@ -459,10 +548,10 @@ pub fn follow(
     mut observe: impl FnMut(&World, f64) -> Command,
 ) -> std::result::Result<TrackingReport, Abort> {
     let dt = world.dt();
+    let (path, plan) = (&planned.path, &planned.joints);
     let duration = path.end_time() - path.start_time();
     let ticks = ((duration + settle) / dt).ceil() as usize;
     let path_ticks = (duration / dt).ceil() as usize;
-    let plan = tracker.plan(&world.model, path, dt, path_ticks)?;
     let (names, phase_of) = phases;
     let mut phase_sums = vec![(0.0, 0usize); names.len()];
     let mut sum2 = 0.0;
@@ -474,7 +563,7 @@ pub fn follow(
         let target = path.pose(time);
         match &stopped_at {
             Some(q) => tracker.hold(world, q, time)?,
-            None => tracker.tick(world, &plan, k + 1, &target, time)?,
+            None => tracker.tick(world, plan, k + 1, &target, time)?,
         }
         if k < path_ticks
             && stopped_at.is_none()

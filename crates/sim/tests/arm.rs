@@ -171,10 +171,12 @@ fn track(trajectory: &lfd_core::Trajectory) -> sim::controller::TrackingReport {
     let mut tracker = Tracker::new(&world, home);
     tracker.place(&mut world, &tip_path.pose(0.0)).unwrap();
     let offset = arm.tip_in_link("peg").unwrap();
+    let planned = tracker.plan(&arm, &tip_path, world.dt()).unwrap();
+    assert_eq!(planned.slowdown, 1.0);
     follow(
         &mut world,
         &mut tracker,
-        &tip_path,
+        &planned,
         0.2,
         "peg",
         &offset,

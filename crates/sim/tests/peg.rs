@@ -254,7 +254,7 @@ fn the_integral_winds_down_after_a_protective_stop() {
         .unwrap();
     let dt = scene.world.dt();
     let ticks = (1.0 / dt) as usize;
-    let plan = tracker.plan(&scene.world.model, &path, dt, ticks).unwrap();
+    let plan = tracker.plan(&scene.world.model, &path, dt).unwrap().joints;
     let tool = scene.world.arm.tool.clone();
     let mut stopped = None;
     for k in 1..=ticks {
@@ -295,4 +295,68 @@ fn the_integral_winds_down_after_a_protective_stop() {
         moved = moved.max((scene.tip() - before).norm());
     }
     assert!(moved < 1e-3, "the tip moved {moved} m when contact ended");
+}
+
+#[test]
+fn a_path_faster_than_the_joints_allow_runs_slowed_down_or_is_refused() {
+    let shipped = std::fs::read_to_string(task().robot.urdf).unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    let slow_arm = |factor: f64, name: &str| {
+        // every velocity limit divided by `factor`
+        let mut text = String::new();
+        for piece in shipped.split_inclusive("velocity=\"") {
+            if let Some(rest) = text.strip_suffix("velocity=\"").map(str::to_string) {
+                let (value, tail) = piece.split_once('"').unwrap();
+                let slowed = value.parse::<f64>().unwrap() / factor;
+                text = format!("{rest}velocity=\"{slowed}\"{tail}");
+            } else {
+                text.push_str(piece);
+            }
+        }
+        let path = dir.path().join(name);
+        std::fs::write(&path, text).unwrap();
+        path
+    };
+    let run = |urdf: PathBuf| {
+        let mut task = task();
+        task.robot.urdf = urdf;
+        let target = task.hole.axis_point(0.03).coords;
+        let start = target + Vector3::new(-0.2, 0.1, 0.15);
+        let mut scene = PegScene::new(&task).unwrap();
+        let hover = target + Vector3::new(0.0, 0.0, 0.06);
+        let approach = line(start, hover, 2.0);
+        let mut times = approach.times().to_vec();
+        let mut positions: Vec<_> = (0..approach.len())
+            .map(|k| approach.positions().column(k).into_owned())
+            .collect();
+        let descent = line(hover, target, 1.5);
+        for k in 1..descent.len() {
+            times.push(2.0 + descent.times()[k]);
+            positions.push(descent.positions().column(k).into_owned());
+        }
+        let path = lfd_core::Trajectory::from_positions(
+            times,
+            nalgebra::DMatrix::from_columns(&positions),
+        )
+        .unwrap();
+        scene.run(&path, |_| {}).unwrap()
+    };
+    let nominal = run(task().robot.urdf);
+    assert_eq!(nominal.slowdown, 1.0, "{nominal:?}");
+    let slowed = run(slow_arm(5.0, "slow.urdf"));
+    assert!(
+        slowed.slowdown > 1.0 && slowed.slowdown <= 4.0,
+        "{slowed:?}"
+    );
+    assert_eq!(slowed.class, PegClass::Success, "{slowed:?}");
+    let refused = run(slow_arm(100.0, "still.urdf"));
+    assert_eq!(refused.class, PegClass::Unreachable, "{refused:?}");
+    assert!(
+        refused
+            .abort
+            .as_deref()
+            .unwrap_or("")
+            .contains("velocity limit"),
+        "{refused:?}"
+    );
 }

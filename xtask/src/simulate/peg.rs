@@ -5,6 +5,7 @@ use std::path::{Path, PathBuf};
 
 use anyhow::Result;
 use harness::TaskRun;
+use sim::controller::PhaseTracking;
 use sim::peg::{PegOutcome, PegScenario};
 
 use super::shown::{SceneMarks, Shown, table_box};
@@ -93,13 +94,15 @@ impl Shown for PegScenario {
             "max_contact_force": o.max_contact_force,
             "protective_stop": o.protective_stop,
             "tracking_rms": o.tracking_rms,
+            "tracking_phases": o.tracking_phases,
+            "slowdown": o.slowdown,
             "abort": o.abort,
         })
     }
 
     fn print_table(runs: &[TaskRun<PegOutcome>]) -> Result<()> {
         outln!(
-            "{:<20} {:<8} {:<8} {:<12} {:>9} {:>9} {:>9} {:>9} {:>10} {:>7}",
+            "{:<20} {:<8} {:<8} {:<12} {:>9} {:>9} {:>9} {:>9} {:>9} {:>9} {:>10} {:>7}",
             "setting",
             "metric",
             "success",
@@ -107,6 +110,8 @@ impl Shown for PegScenario {
             "depth mm",
             "lat. mm",
             "force N",
+            "track mm",
+            "desc. mm",
             "learned",
             "mse",
             "wall s"
@@ -114,7 +119,7 @@ impl Shown for PegScenario {
         for run in runs {
             let o = &run.outcome;
             outln!(
-                "{:<20} {:<8} {:<8} {:<12} {:>9.1} {:>9.2} {:>9.0} {:>9.2} {:>10.2e} {:>7.2}",
+                "{:<20} {:<8} {:<8} {:<12} {:>9.1} {:>9.2} {:>9.0} {:>9.3} {:>9.3} {:>9.2} {:>10.2e} {:>7.2}",
                 run.setting,
                 run.metric.name(),
                 if o.success { "yes" } else { "no" },
@@ -122,6 +127,8 @@ impl Shown for PegScenario {
                 o.insertion_depth * 1e3,
                 o.lateral_error * 1e3,
                 o.max_contact_force,
+                o.tracking_rms * 1e3,
+                PhaseTracking::rms_of(&o.tracking_phases, "descent").unwrap_or(f64::NAN) * 1e3,
                 run.learned_cost.unwrap_or(f64::NAN),
                 run.baseline_cost,
                 run.tuning_seconds + run.physics_seconds

@@ -5,6 +5,7 @@ use std::path::{Path, PathBuf};
 
 use anyhow::Result;
 use harness::TaskRun;
+use sim::controller::PhaseTracking;
 use sim::push::{PushOutcome, PushScenario};
 
 use super::shown::{SceneMarks, Shown, table_box};
@@ -97,6 +98,8 @@ impl Shown for PushScenario {
             "tilt": o.tilt,
             "contact_steps": o.contact_steps,
             "tracking_rms": o.tracking_rms,
+            "tracking_phases": o.tracking_phases,
+            "slowdown": o.slowdown,
             "constraint_errors": run.constraint_errors,
             "abort": o.abort,
         })
@@ -104,7 +107,7 @@ impl Shown for PushScenario {
 
     fn print_table(runs: &[TaskRun<PushOutcome>]) -> Result<()> {
         outln!(
-            "{:<14} {:<8} {:<8} {:<13} {:>10} {:>8} {:>9} {:>8} {:>8} {:>9} {:>10} {:>7}",
+            "{:<14} {:<8} {:<8} {:<13} {:>10} {:>8} {:>9} {:>8} {:>8} {:>9} {:>9} {:>9} {:>10} {:>7}",
             "setting",
             "metric",
             "success",
@@ -114,6 +117,8 @@ impl Shown for PushScenario {
             "contacts",
             "via mm",
             "end mm",
+            "track mm",
+            "push mm",
             "learned",
             "mle",
             "wall s"
@@ -122,7 +127,7 @@ impl Shown for PushScenario {
             let o = &r.outcome;
             let e = &r.constraint_errors;
             outln!(
-                "{:<14} {:<8} {:<8} {:<13} {:>10.1} {:>8.1} {:>9} {:>8.1} {:>8.1} {:>9.2} {:>10.3e} {:>7.2}",
+                "{:<14} {:<8} {:<8} {:<13} {:>10.1} {:>8.1} {:>9} {:>8.1} {:>8.1} {:>9.3} {:>9.3} {:>9.2} {:>10.3e} {:>7.2}",
                 r.setting,
                 r.metric.name(),
                 if o.success { "yes" } else { "no" },
@@ -132,6 +137,8 @@ impl Shown for PushScenario {
                 o.contact_steps,
                 e.via.first().copied().unwrap_or(f64::NAN) * 1e3,
                 e.end.unwrap_or(f64::NAN) * 1e3,
+                o.tracking_rms * 1e3,
+                PhaseTracking::rms_of(&o.tracking_phases, "push").unwrap_or(f64::NAN) * 1e3,
                 r.learned_cost.unwrap_or(f64::NAN),
                 r.baseline_cost,
                 r.tuning_seconds + r.physics_seconds

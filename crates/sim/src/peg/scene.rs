@@ -212,6 +212,10 @@ pub struct PegOutcome {
     /// target lower than that).
     #[serde(default)]
     pub tracking_phases: Vec<PhaseTracking>,
+    /// How many times slower than planned the path ran to keep within the joints' velocity
+    /// limits (1: as planned).
+    #[serde(default = "crate::controller::as_planned")]
+    pub slowdown: f64,
     /// Simulated time (s).
     pub simulated_time: f64,
     /// What stopped the episode early, if anything.
@@ -298,12 +302,17 @@ impl PegScene {
             protective_stop: None,
             tracking_rms: f64::NAN,
             tracking_phases: Vec::new(),
+            slowdown: 1.0,
             simulated_time: 0.0,
             abort: Some(message),
         };
         if let Err(error) = tracker.place(&mut self.world, &path.pose(path.start_time())) {
             return Ok(unreachable(error.to_string()));
         }
+        // a path faster than the arm's joints allow runs slowed down (reported)
+        let planned = tracker.plan(&self.world.model, &path, self.world.dt());
+        let slowdown = planned.as_ref().map_or(1.0, |p| p.slowdown);
+        let path = planned.as_ref().map_or(path.clone(), |p| p.path.clone());
         let mut touched = false;
         let mut max_force: f64 = 0.0;
         let mut lateral_at_top = None;
@@ -327,45 +336,47 @@ impl PegScene {
             reached.set(reached.get().max(phase));
             reached.get()
         };
-        let result = follow(
-            &mut self.world,
-            &mut tracker,
-            &path,
-            settle,
-            &link,
-            &offset,
-            (&["transfer", "hover", "descent"], &phase_of),
-            |world, time| {
-                last_time = time;
-                let (contacts, force) = world.contacts_between(&peg_colliders, &block);
-                touched |= !contacts.is_empty();
-                max_force = max_force.max(force);
-                let tip = world
-                    .link_pose(&link)
-                    .map(|pose| Point3::from((pose * offset).translation.vector))
-                    .unwrap_or_else(|| Point3::new(f64::NAN, f64::NAN, f64::NAN));
-                if lateral_at_top.is_none() && tip.z <= hole.top() + 1e-3 {
-                    lateral_at_top = Some(horizontal_distance(&tip, &hole));
-                }
-                observe(&SceneFrame {
-                    time,
-                    world,
-                    target: path.position(time),
-                    tip,
-                    contacts,
-                    scalars: vec![("insertion_depth", hole.top() - tip.z)],
-                    objects: Vec::new(),
-                });
-                if force > force_limit && protective_stop.is_none() {
-                    protective_stop = Some(time - path.start_time());
-                }
-                if protective_stop.is_some() {
-                    Command::Stop
-                } else {
-                    Command::Continue
-                }
-            },
-        );
+        let result = planned.and_then(|planned| {
+            follow(
+                &mut self.world,
+                &mut tracker,
+                &planned,
+                settle,
+                &link,
+                &offset,
+                (&["transfer", "hover", "descent"], &phase_of),
+                |world, time| {
+                    last_time = time;
+                    let (contacts, force) = world.contacts_between(&peg_colliders, &block);
+                    touched |= !contacts.is_empty();
+                    max_force = max_force.max(force);
+                    let tip = world
+                        .link_pose(&link)
+                        .map(|pose| Point3::from((pose * offset).translation.vector))
+                        .unwrap_or_else(|| Point3::new(f64::NAN, f64::NAN, f64::NAN));
+                    if lateral_at_top.is_none() && tip.z <= hole.top() + 1e-3 {
+                        lateral_at_top = Some(horizontal_distance(&tip, &hole));
+                    }
+                    observe(&SceneFrame {
+                        time,
+                        world,
+                        target: path.position(time),
+                        tip,
+                        contacts,
+                        scalars: vec![("insertion_depth", hole.top() - tip.z)],
+                        objects: Vec::new(),
+                    });
+                    if force > force_limit && protective_stop.is_none() {
+                        protective_stop = Some(time - path.start_time());
+                    }
+                    if protective_stop.is_some() {
+                        Command::Stop
+                    } else {
+                        Command::Continue
+                    }
+                },
+            )
+        });
         let tip = self.tip();
         let insertion_depth = hole.top() - tip.z;
         let inside = (tip.x - hole.centre[0]).abs() < hole.hole_half_side()
@@ -404,6 +415,7 @@ impl PegScene {
             protective_stop,
             tracking_rms: tracking.rms_error,
             tracking_phases: tracking.phases,
+            slowdown,
             simulated_time: last_time - path.start_time(),
             abort,
         })

@@ -176,6 +176,10 @@ pub struct PushOutcome {
     /// block's centre, horizontally), `push` from then on.
     #[serde(default)]
     pub tracking_phases: Vec<PhaseTracking>,
+    /// How many times slower than planned the path ran to keep within the joints' velocity
+    /// limits (1: as planned).
+    #[serde(default = "crate::controller::as_planned")]
+    pub slowdown: f64,
     /// What stopped the episode early, if anything.
     pub abort: Option<String>,
 }
@@ -259,9 +263,14 @@ impl PushScene {
                 contact_steps: 0,
                 tracking_rms: f64::NAN,
                 tracking_phases: Vec::new(),
+                slowdown: 1.0,
                 abort: Some(error.to_string()),
             });
         }
+        // a path faster than the arm's joints allow runs slowed down (reported)
+        let planned = tracker.plan(&self.world.model, &path, self.world.dt());
+        let slowdown = planned.as_ref().map_or(1.0, |p| p.slowdown);
+        let path = planned.as_ref().map_or(path.clone(), |p| p.path.clone());
         let tool = self.world.arm.tool.clone();
         let (link, offset) = self.tip_link.clone();
         let block_collider = self.block.1;
@@ -301,16 +310,18 @@ impl PushScene {
             pushing.set(pushing.get() || distance <= reach);
             usize::from(pushing.get())
         };
-        let result = follow(
-            &mut self.world,
-            &mut tracker,
-            &path,
-            self.task.settle,
-            &link,
-            &offset,
-            (&["approach", "push"], &phase_of),
-            observer,
-        );
+        let result = planned.and_then(|planned| {
+            follow(
+                &mut self.world,
+                &mut tracker,
+                &planned,
+                self.task.settle,
+                &link,
+                &offset,
+                (&["approach", "push"], &phase_of),
+                observer,
+            )
+        });
         let pose = self.block_pose();
         let centre = Point3::from(pose.translation.vector);
         let target_error = ((centre.x - self.task.target[0]).powi(2)
@@ -352,6 +363,7 @@ impl PushScene {
             contact_steps,
             tracking_rms: tracking.rms_error,
             tracking_phases: tracking.phases,
+            slowdown,
             abort,
         })
     }
