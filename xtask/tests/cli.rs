@@ -348,11 +348,12 @@ fn sim_peg_on_a_meshed_arm_records_its_meshes() {
             .unwrap();
     let (urdf_text, _) = sim::mesh::capsules_to_meshes(
         &shipped_urdf,
-        &dir.path().join("panda_meshes/meshes"),
+        &dir.path().join("packages/panda_meshes/meshes"),
         |file| format!("package://panda_meshes/meshes/{file}"),
     )
     .unwrap();
-    // the URDF outside its package: its meshes are found through `--package-path`
+    // the URDF outside its package, which is neither its ancestor nor beside one: its meshes
+    // are found through `--package-path`
     let urdf = dir.path().join("robots/panda7.urdf");
     std::fs::create_dir_all(urdf.parent().unwrap()).unwrap();
     std::fs::write(&urdf, urdf_text).unwrap();
@@ -366,7 +367,9 @@ fn sim_peg_on_a_meshed_arm_records_its_meshes() {
     .unwrap();
     let err = fail(&["sim", "peg", "--scenario", scenario.to_str().unwrap()]);
     assert!(
-        err.contains("panda7.urdf") && err.contains("package `panda_meshes`"),
+        err.contains("panda7.urdf")
+            && err.contains("panda_meshes")
+            && err.contains("--package-path"),
         "{err}"
     );
     let rrd = dir.path().join("meshed.rrd");
@@ -376,7 +379,7 @@ fn sim_peg_on_a_meshed_arm_records_its_meshes() {
         "--scenario",
         scenario.to_str().unwrap(),
         "--package-path",
-        dir.path().to_str().unwrap(),
+        dir.path().join("packages").to_str().unwrap(),
         "--metric",
         "learned",
         "--iters",
@@ -394,7 +397,7 @@ fn sim_peg_on_a_meshed_arm_records_its_meshes() {
     let (head, tail) = text.split_once("\n[demo]").unwrap();
     std::fs::write(
         &with_packages,
-        format!("{head}\npackage_paths = [\".\"]\n\n[demo]{tail}"),
+        format!("{head}\npackage_paths = [\"packages\"]\n\n[demo]{tail}"),
     )
     .unwrap();
     let again = json(&[

@@ -355,13 +355,13 @@ fn a_killed_run_resumes_to_the_uninterrupted_report() {
     let report = read_json(&whole);
     let jobs = report["records"].as_array().unwrap().len();
     // per task: learned (letter and physics weights) and MSE/MLE, by BO and GD, each beside
-    // its runs under the seven declared perturbations
+    // its runs under the ten declared perturbations
     let perturbations = report["perturbations"].as_array().unwrap();
     assert_eq!(perturbations.len(), 12, "{perturbations:?}");
     for row in perturbations {
         assert_eq!(row["nominal_runs"], 1);
         let perturbed = row["perturbed"].as_array().unwrap();
-        assert_eq!(perturbed.len(), 7, "{row}");
+        assert_eq!(perturbed.len(), 10, "{row}");
         assert!(perturbed.iter().all(|p| p["runs"] == 1), "{row}");
     }
 

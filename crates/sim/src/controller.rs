@@ -170,9 +170,10 @@ impl std::fmt::Display for Abort {
                 limit,
             } => write!(
                 f,
-                "joint `{joint}` would turn at {speed:.2} rad/s at t = {time:.3} s, more than \
-                 {MAX_SLOWDOWN} times its velocity limit of {limit} rad/s (URDF <limit \
-                 velocity>) allows"
+                "joint `{joint}` would turn at {speed:.2} rad/s at t = {time:.3} s, {:.1} times \
+                 its velocity limit of {limit} rad/s (URDF <limit velocity>): slowing the path \
+                 down more than {MAX_SLOWDOWN} times is refused (an abrupt path?)",
+                speed / limit
             ),
             Abort::Unstable { time, message } => write!(f, "at t = {time:.3} s: {message}"),
         }
@@ -251,33 +252,39 @@ impl JointPlan {
         (here.clone(), velocity, acceleration)
     }
 
-    /// The first tick at which a joint would exceed `share` of its velocity limit: (tick,
-    /// joint, speed).
-    pub fn too_fast(&self, model: &ArmModel, share: f64) -> Option<(usize, usize, f64)> {
-        (0..self.positions.len()).find_map(|k| {
+    /// Where a joint's planned speed comes closest to (or goes farthest past) its velocity
+    /// limit.
+    pub fn fastest(&self, model: &ArmModel) -> Fastest {
+        let mut fastest = Fastest::default();
+        for k in 0..self.positions.len() {
             let (_, velocity, _) = self.state(k);
-            velocity
-                .iter()
-                .zip(&model.limits)
-                .enumerate()
-                .find(|(_, (v, l))| v.abs() > share * l.velocity)
-                .map(|(j, (v, _))| (k, j, v.abs()))
-        })
+            for (j, (v, limit)) in velocity.iter().zip(&model.limits).enumerate() {
+                let ratio = v.abs() / limit.velocity;
+                if ratio > fastest.ratio {
+                    fastest = Fastest {
+                        ratio,
+                        tick: k,
+                        joint: j,
+                        speed: v.abs(),
+                    };
+                }
+            }
+        }
+        fastest
     }
+}
 
-    /// The largest ratio of a joint's planned speed to its velocity limit.
-    pub fn speed_ratio(&self, model: &ArmModel) -> f64 {
-        (0..self.positions.len())
-            .map(|k| {
-                let (_, velocity, _) = self.state(k);
-                velocity
-                    .iter()
-                    .zip(&model.limits)
-                    .map(|(v, l)| v.abs() / l.velocity)
-                    .fold(0.0, f64::max)
-            })
-            .fold(0.0, f64::max)
-    }
+/// The fastest joint of a [`JointPlan`] against its velocity limit.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Fastest {
+    /// Its speed over its limit.
+    pub ratio: f64,
+    /// The tick.
+    pub tick: usize,
+    /// The joint's index in `q`.
+    pub joint: usize,
+    /// Its speed (rad/s).
+    pub speed: f64,
 }
 
 /// A tip path with the joint path IK planned for it, slowed down where the arm's velocity
@@ -383,20 +390,21 @@ impl Tracker {
         dt: f64,
     ) -> std::result::Result<PlannedPath, Abort> {
         let joints = self.plan_joints(model, path, dt)?;
-        let Some((k, joint, speed)) = joints.too_fast(model, SPEED_SHARE) else {
+        let fastest = joints.fastest(model);
+        if fastest.ratio <= SPEED_SHARE {
             return Ok(PlannedPath {
                 path: path.clone(),
                 joints,
                 slowdown: 1.0,
             });
-        };
-        let needed = joints.speed_ratio(model) / SPEED_SHARE;
+        }
+        let needed = fastest.ratio / SPEED_SHARE;
         if needed > MAX_SLOWDOWN {
             return Err(Abort::TooFast {
-                time: path.start_time() + k as f64 * dt,
-                joint: model.joint_names[joint].clone(),
-                speed,
-                limit: model.limits[joint].velocity,
+                time: path.start_time() + fastest.tick as f64 * dt,
+                joint: model.joint_names[fastest.joint].clone(),
+                speed: fastest.speed,
+                limit: model.limits[fastest.joint].velocity,
             });
         }
         // a little beyond the ratio: the slowed plan's differences round differently

@@ -33,6 +33,8 @@ pub trait TaskOutcome: Clone + std::fmt::Debug + serde::Serialize + Send {
     fn task_error(&self) -> f64;
     /// RMS tip tracking error while the path ran (m); NaN when it did not run.
     fn tracking_rms(&self) -> f64;
+    /// What stopped the episode early (IK, the velocity limits, a blow-up), if anything.
+    fn abort(&self) -> Option<&str>;
 }
 
 /// A task: a scenario file's demonstrations, settings and scene.

@@ -57,7 +57,10 @@ fn malformed_scenarios_name_the_file_and_the_field() {
         "unknown.toml",
         &text.replace("[hole]", "[hole]\nradius = 3"),
     );
-    assert!(e.contains("unknown.toml") && e.contains("radius"), "{e}");
+    assert!(
+        e.contains("unknown.toml") && e.contains("field `hole.radius`"),
+        "{e}"
+    );
     let e = error_of(
         dir.path(),
         "depth.toml",
@@ -84,6 +87,51 @@ fn malformed_scenarios_name_the_file_and_the_field() {
         );
         assert!(e.contains("friction.toml") && e.contains("friction"), "{e}");
     }
+    let e = error_of(
+        dir.path(),
+        "clearance.toml",
+        &text.replace("clearance = 0.0005", "clearance = -0.0005"),
+    );
+    assert!(e.contains("field `hole.clearance`"), "{e}");
+    let e = error_of(
+        dir.path(),
+        "effector.toml",
+        &text
+            .replace(
+                "../assets",
+                shipped()
+                    .parent()
+                    .unwrap()
+                    .join("../assets")
+                    .to_str()
+                    .unwrap(),
+            )
+            .replace("end_effector = \"peg_tip\"", "end_effector = \"flange\""),
+    );
+    assert!(
+        e.contains("field `robot.end_effector`") && e.contains("no link named `flange`"),
+        "{e}"
+    );
+    let iiwa = std::fs::read_to_string(shipped().with_file_name("peg-iiwa.toml")).unwrap();
+    let e = error_of(
+        dir.path(),
+        "wide.toml",
+        &iiwa
+            .replace(
+                "../assets",
+                shipped()
+                    .parent()
+                    .unwrap()
+                    .join("../assets")
+                    .to_str()
+                    .unwrap(),
+            )
+            .replace("width = 0.02", "width = 0.022"),
+    );
+    assert!(
+        e.contains("field `tool.width`") && e.contains("wider"),
+        "{e}"
+    );
     let missing = dir.path().join("missing.toml");
     let e = PegScenario::load(&missing).unwrap_err().to_string();
     assert!(e.contains("missing.toml"), "{e}");

@@ -141,6 +141,9 @@ pub struct Record {
     /// RMS distance of the simulated tip from its target while the path ran (m).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub tracking_rms: Option<f64>,
+    /// What stopped the episode early (IK, the velocity limits, a blow-up), if anything.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub abort: Option<String>,
     /// Push: distance of the executed path from the contact via-point (m).
     #[serde(default)]
     pub via_error: Option<f64>,

@@ -77,6 +77,8 @@ pub struct Robustness {
     pub nominal_runs: usize,
     /// Median task error of the nominal runs (m).
     pub nominal_median_task_error: f64,
+    /// Median tracking RMS of the nominal runs (m).
+    pub nominal_median_tracking_rms: f64,
     /// Per perturbation (by name, in the declared order): successes and runs.
     pub perturbed: Vec<PerturbedRate>,
 }
@@ -93,6 +95,8 @@ pub struct PerturbedRate {
     /// Median task error (m): the peg's lateral error at the hole, the block's distance from
     /// its target.
     pub median_task_error: f64,
+    /// Median RMS tip tracking error while the paths ran (m).
+    pub median_tracking_rms: f64,
 }
 
 /// Success rate of one combination.
@@ -248,13 +252,16 @@ pub fn robustness(records: &[Record]) -> Vec<Robustness> {
                     .filter(|r| r.perturbation.as_deref() == name)
                     .collect();
                 let errors: Vec<f64> = of.iter().filter_map(|r| r.task_error).collect();
+                let tracking: Vec<f64> = of.iter().filter_map(|r| r.tracking_rms).collect();
                 (
                     of.iter().filter(|r| r.success).count(),
                     of.len(),
                     median(&errors),
+                    median(&tracking),
                 )
             };
-            let (nominal_successes, nominal_runs, nominal_median_task_error) = count(None);
+            let (nominal_successes, nominal_runs, nominal_median_task_error, nominal_tracking) =
+                count(None);
             let mut names: Vec<&str> = Vec::new();
             for r in &rs {
                 if let Some(name) = r.perturbation.as_deref()
@@ -266,12 +273,14 @@ pub fn robustness(records: &[Record]) -> Vec<Robustness> {
             let perturbed = names
                 .into_iter()
                 .map(|name| {
-                    let (successes, runs, median_task_error) = count(Some(name));
+                    let (successes, runs, median_task_error, median_tracking_rms) =
+                        count(Some(name));
                     PerturbedRate {
                         perturbation: name.to_string(),
                         successes,
                         runs,
                         median_task_error,
+                        median_tracking_rms,
                     }
                 })
                 .collect();
@@ -287,6 +296,7 @@ pub fn robustness(records: &[Record]) -> Vec<Robustness> {
                 nominal_successes,
                 nominal_runs,
                 nominal_median_task_error,
+                nominal_median_tracking_rms: nominal_tracking,
                 perturbed,
             }
         })
@@ -300,7 +310,7 @@ pub fn robustness_markdown(rows: &[Robustness]) -> String {
         return String::new();
     };
     let mut s = String::from(
-        "\n## Under perturbations\n\nThe tuned adaptations executed again with faults the controller's model does not know; successes of runs (median task error in mm: the peg's lateral error at the hole, the block's distance from its target).\n\n| robot | task | set | frame | metric | optimizer | nominal |",
+        "\n## Under perturbations\n\nThe tuned adaptations executed again with faults the controller's model does not know; successes of runs (median task error in mm: the peg's lateral error at the hole, the block's distance from its target; then the median tracking RMS in mm).\n\n| robot | task | set | frame | metric | optimizer | nominal |",
     );
     for p in &first.perturbed {
         let _ = write!(s, " {} |", p.perturbation);
@@ -316,7 +326,7 @@ pub fn robustness_markdown(rows: &[Robustness]) -> String {
         };
         let _ = write!(
             s,
-            "| {} | {} | {} | {} | {metric} | {} | {}/{} ({:.1}) |",
+            "| {} | {} | {} | {} | {metric} | {} | {}/{} ({:.1}; {:.2}) |",
             r.robot,
             r.task.name(),
             r.set.name(),
@@ -324,15 +334,17 @@ pub fn robustness_markdown(rows: &[Robustness]) -> String {
             r.optimizer,
             r.nominal_successes,
             r.nominal_runs,
-            r.nominal_median_task_error * 1e3
+            r.nominal_median_task_error * 1e3,
+            r.nominal_median_tracking_rms * 1e3
         );
         for p in &r.perturbed {
             let _ = write!(
                 s,
-                " {}/{} ({:.1}) |",
+                " {}/{} ({:.1}; {:.2}) |",
                 p.successes,
                 p.runs,
-                p.median_task_error * 1e3
+                p.median_task_error * 1e3,
+                p.median_tracking_rms * 1e3
             );
         }
         s.push('\n');

@@ -36,6 +36,10 @@ impl TaskOutcome for PegOutcome {
     fn tracking_rms(&self) -> f64 {
         self.tracking_rms
     }
+
+    fn abort(&self) -> Option<&str> {
+        self.abort.as_deref()
+    }
 }
 
 impl PegScenario {
