@@ -187,7 +187,7 @@ pub const INTEGRAL_SHARE: f64 = 0.25;
 pub const INTEGRAL_BLEED: f64 = 0.05;
 
 /// Solves at most that [`Tracker::place`] repeats to let the null-space pull settle.
-const NULL_SPACE_SETTLE: usize = 1000;
+const NULL_SPACE_SETTLE: usize = 100;
 
 /// Half-width (ticks) of the central differences that give the plan's velocities and
 /// accelerations: wide enough that IK's sub-micrometre residuals do not become accelerations.
@@ -353,9 +353,14 @@ impl Tracker {
         };
         let mut solution = ik::solve(&world.model, pose, &self.posture, &self.posture, &options);
         // settle the redundant motion where the per-tick pull towards the posture would take
-        // it, so that the path does not start with a fast elbow swing
+        // it, so that the path does not start with a fast elbow swing (the pull's fixed point
+        // does not depend on its gain: a full pull gets there in a few solves)
+        let settle = IkOptions {
+            posture_gain: 1.0,
+            ..self.ik
+        };
         for _ in 0..NULL_SPACE_SETTLE {
-            let next = ik::solve(&world.model, pose, &solution.q, &self.posture, &self.ik);
+            let next = ik::solve(&world.model, pose, &solution.q, &self.posture, &settle);
             let change = (&next.q - &solution.q).amax();
             if !next.reached {
                 break;
@@ -530,6 +535,16 @@ impl Tracker {
     }
 }
 
+/// The phases of a path [`follow`] reports tracking for: their names, and which one a tip
+/// target (at a time) belongs to, as an index into them.
+#[derive(Clone, Copy)]
+pub struct Phases<'a> {
+    /// The phases' names, in order.
+    pub names: &'a [&'static str],
+    /// The phase of a target at a time.
+    pub of: &'a dyn Fn(f64, &Point3<f64>) -> usize,
+}
+
 /// What the observer of [`follow`] asks for after a step.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Command {
@@ -552,7 +567,7 @@ pub fn follow(
     settle: f64,
     tip_link: &str,
     tip_offset: &Isometry3<f64>,
-    phases: (&[&'static str], &dyn Fn(f64, &Point3<f64>) -> usize),
+    phases: Phases<'_>,
     mut observe: impl FnMut(&World, f64) -> Command,
 ) -> std::result::Result<TrackingReport, Abort> {
     let dt = world.dt();
@@ -560,7 +575,10 @@ pub fn follow(
     let duration = path.end_time() - path.start_time();
     let ticks = ((duration + settle) / dt).ceil() as usize;
     let path_ticks = (duration / dt).ceil() as usize;
-    let (names, phase_of) = phases;
+    let Phases {
+        names,
+        of: phase_of,
+    } = phases;
     let mut phase_sums = vec![(0.0, 0usize); names.len()];
     let mut sum2 = 0.0;
     let mut max_error: f64 = 0.0;

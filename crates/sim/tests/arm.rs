@@ -180,7 +180,10 @@ fn track(trajectory: &lfd_core::Trajectory) -> sim::controller::TrackingReport {
         0.2,
         "peg",
         &offset,
-        (&["path"], &|_, _| 0),
+        sim::controller::Phases {
+            names: &["path"],
+            of: &|_, _| 0,
+        },
         |_, _| Command::Continue,
     )
     .unwrap()

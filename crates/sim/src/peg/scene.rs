@@ -12,7 +12,7 @@ use rapier3d::prelude::ColliderHandle;
 use serde::{Deserialize, Serialize};
 
 use crate::controller::{
-    Command, PhaseTracking, SceneFrame, TipPath, Tracker, TrackingReport, follow,
+    Command, PhaseTracking, Phases, SceneFrame, TipPath, Tracker, TrackingReport, follow,
 };
 use crate::error::{InvalidValue, Result};
 use crate::perturbation::Perturbation;
@@ -344,7 +344,10 @@ impl PegScene {
                 settle,
                 &link,
                 &offset,
-                (&["transfer", "hover", "descent"], &phase_of),
+                Phases {
+                    names: &["transfer", "hover", "descent"],
+                    of: &phase_of,
+                },
                 |world, time| {
                     last_time = time;
                     let (contacts, force) = world.contacts_between(&peg_colliders, &block);

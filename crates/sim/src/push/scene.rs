@@ -9,7 +9,7 @@ use rapier3d::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use crate::controller::{
-    Command, PhaseTracking, SceneFrame, TipPath, Tracker, TrackingReport, follow,
+    Command, PhaseTracking, Phases, SceneFrame, TipPath, Tracker, TrackingReport, follow,
 };
 use crate::convert::{from_glam_pose, to_glam_pose};
 use crate::error::{InvalidValue, Result};
@@ -318,7 +318,10 @@ impl PushScene {
                 self.task.settle,
                 &link,
                 &offset,
-                (&["approach", "push"], &phase_of),
+                Phases {
+                    names: &["approach", "push"],
+                    of: &phase_of,
+                },
                 observer,
             )
         });
