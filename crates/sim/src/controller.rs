@@ -320,6 +320,7 @@ pub struct Tracker {
     /// Faults between the controller and the arm (servo delay, tip-target noise); none by
     /// default.
     pub faults: ControlFaults,
+    /// Where the next plan starts: the configuration [`Tracker::place`] put the arm in.
     q_ik: DVector<f64>,
     /// The integral of the joint error (rad·s), indexed like `q`.
     integral: DVector<f64>,
@@ -480,7 +481,6 @@ impl Tracker {
         });
         let (targets, velocity) = self.faults.delay(targets, qdot_d);
         world.set_servo_targets(&targets, &velocity);
-        self.q_ik = q_d;
         world
             .step()
             .map_err(|e| Abort::Unstable { time, message: e.0 })
@@ -501,7 +501,6 @@ impl Tracker {
         let targets = DVector::from_fn(q.len(), |i, _| q[i] + torques[i] / world.arm.gains[i].kp);
         let (targets, velocity) = self.faults.delay(targets, DVector::zeros(q.len()));
         world.set_servo_targets(&targets, &velocity);
-        self.q_ik = q.clone();
         world
             .step()
             .map_err(|e| Abort::Unstable { time, message: e.0 })

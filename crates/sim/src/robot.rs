@@ -627,21 +627,20 @@ impl Rig {
             .iter()
             .map(|j| j.child.clone())
             .collect();
-        let armature = ArmSpec::panda7().armature;
+        let defaults = ArmSpec::panda7();
         // the gains see the arm as it will run: with the tool it carries
         let mut carrying = model.clone();
         if let Some(tool) = tool {
             tool.attach_to(&mut carrying)?;
         }
         let spec = ArmSpec {
-            gains: robot.gains_for(&carrying, &home, armature)?,
-            armature,
+            gains: robot.gains_for(&carrying, &home, defaults.armature)?,
             base_links,
             tool_links,
             home: home.iter().copied().collect(),
             package_paths: robot.package_paths.clone(),
             mesh_collision: robot.mesh_collision,
-            ..ArmSpec::panda7()
+            ..defaults
         };
         let mut world = World::with_robot(description, &robot.urdf, model, &spec, physics, &home)?;
         // the carrying body: the last link of the chain that the loader kept as a rigid body

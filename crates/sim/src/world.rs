@@ -453,6 +453,16 @@ impl World {
             .expect("the arm's multibody lives as long as the world")
     }
 
+    /// The arm's multibody beside the bodies it moves (rapier's multibody calls need both).
+    fn multibody_and_bodies(&mut self) -> (&mut Multibody, &mut RigidBodySet) {
+        let physics = &mut self.physics;
+        let mb = physics
+            .multibody_joints
+            .get_multibody_mut(self.arm.multibody)
+            .expect("the arm's multibody lives as long as the world");
+        (mb, &mut physics.bodies)
+    }
+
     fn multibody(&self) -> &Multibody {
         self.physics
             .multibody_joints
@@ -464,11 +474,7 @@ impl World {
     pub fn set_configuration(&mut self, q: &DVector<f64>) {
         let current = self.configuration();
         let links = self.arm.joint_links.clone();
-        let physics = &mut self.physics;
-        let mb = physics
-            .multibody_joints
-            .get_multibody_mut(self.arm.multibody)
-            .expect("the arm's multibody lives as long as the world");
+        let (mb, bodies) = self.multibody_and_bodies();
         for (i, link) in links.iter().enumerate() {
             if let Some(link) = mb.link_mut(*link) {
                 link.joint
@@ -476,8 +482,8 @@ impl World {
             }
         }
         mb.generalized_velocity_mut().fill(0.0);
-        mb.forward_kinematics(&physics.bodies, true);
-        mb.update_rigid_bodies(&mut physics.bodies, true);
+        mb.forward_kinematics(bodies, true);
+        mb.update_rigid_bodies(bodies, true);
     }
 
     /// Joint angles now (rad), indexed like `q`.
@@ -509,12 +515,8 @@ impl World {
     /// configuration, indexed like `q`: for checking a model of the arm against the simulator.
     pub fn joint_inverse_inertia(&mut self) -> DVector<f64> {
         let links = self.arm.joint_links.clone();
-        let physics = &mut self.physics;
-        let mb = physics
-            .multibody_joints
-            .get_multibody_mut(self.arm.multibody)
-            .expect("the arm's multibody lives as long as the world");
-        let all = mb.dof_inverse_inertia(&physics.bodies);
+        let (mb, bodies) = self.multibody_and_bodies();
+        let all = mb.dof_inverse_inertia(bodies);
         DVector::from_iterator(
             links.len(),
             links.iter().map(|l| {

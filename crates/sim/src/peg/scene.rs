@@ -312,7 +312,9 @@ impl PegScene {
         // a path faster than the arm's joints allow runs slowed down (reported)
         let planned = tracker.plan(&self.world.model, &path, self.world.dt());
         let slowdown = planned.as_ref().map_or(1.0, |p| p.slowdown);
-        let path = planned.as_ref().map_or(path.clone(), |p| p.path.clone());
+        let path = planned
+            .as_ref()
+            .map_or_else(|_| path.clone(), |p| p.path.clone());
         let mut touched = false;
         let mut max_force: f64 = 0.0;
         let mut lateral_at_top = None;

@@ -270,7 +270,9 @@ impl PushScene {
         // a path faster than the arm's joints allow runs slowed down (reported)
         let planned = tracker.plan(&self.world.model, &path, self.world.dt());
         let slowdown = planned.as_ref().map_or(1.0, |p| p.slowdown);
-        let path = planned.as_ref().map_or(path.clone(), |p| p.path.clone());
+        let path = planned
+            .as_ref()
+            .map_or_else(|_| path.clone(), |p| p.path.clone());
         let tool = self.world.arm.tool.clone();
         let (link, offset) = self.tip_link.clone();
         let block_collider = self.block.1;
