@@ -4,7 +4,7 @@
 //!
 //! `cargo run -p autolfd-tests --example peg_in_physics`
 
-use harness::{Optimiser, Plan, TaskDemos, run_setting};
+use harness::{Optimizer, Plan, TaskDemos, run_setting};
 use lfd_core::Theta;
 use sim::peg::PegScenario;
 use sim::task_frame::FrameChoice;
@@ -22,11 +22,11 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let plans = [
         (
             "default Theta",
-            Plan::Adapt(Optimiser::Fixed(Theta::DEFAULT)),
+            Plan::Adapt(Optimizer::Fixed(Theta::DEFAULT)),
         ),
         (
             "BO, learned",
-            Plan::Adapt(Optimiser::Bo(BoConfig::default())),
+            Plan::Adapt(Optimizer::Bo(BoConfig::default())),
         ),
     ];
     for (label, plan) in plans {

@@ -1,4 +1,4 @@
-//! Tune KMP's `Theta` on a GMM/GMR reference by Bayesian optimisation with the learned metric.
+//! Tune KMP's `Theta` on a GMM/GMR reference by Bayesian optimization with the learned metric.
 //!
 //! `cargo run -p autolfd-tests --example tune_kmp_bo`
 
@@ -6,7 +6,7 @@ use lfd_core::gmm::GmmConfig;
 use lfd_core::kmp::{Kmp, KmpConfig};
 use lfd_core::{Constraints, gmr, letters::letter_demos};
 use nalgebra::DVector;
-use tuner::{Adapter, BoConfig, MetricKind, Objective, bayesian_optimisation};
+use tuner::{Adapter, BoConfig, MetricKind, Objective, bayesian_optimization};
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let demos = letter_demos('G', 5, 0)?;
@@ -31,7 +31,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         evaluations: 30,
         ..BoConfig::default()
     };
-    let report = bayesian_optimisation(&objective, &lfd_core::ThetaBounds::DEFAULT, &config)?;
+    let report = bayesian_optimization(&objective, &lfd_core::ThetaBounds::DEFAULT, &config)?;
     println!(
         "BO, {} evaluations: L {:.3} at (6, 1) -> {:.3} at k_h = {:.3e}, lambda = {:.3e}",
         report.history.len(),

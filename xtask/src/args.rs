@@ -3,12 +3,11 @@
 use std::path::PathBuf;
 
 use anyhow::{Context, Result, bail};
-use clap::{Args, ValueEnum};
-use harness::Optimiser;
+use clap::Args;
 use harness::experiments::DemoSet;
 use lfd_core::letters::letter_demos;
 use nalgebra::DVector;
-use tuner::{BoConfig, GdConfig, MetricKind};
+use tuner::OptimizerKind;
 
 /// `X,Y[,Z…]` as a vector.
 pub fn parse_point(text: &str) -> Result<DVector<f64>> {
@@ -73,68 +72,6 @@ pub fn check_count(
     Ok(())
 }
 
-/// The optimiser flag of `tune` and `sim` (clap's mirror of [`Optimiser`]).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
-pub enum OptimizerArg {
-    /// Plain gradient descent with exact gradients (30 updates unless `--iters`).
-    Gd,
-    /// Gradient descent with a backtracking (Armijo) line search: only descending steps.
-    #[value(name = "gd-ls")]
-    GdLs,
-    /// Adam with exact gradients.
-    Adam,
-    /// Bayesian optimisation (Matérn 5/2, expected improvement; 100 evaluations unless
-    /// `--iters`).
-    Bo,
-}
-
-impl OptimizerArg {
-    /// The optimiser a run tunes with: `iters` updates or evaluations (default 30 and 100),
-    /// BO seeded by `seed`.
-    pub fn optimiser(self, iters: Option<usize>, seed: u64) -> Optimiser {
-        match self {
-            OptimizerArg::Bo => Optimiser::Bo(BoConfig {
-                evaluations: iters.unwrap_or(100),
-                seed,
-                ..BoConfig::default()
-            }),
-            OptimizerArg::Gd | OptimizerArg::GdLs | OptimizerArg::Adam => Optimiser::Gd(GdConfig {
-                iterations: iters.unwrap_or(30),
-                line_search: self == OptimizerArg::GdLs,
-                adam: self == OptimizerArg::Adam,
-                ..GdConfig::default()
-            }),
-        }
-    }
-}
-
-/// The metric flag of `tune` and `sim` (clap's mirror of `tuner::MetricKind`).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
-pub enum MetricArg {
-    /// The learned metric.
-    Learned,
-    /// MSE to the demo / reference.
-    Mse,
-    /// MLE with the reference covariances (KMP).
-    Mle,
-    /// Discrete Fréchet distance (BO only).
-    Frechet,
-    /// The learned metric plus a weighted constraint-error term (documented in the tuner).
-    LearnedConstrained,
-}
-
-impl From<MetricArg> for MetricKind {
-    fn from(m: MetricArg) -> Self {
-        match m {
-            MetricArg::Learned => MetricKind::Learned,
-            MetricArg::Mse => MetricKind::Mse,
-            MetricArg::Mle => MetricKind::Mle,
-            MetricArg::Frechet => MetricKind::Frechet,
-            MetricArg::LearnedConstrained => MetricKind::LearnedConstrained,
-        }
-    }
-}
-
 /// Flags of `cargo xtask experiments`.
 #[derive(Args, Debug)]
 pub struct ExperimentArgs {
@@ -152,13 +89,10 @@ pub struct ExperimentArgs {
     /// Random initialisations (GD) and seeds (BO) of E4.
     #[arg(long, default_value_t = 20)]
     pub inits: usize,
-    /// Gradient descent with a backtracking line search (`gd-ls`) instead of the paper's
-    /// fixed step (`gd`) in E2–E4.
-    #[arg(long)]
-    pub line_search: bool,
-    /// Adam's steps instead of plain gradient descent's in E2–E4 (with `--line-search`, both).
-    #[arg(long)]
-    pub adam: bool,
+    /// The gradient descent E2–E4 run beside BO: the paper's fixed step (`gd`), a backtracking
+    /// line search (`gd-ls`), Adam (`adam`) or Adam with the line search (`adam-ls`).
+    #[arg(long, value_enum, default_value = "gd")]
+    pub descent: OptimizerKind,
     /// Tune the "learned" runs of E2–E4 with `learned_constrained` (the learned cost plus the
     /// desired-point term) instead of the plain learned cost; cuts stay those of plain `L`.
     #[arg(long)]

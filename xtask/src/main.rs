@@ -21,6 +21,7 @@ macro_rules! out {
 
 mod adapt;
 mod args;
+mod cli_reference;
 mod cross_validation;
 mod demos;
 mod experiments;
@@ -51,7 +52,7 @@ enum Command {
     Adapt(adapt::AdaptArgs),
     /// Run experiments of the paper (`metric`: E1; `letters`: E1–E4) and write a report with figures.
     Experiments(args::ExperimentArgs),
-    /// Execute tuned adaptations in physics: `sim peg` (peg-in-hole, experiment E5).
+    /// Execute tuned adaptations in physics: `sim peg` (peg-in-hole, E5), `sim push` (E6).
     Sim(simulate::SimArgs),
     /// Success rates over a randomised scenario suite, metric AUCs, floors (CI runs `--quick`).
     Regress(regress::RegressArgs),
@@ -63,6 +64,9 @@ enum Command {
     Letters(demos::LettersArgs),
     /// Write a robot description the project generates itself (`robot iiwa14`).
     Robot(robot::RobotArgs),
+    /// Rewrite `docs/cli.md`, this reference, from the command line's definitions.
+    #[command(hide = true)]
+    CliReference,
 }
 
 fn main() {
@@ -84,6 +88,7 @@ fn main() {
         Command::Sim(a) => simulate::run(&a),
         Command::Regress(a) => regress::run(&a),
         Command::Experiments(a) => experiments::run(&a),
+        Command::CliReference => cli_reference::write(<Cli as clap::CommandFactory>::command()),
     };
     // what is still buffered must reach its reader too, or the run failed
     let result = result.and_then(|()| {

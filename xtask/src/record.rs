@@ -8,8 +8,8 @@
 //! (e.g. the pushed `block`, a box per step), `adapted` (path), `desired` (labelled points),
 //! `target` and `tip` (points per step), `contacts` (tool–object contact points per step), the
 //! task's scalars per step on the `sim_time` timeline (`insertion_depth`,
-//! `block_target_distance`) and `tuning/cost` (the tuned cost per evaluation on the `evaluation`
-//! timeline); the demonstrations under `world/demo`. A regular file is written under a temporary
+//! `block_target_distance`) and `tuning/cost` (the tuned cost per evaluation, a static bar
+//! chart); the demonstrations under `world/demo`. A regular file is written under a temporary
 //! name and renamed when complete (`lfd_core::io::StagedOutput`).
 
 use std::path::Path;
@@ -113,12 +113,13 @@ mod active {
 
     use anyhow::{Context, Result, anyhow};
     use rerun::blueprint::{
-        Blueprint, BlueprintActivation, Horizontal, Spatial3DView, Tabs, TextDocumentView,
-        TimePanel, TimeSeriesView, Vertical,
+        BarChartView, Blueprint, BlueprintActivation, Horizontal, Spatial3DView, Tabs,
+        TextDocumentView, TimePanel, TimeSeriesView, Vertical,
     };
     use rerun::{
-        Arrows3D, Boxes3D, Capsules3D, Color, Cylinders3D, Ellipsoids3D, LineStrips3D, Mesh3D,
-        Points3D, RecordingStream, RecordingStreamBuilder, Scalars, TextDocument, Transform3D,
+        Arrows3D, BarChart, Boxes3D, Capsules3D, Color, Cylinders3D, Ellipsoids3D, LineStrips3D,
+        Mesh3D, Points3D, RecordingStream, RecordingStreamBuilder, Scalars, TextDocument,
+        Transform3D,
     };
     use sim::controller::SceneFrame;
     use sim::rapier3d::prelude::{ColliderHandle, Pose, Shape, ShapeType};
@@ -217,7 +218,9 @@ mod active {
                 let physics = TimeSeriesView::new(format!("{name}: physics over sim_time"))
                     .with_origin(base.as_str())
                     .with_contents([format!("+ {base}/**"), format!("- {base}/tuning/**")]);
-                let tuning = TimeSeriesView::new(format!("{name}: tuning cost per evaluation"))
+                // the cost per evaluation is static (one bar each): a series on another
+                // timeline than the time panel's would leave the view empty
+                let tuning = BarChartView::new(format!("{name}: tuning cost per evaluation"))
                     .with_origin(format!("{base}/tuning"));
                 let outcome = TextDocumentView::new(format!("{name}: outcome"))
                     .with_origin(format!("{base}/outcome"));
@@ -637,12 +640,21 @@ mod active {
                         .with_radii([0.002]),
                 )?;
             }
-            for (i, cost) in costs.iter().enumerate() {
-                self.stream.set_time_sequence("evaluation", i as i64);
-                self.stream
-                    .log(format!("{base}/tuning/cost"), &Scalars::single(*cost))?;
+            // evaluations whose cost is not finite (a failed adaptation) leave a gap
+            let evaluated: Vec<(f64, f64)> = costs
+                .iter()
+                .enumerate()
+                .filter(|(_, c)| c.is_finite())
+                .map(|(i, c)| (i as f64, *c))
+                .collect();
+            if !evaluated.is_empty() {
+                self.stream.log_static(
+                    format!("{base}/tuning/cost"),
+                    &BarChart::new(evaluated.iter().map(|e| e.1).collect::<Vec<_>>())
+                        .with_abscissa(evaluated.iter().map(|e| e.0).collect::<Vec<_>>())
+                        .with_color(rgb(ADAPTED)),
+                )?;
             }
-            self.stream.reset_time();
             if let Some(e) = self.error.take() {
                 return Err(e);
             }

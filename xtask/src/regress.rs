@@ -1,4 +1,4 @@
-//! `cargo xtask regress`: success rates of every task x metric x optimiser combination over a
+//! `cargo xtask regress`: success rates of every task x metric x optimizer combination over a
 //! randomised scenario set (`scenarios/suite.toml`), run in parallel, with Wilson intervals,
 //! failure classes, median costs and wall times; the ROC AUC of each metric for predicting
 //! physical success (over the tuned runs and runs at random `Theta`); committed floors
@@ -12,8 +12,8 @@ use clap::Args;
 use harness::suite::{self, Job, PlanOptions, Record, Scenarios, execute_all, report};
 use sim::suite::{SetKind, Suite};
 use sim::task_frame::FrameChoice;
+use tuner::{Optimizer, OptimizerKind};
 
-use crate::args::OptimizerArg;
 use crate::simulate::{FrameArg, progress, resolve};
 
 /// Flags of `cargo xtask regress`.
@@ -191,9 +191,10 @@ fn run_jobs(args: &RegressArgs) -> Result<Vec<Record>> {
     frames.dedup();
     let scenarios = Scenarios::draw(&suite, set, &frames)?;
     let options = PlanOptions {
-        optimisers: [OptimizerArg::Bo, OptimizerArg::Gd]
-            .map(|opt| opt.optimiser(None, suite.seed))
-            .to_vec(),
+        optimizers: [OptimizerKind::Bo, OptimizerKind::Gd]
+            .into_iter()
+            .map(|kind| Optimizer::of_kind(kind, None, suite.seed))
+            .collect::<Result<_, _>>()?,
         random_thetas: args.random_thetas,
         perturb: args.perturb,
         seed: suite.seed,

@@ -12,11 +12,13 @@ use lfd_core::kmp::{Kmp, KmpConfig};
 use lfd_core::{Theta, ThetaBounds, Trajectory, io};
 use nalgebra::DMatrix;
 use serde_json::json;
-use tuner::{Adapter, BoConfig, GdConfig, MetricKind, Objective, TuneReport};
+use tuner::{
+    Adapter, BoConfig, GdConfig, MetricKind, Objective, Optimizer, OptimizerKind, TuneReport,
+};
 
 use crate::adapt::{Model, PointArgs, desired_positions};
 
-use crate::args::{MetricArg, OptimizerArg, parse_point};
+use crate::args::parse_point;
 use crate::demos::DemoArgs;
 use crate::plot::{self, Curve};
 
@@ -34,12 +36,12 @@ pub struct TuneArgs {
     pub source: DemoArgs,
     #[command(flatten)]
     pub points: PointArgs,
-    /// gd, gd-ls, adam or bo.
+    /// The optimizer.
     #[arg(long, value_enum, default_value = "bo")]
-    pub optimizer: OptimizerArg,
-    /// learned, mse, mle or frechet.
+    pub optimizer: OptimizerKind,
+    /// The metric minimised.
     #[arg(long, value_enum, default_value = "learned")]
-    pub metric: MetricArg,
+    pub metric: MetricKind,
     /// GD updates (default 30) or BO evaluations (default 100).
     #[arg(long)]
     pub iters: Option<usize>,
@@ -80,7 +82,7 @@ pub fn run(args: &TuneArgs) -> Result<()> {
         lfd_core::io::check_output_dir(dir)
             .with_context(|| format!("--plot {}: cannot be written", dir.display()))?;
     }
-    let metric: MetricKind = args.metric.into();
+    let metric = args.metric;
     let bounds = ThetaBounds::DEFAULT;
     let (dmp, kmp, reference, covariances, demos, constraints);
     match args.model {
@@ -160,40 +162,29 @@ pub fn run(args: &TuneArgs) -> Result<()> {
         args.source.describe()
     ));
     bar.enable_steady_tick(std::time::Duration::from_millis(120));
-    let report: TuneReport = match args.optimizer {
-        OptimizerArg::Gd | OptimizerArg::GdLs | OptimizerArg::Adam => tuner::gradient_descent(
-            &objective,
-            &bounds,
-            &GdConfig {
-                iterations: args.iters.unwrap_or(30),
-                learning_rate: args.learning_rate,
-                adam: args.optimizer == OptimizerArg::Adam,
-                line_search: args.optimizer == OptimizerArg::GdLs,
-                init,
-                ..Default::default()
-            },
-        )
-        .map_err(|e| {
-            let fix = matches!(e, tuner::TuneError::NoGradient(_));
-            let e = anyhow::Error::new(e);
-            if fix {
-                e.context("--metric without a gradient: pass --optimizer bo")
-            } else {
-                e
-            }
-        })?,
-        OptimizerArg::Bo => tuner::bayesian_optimisation(
-            &objective,
-            &bounds,
-            &BoConfig {
-                evaluations: args.iters.unwrap_or(100),
-                seed: args.seed,
-                batch: args.batch,
-                start: Some(init),
-                ..Default::default()
-            },
-        )?,
+    // the flags this command adds to the optimizer's defaults
+    let optimizer = match Optimizer::of_kind(args.optimizer, args.iters, args.seed)? {
+        Optimizer::Gd(gd) => Optimizer::Gd(GdConfig {
+            learning_rate: args.learning_rate,
+            init,
+            ..gd
+        }),
+        Optimizer::Bo(bo) => Optimizer::Bo(BoConfig {
+            batch: args.batch,
+            start: Some(init),
+            ..bo
+        }),
+        fixed @ Optimizer::Fixed(_) => fixed,
     };
+    let report: TuneReport = optimizer.minimise(&objective, &bounds).map_err(|e| {
+        let fix = matches!(e, tuner::TuneError::NoGradient(_));
+        let e = anyhow::Error::new(e);
+        if fix {
+            e.context("--metric without a gradient: pass --optimizer bo")
+        } else {
+            e
+        }
+    })?;
     bar.finish_and_clear();
     let seconds = started.elapsed().as_secs_f64();
     let best = objective.adapter().adapt(report.best_theta)?;

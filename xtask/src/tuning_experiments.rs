@@ -5,11 +5,11 @@
 use anyhow::Result;
 use lfd_core::{Theta, Trajectory};
 use serde_json::json;
-use tuner::{GdConfig, MetricKind};
+use tuner::MetricKind;
 
 use harness::experiments::{ABRUPT_JERK_RATIO, DISTORTED_SHAPE, MISSED_CONSTRAINT};
 use harness::tuning_experiments::{
-    DrawPlan, TuningReport, baseline, cases, draw_tallies, initialisation_spread, optimiser,
+    DrawPlan, TuningReport, baseline, cases, draw_tallies, initialisation_spread, optimizer,
     tuned_run,
 };
 
@@ -27,10 +27,12 @@ pub fn run(args: &ExperimentArgs) -> Result<()> {
     } else {
         MetricKind::Learned
     };
-    let gd = GdConfig {
-        adam: args.adam,
-        line_search: args.line_search,
-        ..GdConfig::default()
+    let tuner::Optimizer::Gd(gd) = tuner::Optimizer::of_kind(args.descent, None, 0)? else {
+        anyhow::bail!(
+            "--descent {}: give a gradient descent (gd, gd-ls, adam or adam-ls); E2–E4 run BO \
+             beside it anyway",
+            args.descent
+        );
     };
     let sets = demo_sets(args)?;
     let cases = cases(&sets, 0, args.dmp_scaling)?;
@@ -38,8 +40,8 @@ pub fn run(args: &ExperimentArgs) -> Result<()> {
     for case in &cases {
         let mut curves_data: Vec<(String, Trajectory, plotters::style::RGBColor)> = Vec::new();
         for bo in [false, true] {
-            let tuning = optimiser(&gd, bo, Theta::DEFAULT, 0);
-            let optimizer = tuning.name();
+            let tuning = optimizer(&gd, bo, Theta::DEFAULT, 0);
+            let optimizer = tuning.kind().name();
             for kind in [learned_kind, baseline(case)] {
                 eprintln!("E2/E3 {} {optimizer} {}", case.name, kind.name());
                 let (run, report, best) = tuned_run(case, kind, &tuning, &encoder)?;
@@ -132,7 +134,7 @@ pub fn run(args: &ExperimentArgs) -> Result<()> {
     let mut spreads = Vec::new();
     for case in [&cases[0], &cases[3]] {
         for bo in [false, true] {
-            let name = optimiser(&gd, bo, Theta::DEFAULT, 0).name();
+            let name = optimizer(&gd, bo, Theta::DEFAULT, 0).kind().name();
             spreads.push(initialisation_spread(
                 case,
                 learned_kind,

@@ -617,7 +617,7 @@ fn decoded_entities(rrd: &std::path::Path, blueprint: bool) -> std::collections:
 }
 
 /// `tune --optimizer gd-ls`: the line-search descent runs from the default Theta, says which
-/// optimiser it was and never ends above where it started.
+/// optimizer it was and never ends above where it started.
 #[test]
 fn tune_with_line_search_json() {
     let v = json(&[

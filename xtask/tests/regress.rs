@@ -93,7 +93,7 @@ fn quick_set_meets_the_floors_and_shards_merge_into_the_same_records() {
     let report = read_json(&quick);
     let rates = report["rates"].as_array().unwrap();
     // task x metric {learned (letter weights), learned (the shipped physics weights), MSE/MLE}
-    // x optimiser
+    // x optimizer
     assert_eq!(rates.len(), 12, "{rates:?}");
     for r in rates {
         let (lo, hi) = (
@@ -109,7 +109,7 @@ fn quick_set_meets_the_floors_and_shards_merge_into_the_same_records() {
     let markdown = std::fs::read_to_string(&md).unwrap();
     assert!(markdown.contains("ROC AUC") && markdown.contains("McNemar"));
     // Per task: the attainable settings among the quick set's ten, and learned vs MSE/MLE per
-    // optimiser.
+    // optimizer.
     let ceilings = report["ceilings"].as_array().unwrap();
     assert_eq!(ceilings.len(), 2, "{ceilings:?}");
     for c in ceilings {

@@ -16,8 +16,8 @@ use tuner::{BoConfig, MetricKind};
 
 use crate::error::{HarnessError, Result};
 use crate::experiments::{Case, DemoSet, SweepSummary, dmp_case, kmp_case, sweep};
-use crate::tuning::Optimiser;
 use crate::tuning_experiments::tuned_run;
+use tuner::Optimizer;
 
 /// Tolerance of the tolerant best-fifth count, as a fraction of the sweep's judge range.
 pub const BEST_FIFTH_TOLERANCE: f64 = 0.01;
@@ -171,7 +171,7 @@ fn score_primitive(
         };
         let (summary, _) = sweep(&case, encoder)?;
         if let Some(objective) = options.bo {
-            let bo = Optimiser::Bo(BoConfig {
+            let bo = Optimizer::Bo(BoConfig {
                 seed: 0,
                 ..BoConfig::default()
             });

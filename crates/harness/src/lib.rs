@@ -1,5 +1,5 @@
 //! The evaluation library of autolfd: everything between a task's physics (`sim`) and the
-//! command line — tune-then-execute runs of any [`sim::Task`] ([`run`]), the optimiser choice
+//! command line — tune-then-execute runs of any [`sim::Task`] ([`run`]), the optimizer choice
 //! and reference plans ([`tuning`]), the attainable ceiling of a task's settings ([`ceiling`]), scenario suites ([`suite`]), the letter experiments E1
 //! ([`experiments`]) and E2–E4 ([`tuning_experiments`]), letter-level cross-validation on
 //! recorded letters ([`cross_validation`]), training the letter encoder
@@ -23,4 +23,5 @@ pub mod tuning_experiments;
 
 pub use error::{HarnessError, Result};
 pub use run::{TaskDemos, TaskRun, baseline, run_setting};
-pub use tuning::{Optimiser, Plan};
+pub use tuner::{Optimizer, OptimizerKind};
+pub use tuning::Plan;

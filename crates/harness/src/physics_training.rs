@@ -17,7 +17,8 @@ use crate::physics_labels::{LabelledRun, triplets};
 use crate::suite::{
     Encoders, Job, JobKind, Scenarios, TaskKind, Weights, execute_all, random_thetas,
 };
-use crate::tuning::{Optimiser, Plan};
+use crate::tuning::Plan;
+use tuner::Optimizer;
 
 /// One physics-labelled training.
 pub struct PhysicsTraining<'a> {
@@ -108,7 +109,7 @@ pub fn labelled_runs(
                     frame,
                     metric: MetricKind::Learned,
                     weights: Weights::Letters,
-                    plan: Plan::Adapt(Optimiser::Fixed(theta)),
+                    plan: Plan::Adapt(Optimizer::Fixed(theta)),
                     kind: JobKind::Random,
                     perturbation: Perturbation::NONE,
                 })

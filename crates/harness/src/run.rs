@@ -1,5 +1,5 @@
 //! One run of a task (experiments E5 and E6): adapt the task's demonstrations to a setting with
-//! its primitive, tune `Theta` with a metric and an optimiser (or take the shape-preserving
+//! its primitive, tune `Theta` with a metric and an optimizer (or take the shape-preserving
 //! map), execute the result in physics and report the costs beside what the contacts did.
 //!
 //! The primitive fits and adapts in the coordinates of a [`FrameChoice`]: the world, or the
@@ -111,8 +111,8 @@ pub struct TaskRun<O> {
     pub setting: String,
     /// The metric tuned.
     pub metric: MetricKind,
-    /// The optimiser's name, or `shape_map`.
-    pub optimizer: String,
+    /// The optimizer, or `shape_map`.
+    pub optimizer: tuner::OptimizerKind,
     /// The coordinates the adaptation was made in.
     pub frame_choice: FrameChoice,
     /// The tuning history and optimum (none for the shape-preserving map).
@@ -159,7 +159,7 @@ pub fn run_setting<T: Task>(
     let constraints = frame.constraints_to_frame(&world_constraints)?;
     let point = |w: &Option<Waypoint>| w.as_ref().map(|w| w.position.clone());
     let (tuning, adapted_in_frame) = match plan {
-        Plan::Adapt(optimiser) => match &demos.reference {
+        Plan::Adapt(optimizer) => match &demos.reference {
             None => {
                 let (Some(start), Some(goal)) =
                     (point(&constraints.start), point(&constraints.end))
@@ -176,7 +176,7 @@ pub fn run_setting<T: Task>(
                     goal,
                 };
                 let objective = Objective::new(adapter, target, metric, encoder, None)?;
-                let tuning = optimiser.minimise(&objective)?;
+                let tuning = optimizer.minimise(&objective, &lfd_core::ThetaBounds::DEFAULT)?;
                 let adapted = objective.adapter().adapt(tuning.best_theta)?;
                 (Some(tuning), adapted)
             }
@@ -189,7 +189,7 @@ pub fn run_setting<T: Task>(
                     encoder,
                     Some(&reference.covariances),
                 )?;
-                let tuning = optimiser.minimise(&objective)?;
+                let tuning = optimizer.minimise(&objective, &lfd_core::ThetaBounds::DEFAULT)?;
                 let adapted = kmp.predict(tuning.best_theta)?;
                 (Some(tuning), adapted)
             }
@@ -215,7 +215,7 @@ pub fn run_setting<T: Task>(
     Ok(TaskRun {
         setting: T::setting_name(setting).to_string(),
         metric,
-        optimizer: plan.name().to_string(),
+        optimizer: plan.kind(),
         frame_choice: demos.choice,
         tuning,
         learned_cost,

@@ -1,63 +1,11 @@
-//! What both tasks' runs share: the optimiser choice and scoring an executed path with the
+//! What both tasks' runs share: the optimizer choice and scoring an executed path with the
 //! learned metric.
 
 use lfd_core::{Theta, ThetaBounds, Trajectory};
 use serde::{Deserialize, Serialize};
-use tuner::{
-    BoConfig, Evaluation, GdConfig, Objective, TuneReport, bayesian_optimisation, gradient_descent,
-};
+use tuner::{Optimizer, OptimizerKind};
 
 use crate::error::Result;
-
-/// Which optimiser tunes `Theta`.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(rename_all = "lowercase")]
-pub enum Optimiser {
-    /// Gradient descent with exact gradients.
-    Gd(GdConfig),
-    /// Bayesian optimisation.
-    Bo(BoConfig),
-    /// No tuning: this `Theta` (the regress suite's random-Theta runs).
-    Fixed(Theta),
-}
-
-impl Optimiser {
-    /// `gd`, `gd-ls`, `adam`, `adam-ls`, `bo` or `fixed`.
-    pub fn name(&self) -> &'static str {
-        match self {
-            Optimiser::Gd(c) if c.adam && c.line_search => "adam-ls",
-            Optimiser::Gd(c) if c.adam => "adam",
-            Optimiser::Gd(c) if c.line_search => "gd-ls",
-            Optimiser::Gd(_) => "gd",
-            Optimiser::Bo(_) => "bo",
-            Optimiser::Fixed(_) => "fixed",
-        }
-    }
-
-    /// Minimises `objective` within the default `Theta` bounds.
-    pub fn minimise(&self, objective: &Objective) -> Result<TuneReport> {
-        let bounds = ThetaBounds::DEFAULT;
-        Ok(match self {
-            Optimiser::Gd(config) => gradient_descent(objective, &bounds, config)?,
-            Optimiser::Bo(config) => bayesian_optimisation(objective, &bounds, config)?,
-            Optimiser::Fixed(theta) => {
-                let cost = objective.value(*theta)?;
-                TuneReport {
-                    optimizer: "fixed".into(),
-                    metric: objective.kind(),
-                    initial_theta: *theta,
-                    initial_cost: cost,
-                    best_theta: *theta,
-                    best_cost: cost,
-                    history: vec![Evaluation {
-                        theta: *theta,
-                        cost,
-                    }],
-                }
-            }
-        })
-    }
-}
 
 /// The learned cost of `adapted` against `reference`, when weights are given.
 pub fn learned_cost(
@@ -75,18 +23,18 @@ pub fn learned_cost(
 #[serde(rename_all = "snake_case")]
 pub enum Plan {
     /// Tune `Theta` (or fix it) and execute the primitive's adaptation.
-    Adapt(Optimiser),
+    Adapt(Optimizer),
     /// Execute the demonstration's shape-preserving map onto the setting (no primitive, no
     /// metric): one of the references that say whether a setting is attainable.
     ShapeMap,
 }
 
 impl Plan {
-    /// The optimiser's name, or `shape_map`.
-    pub fn name(&self) -> &'static str {
+    /// The optimizer's kind, or `shape_map`.
+    pub fn kind(&self) -> OptimizerKind {
         match self {
-            Plan::Adapt(optimiser) => optimiser.name(),
-            Plan::ShapeMap => "shape_map",
+            Plan::Adapt(optimizer) => optimizer.kind(),
+            Plan::ShapeMap => OptimizerKind::ShapeMap,
         }
     }
 }
@@ -122,7 +70,7 @@ pub fn reference_plans() -> Vec<Plan> {
         .chain(
             reference_thetas()
                 .into_iter()
-                .map(|t| Plan::Adapt(Optimiser::Fixed(t))),
+                .map(|t| Plan::Adapt(Optimizer::Fixed(t))),
         )
         .collect()
 }

@@ -1,6 +1,6 @@
 //! Experiments E2–E4 on the letter cases: auto-DMP (new start and end) and auto-KMP (start,
 //! via, end) tuned with the learned metric against the MSE/MLE-tuned baseline (E2/E3), over
-//! several constraint draws, and each optimiser's sensitivity to where it starts (E4).
+//! several constraint draws, and each optimizer's sensitivity to where it starts (E4).
 //!
 //! Every outcome is scored by the evaluation judge ([`verdict`]), never by a tuning objective.
 
@@ -10,7 +10,7 @@ use lfd_core::{ForcingScaling, Theta, ThetaBounds, Trajectory};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use serde::Serialize;
-use tuner::{BoConfig, GdConfig, MetricKind, Objective, TuneReport};
+use tuner::{BoConfig, GdConfig, MetricKind, Objective, Optimizer, OptimizerKind, TuneReport};
 
 use crate::error::Result;
 use crate::experiments::{
@@ -18,21 +18,20 @@ use crate::experiments::{
     kmp_case, verdict,
 };
 use crate::stats::{median, quantile};
-use crate::tuning::Optimiser;
 
-/// One tuning of one case with one metric and optimiser, scored by the learned metric and the
+/// One tuning of one case with one metric and optimizer, scored by the learned metric and the
 /// judge.
 #[derive(Clone, Debug, Serialize)]
 pub struct TunedRun {
     /// The case's name (`A-dmp-seed0`).
     pub case: String,
-    /// The optimiser's name (`gd`, `adam`, `bo` …).
-    pub optimizer: String,
+    /// The optimizer (`gd`, `adam`, `bo` …).
+    pub optimizer: OptimizerKind,
     /// The objective tuned.
     pub metric: MetricKind,
     /// Cost at the default Theta (6, 1): where GD starts; BO's design does not contain it.
     pub default_cost: f64,
-    /// The best cost the optimiser found.
+    /// The best cost the optimizer found.
     pub best_cost: f64,
     /// `1 - best / default`.
     pub reduction: f64,
@@ -41,7 +40,7 @@ pub struct TunedRun {
     /// Reduction of the plain learned cost `L` from (6, 1) (equal to `reduction` when `L` is
     /// the objective).
     pub learned_reduction: f64,
-    /// Where the optimiser landed.
+    /// Where the optimizer landed.
     pub best_theta: Theta,
     /// Learned cost of the result (also for the baseline-tuned one).
     pub learned_cost: f64,
@@ -53,7 +52,7 @@ pub struct TunedRun {
     pub default_judge: f64,
     /// The judge's verdict on the result.
     pub verdict: Verdict,
-    /// Objective evaluations the optimiser spent.
+    /// Objective evaluations the optimizer spent.
     pub evaluations: usize,
     /// Wall time of the run.
     pub seconds: f64,
@@ -69,24 +68,24 @@ pub fn baseline(case: &Case) -> MetricKind {
     }
 }
 
-/// The optimiser E2–E4 run: `gd` with `config`'s step rule from `init`, or BO with `seed`.
-pub fn optimiser(gd: &GdConfig, bo: bool, init: Theta, seed: u64) -> Optimiser {
+/// The optimizer E2–E4 run: `gd` with `config`'s step rule from `init`, or BO with `seed`.
+pub fn optimizer(gd: &GdConfig, bo: bool, init: Theta, seed: u64) -> Optimizer {
     if bo {
-        Optimiser::Bo(BoConfig {
+        Optimizer::Bo(BoConfig {
             seed,
             ..BoConfig::default()
         })
     } else {
-        Optimiser::Gd(GdConfig { init, ..*gd })
+        Optimizer::Gd(GdConfig { init, ..*gd })
     }
 }
 
-/// Tunes `case` with `kind` and `optimiser` and scores the result; returns the run, the
-/// optimiser's report (its history for the cost curves) and the adapted trajectory.
+/// Tunes `case` with `kind` and `optimizer` and scores the result; returns the run, the
+/// optimizer's report (its history for the cost curves) and the adapted trajectory.
 pub fn tuned_run(
     case: &Case,
     kind: MetricKind,
-    optimiser: &Optimiser,
+    optimizer: &Optimizer,
     encoder: &siamese::Encoder,
 ) -> Result<(TunedRun, TuneReport, Trajectory)> {
     let started = std::time::Instant::now();
@@ -97,7 +96,7 @@ pub fn tuned_run(
         Some(encoder),
         case.covariances.as_deref(),
     )?;
-    let report = optimiser.minimise(&objective)?;
+    let report = optimizer.minimise(&objective, &ThetaBounds::DEFAULT)?;
     let default_cost = objective.value(Theta::DEFAULT)?;
     let best = case.adapt(report.best_theta)?;
     let metric = siamese::LearnedMetric::new(encoder, &case.reference)?;
@@ -110,7 +109,7 @@ pub fn tuned_run(
     };
     let run = TunedRun {
         case: case.name.clone(),
-        optimizer: optimiser.name().into(),
+        optimizer: optimizer.kind(),
         metric: kind,
         default_cost,
         best_cost: report.best_cost,
@@ -143,8 +142,8 @@ pub fn cases(sets: &[DemoSet; 2], seed: u64, scaling: ForcingScaling) -> Result<
 pub struct Spread {
     /// The case's name.
     pub case: String,
-    /// The optimiser's name.
-    pub optimizer: String,
+    /// The optimizer.
+    pub optimizer: OptimizerKind,
     /// Runs (starts or seeds).
     pub runs: usize,
     /// Smallest final cost.
@@ -182,13 +181,12 @@ pub fn initialisation_spread(
     let mut finals = Vec::new();
     let mut judges = Vec::new();
     let (mut abrupt, mut distorted, mut misses) = (0, 0, 0);
-    let mut name = String::new();
+    let name = optimizer(gd, bo, Theta::DEFAULT, 0).kind();
     for k in 0..runs {
         let init = ThetaBounds::DEFAULT.sample_log_uniform(&mut rng);
         progress(k);
-        let optimiser = optimiser(gd, bo, init, k as u64);
-        name = optimiser.name().into();
-        let (run, _, _) = tuned_run(case, kind, &optimiser, encoder)?;
+        let optimizer = optimizer(gd, bo, init, k as u64);
+        let (run, _, _) = tuned_run(case, kind, &optimizer, encoder)?;
         finals.push(run.best_cost);
         judges.push(run.verdict.judge.total);
         abrupt += run.verdict.abrupt as usize;
@@ -213,13 +211,13 @@ pub fn initialisation_spread(
     })
 }
 
-/// E2/E3 outcomes of one case family and optimiser over constraint draws.
-#[derive(Clone, Debug, Serialize, Default)]
+/// E2/E3 outcomes of one case family and optimizer over constraint draws.
+#[derive(Clone, Debug, Serialize)]
 pub struct DrawTally {
     /// The case family (`A-dmp`).
     pub family: String,
-    /// The optimiser's name.
-    pub optimizer: String,
+    /// The optimizer.
+    pub optimizer: OptimizerKind,
     /// Reduction of the plain learned cost from (6, 1), per draw.
     pub cuts: Vec<f64>,
     /// The reduction the shape-preserving map would show, per draw: what an ideal adaptation cuts.
@@ -249,8 +247,8 @@ pub struct DrawPlan<'a> {
     pub gd: GdConfig,
 }
 
-/// E2/E3 over draws: tallies per case family and optimiser. Runs already in `earlier` (the same
-/// case, optimiser and metric) are reused rather than repeated.
+/// E2/E3 over draws: tallies per case family and optimizer. Runs already in `earlier` (the same
+/// case, optimizer and metric) are reused rather than repeated.
 pub fn draw_tallies(
     plan: &DrawPlan,
     earlier: &[TunedRun],
@@ -261,8 +259,8 @@ pub fn draw_tallies(
     for seed in 0..plan.draws {
         for (f, case) in cases(plan.sets, seed, plan.scaling)?.iter().enumerate() {
             for (o, bo) in [false, true].into_iter().enumerate() {
-                let optimiser = optimiser(&plan.gd, bo, Theta::DEFAULT, 0);
-                let name = optimiser.name();
+                let optimizer = optimizer(&plan.gd, bo, Theta::DEFAULT, 0);
+                let name = optimizer.kind();
                 let find = |kind: MetricKind| {
                     earlier
                         .iter()
@@ -272,15 +270,15 @@ pub fn draw_tallies(
                 let learned = match find(plan.learned) {
                     Some(r) => r,
                     None => {
-                        progress(&case.name, name);
-                        learned_run = tuned_run(case, plan.learned, &optimiser, encoder)?.0;
+                        progress(&case.name, name.name());
+                        learned_run = tuned_run(case, plan.learned, &optimizer, encoder)?.0;
                         &learned_run
                     }
                 };
                 let classic = match find(baseline(case)) {
                     Some(r) => r,
                     None => {
-                        classic_run = tuned_run(case, baseline(case), &optimiser, encoder)?.0;
+                        classic_run = tuned_run(case, baseline(case), &optimizer, encoder)?.0;
                         &classic_run
                     }
                 };
@@ -291,8 +289,13 @@ pub fn draw_tallies(
                             .name
                             .rsplit_once("-seed")
                             .map_or(case.name.clone(), |(a, _)| a.to_string()),
-                        optimizer: name.into(),
-                        ..DrawTally::default()
+                        optimizer: name,
+                        cuts: Vec::new(),
+                        ideal_cuts: Vec::new(),
+                        judges: Vec::new(),
+                        met: 0,
+                        preferred: 0,
+                        abrupt: (0, 0),
                     });
                 }
                 let t = &mut tallies[index];
@@ -325,7 +328,7 @@ pub struct TuningReport<'a> {
 
 impl TuningReport<'_> {
     /// The report as markdown: `learned` is the objective the learned runs tuned, `draws` and
-    /// `inits` the E2/E3 draw count and the E4 runs per optimiser.
+    /// `inits` the E2/E3 draw count and the E4 runs per optimizer.
     pub fn markdown(&self, learned: MetricKind, draws: u64, inits: usize) -> String {
         let runs = self.tuned;
         let mut md = String::new();
@@ -378,20 +381,19 @@ impl TuningReport<'_> {
         }
         let _ = writeln!(
             md,
-            "\nDoes the judge prefer the learned-metric result over the MSE/MLE-tuned one (same optimiser)?\n"
+            "\nDoes the judge prefer the learned-metric result over the MSE/MLE-tuned one (same optimizer)?\n"
         );
-        // the runs come in case order, each case's optimisers in order, learned then baseline
-        let mut seen: Vec<(&str, &str)> = Vec::new();
+        // the runs come in case order, each case's optimizers in order, learned then baseline
+        let mut seen: Vec<(&str, OptimizerKind)> = Vec::new();
         for r in runs {
-            let key = (r.case.as_str(), r.optimizer.as_str());
+            let key = (r.case.as_str(), r.optimizer);
             if seen.contains(&key) {
                 continue;
             }
             seen.push(key);
             let find = |learned_side: bool| {
                 runs.iter().find(|o| {
-                    (o.case.as_str(), o.optimizer.as_str()) == key
-                        && (o.metric == learned) == learned_side
+                    (o.case.as_str(), o.optimizer) == key && (o.metric == learned) == learned_side
                 })
             };
             if let (Some(l), Some(b)) = (find(true), find(false)) {

@@ -294,7 +294,7 @@ impl Encoder {
         &self.parameters
     }
 
-    /// The parameters in [`PARAMETER_NAMES`] order, in the network's layout (for an optimiser).
+    /// The parameters in [`PARAMETER_NAMES`] order, in the network's layout (for an optimizer).
     pub fn parameters_mut(&mut self) -> &mut [Vec<f32>] {
         &mut self.parameters
     }

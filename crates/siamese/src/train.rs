@@ -14,7 +14,7 @@ use crate::error::Result;
 use crate::network::{self, Cache, Wrt};
 use crate::triplets::{Triplet, TripletSet};
 
-/// Optimiser and schedule.
+/// Optimizer and schedule.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct TrainConfig {
     /// Upper bound on epochs.
@@ -305,10 +305,10 @@ fn batch_gradients(
     Ok((loss, grads))
 }
 
-/// An optimiser with the buffers its steps reuse.
+/// An optimizer with the buffers its steps reuse.
 pub struct Trainer {
-    /// The optimiser (its learning rate follows the schedule).
-    pub optimiser: AdamW,
+    /// The optimizer (its learning rate follows the schedule).
+    pub optimizer: AdamW,
     caches: Vec<Cache>,
 }
 
@@ -316,12 +316,12 @@ impl Trainer {
     /// A trainer for `encoder`'s parameters.
     pub fn new(encoder: &Encoder, learning_rate: f64, weight_decay: f64) -> Self {
         Trainer {
-            optimiser: AdamW::new(encoder.parameters(), learning_rate, weight_decay),
+            optimizer: AdamW::new(encoder.parameters(), learning_rate, weight_decay),
             caches: Vec::new(),
         }
     }
 
-    /// One optimiser step on a batch of triplets; returns the batch's loss before the step.
+    /// One optimizer step on a batch of triplets; returns the batch's loss before the step.
     pub fn step(
         &mut self,
         encoder: &mut Encoder,
@@ -332,7 +332,7 @@ impl Trainer {
         if grads.is_empty() {
             return Ok(loss);
         }
-        self.optimiser.step(encoder.parameters_mut(), &grads);
+        self.optimizer.step(encoder.parameters_mut(), &grads);
         Ok(loss)
     }
 }
@@ -397,7 +397,7 @@ pub fn train(
     for epoch in 1..=config.epochs {
         let progress_frac = (epoch - 1) as f64 / config.epochs.max(1) as f64;
         let cosine = 0.5 * (1.0 + (std::f64::consts::PI * progress_frac).cos());
-        trainer.optimiser.learning_rate = config.learning_rate * (0.05 + 0.95 * cosine);
+        trainer.optimizer.learning_rate = config.learning_rate * (0.05 + 0.95 * cosine);
         order.shuffle(&mut rng);
         let mut total = 0.0;
         for (s, idx) in order.chunks(config.batch).enumerate() {

@@ -1,68 +1,76 @@
-//! The plain-Rust network against an independent implementation (candle's conv1d, linear and
-//! autograd) on the same weights: embeddings, the input gradient the learned metric uses, and
-//! every parameter's gradient of the triplet loss that training uses.
+//! The plain-Rust network against an independent implementation — candle 0.11's conv1d, linear
+//! layers and autograd, run by `peers` on the same seeded weights and committed as a fixture —
+//! for embeddings, the input gradient the learned metric uses and the triplet loss's bias and
+//! dense gradients; and every parameter's gradient against finite differences.
 
-use candle_core::{D, DType, Device, Module, Tensor, Var};
-use candle_nn::{Conv1dConfig, VarBuilder, VarMap};
+use serde::Deserialize;
 use siamese::network::to_file_layout;
 use siamese::train::{TripletLoss, loss_and_gradients};
 use siamese::{Encoder, EncoderConfig, Triplet};
 
-/// candle's version of the encoder, with its variables set to `enc`'s parameters.
-struct Reference {
-    varmap: VarMap,
-    convs: Vec<candle_nn::Conv1d>,
-    fc1: candle_nn::Linear,
-    fc2: candle_nn::Linear,
+/// How to rewrite the fixture when the network or its initialisation changes on purpose.
+const REGENERATE: &str = "cargo run --manifest-path peers/Cargo.toml --bin candle_reference";
+
+#[derive(Deserialize)]
+struct Embeddings {
+    dim: usize,
+    seed: u64,
+    parameter_checksum: [f64; 2],
+    inputs: Vec<Vec<f32>>,
+    embeddings: Vec<f32>,
+    target: Vec<f32>,
+    distance: f32,
+    input_gradient: Vec<f32>,
 }
 
-impl Reference {
-    fn of(enc: &Encoder) -> Self {
-        let varmap = VarMap::new();
-        let vb = VarBuilder::from_varmap(&varmap, DType::F32, &Device::Cpu);
-        let cfg = Conv1dConfig {
-            padding: 2,
-            stride: 2,
-            ..Default::default()
-        };
-        let c = enc.config.channels;
-        let inputs = [2 * enc.config.dim, c[0], c[1]];
-        let convs = (0..3)
-            .map(|k| {
-                candle_nn::conv1d(inputs[k], c[k], 5, cfg, vb.pp(format!("conv{}", k + 1))).unwrap()
-            })
-            .collect();
-        let flat = enc.geometry().flat();
-        let fc1 = candle_nn::linear(flat, enc.config.hidden, vb.pp("fc1")).unwrap();
-        let fc2 = candle_nn::linear(enc.config.hidden, enc.config.embedding, vb.pp("fc2")).unwrap();
-        {
-            let data = varmap.data().lock().unwrap();
-            for (name, shape, values) in enc.named_parameters() {
-                let t = Tensor::from_vec(values, shape, &Device::Cpu).unwrap();
-                data[name.as_str()].set(&t).unwrap();
-            }
-        }
-        Reference {
-            varmap,
-            convs,
-            fc1,
-            fc2,
-        }
-    }
+#[derive(Deserialize)]
+struct Gradient {
+    name: String,
+    len: usize,
+    indices: Vec<usize>,
+    values: Vec<f32>,
+    abs_sum: f64,
+}
 
-    fn forward(&self, x: &Tensor) -> Tensor {
-        let mut h = x.clone();
-        for c in &self.convs {
-            h = c.forward(&h).unwrap().silu().unwrap();
-        }
-        let h = h.flatten_from(1).unwrap();
-        let h = self.fc1.forward(&h).unwrap().silu().unwrap();
-        self.fc2.forward(&h).unwrap()
-    }
+#[derive(Deserialize)]
+struct TripletLossReference {
+    seed: u64,
+    parameter_checksum: [f64; 2],
+    margin: f64,
+    triplets: Vec<[Vec<f32>; 3]>,
+    loss: f32,
+    gradients: Vec<Gradient>,
+}
 
-    fn var(&self, name: &str) -> Var {
-        self.varmap.data().lock().unwrap()[name].clone()
-    }
+#[derive(Deserialize)]
+struct Fixture {
+    embeddings: Vec<Embeddings>,
+    triplet_loss: TripletLossReference,
+}
+
+fn fixture() -> Fixture {
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("tests/fixtures/candle-reference.json");
+    let text = std::fs::read_to_string(&path)
+        .unwrap_or_else(|e| panic!("{}: {e}; write it with `{REGENERATE}`", path.display()));
+    serde_json::from_str(&text).unwrap_or_else(|e| panic!("{}: {e}", path.display()))
+}
+
+/// The seeded encoder a fixture entry was computed on, refused when its weights differ.
+fn encoder(config: EncoderConfig, seed: u64, checksum: [f64; 2]) -> Encoder {
+    let enc = Encoder::new(config, seed).unwrap();
+    let own = enc
+        .named_parameters()
+        .iter()
+        .flat_map(|(_, _, v)| v.iter().map(|&x| x as f64))
+        .fold([0.0, 0.0], |[s, a], x| [s + x, a + x.abs()]);
+    assert!(
+        (own[0] - checksum[0]).abs() <= 1e-9 * checksum[1]
+            && (own[1] - checksum[1]).abs() <= 1e-9 * checksum[1],
+        "the encoder's seeded initialisation no longer matches the candle fixture \
+         ({own:?} against {checksum:?}); if that change is intended, run `{REGENERATE}`"
+    );
+    enc
 }
 
 fn input(enc: &Encoder, phase: f32) -> Vec<f32> {
@@ -84,96 +92,35 @@ fn assert_close(a: &[f32], b: &[f32], what: &str) {
 
 #[test]
 fn embeddings_and_input_gradient_match_candle() {
-    for dim in [2, 3] {
+    let fixture = fixture();
+    assert_eq!(fixture.embeddings.len(), 2, "a 2-D and a 3-D encoder");
+    for case in &fixture.embeddings {
         let config = EncoderConfig {
-            dim,
+            dim: case.dim,
             ..EncoderConfig::letters()
         };
-        let enc = Encoder::new(config.clone(), 11).unwrap();
-        let reference = Reference::of(&enc);
-        let inputs: Vec<Vec<f32>> = (0..3).map(|k| input(&enc, k as f32)).collect();
-        let refs: Vec<&[f32]> = inputs.iter().map(|v| v.as_slice()).collect();
-        let x =
-            Tensor::from_vec(inputs.concat(), (3, 2 * dim, config.n_points), &Device::Cpu).unwrap();
-        let expected = reference
-            .forward(&x)
-            .flatten_all()
-            .unwrap()
-            .to_vec1::<f32>()
-            .unwrap();
+        let enc = encoder(config.clone(), case.seed, case.parameter_checksum);
+        let refs: Vec<&[f32]> = case.inputs.iter().map(|v| v.as_slice()).collect();
         assert_close(
-            &expected,
+            &case.embeddings,
             &enc.embed_batch(&refs).unwrap(),
             "batch embedding",
         );
         assert_close(
-            &expected[..config.embedding],
-            &enc.embed(&inputs[0]).unwrap(),
+            &case.embeddings[..config.embedding],
+            &enc.embed(&case.inputs[0]).unwrap(),
             "single embedding",
         );
-
-        let target: Vec<f32> = (0..config.embedding)
-            .map(|k| (k as f32 * 0.1).cos())
-            .collect();
-        let xv = Var::from_tensor(&x.narrow(0, 0, 1).unwrap()).unwrap();
-        let t = Tensor::from_vec(target.clone(), (1, config.embedding), &Device::Cpu).unwrap();
-        let l = ((reference.forward(xv.as_tensor()) - t)
-            .unwrap()
-            .sqr()
-            .unwrap()
-            .sum(D::Minus1)
-            .unwrap()
-            + 1e-12)
-            .unwrap()
-            .sqrt()
-            .unwrap()
-            .sum_all()
+        let (d, g_plain) = enc
+            .distance_and_gradient(&case.inputs[0], &case.target)
             .unwrap();
-        let grads = l.backward().unwrap();
-        let g = grads
-            .get(xv.as_tensor())
-            .unwrap()
-            .flatten_all()
-            .unwrap()
-            .to_vec1::<f32>()
-            .unwrap();
-        let (d, g_plain) = enc.distance_and_gradient(&inputs[0], &target).unwrap();
-        assert!((d - l.to_scalar::<f32>().unwrap()).abs() < 1e-4 * d.max(1.0));
-        assert_close(&g, &g_plain, "input gradient");
+        assert!(
+            (d - case.distance).abs() < 1e-4 * d.max(1.0),
+            "{d} vs {}",
+            case.distance
+        );
+        assert_close(&case.input_gradient, &g_plain, "input gradient");
     }
-}
-
-/// The mean triplet loss in candle, on candle's copy of the weights.
-fn candle_loss(enc: &Encoder, reference: &Reference, triplets: &[Triplet], margin: f64) -> Tensor {
-    let n = enc.config.n_points;
-    let c = 2 * enc.config.dim;
-    let stacked: Vec<f32> = triplets
-        .iter()
-        .map(|t| t.anchor.clone())
-        .chain(triplets.iter().map(|t| t.positive.clone()))
-        .chain(triplets.iter().map(|t| t.negative.clone()))
-        .collect::<Vec<_>>()
-        .concat();
-    let b = triplets.len();
-    let x = Tensor::from_vec(stacked, (3 * b, c, n), &Device::Cpu).unwrap();
-    let e = reference.forward(&x);
-    let dist = |u: &Tensor, v: &Tensor| {
-        ((u - v).unwrap().sqr().unwrap().sum(D::Minus1).unwrap() + 1e-9)
-            .unwrap()
-            .sqrt()
-            .unwrap()
-    };
-    let (a, p, q) = (
-        e.narrow(0, 0, b).unwrap(),
-        e.narrow(0, b, b).unwrap(),
-        e.narrow(0, 2 * b, b).unwrap(),
-    );
-    ((dist(&a, &p) - dist(&a, &q)).unwrap() + margin)
-        .unwrap()
-        .relu()
-        .unwrap()
-        .mean_all()
-        .unwrap()
 }
 
 fn test_triplets(enc: &Encoder) -> Vec<Triplet> {
@@ -193,10 +140,10 @@ fn test_triplets(enc: &Encoder) -> Vec<Triplet> {
         .collect()
 }
 
-/// Every parameter's gradient against central differences of the loss (sampled entries).
-/// candle 0.11's autograd is no reference for the convolution weights: with stride 2 and padding
-/// 2 its kernel gradients disagree with finite differences (conv1.weight[0]: -0.070 against
-/// -0.009), while its bias and dense gradients agree with ours to 1e-6.
+/// Every parameter's gradient against central differences of the loss (sampled entries). candle
+/// 0.11's autograd is no reference for the convolution weights: with stride 2 and padding 2 its
+/// kernel gradients disagree with finite differences (conv1.weight[0]: -0.070 against -0.009),
+/// while its bias and dense gradients agree with ours to 1e-6.
 #[test]
 fn every_parameter_gradient_matches_finite_differences() {
     let enc = Encoder::new(EncoderConfig::letters(), 4).unwrap();
@@ -263,37 +210,58 @@ fn gradients_match_finite_differences(enc: &Encoder, refs: &[&Triplet], triplet_
 
 #[test]
 fn bias_and_dense_gradients_match_candle_autograd() {
-    let enc = Encoder::new(EncoderConfig::letters(), 4).unwrap();
-    let reference = Reference::of(&enc);
-    let triplets = test_triplets(&enc);
+    let reference = fixture().triplet_loss;
+    let enc = encoder(
+        EncoderConfig::letters(),
+        reference.seed,
+        reference.parameter_checksum,
+    );
+    let triplets: Vec<Triplet> = reference
+        .triplets
+        .iter()
+        .map(|[anchor, positive, negative]| Triplet {
+            anchor: anchor.clone(),
+            positive: positive.clone(),
+            negative: negative.clone(),
+            positive_kind: siamese::triplets::PositiveKind::Given,
+            negative_kind: siamese::triplets::NegativeKind::Given,
+            letter: 'A',
+        })
+        .collect();
     let refs: Vec<&Triplet> = triplets.iter().collect();
-    let margin = 0.5;
     let (loss, grads) = loss_and_gradients(
         &enc,
         &refs,
         TripletLoss {
-            margin,
+            margin: reference.margin,
             positive_pull: 0.0,
         },
     )
     .unwrap();
-    let expected_loss = candle_loss(&enc, &reference, &triplets, margin);
-    let store = expected_loss.backward().unwrap();
-    let expected_loss = expected_loss.to_scalar::<f32>().unwrap();
-    assert!((loss - expected_loss).abs() < 1e-4 * expected_loss.max(1.0));
-    for (index, ((name, _, _), g)) in enc.named_parameters().iter().zip(&grads).enumerate() {
-        if name.starts_with("conv") && name.ends_with("weight") {
-            continue;
-        }
-        let g = to_file_layout(enc.geometry(), index, g);
-        let var = reference.var(name);
-        let expected = store
-            .get(var.as_tensor())
-            .unwrap()
-            .flatten_all()
-            .unwrap()
-            .to_vec1::<f32>()
-            .unwrap();
-        assert_close(&expected, &g, name);
+    assert!((loss - reference.loss).abs() < 1e-4 * reference.loss.max(1.0));
+    let named = enc.named_parameters();
+    let mut compared = 0;
+    for expected in &reference.gradients {
+        let index = named
+            .iter()
+            .position(|(name, _, _)| *name == expected.name)
+            .unwrap_or_else(|| panic!("no parameter {} (run `{REGENERATE}`)", expected.name));
+        let g = to_file_layout(enc.geometry(), index, &grads[index]);
+        assert_eq!(g.len(), expected.len, "{}: length", expected.name);
+        let sampled: Vec<f32> = expected.indices.iter().map(|&i| g[i]).collect();
+        assert_close(&expected.values, &sampled, &expected.name);
+        // the whole gradient, sampled or not, to the entries' own tolerance (1e-4 of the
+        // larger of the sum and a 1e-3 floor per entry)
+        let abs_sum: f64 = g.iter().map(|&v| v.abs() as f64).sum();
+        let floor = 1e-3 * expected.len as f64;
+        assert!(
+            (abs_sum - expected.abs_sum).abs() <= 1e-4 * expected.abs_sum.max(floor),
+            "{}: sum of |gradient| {abs_sum} against candle's {}",
+            expected.name,
+            expected.abs_sum
+        );
+        compared += 1;
     }
+    // every bias and both dense layers' weights
+    assert_eq!(compared, named.len() - 3);
 }

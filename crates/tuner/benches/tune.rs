@@ -1,8 +1,7 @@
 //! `auto_dmp_gd_30` (30 exact-gradient updates, learned metric, letter A) and
 //! `auto_kmp_bo_100` (100 BO evaluations, learned metric, letter G with start, via and end).
 //! Peer: `../shared/anchors/python/bench_bo.py` (bayes_opt, 100 KMP evaluations).
-//! `bo_branin_100` times the optimiser alone (a free objective) beside `egobox_branin_100`,
-//! egobox-ego 0.42 configured as the tuner used it before it had its own loop.
+//! The optimizer alone on a free objective, beside egobox: `peers/benches/bo.rs`.
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use lfd_core::gmm::GmmConfig;
@@ -37,13 +36,8 @@ fn bench(c: &mut Criterion) {
         b.iter(|| tuner::gradient_descent(&obj, &bounds, &GdConfig::default()).expect("gd"))
     });
     c.bench_function("auto_dmp_bo_100", |b| {
-        b.iter(|| tuner::bayesian_optimisation(&obj, &bounds, &BoConfig::default()).expect("bo"))
+        b.iter(|| tuner::bayesian_optimization(&obj, &bounds, &BoConfig::default()).expect("bo"))
     });
-
-    c.bench_function("bo_branin_100", |b| {
-        b.iter(|| tuner::bo::minimise(branin, BRANIN_BOX, BRANIN_SETTINGS))
-    });
-    c.bench_function("egobox_branin_100", |b| b.iter(egobox_branin));
 
     let demos = letter_demos('G', 5, 0).expect("letters");
     for (name, n) in [
@@ -70,7 +64,7 @@ fn bench(c: &mut Criterion) {
         .expect("objective");
         c.bench_function(name, |b| {
             b.iter(|| {
-                tuner::bayesian_optimisation(&obj, &bounds, &BoConfig::default()).expect("bo")
+                tuner::bayesian_optimization(&obj, &bounds, &BoConfig::default()).expect("bo")
             })
         });
         if n == 200 {
@@ -80,53 +74,10 @@ fn bench(c: &mut Criterion) {
                 ..BoConfig::default()
             };
             c.bench_function("auto_kmp_bo_100_n200_sequential", |b| {
-                b.iter(|| tuner::bayesian_optimisation(&obj, &bounds, &sequential).expect("bo"))
+                b.iter(|| tuner::bayesian_optimization(&obj, &bounds, &sequential).expect("bo"))
             });
         }
     }
-}
-
-fn branin(x: [f64; 2]) -> f64 {
-    let pi = std::f64::consts::PI;
-    let (b, c, t) = (5.1 / (4.0 * pi * pi), 5.0 / pi, 1.0 / (8.0 * pi));
-    (x[1] - b * x[0] * x[0] + c * x[0] - 6.0).powi(2) + 10.0 * (1.0 - t) * x[0].cos() + 10.0
-}
-
-const BRANIN_BOX: [(f64, f64); 2] = [(-5.0, 10.0), (0.0, 15.0)];
-const BRANIN_SETTINGS: tuner::bo::Settings = tuner::bo::Settings {
-    evaluations: 100,
-    initial: 10,
-    seed: 0,
-    batch: 1,
-    first: None,
-};
-
-/// egobox with the settings the tuner used (5 EI starts, 3 fit starts of 20 evaluations).
-fn egobox_branin() -> f64 {
-    use egobox_ego::{CorrelationSpec, EgorBuilder, InfillStrategy, RegressionSpec};
-    let f = |x: &ndarray::ArrayView2<f64>| -> ndarray::Array2<f64> {
-        ndarray::Array2::from_shape_fn((x.nrows(), 1), |(i, _)| branin([x[[i, 0]], x[[i, 1]]]))
-    };
-    let xlimits = ndarray::array![[-5.0, 10.0], [0.0, 15.0]];
-    EgorBuilder::optimize(f)
-        .configure(|c| {
-            c.n_doe(10)
-                .max_iters(90)
-                .seed(0)
-                .infill_strategy(InfillStrategy::EI)
-                .n_start(5)
-                .configure_gp(|gp| {
-                    gp.regression_spec(RegressionSpec::CONSTANT)
-                        .correlation_spec(CorrelationSpec::MATERN52)
-                        .n_start(3)
-                        .max_eval(20)
-                })
-        })
-        .min_within(&xlimits)
-        .expect("egobox")
-        .run()
-        .expect("egobox")
-        .y_opt[0]
 }
 
 criterion_group! {

@@ -1,4 +1,4 @@
-//! Bayesian optimisation on a 2-D box: a Matérn 5/2 Gaussian-process surrogate with a constant
+//! Bayesian optimization on a 2-D box: a Matérn 5/2 Gaussian-process surrogate with a constant
 //! (generalised-least-squares) mean and expected improvement.
 //!
 //! Written for the tuner's case — two log-space parameters, about 100 evaluations, each
@@ -486,7 +486,7 @@ mod tests {
 
     #[test]
     fn failed_evaluations_are_avoided() {
-        // NaN on the right half: the optimiser must find the left half's minimum at x = 0.2.
+        // NaN on the right half: the optimizer must find the left half's minimum at x = 0.2.
         let f = |x: [f64; 2]| {
             if x[0] > 0.5 {
                 f64::NAN

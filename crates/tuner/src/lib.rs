@@ -4,13 +4,13 @@
 //! result with a [`MetricKind`] — the learned metric, MSE, MLE or Fréchet — with its exact
 //! gradient where one exists (`dL/dmu*` times `dmu*/dTheta`, no finite differences). Tuning runs
 //! in log space inside [`lfd_core::ThetaBounds`] by [`gradient_descent`] or
-//! [`bayesian_optimisation`] (Matérn 5/2 GP, expected improvement; [`bo`]).
+//! [`bayesian_optimization`] (Matérn 5/2 GP, expected improvement; [`bo`]).
 
 // Numerical code indexes several arrays with one loop variable; ranges read clearer there.
 #![allow(clippy::needless_range_loop)]
 
 pub mod bo;
-mod optimise;
+mod optimize;
 
 use lfd_core::kmp::Kmp;
 use lfd_core::{Constraints, GpDmp, Theta, ThetaDerivatives, Trajectory, metrics};
@@ -18,7 +18,9 @@ use nalgebra::{DMatrix, DVector};
 use serde::{Deserialize, Serialize};
 use siamese::LearnedMetric;
 
-pub use optimise::{BoConfig, GdConfig, bayesian_optimisation, gradient_descent};
+pub use optimize::{
+    BoConfig, GdConfig, Optimizer, OptimizerKind, bayesian_optimization, gradient_descent,
+};
 
 /// Errors of the tuner.
 #[derive(Debug, thiserror::Error)]
@@ -30,10 +32,10 @@ pub enum TuneError {
     #[error(transparent)]
     Siamese(#[from] siamese::SiameseError),
     /// The metric has no gradient (Fréchet) but gradient descent was asked for.
-    #[error("the {0} metric has no gradient; tune it by Bayesian optimisation")]
+    #[error("the {0} metric has no gradient; tune it by Bayesian optimization")]
     NoGradient(&'static str),
-    /// The Bayesian optimiser failed.
-    #[error("Bayesian optimisation failed: {0}")]
+    /// The Bayesian optimizer failed.
+    #[error("Bayesian optimization failed: {0}")]
     Bo(String),
     /// Invalid settings.
     #[error("invalid tuning settings: {0}")]
@@ -86,9 +88,10 @@ impl Adapter<'_> {
 
 /// The cost a tuner minimises.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[cfg_attr(feature = "clap", derive(clap::ValueEnum))]
 #[serde(rename_all = "lowercase")]
 pub enum MetricKind {
-    /// `||S(demo) - S(adapted)||`.
+    /// The learned metric, `||S(demo) - S(adapted)||`.
     Learned,
     /// Mean squared error to the demo / reference mean (DMP baseline).
     Mse,
@@ -293,8 +296,8 @@ pub struct Evaluation {
 /// What a tuning run did.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct TuneReport {
-    /// `gd`, `adam`, `gd-ls` / `adam-ls` (with a line search) or `bo`.
-    pub optimizer: String,
+    /// Which optimizer ran.
+    pub optimizer: OptimizerKind,
     /// The metric minimised.
     pub metric: MetricKind,
     /// Starting point (GD) or the first evaluation (BO: [`BoConfig::start`] unless it is `None`,
@@ -311,7 +314,11 @@ pub struct TuneReport {
 }
 
 impl TuneReport {
-    fn from_history(optimizer: &str, metric: MetricKind, history: Vec<Evaluation>) -> Result<Self> {
+    fn from_history(
+        optimizer: OptimizerKind,
+        metric: MetricKind,
+        history: Vec<Evaluation>,
+    ) -> Result<Self> {
         let first = history
             .first()
             .cloned()
@@ -323,7 +330,7 @@ impl TuneReport {
             .cloned()
             .unwrap_or_else(|| first.clone());
         Ok(TuneReport {
-            optimizer: optimizer.into(),
+            optimizer,
             metric,
             initial_theta: first.theta,
             initial_cost: first.cost,

@@ -1,4 +1,4 @@
-//! Objectives' exact gradients, and both optimisers on a letter.
+//! Objectives' exact gradients, and both optimizers on a letter.
 
 use lfd_core::gmm::GmmConfig;
 use lfd_core::gmr;
@@ -154,14 +154,14 @@ fn gd_and_bo_lower_the_learned_cost_of_a_dmp_adaptation() {
         evaluations: 40,
         ..Default::default()
     };
-    let bo = tuner::bayesian_optimisation(&obj, &bounds, &bo_cfg).unwrap();
+    let bo = tuner::bayesian_optimization(&obj, &bounds, &bo_cfg).unwrap();
     assert_eq!(bo.history.len(), 40);
     assert!(
         bo.best_cost < obj.value(Theta::DEFAULT).unwrap(),
         "BO best {} vs default",
         bo.best_cost
     );
-    let again = tuner::bayesian_optimisation(&obj, &bounds, &bo_cfg).unwrap();
+    let again = tuner::bayesian_optimization(&obj, &bounds, &bo_cfg).unwrap();
     assert_eq!(bo.best_theta, again.best_theta, "same seed, same result");
     let best = dmp
         .adapt(bo.best_theta, &dvector![-5.0, -12.0], &g)
@@ -186,7 +186,7 @@ fn line_search_descends_where_a_fixed_step_overshoots() {
     };
     let fixed = tuner::gradient_descent(&obj, &bounds, &config(false)).unwrap();
     let searched = tuner::gradient_descent(&obj, &bounds, &config(true)).unwrap();
-    assert_eq!(searched.optimizer, "gd-ls");
+    assert_eq!(searched.optimizer, tuner::OptimizerKind::GdLs);
     let last = fixed.history.last().unwrap().cost;
     assert!(
         last > 1.2 * fixed.best_cost,
@@ -210,7 +210,7 @@ fn line_search_descends_where_a_fixed_step_overshoots() {
 /// A negative or NaN learning rate and iteration counts past the caps are refused before any
 /// work, naming what is wrong.
 #[test]
-fn hostile_optimiser_settings_are_refused() {
+fn hostile_optimizer_settings_are_refused() {
     let demo = letter_demos('A', 1, 0).unwrap().remove(0);
     let dmp = GpDmp::fit(&demo).unwrap();
     let objective = Objective::new(
@@ -248,7 +248,7 @@ fn hostile_optimiser_settings_are_refused() {
         evaluations: 1_000_000_000,
         ..BoConfig::default()
     };
-    let message = tuner::bayesian_optimisation(&objective, &bounds, &config)
+    let message = tuner::bayesian_optimization(&objective, &bounds, &config)
         .unwrap_err()
         .to_string();
     assert!(message.contains("at most 2000"), "{message}");

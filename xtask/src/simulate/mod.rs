@@ -16,13 +16,12 @@ use anyhow::{Context, Result};
 use clap::{Args, Subcommand, ValueEnum};
 use harness::ceiling::{Attainable, SettingCeiling, ceilings, metric_rates};
 use harness::tuning::{Plan, reference_plans};
-use harness::{Optimiser, TaskDemos, TaskRun, run_setting};
+use harness::{TaskDemos, TaskRun, run_setting};
 use indicatif::{ProgressBar, ProgressStyle};
 use sim::TaskOutcome;
 use sim::task_frame::FrameChoice;
-use tuner::MetricKind;
+use tuner::{MetricKind, Optimizer, OptimizerKind};
 
-use crate::args::{MetricArg, OptimizerArg};
 use shown::{SceneMarks, Shown};
 
 /// `cargo xtask sim …`
@@ -49,7 +48,7 @@ pub struct PushArgs {
     /// Metric(s) to tune with: the learned metric and the task's classic one (MSE for the
     /// peg's DMP, MLE for pushing's KMP) by default.
     #[arg(long, value_enum)]
-    metric: Vec<MetricArg>,
+    metric: Vec<MetricKind>,
     #[command(flatten)]
     run: RunFlags,
 }
@@ -61,9 +60,9 @@ pub struct RunFlags {
     /// itself), after the scenario's `package_paths`; repeatable.
     #[arg(long = "package-path", value_name = "DIR")]
     package_paths: Vec<PathBuf>,
-    /// Optimiser.
+    /// Optimizer.
     #[arg(long, value_enum, default_value = "bo")]
-    optimizer: OptimizerArg,
+    optimizer: OptimizerKind,
     /// Evaluations (BO) or updates (GD).
     #[arg(long)]
     iters: Option<usize>,
@@ -135,7 +134,7 @@ pub struct PegArgs {
     /// Metric(s) to tune with: the learned metric and the task's classic one (MSE for the
     /// peg's DMP, MLE for pushing's KMP) by default.
     #[arg(long, value_enum)]
-    metric: Vec<MetricArg>,
+    metric: Vec<MetricKind>,
     #[command(flatten)]
     run: RunFlags,
 }
@@ -182,7 +181,7 @@ fn ceiling_json(c: &SettingCeiling) -> serde_json::Value {
 
 /// `cargo xtask sim <task>` for the scenario at `scenario`, tuned with `asked` (or the learned
 /// and the classic metric) and the run flags.
-fn simulate<T: Shown>(scenario: &Path, asked: &[MetricArg], flags: &RunFlags) -> Result<()> {
+fn simulate<T: Shown>(scenario: &Path, asked: &[MetricKind], flags: &RunFlags) -> Result<()> {
     let started = Instant::now();
     flags.check_outputs()?;
     let path = resolve(scenario);
@@ -193,7 +192,7 @@ fn simulate<T: Shown>(scenario: &Path, asked: &[MetricArg], flags: &RunFlags) ->
     let seed = *task.seed_mut();
     select_settings(&mut task, &flags.settings, &path)?;
     let metrics = task_metrics(&task, asked)?;
-    let optimiser = flags.optimizer.optimiser(flags.iters, seed);
+    let optimizer = Optimizer::of_kind(flags.optimizer, flags.iters, seed)?;
     // The shipped letter weights are 2-D; a 3-D path is scored over its coordinate planes.
     let (encoder, _) = crate::models::load_encoder(flags.weights.as_deref(), 3)?;
     let demos = TaskDemos::new(&task, flags.frame.choice())?;
@@ -207,7 +206,7 @@ fn simulate<T: Shown>(scenario: &Path, asked: &[MetricArg], flags: &RunFlags) ->
         &task,
         &demos,
         &metrics,
-        optimiser,
+        optimizer,
         &encoder,
         &mut recorder,
         &bar,
@@ -229,7 +228,7 @@ fn simulate<T: Shown>(scenario: &Path, asked: &[MetricArg], flags: &RunFlags) ->
         let value = serde_json::json!({
             "scenario": path.display().to_string(),
             "seed": seed,
-            "optimizer": optimiser.name(),
+            "optimizer": optimizer.kind(),
             "frame": flags.frame.choice().name(),
             "runs": runs.iter().map(|r| run_json::<T>(r, baseline)).collect::<Vec<_>>(),
             "references": ceilings.iter().map(ceiling_json).collect::<Vec<_>>(),
@@ -244,7 +243,7 @@ fn simulate<T: Shown>(scenario: &Path, asked: &[MetricArg], flags: &RunFlags) ->
         outln!(
             "scenario {} · seed {seed} · optimizer {} · frame {} · {:.1} s",
             path.display(),
-            optimiser.name(),
+            optimizer.kind(),
             flags.frame.choice().name(),
             started.elapsed().as_secs_f64()
         )?;
@@ -313,7 +312,7 @@ fn tuned_runs<T: sim::Task>(
     task: &T,
     demos: &TaskDemos,
     metrics: &[MetricKind],
-    optimiser: Optimiser,
+    optimizer: Optimizer,
     encoder: &siamese::Encoder,
     recorder: &mut crate::record::Recorder,
     bar: &ProgressBar,
@@ -332,7 +331,7 @@ fn tuned_runs<T: sim::Task>(
                 demos,
                 setting,
                 kind,
-                &Plan::Adapt(optimiser),
+                &Plan::Adapt(optimizer),
                 Some(encoder),
                 |frame| recorder.frame(&run_name, frame),
             )
@@ -367,7 +366,7 @@ fn outcome_text<O: sim::TaskOutcome>(name: &str, run: &TaskRun<O>) -> String {
         .learned_cost
         .map_or_else(|| "–".to_string(), |c| format!("{c:.4}"));
     format!(
-        "# {name}\n\n**{}** ({})\n\n| | |\n|---|---|\n| task error | {:.2} mm |\n| tuned Theta | {theta} |\n| learned cost | {learned} |\n| baseline cost | {:.4e} |\n| optimiser | {} |\n",
+        "# {name}\n\n**{}** ({})\n\n| | |\n|---|---|\n| task error | {:.2} mm |\n| tuned Theta | {theta} |\n| learned cost | {learned} |\n| baseline cost | {:.4e} |\n| optimizer | {} |\n",
         run.outcome.class_name(),
         if run.outcome.success() {
             "success"
@@ -382,11 +381,11 @@ fn outcome_text<O: sim::TaskOutcome>(name: &str, run: &TaskRun<O>) -> String {
 
 /// The metrics `sim` tunes `task` with: those asked for, or the learned metric and the task's
 /// baseline; a metric the task cannot be compared with is refused before any run.
-fn task_metrics<T: sim::Task>(task: &T, asked: &[MetricArg]) -> Result<Vec<MetricKind>> {
+fn task_metrics<T: sim::Task>(task: &T, asked: &[MetricKind]) -> Result<Vec<MetricKind>> {
     let metrics: Vec<MetricKind> = if asked.is_empty() {
         vec![MetricKind::Learned, harness::baseline(task.primitive())]
     } else {
-        asked.iter().map(|&m| m.into()).collect()
+        asked.to_vec()
     };
     for &metric in &metrics {
         harness::run::check_metric::<T>(task.primitive(), metric)

@@ -223,7 +223,7 @@ fn execute(scenarios: &Scenarios, job: &Job, encoders: &Encoders) -> Result<Exec
 /// What a job's run gave, whatever its task.
 struct JobRun {
     setting: String,
-    optimizer: String,
+    optimizer: tuner::OptimizerKind,
     theta: Option<Theta>,
     success: bool,
     class: &'static str,

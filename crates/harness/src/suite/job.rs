@@ -127,7 +127,7 @@ pub struct Record {
     /// `letters` or `physics` for learned-metric jobs, `-` otherwise.
     pub weights: String,
     /// `bo`, `gd`, `fixed` or `shape_map`.
-    pub optimizer: String,
+    pub optimizer: tuner::OptimizerKind,
     /// The executed `Theta` (none for the shape-preserving map).
     pub theta: Option<Theta>,
     /// Whether the task succeeded.

@@ -1,5 +1,5 @@
 //! Scenario suites: randomised settings of every task (`sim::suite`) run for every metric and
-//! optimiser, in parallel — the plan ([`plan`]), the jobs and records ([`job`]), their
+//! optimizer, in parallel — the plan ([`plan`]), the jobs and records ([`job`]), their
 //! execution ([`execute`]), the journal a long run resumes from ([`journal`]) and what the
 //! records say ([`report`]). `cargo xtask regress` is this module with flags, progress and files
 //! around it.

@@ -6,13 +6,14 @@ use tuner::MetricKind;
 
 use super::execute::{Encoders, Scenarios};
 use super::job::{Job, JobKind, TaskKind, Weights, random_thetas};
-use crate::tuning::{Optimiser, Plan, reference_plans};
+use crate::tuning::{Plan, reference_plans};
+use tuner::Optimizer;
 
 /// What a suite runs besides its tuned jobs.
 #[derive(Clone, Debug)]
 pub struct PlanOptions {
-    /// The optimisers every tuned combination runs with (in order).
-    pub optimisers: Vec<Optimiser>,
+    /// The optimizers every tuned combination runs with (in order).
+    pub optimizers: Vec<Optimizer>,
     /// Random-`Theta` runs per setting (for the AUCs).
     pub random_thetas: usize,
     /// Whether every tuned job also runs under each declared perturbation.
@@ -22,7 +23,7 @@ pub struct PlanOptions {
 }
 
 /// The job list of a suite in `frames`: per frame, task and setting, the learned metric with
-/// every available weights and the task's baseline tuned by each optimiser (each followed by
+/// every available weights and the task's baseline tuned by each optimizer (each followed by
 /// its perturbed runs when asked), then the random-`Theta` runs, then the references.
 pub fn plan(
     scenarios: &Scenarios,
@@ -51,8 +52,8 @@ pub fn plan(
                     perturbation: Perturbation::NONE,
                 };
                 for &(metric, weights) in &learned {
-                    for optimiser in &options.optimisers {
-                        let plan = Plan::Adapt(*optimiser);
+                    for optimizer in &options.optimizers {
+                        let plan = Plan::Adapt(*optimizer);
                         jobs.push(job(metric, weights, plan, JobKind::Tuned));
                         if options.perturb {
                             for perturbation in sim::perturbation::declared(options.seed) {
@@ -65,7 +66,7 @@ pub fn plan(
                     }
                 }
                 for theta in random_thetas(options.seed, task, setting, options.random_thetas) {
-                    let plan = Plan::Adapt(Optimiser::Fixed(theta));
+                    let plan = Plan::Adapt(Optimizer::Fixed(theta));
                     jobs.push(job(
                         MetricKind::Learned,
                         Weights::Letters,

@@ -8,7 +8,7 @@ use std::path::Path;
 use serde::{Deserialize, Serialize};
 use sim::suite::SetKind;
 use sim::task_frame::FrameChoice;
-use tuner::MetricKind;
+use tuner::{MetricKind, OptimizerKind};
 
 use super::job::{JobKind, Record, TaskKind, Weights};
 use crate::error::{HarnessError, Result};
@@ -33,8 +33,8 @@ pub struct Floor {
     /// `letters` or `physics` for the learned metric (default `letters`); ignored otherwise.
     #[serde(default = "letters_weights")]
     pub weights: String,
-    /// The optimiser's name.
-    pub optimizer: String,
+    /// The optimizer's name.
+    pub optimizer: OptimizerKind,
     /// The lowest success rate allowed (0–1).
     pub min_success: f64,
 }
@@ -69,8 +69,8 @@ pub struct Robustness {
     pub metric: MetricKind,
     /// `letters` or `physics` for the learned metric.
     pub weights: String,
-    /// The optimiser's name.
-    pub optimizer: String,
+    /// The optimizer's name.
+    pub optimizer: OptimizerKind,
     /// Successes without a perturbation.
     pub nominal_successes: usize,
     /// Runs without a perturbation.
@@ -114,8 +114,8 @@ pub struct Rate {
     pub metric: MetricKind,
     /// `letters` or `physics` for the learned metric.
     pub weights: String,
-    /// The optimiser's name.
-    pub optimizer: String,
+    /// The optimizer's name.
+    pub optimizer: OptimizerKind,
     /// Runs.
     pub runs: usize,
     /// Runs that succeeded.
@@ -163,7 +163,7 @@ pub struct Ceiling {
     pub grid_runs: usize,
 }
 
-/// Learned against the task's classic metric on the same settings (same optimiser, letter
+/// Learned against the task's classic metric on the same settings (same optimizer, letter
 /// weights): McNemar's exact test on the discordant pairs.
 #[derive(Clone, Debug, Serialize)]
 pub struct Separation {
@@ -175,8 +175,8 @@ pub struct Separation {
     pub set: SetKind,
     /// The coordinates the primitive adapted in.
     pub frame: FrameChoice,
-    /// The optimiser's name.
-    pub optimizer: String,
+    /// The optimizer's name.
+    pub optimizer: OptimizerKind,
     /// The classic metric compared with.
     pub baseline: MetricKind,
     /// Settings both ran.
@@ -224,7 +224,7 @@ pub fn robustness(records: &[Record]) -> Vec<Robustness> {
         FrameChoice,
         &'static str,
         String,
-        String,
+        OptimizerKind,
     );
     let mut groups: BTreeMap<Key, Vec<&Record>> = BTreeMap::new();
     for r in records
@@ -238,7 +238,7 @@ pub fn robustness(records: &[Record]) -> Vec<Robustness> {
             r.frame,
             r.metric.name(),
             r.weights.clone(),
-            r.optimizer.clone(),
+            r.optimizer,
         );
         groups.entry(key).or_default().push(r);
     }
@@ -292,7 +292,7 @@ pub fn robustness(records: &[Record]) -> Vec<Robustness> {
                 frame: r.frame,
                 metric: r.metric,
                 weights: r.weights.clone(),
-                optimizer: r.optimizer.clone(),
+                optimizer: r.optimizer,
                 nominal_successes,
                 nominal_runs,
                 nominal_median_task_error,
@@ -373,7 +373,7 @@ pub fn rates(records: &[Record], attainable: &std::collections::BTreeSet<Setting
         FrameChoice,
         &'a str,
         &'a str,
-        String,
+        OptimizerKind,
     );
     let mut groups: BTreeMap<Key, Vec<&Record>> = BTreeMap::new();
     for r in records.iter().filter(|r| r.kind == JobKind::Tuned.name()) {
@@ -385,7 +385,7 @@ pub fn rates(records: &[Record], attainable: &std::collections::BTreeSet<Setting
                 r.frame,
                 r.metric.name(),
                 &r.weights,
-                r.optimizer.clone(),
+                r.optimizer,
             ))
             .or_default()
             .push(r);
@@ -458,7 +458,10 @@ pub fn ceilings(
         .map(|((robot, task, set, frame), rs)| {
             let settings: std::collections::BTreeSet<&str> =
                 rs.iter().map(|r| r.setting.as_str()).collect();
-            let grid: Vec<&&Record> = rs.iter().filter(|r| r.optimizer != "shape_map").collect();
+            let grid: Vec<&&Record> = rs
+                .iter()
+                .filter(|r| r.optimizer != OptimizerKind::ShapeMap)
+                .collect();
             Ceiling {
                 robot: robot.clone(),
                 task,
@@ -473,7 +476,7 @@ pub fn ceilings(
                     .count(),
                 shape_map: rs
                     .iter()
-                    .filter(|r| r.optimizer == "shape_map" && r.success)
+                    .filter(|r| r.optimizer == OptimizerKind::ShapeMap && r.success)
                     .count(),
                 grid_successes: grid.iter().filter(|r| r.success).count(),
                 grid_runs: grid.len(),
@@ -482,14 +485,14 @@ pub fn ceilings(
         .collect()
 }
 
-/// Per task, set, frame and optimiser: the learned metric (letter weights) against the task's
+/// Per task, set, frame and optimizer: the learned metric (letter weights) against the task's
 /// classic metric, paired by setting.
 pub fn separations(records: &[Record]) -> Vec<Separation> {
-    type Key = (String, TaskKind, SetKind, FrameChoice, String);
+    type Key = (String, TaskKind, SetKind, FrameChoice, OptimizerKind);
     let mut learned: BTreeMap<Key, BTreeMap<&str, bool>> = BTreeMap::new();
     let mut baseline: BTreeMap<Key, BTreeMap<&str, bool>> = BTreeMap::new();
     for r in records.iter().filter(|r| r.kind == JobKind::Tuned.name()) {
-        let key = (r.robot.clone(), r.task, r.set, r.frame, r.optimizer.clone());
+        let key = (r.robot.clone(), r.task, r.set, r.frame, r.optimizer);
         if r.metric == MetricKind::Learned && r.weights == Weights::Letters.name() {
             learned
                 .entry(key)
@@ -785,7 +788,7 @@ mod tests {
             frame: FrameChoice::Task,
             metric: MetricKind::Learned,
             weights: weights.into(),
-            optimizer: "gd".into(),
+            optimizer: OptimizerKind::Gd,
             runs: 10,
             successes: (10.0 * value) as usize,
             rate: value,
@@ -808,7 +811,7 @@ mod tests {
             frame: FrameChoice::Task,
             metric: MetricKind::Learned,
             weights: weights.into(),
-            optimizer: "gd".into(),
+            optimizer: OptimizerKind::Gd,
             min_success,
         }
     }

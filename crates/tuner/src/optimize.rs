@@ -1,4 +1,4 @@
-//! Gradient descent and Bayesian optimisation over `[ln k_h, ln lambda]`.
+//! Gradient descent and Bayesian optimization over `[ln k_h, ln lambda]`.
 
 use lfd_core::{Theta, ThetaBounds};
 use serde::{Deserialize, Serialize};
@@ -39,13 +39,140 @@ impl Default for GdConfig {
 }
 
 impl GdConfig {
-    /// The report's optimiser name: `gd`, `adam`, `gd-ls` or `adam-ls`.
-    pub fn name(&self) -> &'static str {
+    /// Which of the descents this is: `gd`, `adam`, `gd-ls` or `adam-ls`.
+    pub fn kind(&self) -> OptimizerKind {
         match (self.adam, self.line_search) {
-            (false, false) => "gd",
-            (true, false) => "adam",
-            (false, true) => "gd-ls",
-            (true, true) => "adam-ls",
+            (false, false) => OptimizerKind::Gd,
+            (true, false) => OptimizerKind::Adam,
+            (false, true) => OptimizerKind::GdLs,
+            (true, true) => OptimizerKind::AdamLs,
+        }
+    }
+}
+
+/// How a run chose the `Theta` it executed, by name, as command lines, records and reports
+/// carry it. The variants are in the alphabetical order of their names (reports sort by them).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
+#[cfg_attr(feature = "clap", derive(clap::ValueEnum))]
+pub enum OptimizerKind {
+    /// Adam with exact gradients.
+    #[serde(rename = "adam")]
+    Adam,
+    /// Adam with a backtracking (Armijo) line search: only descending steps.
+    #[serde(rename = "adam-ls")]
+    #[cfg_attr(feature = "clap", value(name = "adam-ls"))]
+    AdamLs,
+    /// Bayesian optimization (Matérn 5/2, expected improvement; 100 evaluations unless told).
+    #[serde(rename = "bo")]
+    Bo,
+    /// No tuning: a given `Theta`.
+    #[serde(rename = "fixed")]
+    #[cfg_attr(feature = "clap", value(skip))]
+    Fixed,
+    /// Plain gradient descent with exact gradients, the paper's fixed step (30 updates unless
+    /// told).
+    #[serde(rename = "gd")]
+    Gd,
+    /// Gradient descent with a backtracking (Armijo) line search: only descending steps.
+    #[serde(rename = "gd-ls")]
+    #[cfg_attr(feature = "clap", value(name = "gd-ls"))]
+    GdLs,
+    /// No primitive and no `Theta`: the demonstration's shape-preserving map onto a setting,
+    /// one of the references that say whether a setting is attainable.
+    #[serde(rename = "shape_map")]
+    #[cfg_attr(feature = "clap", value(skip))]
+    ShapeMap,
+}
+
+impl OptimizerKind {
+    /// The name: `adam`, `adam-ls`, `bo`, `fixed`, `gd`, `gd-ls` or `shape_map`.
+    pub fn name(self) -> &'static str {
+        match self {
+            OptimizerKind::Adam => "adam",
+            OptimizerKind::AdamLs => "adam-ls",
+            OptimizerKind::Bo => "bo",
+            OptimizerKind::Fixed => "fixed",
+            OptimizerKind::Gd => "gd",
+            OptimizerKind::GdLs => "gd-ls",
+            OptimizerKind::ShapeMap => "shape_map",
+        }
+    }
+}
+
+impl std::fmt::Display for OptimizerKind {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+/// An optimizer with its settings: what tunes `Theta`, or the `Theta` a run fixes.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Optimizer {
+    /// Gradient descent with exact gradients (plain, Adam, with or without a line search).
+    Gd(GdConfig),
+    /// Bayesian optimization.
+    Bo(BoConfig),
+    /// No tuning: this `Theta` (the regress suite's random-Theta runs).
+    Fixed(Theta),
+}
+
+impl Optimizer {
+    /// The optimizer `kind` with its defaults: `iterations` updates or evaluations (default 30
+    /// for the descents, 100 for BO), BO seeded by `seed`. `fixed` and `shape_map` name no
+    /// optimizer to build.
+    pub fn of_kind(kind: OptimizerKind, iterations: Option<usize>, seed: u64) -> Result<Self> {
+        let gd = |adam, line_search| {
+            Optimizer::Gd(GdConfig {
+                iterations: iterations.unwrap_or(30),
+                adam,
+                line_search,
+                ..GdConfig::default()
+            })
+        };
+        Ok(match kind {
+            OptimizerKind::Gd => gd(false, false),
+            OptimizerKind::GdLs => gd(false, true),
+            OptimizerKind::Adam => gd(true, false),
+            OptimizerKind::AdamLs => gd(true, true),
+            OptimizerKind::Bo => Optimizer::Bo(BoConfig {
+                evaluations: iterations.unwrap_or(100),
+                seed,
+                ..BoConfig::default()
+            }),
+            OptimizerKind::Fixed | OptimizerKind::ShapeMap => {
+                return Err(TuneError::Invalid(format!(
+                    "`{kind}` is no optimizer to tune with; choose gd, gd-ls, adam, adam-ls or bo"
+                )));
+            }
+        })
+    }
+
+    /// Which optimizer.
+    pub fn kind(&self) -> OptimizerKind {
+        match self {
+            Optimizer::Gd(c) => c.kind(),
+            Optimizer::Bo(_) => OptimizerKind::Bo,
+            Optimizer::Fixed(_) => OptimizerKind::Fixed,
+        }
+    }
+
+    /// Minimises `objective` within `bounds` (a fixed `Theta` is evaluated once).
+    pub fn minimise(&self, objective: &Objective, bounds: &ThetaBounds) -> Result<TuneReport> {
+        match self {
+            Optimizer::Gd(config) => gradient_descent(objective, bounds, config),
+            Optimizer::Bo(config) => bayesian_optimization(objective, bounds, config),
+            Optimizer::Fixed(theta) => {
+                let cost = objective.value(*theta)?;
+                TuneReport::from_history(
+                    OptimizerKind::Fixed,
+                    objective.kind(),
+                    vec![Evaluation {
+                        theta: *theta,
+                        cost,
+                    }],
+                )
+            }
         }
     }
 }
@@ -141,10 +268,10 @@ pub fn gradient_descent(
             break;
         }
     }
-    TuneReport::from_history(config.name(), objective.kind(), history)
+    TuneReport::from_history(config.kind(), objective.kind(), history)
 }
 
-/// Bayesian optimisation settings.
+/// Bayesian optimization settings.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct BoConfig {
     /// Total objective evaluations (the paper: 100).
@@ -183,11 +310,11 @@ impl Default for BoConfig {
     }
 }
 
-/// Minimises `objective` by Bayesian optimisation ([`crate::bo`]): a Matérn 5/2 Gaussian
+/// Minimises `objective` by Bayesian optimization ([`crate::bo`]): a Matérn 5/2 Gaussian
 /// process with a constant mean, expected improvement, a seeded Latin-hypercube initial design,
 /// in log space within `bounds`. A `Theta` at which the adapter fails is recorded with a NaN
 /// cost and modelled at the worst cost seen, so the surrogate avoids it.
-pub fn bayesian_optimisation(
+pub fn bayesian_optimization(
     objective: &Objective,
     bounds: &ThetaBounds,
     config: &BoConfig,
@@ -258,5 +385,5 @@ pub fn bayesian_optimisation(
                 .unwrap_or_else(|| "every evaluation failed".into()),
         ));
     }
-    TuneReport::from_history("bo", objective.kind(), history)
+    TuneReport::from_history(OptimizerKind::Bo, objective.kind(), history)
 }
