@@ -1,6 +1,7 @@
 //! The workspace's layout holds: crates depend in one direction (`lfd-core` <- `siamese` <-
-//! `tuner`; `sim` on `lfd-core` only; `harness` on all four; `xtask` on `harness`), and no two
-//! modules of a crate use each other, directly or around a cycle.
+//! `tuner`; `sim` on `lfd-core` only; `harness` on all four; `xtask` on `harness`), no two
+//! sibling modules of a crate use each other, directly or around a cycle, and no module uses its
+//! parent's items (the crate root's re-exports aside).
 
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};
@@ -94,44 +95,123 @@ fn modules(src: &Path) -> BTreeMap<Vec<String>, PathBuf> {
 }
 
 /// The paths a file names through `crate::` and `super::` (tests at the file's end excluded),
-/// resolved from the crate root.
+/// resolved from the crate root; a grouped import (`crate::{a, b::c}`) names each of its paths.
 fn references(module: &[String], text: &str) -> Vec<Vec<String>> {
-    let code = text.split("#[cfg(test)]").next().unwrap_or("");
+    let code: String = text
+        .split("#[cfg(test)]")
+        .next()
+        .unwrap_or("")
+        .lines()
+        .filter(|l| !l.trim_start().starts_with("//"))
+        .collect::<Vec<_>>()
+        .join("\n");
     let mut out = Vec::new();
+    for (prefix, base) in [
+        ("crate::", Vec::new()),
+        ("super::", module[..module.len().saturating_sub(1)].to_vec()),
+    ] {
+        let mut rest = code.as_str();
+        while let Some(i) = rest.find(prefix) {
+            let before = rest[..i].chars().last();
+            rest = &rest[i + prefix.len()..];
+            if before.is_some_and(|c| c.is_alphanumeric() || c == '_') {
+                continue;
+            }
+            use_tree(rest, base.clone(), &mut out);
+        }
+    }
+    out
+}
+
+/// The paths of the path or use tree at the start of `text`, each after `base`; returns what
+/// follows the tree.
+fn use_tree<'a>(text: &'a str, mut path: Vec<String>, out: &mut Vec<Vec<String>>) -> &'a str {
+    let mut tail = text.trim_start();
+    loop {
+        if let Some(group) = tail.strip_prefix('{') {
+            tail = group;
+            loop {
+                tail = tail.trim_start();
+                if let Some(t) = tail.strip_prefix('}') {
+                    return t;
+                }
+                if tail.is_empty() {
+                    return tail;
+                }
+                tail = use_tree(tail, path.clone(), out).trim_start();
+                tail = tail.strip_prefix(',').unwrap_or(tail);
+            }
+        }
+        let end = tail
+            .find(|c: char| !(c.is_alphanumeric() || c == '_'))
+            .unwrap_or(tail.len());
+        if end == 0 {
+            break;
+        }
+        path.push(tail[..end].to_string());
+        tail = &tail[end..];
+        match tail.strip_prefix("::") {
+            Some(t) => tail = t,
+            None => break,
+        }
+    }
+    // `self` in a group names the module itself
+    if path.last().is_some_and(|p| p == "self") {
+        path.pop();
+    }
+    out.push(path);
+    // skip an `as` rename so the group's next entry is found
+    let trimmed = tail.trim_start();
+    if let Some(renamed) = trimmed.strip_prefix("as ") {
+        let renamed = renamed.trim_start();
+        let end = renamed
+            .find(|c: char| !(c.is_alphanumeric() || c == '_'))
+            .unwrap_or(renamed.len());
+        return &renamed[end..];
+    }
+    tail
+}
+
+/// The items a file defines at its top level (not those it re-exports with `use`).
+fn defined_items(text: &str) -> BTreeSet<String> {
+    let code = text.split("#[cfg(test)]").next().unwrap_or("");
+    let mut out = BTreeSet::new();
     for line in code.lines() {
-        let line = line.trim_start();
-        if line.starts_with("//") {
+        // top level only: no indentation
+        if line.starts_with([' ', '\t']) {
             continue;
         }
-        for (prefix, base) in [
-            ("crate::", Vec::new()),
-            ("super::", module[..module.len().saturating_sub(1)].to_vec()),
-        ] {
-            let mut rest = line;
-            while let Some(i) = rest.find(prefix) {
-                let before = rest[..i].chars().last();
-                rest = &rest[i + prefix.len()..];
-                if before.is_some_and(|c| c.is_alphanumeric() || c == '_') {
-                    continue;
-                }
-                let mut path = base.clone();
-                let mut tail = rest;
-                loop {
-                    let end = tail
-                        .find(|c: char| !(c.is_alphanumeric() || c == '_'))
-                        .unwrap_or(tail.len());
-                    if end == 0 {
-                        break;
-                    }
-                    path.push(tail[..end].to_string());
-                    tail = &tail[end..];
-                    match tail.strip_prefix("::") {
-                        Some(t) => tail = t,
-                        None => break,
-                    }
-                }
-                out.push(path);
+        let mut words = line
+            .split(|c: char| !(c.is_alphanumeric() || c == '_'))
+            .filter(|w| !w.is_empty());
+        let mut previous = "";
+        for word in words.by_ref() {
+            if matches!(
+                previous,
+                "struct" | "enum" | "fn" | "type" | "trait" | "const" | "static" | "union"
+            ) {
+                out.insert(word.to_string());
+                break;
             }
+            if !matches!(
+                word,
+                "pub"
+                    | "crate"
+                    | "struct"
+                    | "enum"
+                    | "fn"
+                    | "type"
+                    | "trait"
+                    | "const"
+                    | "static"
+                    | "union"
+                    | "unsafe"
+                    | "async"
+                    | "extern"
+            ) {
+                break;
+            }
+            previous = word;
         }
     }
     out
@@ -144,6 +224,26 @@ type SiblingEdges = BTreeMap<Vec<String>, BTreeSet<(String, String)>>;
 /// below it) names an item of `b` (or below it).
 fn sibling_edges(src: &Path) -> (SiblingEdges, Vec<String>) {
     let modules = modules(src);
+    let root_text = modules
+        .get(&Vec::new())
+        .map(|file| std::fs::read_to_string(file).unwrap())
+        .unwrap_or_default();
+    let root_items = defined_items(&root_text);
+    // the root's children it names (`child::item`, as `pub use child::…` does)
+    let root_uses: BTreeSet<String> = modules
+        .keys()
+        .filter(|m| m.len() == 1)
+        .map(|m| m[0].clone())
+        .filter(|child| {
+            let needle = format!("{child}::");
+            root_text.match_indices(&needle).any(|(i, _)| {
+                !root_text[..i]
+                    .chars()
+                    .last()
+                    .is_some_and(|c| c.is_alphanumeric() || c == '_' || c == ':')
+            })
+        })
+        .collect();
     let mut edges = SiblingEdges::new();
     let mut parent_uses = Vec::new();
     for (module, file) in &modules {
@@ -162,12 +262,24 @@ fn sibling_edges(src: &Path) -> (SiblingEdges, Vec<String>) {
                 .count();
             if common == target.len() {
                 // an item of the module itself or of an ancestor; the crate root's re-exports
-                // (`crate::Result`) are aliases of its children's items
+                // (`crate::Result`) are aliases of its children's items, but an item the root
+                // defines itself makes the root and the child use each other
                 if !target.is_empty() && common < module.len() {
                     parent_uses.push(format!(
                         "{} uses an item of its parent module {}",
                         module.join("::"),
                         target.join("::")
+                    ));
+                } else if target.is_empty()
+                    && !module.is_empty()
+                    && let Some(item) = reference.first()
+                    && root_items.contains(item)
+                    && root_uses.contains(&module[0])
+                {
+                    parent_uses.push(format!(
+                        "{} uses `{item}`, which the crate root defines itself, and the root \
+                         uses it: move `{item}` into a module of its own",
+                        module.join("::")
                     ));
                 }
                 continue;
@@ -252,4 +364,25 @@ fn the_cycle_finder_finds_a_cycle() {
         .map(|(a, b)| (a.to_string(), b.to_string()))
         .collect();
     assert_eq!(cycle(&acyclic), None);
+}
+
+#[test]
+fn a_child_using_what_its_root_defines_is_refused_and_groups_are_read() {
+    let dir = tempfile::tempdir().unwrap();
+    let src = dir.path();
+    std::fs::write(
+        src.join("lib.rs"),
+        "mod child;\nmod other;\npub use child::Made;\n\npub struct Root;\n",
+    )
+    .unwrap();
+    std::fs::write(
+        src.join("child.rs"),
+        "use crate::{\n    Root,\n    other::{Helper as H, self},\n};\npub struct Made;\n",
+    )
+    .unwrap();
+    std::fs::write(src.join("other.rs"), "pub struct Helper;\n").unwrap();
+    let (edges, parent_uses) = sibling_edges(src);
+    assert_eq!(parent_uses.len(), 1, "{parent_uses:?}");
+    assert!(parent_uses[0].contains("`Root`"), "{parent_uses:?}");
+    assert!(edges[&Vec::new()].contains(&("child".to_string(), "other".to_string())));
 }

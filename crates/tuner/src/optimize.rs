@@ -3,7 +3,7 @@
 use lfd_core::{Theta, ThetaBounds};
 use serde::{Deserialize, Serialize};
 
-use crate::{Evaluation, Objective, Result, TuneError, TuneReport};
+use crate::{MetricKind, Objective, Result, TuneError};
 
 /// Gradient descent settings.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
@@ -386,4 +386,61 @@ pub fn bayesian_optimization(
         ));
     }
     TuneReport::from_history(OptimizerKind::Bo, objective.kind(), history)
+}
+
+/// One evaluation of the objective.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Evaluation {
+    /// Where.
+    pub theta: Theta,
+    /// The cost there.
+    pub cost: f64,
+}
+
+/// What a tuning run did.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct TuneReport {
+    /// Which optimizer ran.
+    pub optimizer: OptimizerKind,
+    /// The metric minimised.
+    pub metric: MetricKind,
+    /// Starting point (GD) or the first evaluation (BO: [`BoConfig::start`] unless it is `None`,
+    /// then the first design point).
+    pub initial_theta: Theta,
+    /// Cost at `initial_theta`.
+    pub initial_cost: f64,
+    /// Lowest cost found and where.
+    pub best_theta: Theta,
+    /// Lowest cost found.
+    pub best_cost: f64,
+    /// Every evaluation in order.
+    pub history: Vec<Evaluation>,
+}
+
+impl TuneReport {
+    fn from_history(
+        optimizer: OptimizerKind,
+        metric: MetricKind,
+        history: Vec<Evaluation>,
+    ) -> Result<Self> {
+        let first = history
+            .first()
+            .cloned()
+            .ok_or_else(|| TuneError::Invalid("no evaluations".into()))?;
+        let best = history
+            .iter()
+            .filter(|e| e.cost.is_finite())
+            .min_by(|a, b| a.cost.total_cmp(&b.cost))
+            .cloned()
+            .unwrap_or_else(|| first.clone());
+        Ok(TuneReport {
+            optimizer,
+            metric,
+            initial_theta: first.theta,
+            initial_cost: first.cost,
+            best_theta: best.theta,
+            best_cost: best.cost,
+            history,
+        })
+    }
 }
