@@ -3,10 +3,10 @@
 //! `cargo run -p autolfd-tests --example tune_kmp_bo`
 
 use lfd_core::gmm::GmmConfig;
-use lfd_core::kmp::{Kmp, KmpConfig};
+use lfd_core::kmp::KmpConfig;
 use lfd_core::{Constraints, gmr, letters::letter_demos};
 use nalgebra::DVector;
-use tuner::{Adapter, BoConfig, MetricKind, Objective, bayesian_optimization};
+use tuner::{BoConfig, FittedPrimitive, MetricKind, Objective, bayesian_optimization};
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let demos = letter_demos('G', 5, 0)?;
@@ -16,17 +16,11 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         DVector::from_vec(vec![-4.0, 6.0]),
         DVector::from_vec(vec![2.0, -9.0]),
     );
-    let kmp = Kmp::new(&reference, &constraints, KmpConfig::default())?;
+    let kmp = FittedPrimitive::kmp(&reference, &constraints, KmpConfig::default())?;
     let weights = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
         .join("../assets/models/letters.safetensors");
     let (encoder, _) = siamese::encoder::Encoder::load(&weights, 2)?;
-    let objective = Objective::new(
-        Adapter::Kmp(&kmp),
-        &reference.mean,
-        MetricKind::Learned,
-        Some(&encoder),
-        None,
-    )?;
+    let objective = Objective::new(&kmp, MetricKind::Learned, Some(&encoder))?;
     let config = BoConfig {
         evaluations: 30,
         ..BoConfig::default()

@@ -367,7 +367,7 @@ fn mistake_figures(
                 &args.out.join(format!("cv-{primitive}-mistake-{k}.png")),
                 &format!("{}: judge gap {gap:.2}", case.name),
                 &curves,
-                &crate::adapt::desired_xy(&case.constraints),
+                &crate::plot::desired_xy(case.constraints()),
             )?;
         }
     }

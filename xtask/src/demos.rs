@@ -4,9 +4,16 @@ use std::path::PathBuf;
 
 use anyhow::{Context, Result, bail};
 use clap::Args;
-use lfd_core::Trajectory;
+use lfd_core::gmm::GmmConfig;
+use lfd_core::gmr::{self, DEFAULT_REFERENCE_POINTS};
 use lfd_core::io;
+use lfd_core::kmp::KmpConfig;
 use lfd_core::letters::{Handwriting, available_letters};
+use lfd_core::{Constraints, Trajectory, ViaPoint, Waypoint};
+use nalgebra::DVector;
+use tuner::{FittedPrimitive, PrimitiveKind};
+
+use crate::args::{parse_point, parse_via};
 
 /// Demonstration source flags shared by every command that adapts.
 #[derive(Args, Clone, Debug)]
@@ -166,4 +173,102 @@ pub fn write_letters(args: &LettersArgs) -> Result<()> {
         outln!("wrote {}", path.display())?;
     }
     Ok(())
+}
+
+/// The desired-point flags shared by `adapt` and `tune`.
+#[derive(Args, Debug)]
+pub struct PointArgs {
+    /// New start X,Y[,Z] (DMP default: the demonstration's; KMP: the reference's stays).
+    #[arg(long, allow_hyphen_values = true)]
+    pub start: Option<String>,
+    /// New end X,Y[,Z] (DMP default: the demonstration's; KMP: the reference's stays).
+    #[arg(long, allow_hyphen_values = true)]
+    pub end: Option<String>,
+    /// Via-point T:X,Y or T:X,Y;VX,VY (KMP; time in seconds of the demonstration's clock);
+    /// repeatable.
+    #[arg(long, allow_hyphen_values = true)]
+    pub via: Vec<String>,
+}
+
+impl PointArgs {
+    /// The constraints these flags describe; see [`constraints_from`].
+    pub fn constraints(&self, demo: &Trajectory, fill_endpoints: bool) -> Result<Constraints> {
+        constraints_from(&self.start, &self.end, &self.via, demo, fill_endpoints)
+    }
+}
+
+/// Builds the constraints from the flags. With `fill_endpoints` (DMP), the demonstration's own
+/// start and end stand in for those not given; otherwise (KMP) they stay unconstrained and the
+/// reference's own points remain.
+pub fn constraints_from(
+    start: &Option<String>,
+    end: &Option<String>,
+    via: &[String],
+    demo: &Trajectory,
+    fill_endpoints: bool,
+) -> Result<Constraints> {
+    let endpoint = |given: &Option<String>, own: DVector<f64>| -> Result<Option<Waypoint>> {
+        Ok(match given {
+            Some(s) => Some(Waypoint::position(parse_point(s)?)),
+            None if fill_endpoints => Some(Waypoint::position(own)),
+            None => None,
+        })
+    };
+    let start = endpoint(start, demo.start())?;
+    let end = endpoint(end, demo.end())?;
+    let via = via
+        .iter()
+        .map(|v| {
+            let v = parse_via(v)?;
+            Ok(ViaPoint {
+                t: v.t,
+                point: Waypoint {
+                    position: v.position,
+                    velocity: v.velocity,
+                    covariance: None,
+                },
+            })
+        })
+        .collect::<Result<Vec<_>>>()?;
+    let c = Constraints { start, via, end };
+    c.validate(demo.dim(), demo.start_time(), demo.end_time())?;
+    Ok(c)
+}
+
+impl DemoArgs {
+    /// The primitive `model` fitted to these demonstrations with the desired points `points`
+    /// gives, and the demonstrations it was fitted to (for figures). A DMP takes the
+    /// `--demo-index`-th demonstration and its own start and end where none is given; KMP the
+    /// first `--n-demos`, its GMR reference keeping its own points where none is given.
+    pub fn fit(
+        &self,
+        model: PrimitiveKind,
+        scaling: lfd_core::ForcingScaling,
+        points: &PointArgs,
+    ) -> Result<(FittedPrimitive, Vec<Trajectory>)> {
+        match model {
+            PrimitiveKind::Dmp => {
+                let demo = self.single()?;
+                let c = points.constraints(&demo, true)?;
+                if !c.via.is_empty() {
+                    bail!(
+                        "--via is not supported by --model dmp (a DMP adapts start and end only); use --model kmp"
+                    );
+                }
+                let dmp = self.fit_dmp(&demo, scaling)?;
+                Ok((FittedPrimitive::from_dmp(dmp, &c)?, vec![demo]))
+            }
+            PrimitiveKind::Kmp => {
+                let demos = self.several()?;
+                let reference = gmr::reference_from_demos(
+                    &demos,
+                    &GmmConfig::default(),
+                    DEFAULT_REFERENCE_POINTS,
+                )?;
+                let c = points.constraints(&reference.mean, false)?;
+                let kmp = FittedPrimitive::kmp(&reference, &c, KmpConfig::default())?;
+                Ok((kmp, demos))
+            }
+        }
+    }
 }

@@ -72,7 +72,7 @@ fn metric(args: &ExperimentArgs) -> Result<()> {
                 curves.push(Curve {
                     label: format!(
                         "{} prefers ({})",
-                        if case.precisions.is_some() {
+                        if case.primitive.kind() == tuner::PrimitiveKind::Kmp {
                             "MLE"
                         } else {
                             "MSE"
@@ -87,7 +87,7 @@ fn metric(args: &ExperimentArgs) -> Result<()> {
                     &args.out.join(format!("e1-{}-pair.png", case.name)),
                     &format!("E1 {}", case.name),
                     &curves,
-                    &crate::adapt::desired_xy(&case.constraints),
+                    &crate::plot::desired_xy(case.constraints()),
                 )?;
             }
             summaries.push(summary);

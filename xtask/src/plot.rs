@@ -41,6 +41,24 @@ pub fn metric_color(metric: tuner::MetricKind) -> RGBColor {
     }
 }
 
+/// The desired positions (start, via-points, end), for figures.
+pub fn desired_positions(c: &lfd_core::Constraints) -> Vec<&[f64]> {
+    c.start
+        .iter()
+        .chain(c.via.iter().map(|v| &v.point))
+        .chain(c.end.iter())
+        .map(|w| w.position.as_slice())
+        .collect()
+}
+
+/// The desired positions' first two coordinates, for x-y figures.
+pub fn desired_xy(c: &lfd_core::Constraints) -> Vec<(f64, f64)> {
+    desired_positions(c)
+        .into_iter()
+        .map(|p| (p[0], p.get(1).copied().unwrap_or(0.0)))
+        .collect()
+}
+
 /// Demonstrations as grey curves, the first labelled "demonstration".
 pub fn demo_curves(demos: &[Trajectory]) -> Vec<Curve<'_>> {
     demos

@@ -6,28 +6,22 @@ use std::time::Instant;
 use anyhow::{Context, Result, bail};
 use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
-use lfd_core::gmm::GmmConfig;
-use lfd_core::gmr::{self, DEFAULT_REFERENCE_POINTS};
-use lfd_core::kmp::{Kmp, KmpConfig};
 use lfd_core::{Theta, ThetaBounds, Trajectory, io};
-use nalgebra::DMatrix;
 use serde_json::json;
 use tuner::{
-    Adapter, BoConfig, GdConfig, MetricKind, Objective, Optimizer, OptimizerKind, TuneReport,
+    BoConfig, GdConfig, MetricKind, Objective, Optimizer, OptimizerKind, PrimitiveKind, TuneReport,
 };
 
-use crate::adapt::{Model, PointArgs, desired_positions};
-
 use crate::args::parse_point;
-use crate::demos::DemoArgs;
+use crate::demos::{DemoArgs, PointArgs};
 use crate::plot::{self, Curve};
 
 /// Flags of `cargo xtask tune`.
 #[derive(Args, Debug)]
 pub struct TuneArgs {
-    /// dmp or kmp.
+    /// The movement primitive.
     #[arg(long, value_enum, default_value = "dmp")]
-    pub model: Model,
+    pub model: PrimitiveKind,
     /// How the DMP's forcing term follows new endpoints: `per-axis` (the method's: each
     /// coordinate scaled by its own gap ratio) or `similarity` (turned and scaled as a whole).
     #[arg(long, default_value = "per-axis")]
@@ -84,62 +78,17 @@ pub fn run(args: &TuneArgs) -> Result<()> {
     }
     let metric = args.metric;
     let bounds = ThetaBounds::DEFAULT;
-    let (dmp, kmp, reference, covariances, demos, constraints);
-    match args.model {
-        Model::Dmp => {
-            let demo = args.source.single()?;
-            let c = args.points.constraints(&demo, true)?;
-            if !c.via.is_empty() {
-                bail!("--via needs --model kmp");
-            }
-            let fitted = args.source.fit_dmp(&demo, args.dmp_scaling)?;
-            // The DMP's own (uniformly resampled) demo is what every cost compares with, as in
-            // `adapt`.
-            reference = fitted.demo().clone();
-            dmp = Some(fitted);
-            kmp = None;
-            covariances = None::<Vec<DMatrix<f64>>>;
-            demos = vec![demo];
-            constraints = c;
-        }
-        Model::Kmp => {
-            let d = args.source.several()?;
-            let r = gmr::reference_from_demos(&d, &GmmConfig::default(), DEFAULT_REFERENCE_POINTS)?;
-            let c = args.points.constraints(&r.mean, false)?;
-            kmp = Some(Kmp::new(&r, &c, KmpConfig::default())?);
-            dmp = None;
-            reference = r.mean.clone();
-            covariances = Some(r.covariances);
-            demos = d;
-            constraints = c;
-        }
-    }
-    let adapter = match (&dmp, &kmp) {
-        (Some(d), _) => Adapter::Dmp {
-            dmp: d,
-            start: constraints
-                .start
-                .as_ref()
-                .expect("DMP start")
-                .position
-                .clone(),
-            goal: constraints.end.as_ref().expect("DMP end").position.clone(),
-        },
-        (_, Some(k)) => Adapter::Kmp(k),
-        _ => unreachable!("one model is built"),
-    };
-    let encoder = if metric == MetricKind::Learned {
+    let (primitive, demos) = args
+        .source
+        .fit(args.model, args.dmp_scaling, &args.points)?;
+    let reference = primitive.reference();
+    let constraints = primitive.constraints();
+    let encoder = if matches!(metric, MetricKind::Learned | MetricKind::LearnedConstrained) {
         Some(crate::models::load_encoder(args.weights.as_deref(), reference.dim())?.0)
     } else {
         None
     };
-    let objective = Objective::new(
-        adapter,
-        &reference,
-        metric,
-        encoder.as_ref(),
-        covariances.as_deref(),
-    )?;
+    let objective = Objective::new(&primitive, metric, encoder.as_ref())?;
     let init = match &args.init {
         Some(s) => {
             let p = parse_point(s)?;
@@ -187,15 +136,15 @@ pub fn run(args: &TuneArgs) -> Result<()> {
     })?;
     bar.finish_and_clear();
     let seconds = started.elapsed().as_secs_f64();
-    let best = objective.adapter().adapt(report.best_theta)?;
-    let initial = objective.adapter().adapt(report.initial_theta)?;
-    let costs = tuner::Costs::of(&best, &reference, covariances.as_deref(), encoder.as_ref())?;
-    let judgement = siamese::judge::judge(&reference, &best, &constraints)?;
+    let best = primitive.adapt(report.best_theta)?;
+    let initial = primitive.adapt(report.initial_theta)?;
+    let costs = primitive.costs(&best, encoder.as_ref())?;
+    let judgement = siamese::judge::judge(reference, &best, constraints)?;
     if let Some(path) = &args.out {
         io::csv::write(path, std::slice::from_ref(&best))?;
     }
     if let Some(dir) = &args.plot {
-        figures(dir, args, &report, &demos, &initial, &best, &constraints)?;
+        figures(dir, args, &report, &demos, &initial, &best, constraints)?;
     }
     let out = json!({
         "model": args.model.name(),
@@ -283,7 +232,7 @@ fn figures(
         &dir.join("adapted.png"),
         &title,
         &curves,
-        &desired_positions(constraints),
+        &plot::desired_positions(constraints),
     )?;
     let costs: Vec<f64> = report.history.iter().map(|e| e.cost).collect();
     plot::cost_curve(

@@ -9,8 +9,7 @@ use tuner::MetricKind;
 
 use harness::experiments::{ABRUPT_JERK_RATIO, DISTORTED_SHAPE, MISSED_CONSTRAINT};
 use harness::tuning_experiments::{
-    DrawPlan, TuningReport, baseline, cases, draw_tallies, initialisation_spread, optimizer,
-    tuned_run,
+    DrawPlan, TuningReport, cases, draw_tallies, initialisation_spread, optimizer, tuned_run,
 };
 
 use crate::args::{ExperimentArgs, demo_sets};
@@ -42,7 +41,7 @@ pub fn run(args: &ExperimentArgs) -> Result<()> {
         for bo in [false, true] {
             let tuning = optimizer(&gd, bo, Theta::DEFAULT, 0);
             let optimizer = tuning.kind().name();
-            for kind in [learned_kind, baseline(case)] {
+            for kind in [learned_kind, case.primitive.baseline()] {
                 eprintln!("E2/E3 {} {optimizer} {}", case.name, kind.name());
                 let (run, report, best) = tuned_run(case, kind, &tuning, &encoder)?;
                 if kind == learned_kind {
@@ -126,7 +125,7 @@ pub fn run(args: &ExperimentArgs) -> Result<()> {
             &args.out.join(format!("e23-{}-adapted.png", case.name)),
             &format!("E2/E3 {}", case.name),
             &curves,
-            &crate::adapt::desired_xy(&case.constraints),
+            &crate::plot::desired_xy(case.constraints()),
         )?;
     }
 

@@ -3,8 +3,8 @@
 
 use lfd_core::gmm::GmmConfig;
 use lfd_core::gmr::{self, DEFAULT_REFERENCE_POINTS};
-use lfd_core::kmp::{Kmp, KmpConfig};
-use lfd_core::{Constraints, GpDmp, Theta, Trajectory, ViaPoint, Waypoint, metrics};
+use lfd_core::kmp::KmpConfig;
+use lfd_core::{Constraints, Theta, Trajectory, ViaPoint, Waypoint, metrics};
 use nalgebra::{DMatrix, DVector};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -13,7 +13,7 @@ use std::collections::BTreeMap;
 use serde::Serialize;
 use siamese::LearnedMetric;
 use siamese::judge::{Judgement, judge};
-use tuner::Adapter;
+use tuner::FittedPrimitive;
 
 use crate::error::{HarnessError, Result};
 use crate::stats::{argmin, ranks, spearman};
@@ -26,39 +26,32 @@ pub struct DemoSet {
     pub demos: Vec<Trajectory>,
 }
 
-/// A model adapted to fixed constraints, as a function of Theta.
+/// A primitive fitted to a drawn setting, as a function of Theta.
 pub struct Case {
     /// Name, e.g. `A-dmp-seed0`.
     pub name: String,
-    /// The demo (DMP) or reference mean (KMP) the metrics compare with.
-    pub reference: Trajectory,
     /// Demonstrations to draw.
     pub demos: Vec<Trajectory>,
-    /// The constraints.
-    pub constraints: Constraints,
+    /// The primitive with the setting's desired points and its reference.
+    pub primitive: FittedPrimitive,
     /// KMP reference precisions, for MLE.
     pub precisions: Option<Vec<DMatrix<f64>>>,
-    /// KMP reference covariances (the MLE objective builds its own precisions).
-    pub covariances: Option<Vec<DMatrix<f64>>>,
-    /// The model behind the adaptation.
-    pub model: CaseModel,
-}
-
-/// The movement primitive of a [`Case`] with its constraints applied.
-pub enum CaseModel {
-    /// DMP with a new start and goal.
-    Dmp(GpDmp, DVector<f64>, DVector<f64>),
-    /// KMP with its desired points inserted.
-    Kmp(Kmp),
 }
 
 impl Case {
+    /// The demo (DMP) or reference mean (KMP) the metrics compare with.
+    pub fn reference(&self) -> &Trajectory {
+        self.primitive.reference()
+    }
+
+    /// The desired points.
+    pub fn constraints(&self) -> &Constraints {
+        self.primitive.constraints()
+    }
+
     /// The adapted trajectory at `theta`.
-    pub fn adapt(&self, theta: Theta) -> lfd_core::Result<Trajectory> {
-        match &self.model {
-            CaseModel::Dmp(dmp, start, goal) => dmp.adapt(theta, start, goal),
-            CaseModel::Kmp(kmp) => kmp.predict(theta),
-        }
+    pub fn adapt(&self, theta: Theta) -> tuner::Result<Trajectory> {
+        self.primitive.adapt(theta)
     }
 
     /// The reference mapped onto the new start and end by the similarity transform: with only
@@ -66,10 +59,11 @@ impl Case {
     /// KMP cases it is a reference, not a target). `None` when the constraints lack a start or
     /// end.
     pub fn shape_preserving(&self) -> Result<Option<Trajectory>> {
-        let (Some(start), Some(end)) = (&self.constraints.start, &self.constraints.end) else {
+        let constraints = self.constraints();
+        let (Some(start), Some(end)) = (&constraints.start, &constraints.end) else {
             return Ok(None);
         };
-        let r = &self.reference;
+        let r = self.reference();
         let Some(mapped) = siamese::shape::similarity_map(
             r.positions(),
             (&r.start(), &r.end()),
@@ -82,18 +76,6 @@ impl Case {
             r.times().to_vec(),
             mapped,
         )?))
-    }
-
-    /// The tuner's view of the model.
-    pub fn adapter(&self) -> Adapter<'_> {
-        match &self.model {
-            CaseModel::Dmp(dmp, start, goal) => Adapter::Dmp {
-                dmp,
-                start: start.clone(),
-                goal: goal.clone(),
-            },
-            CaseModel::Kmp(kmp) => Adapter::Kmp(kmp),
-        }
     }
 }
 
@@ -112,20 +94,18 @@ pub fn dmp_case(set: &DemoSet, seed: u64, scaling: lfd_core::ForcingScaling) -> 
     let size = demo.extent();
     let start = demo.start() + offset(&mut rng, size, 0.1, 0.25);
     let end = demo.end() + offset(&mut rng, size, 0.1, 0.25);
-    let dmp = GpDmp::fit_scaled(&demo, scaling).map_err(|e| {
-        HarnessError::Invalid(format!(
-            "fitting the DMP to demonstration {index} of {}: {e}",
-            set.name
-        ))
-    })?;
+    let primitive = FittedPrimitive::dmp(&demo, scaling, &Constraints::start_end(start, end))
+        .map_err(|e| {
+            HarnessError::Invalid(format!(
+                "fitting the DMP to demonstration {index} of {}: {e}",
+                set.name
+            ))
+        })?;
     Ok(Case {
         name: format!("{}-dmp-seed{seed}", set.name),
-        reference: dmp.demo().clone(),
         demos: vec![demo],
-        constraints: Constraints::start_end(start.clone(), end.clone()),
+        primitive,
         precisions: None,
-        covariances: None,
-        model: CaseModel::Dmp(dmp, start, end),
     })
 }
 
@@ -165,15 +145,11 @@ pub fn kmp_case(set: &DemoSet, seed: u64) -> Result<Case> {
             mean.end() + offset(&mut rng, size, 0.1, 0.25),
         )),
     };
-    let kmp = Kmp::new(&reference, &constraints, KmpConfig::default())?;
     Ok(Case {
         name: format!("{}-kmp-seed{seed}", set.name),
-        reference: reference.mean.clone(),
         precisions: Some(metrics::precisions(&reference.covariances)?),
-        covariances: Some(reference.covariances.clone()),
+        primitive: FittedPrimitive::kmp(&reference, &constraints, KmpConfig::default())?,
         demos,
-        constraints,
-        model: CaseModel::Kmp(kmp),
     })
 }
 
@@ -218,8 +194,8 @@ pub struct Verdict {
 
 /// The judge's verdict on `adapted` as an adaptation of `case`.
 pub fn verdict(case: &Case, adapted: &Trajectory) -> Result<Verdict> {
-    let j = judge(&case.reference, adapted, &case.constraints)?;
-    let constraint_error = case.constraints.errors(adapted).max() / case.reference.extent();
+    let j = judge(case.reference(), adapted, case.constraints())?;
+    let constraint_error = case.constraints().errors(adapted).max() / case.reference().extent();
     Ok(Verdict {
         abrupt: j.jerk_ratio > ABRUPT_JERK_RATIO,
         distorted: j.shape > DISTORTED_SHAPE,
@@ -271,22 +247,22 @@ pub struct SweepSummary {
 /// Sweeps `case` over its [`sweep_grid`] with the learned metric of `encoder`: the summary,
 /// and the adapted trajectories in grid order.
 pub fn sweep(case: &Case, encoder: &siamese::Encoder) -> Result<(SweepSummary, Vec<Trajectory>)> {
-    let learned = LearnedMetric::new(encoder, &case.reference)?;
+    let learned = LearnedMetric::new(encoder, case.reference())?;
     let mut pts = Vec::new();
     let mut trajs = Vec::new();
-    for theta in sweep_grid(case.precisions.is_some()) {
+    for theta in sweep_grid(case.primitive.kind() == tuner::PrimitiveKind::Kmp) {
         let t = case.adapt(theta)?;
         let verdict = verdict(case, &t)?;
         pts.push(SweepPoint {
             theta,
             learned: learned.cost(&t)?,
-            mse: metrics::mse(&t, &case.reference)?,
+            mse: metrics::mse(&t, case.reference())?,
             mle: case
                 .precisions
                 .as_ref()
-                .map(|p| metrics::mle(&t, &case.reference, p))
+                .map(|p| metrics::mle(&t, case.reference(), p))
                 .transpose()?,
-            frechet: metrics::frechet(&t, &case.reference)?,
+            frechet: metrics::frechet(&t, case.reference())?,
             judge: verdict.judge.total,
             abrupt: verdict.abrupt,
         });
@@ -304,7 +280,7 @@ pub fn sweep(case: &Case, encoder: &siamese::Encoder) -> Result<(SweepSummary, V
         ("mse", col(&|p| p.mse)),
         ("frechet", col(&|p| p.frechet)),
     ];
-    if case.precisions.is_some() {
+    if case.primitive.kind() == tuner::PrimitiveKind::Kmp {
         metrics_list.push(("mle", col(&|p| p.mle.unwrap_or(f64::NAN))));
     }
     for (name, v) in &metrics_list {
@@ -317,7 +293,7 @@ pub fn sweep(case: &Case, encoder: &siamese::Encoder) -> Result<(SweepSummary, V
     }
     // a pair where the classic metric prefers the worse adaptation and the learned one the
     // better, the better one free of abrupt changes (a spiky "better" shows nothing)
-    let classic = if case.precisions.is_some() {
+    let classic = if case.primitive.kind() == tuner::PrimitiveKind::Kmp {
         col(&|p| p.mle.unwrap_or(f64::NAN))
     } else {
         col(&|p| p.mse)

@@ -11,13 +11,13 @@ use std::time::Instant;
 
 use lfd_core::gmm::GmmConfig;
 use lfd_core::gmr::{self, Reference};
-use lfd_core::kmp::{Kmp, KmpConfig};
+use lfd_core::kmp::KmpConfig;
 use lfd_core::{ConstraintErrors, GpDmp, TaskFrame, Trajectory, Waypoint, metrics};
 use serde::Serialize;
 use sim::controller::SceneFrame;
 use sim::task_frame::{FrameChoice, shape_map};
 use sim::{Primitive, Task};
-use tuner::{Adapter, MetricKind, Objective, TuneReport};
+use tuner::{FittedPrimitive, MetricKind, Objective, TuneReport};
 
 use crate::error::{HarnessError, Result};
 use crate::tuning::{Plan, learned_cost};
@@ -25,9 +25,14 @@ use crate::tuning::{Plan, learned_cost};
 /// The classic metric the paper compares the learned one with for a primitive: MSE against
 /// the demonstration (DMP), MLE against the GMR reference (KMP).
 pub fn baseline(primitive: Primitive) -> MetricKind {
+    primitive_kind(primitive).baseline()
+}
+
+/// Which of the method's primitives a task's `primitive` is.
+pub fn primitive_kind(primitive: Primitive) -> tuner::PrimitiveKind {
     match primitive {
-        Primitive::Dmp => MetricKind::Mse,
-        Primitive::Kmp { .. } => MetricKind::Mle,
+        Primitive::Dmp => tuner::PrimitiveKind::Dmp,
+        Primitive::Kmp { .. } => tuner::PrimitiveKind::Kmp,
     }
 }
 
@@ -159,41 +164,26 @@ pub fn run_setting<T: Task>(
     let constraints = frame.constraints_to_frame(&world_constraints)?;
     let point = |w: &Option<Waypoint>| w.as_ref().map(|w| w.position.clone());
     let (tuning, adapted_in_frame) = match plan {
-        Plan::Adapt(optimizer) => match &demos.reference {
-            None => {
-                let (Some(start), Some(goal)) =
-                    (point(&constraints.start), point(&constraints.end))
-                else {
-                    return Err(HarnessError::Invalid(format!(
-                        "a {} setting needs a start and an end for the DMP",
-                        T::NAME
-                    )));
-                };
-                let dmp = GpDmp::fit(target)?;
-                let adapter = Adapter::Dmp {
-                    dmp: &dmp,
-                    start,
-                    goal,
-                };
-                let objective = Objective::new(adapter, target, metric, encoder, None)?;
-                let tuning = optimizer.minimise(&objective, &lfd_core::ThetaBounds::DEFAULT)?;
-                let adapted = objective.adapter().adapt(tuning.best_theta)?;
-                (Some(tuning), adapted)
-            }
-            Some(reference) => {
-                let kmp = Kmp::new(reference, &constraints, KmpConfig::default())?;
-                let objective = Objective::new(
-                    Adapter::Kmp(&kmp),
-                    &reference.mean,
-                    metric,
-                    encoder,
-                    Some(&reference.covariances),
-                )?;
-                let tuning = optimizer.minimise(&objective, &lfd_core::ThetaBounds::DEFAULT)?;
-                let adapted = kmp.predict(tuning.best_theta)?;
-                (Some(tuning), adapted)
-            }
-        },
+        Plan::Adapt(optimizer) => {
+            let primitive = match &demos.reference {
+                None => {
+                    if point(&constraints.start).is_none() || point(&constraints.end).is_none() {
+                        return Err(HarnessError::Invalid(format!(
+                            "a {} setting needs a start and an end for the DMP",
+                            T::NAME
+                        )));
+                    }
+                    FittedPrimitive::from_dmp(GpDmp::fit(target)?, &constraints)?
+                }
+                Some(reference) => {
+                    FittedPrimitive::kmp(reference, &constraints, KmpConfig::default())?
+                }
+            };
+            let objective = Objective::new(&primitive, metric, encoder)?;
+            let tuning = optimizer.minimise(&objective, &lfd_core::ThetaBounds::DEFAULT)?;
+            let adapted = primitive.adapt(tuning.best_theta)?;
+            (Some(tuning), adapted)
+        }
         Plan::ShapeMap => {
             let (Some(start), Some(end)) = (point(&constraints.start), point(&constraints.end))
             else {

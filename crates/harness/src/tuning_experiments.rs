@@ -58,16 +58,6 @@ pub struct TunedRun {
     pub seconds: f64,
 }
 
-/// The classic metric a case is compared with: MLE where the case has a probabilistic
-/// reference (KMP), MSE otherwise.
-pub fn baseline(case: &Case) -> MetricKind {
-    if case.precisions.is_some() {
-        MetricKind::Mle
-    } else {
-        MetricKind::Mse
-    }
-}
-
 /// The optimizer E2–E4 run: `gd` with `config`'s step rule from `init`, or BO with `seed`.
 pub fn optimizer(gd: &GdConfig, bo: bool, init: Theta, seed: u64) -> Optimizer {
     if bo {
@@ -89,17 +79,11 @@ pub fn tuned_run(
     encoder: &siamese::Encoder,
 ) -> Result<(TunedRun, TuneReport, Trajectory)> {
     let started = std::time::Instant::now();
-    let objective = Objective::new(
-        case.adapter(),
-        &case.reference,
-        kind,
-        Some(encoder),
-        case.covariances.as_deref(),
-    )?;
+    let objective = Objective::new(&case.primitive, kind, Some(encoder))?;
     let report = optimizer.minimise(&objective, &ThetaBounds::DEFAULT)?;
     let default_cost = objective.value(Theta::DEFAULT)?;
     let best = case.adapt(report.best_theta)?;
-    let metric = siamese::LearnedMetric::new(encoder, &case.reference)?;
+    let metric = siamese::LearnedMetric::new(encoder, case.reference())?;
     let learned = metric.cost(&best)?;
     let at_default = case.adapt(Theta::DEFAULT)?;
     let default_learned = metric.cost(&at_default)?;
@@ -275,10 +259,11 @@ pub fn draw_tallies(
                         &learned_run
                     }
                 };
-                let classic = match find(baseline(case)) {
+                let classic = match find(case.primitive.baseline()) {
                     Some(r) => r,
                     None => {
-                        classic_run = tuned_run(case, baseline(case), &optimizer, encoder)?.0;
+                        classic_run =
+                            tuned_run(case, case.primitive.baseline(), &optimizer, encoder)?.0;
                         &classic_run
                     }
                 };

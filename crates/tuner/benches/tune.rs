@@ -6,31 +6,24 @@
 use criterion::{Criterion, criterion_group, criterion_main};
 use lfd_core::gmm::GmmConfig;
 use lfd_core::gmr::{self, DEFAULT_REFERENCE_POINTS};
-use lfd_core::kmp::{Kmp, KmpConfig};
+use lfd_core::kmp::KmpConfig;
 use lfd_core::letters::letter_demos;
 use lfd_core::{Constraints, GpDmp, ThetaBounds, ViaPoint, Waypoint};
 use nalgebra::dvector;
 use siamese::Encoder;
-use tuner::{Adapter, BoConfig, GdConfig, MetricKind, Objective};
+use tuner::{BoConfig, FittedPrimitive, GdConfig, MetricKind, Objective};
 
 fn bench(c: &mut Criterion) {
     let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
         .join("../../assets/models/letters.safetensors");
     let enc = Encoder::load(&path, 2).expect("weights").0;
     let demo = letter_demos('A', 10, 0).expect("letters").remove(0);
-    let dmp = GpDmp::fit(&demo).expect("dmp");
-    let obj = Objective::new(
-        Adapter::Dmp {
-            dmp: &dmp,
-            start: dvector![-5.0, -12.0],
-            goal: dvector![1.0, -1.0],
-        },
-        &demo,
-        MetricKind::Learned,
-        Some(&enc),
-        None,
+    let dmp = FittedPrimitive::from_dmp(
+        GpDmp::fit(&demo).expect("dmp"),
+        &Constraints::start_end(dvector![-5.0, -12.0], dvector![1.0, -1.0]),
     )
-    .expect("objective");
+    .expect("dmp");
+    let obj = Objective::new(&dmp, MetricKind::Learned, Some(&enc)).expect("objective");
     let bounds = ThetaBounds::DEFAULT;
     c.bench_function("auto_dmp_gd_30", |b| {
         b.iter(|| tuner::gradient_descent(&obj, &bounds, &GdConfig::default()).expect("gd"))
@@ -53,15 +46,8 @@ fn bench(c: &mut Criterion) {
             }],
             end: Some(Waypoint::position(dvector![3.0, -1.0])),
         };
-        let kmp = Kmp::new(&r, &cons, KmpConfig::default()).expect("kmp");
-        let obj = Objective::new(
-            Adapter::Kmp(&kmp),
-            &r.mean,
-            MetricKind::Learned,
-            Some(&enc),
-            None,
-        )
-        .expect("objective");
+        let kmp = FittedPrimitive::kmp(&r, &cons, KmpConfig::default()).expect("kmp");
+        let obj = Objective::new(&kmp, MetricKind::Learned, Some(&enc)).expect("objective");
         c.bench_function(name, |b| {
             b.iter(|| {
                 tuner::bayesian_optimization(&obj, &bounds, &BoConfig::default()).expect("bo")

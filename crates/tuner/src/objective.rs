@@ -1,54 +1,12 @@
-//! What a tuner minimises: an [`Adapter`] (DMP or KMP) scored by a [`MetricKind`] against a
-//! reference, with the exact log-space gradient where the metric has one.
+//! What a tuner minimises: a [`FittedPrimitive`]'s adaptation scored by a [`MetricKind`]
+//! against its reference, with the exact log-space gradient where the metric has one.
 
-use lfd_core::kmp::Kmp;
-use lfd_core::{Constraints, GpDmp, Theta, ThetaDerivatives, Trajectory, metrics};
-use nalgebra::{DMatrix, DVector};
+use lfd_core::{Constraints, Theta, Trajectory, metrics};
+use nalgebra::DMatrix;
 use serde::{Deserialize, Serialize};
 use siamese::LearnedMetric;
 
-use crate::{Result, TuneError};
-
-/// What produces an adapted trajectory for a `Theta`.
-pub enum Adapter<'a> {
-    /// DMP with fixed new start and goal.
-    Dmp {
-        /// The learned DMP.
-        dmp: &'a GpDmp,
-        /// New start.
-        start: DVector<f64>,
-        /// New goal.
-        goal: DVector<f64>,
-    },
-    /// KMP with its desired points already inserted.
-    Kmp(&'a Kmp),
-}
-
-impl Adapter<'_> {
-    /// The adapted trajectory.
-    pub fn adapt(&self, theta: Theta) -> Result<Trajectory> {
-        Ok(match self {
-            Adapter::Dmp { dmp, start, goal } => dmp.adapt(theta, start, goal)?,
-            Adapter::Kmp(k) => k.predict(theta)?,
-        })
-    }
-
-    /// The desired points the adapter is asked to meet.
-    pub fn constraints(&self) -> Constraints {
-        match self {
-            Adapter::Dmp { start, goal, .. } => Constraints::start_end(start.clone(), goal.clone()),
-            Adapter::Kmp(k) => k.constraints().clone(),
-        }
-    }
-
-    /// The adapted trajectory and its exact `Theta` derivatives.
-    pub fn adapt_with_derivatives(&self, theta: Theta) -> Result<(Trajectory, ThetaDerivatives)> {
-        Ok(match self {
-            Adapter::Dmp { dmp, start, goal } => dmp.adapt_with_derivatives(theta, start, goal)?,
-            Adapter::Kmp(k) => k.predict_with_derivatives(theta)?,
-        })
-    }
-}
+use crate::{FittedPrimitive, Result, TuneError};
 
 /// The cost a tuner minimises.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
@@ -131,30 +89,30 @@ impl Costs {
 enum Scorer<'a> {
     Learned(LearnedMetric<'a>),
     /// The learned metric, the desired points and `1 / r^2`.
-    LearnedConstrained(LearnedMetric<'a>, Box<Constraints>, f64),
+    LearnedConstrained(LearnedMetric<'a>, &'a Constraints, f64),
     Mse,
     Mle(Vec<DMatrix<f64>>),
     Frechet,
 }
 
-/// An adapter and a metric against a reference (the demo for DMP, the GMR mean for KMP).
+/// A fitted primitive and a metric against its reference (the demo for DMP, the GMR mean for
+/// KMP).
 pub struct Objective<'a> {
-    adapter: Adapter<'a>,
+    primitive: &'a FittedPrimitive,
     reference: &'a Trajectory,
     scorer: Scorer<'a>,
     kind: MetricKind,
 }
 
 impl<'a> Objective<'a> {
-    /// Builds an objective. `encoder` is needed for [`MetricKind::Learned`], `covariances` (the
-    /// reference's) for [`MetricKind::Mle`].
+    /// Builds an objective. `encoder` is needed for the learned metrics; MLE needs the
+    /// reference's covariances (a KMP primitive).
     pub fn new(
-        adapter: Adapter<'a>,
-        reference: &'a Trajectory,
+        primitive: &'a FittedPrimitive,
         kind: MetricKind,
         encoder: Option<&'a siamese::Encoder>,
-        covariances: Option<&[DMatrix<f64>]>,
     ) -> Result<Self> {
+        let reference = primitive.reference();
         let scorer = match kind {
             MetricKind::Learned => {
                 let enc = encoder.ok_or_else(|| {
@@ -169,13 +127,13 @@ impl<'a> Objective<'a> {
                 let radius = siamese::frame::DemoFrame::of(reference)?.scale;
                 Scorer::LearnedConstrained(
                     LearnedMetric::new(enc, reference)?,
-                    Box::new(adapter.constraints()),
+                    primitive.constraints(),
                     1.0 / (radius * radius),
                 )
             }
             MetricKind::Mse => Scorer::Mse,
             MetricKind::Mle => {
-                let c = covariances.ok_or_else(|| {
+                let c = primitive.covariances().ok_or_else(|| {
                     TuneError::Invalid("MLE needs reference covariances (KMP)".into())
                 })?;
                 Scorer::Mle(metrics::precisions(c)?)
@@ -183,7 +141,7 @@ impl<'a> Objective<'a> {
             MetricKind::Frechet => Scorer::Frechet,
         };
         Ok(Objective {
-            adapter,
+            primitive,
             reference,
             scorer,
             kind,
@@ -195,9 +153,9 @@ impl<'a> Objective<'a> {
         self.kind
     }
 
-    /// The adapter.
-    pub fn adapter(&self) -> &Adapter<'a> {
-        &self.adapter
+    /// The primitive it adapts.
+    pub fn primitive(&self) -> &'a FittedPrimitive {
+        self.primitive
     }
 
     /// The cost of an adapted trajectory.
@@ -216,12 +174,12 @@ impl<'a> Objective<'a> {
 
     /// Cost at `theta`.
     pub fn value(&self, theta: Theta) -> Result<f64> {
-        self.score(&self.adapter.adapt(theta)?)
+        self.score(&self.primitive.adapt(theta)?)
     }
 
     /// Cost and its exact gradient with respect to `[ln k_h, ln lambda]`.
     pub fn value_and_log_gradient(&self, theta: Theta) -> Result<(f64, [f64; 2])> {
-        let (adapted, d) = self.adapter.adapt_with_derivatives(theta)?;
+        let (adapted, d) = self.primitive.adapt_with_derivatives(theta)?;
         let (cost, gp, gv) = match &self.scorer {
             Scorer::Learned(m) => m.cost_and_gradient(&adapted)?,
             Scorer::LearnedConstrained(m, c, inv_r2) => {

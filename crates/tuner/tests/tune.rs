@@ -2,12 +2,12 @@
 
 use lfd_core::gmm::GmmConfig;
 use lfd_core::gmr;
-use lfd_core::kmp::{Kmp, KmpConfig};
+use lfd_core::kmp::KmpConfig;
 use lfd_core::letters::letter_demos;
 use lfd_core::{Constraints, GpDmp, Theta, ThetaBounds, Trajectory, ViaPoint, Waypoint};
 use nalgebra::dvector;
 use siamese::{Encoder, EncoderConfig};
-use tuner::{Adapter, BoConfig, GdConfig, MetricKind, Objective};
+use tuner::{BoConfig, FittedPrimitive, GdConfig, MetricKind, Objective};
 
 fn shipped_encoder() -> Encoder {
     let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
@@ -15,20 +15,10 @@ fn shipped_encoder() -> Encoder {
     Encoder::load(&path, 2).expect("shipped letter weights").0
 }
 
-/// The learned cost of the README's example: A's first demo from (-5, -12) to (1, -1).
-fn readme_a_objective<'a>(dmp: &'a GpDmp, demo: &'a Trajectory, enc: &'a Encoder) -> Objective<'a> {
-    Objective::new(
-        Adapter::Dmp {
-            dmp,
-            start: dvector![-5.0, -12.0],
-            goal: dvector![1.0, -1.0],
-        },
-        demo,
-        MetricKind::Learned,
-        Some(enc),
-        None,
-    )
-    .unwrap()
+/// The README's example: A's first demo adapted from (-5, -12) to (1, -1).
+fn readme_a(demo: &Trajectory) -> FittedPrimitive {
+    let c = Constraints::start_end(dvector![-5.0, -12.0], dvector![1.0, -1.0]);
+    FittedPrimitive::from_dmp(GpDmp::fit(demo).unwrap(), &c).unwrap()
 }
 
 fn check_log_gradient(obj: &Objective, theta: Theta, tol: f64) {
@@ -54,17 +44,13 @@ fn check_log_gradient(obj: &Objective, theta: Theta, tol: f64) {
 #[test]
 fn objective_gradients_are_exact() {
     let demo = letter_demos('A', 1, 2).unwrap().remove(0);
-    let dmp = GpDmp::fit(&demo).unwrap();
+    let c = Constraints::start_end(dvector![-9.0, -11.0], dvector![0.0, -1.0]);
+    let dmp = FittedPrimitive::from_dmp(GpDmp::fit(&demo).unwrap(), &c).unwrap();
     let enc = Encoder::new(EncoderConfig::letters(), 3).unwrap();
-    let adapter = || Adapter::Dmp {
-        dmp: &dmp,
-        start: dvector![-9.0, -11.0],
-        goal: dvector![0.0, -1.0],
-    };
-    let mse = Objective::new(adapter(), &demo, MetricKind::Mse, None, None).unwrap();
+    let mse = Objective::new(&dmp, MetricKind::Mse, None).unwrap();
     check_log_gradient(&mse, Theta::new(50.0, 0.1), 1e-5);
     // the encoder computes in f32: its gradient agrees to single-precision accuracy
-    let learned = Objective::new(adapter(), &demo, MetricKind::Learned, Some(&enc), None).unwrap();
+    let learned = Objective::new(&dmp, MetricKind::Learned, Some(&enc)).unwrap();
     check_log_gradient(&learned, Theta::new(50.0, 0.1), 2e-2);
 
     let demos = letter_demos('G', 5, 0).unwrap();
@@ -77,17 +63,10 @@ fn objective_gradients_are_exact() {
         }],
         end: Some(Waypoint::position(dvector![3.0, 1.0])),
     };
-    let kmp = Kmp::new(&r, &c, KmpConfig::default()).unwrap();
-    let mle = Objective::new(
-        Adapter::Kmp(&kmp),
-        &r.mean,
-        MetricKind::Mle,
-        None,
-        Some(&r.covariances),
-    )
-    .unwrap();
+    let kmp = FittedPrimitive::kmp(&r, &c, KmpConfig::default()).unwrap();
+    let mle = Objective::new(&kmp, MetricKind::Mle, None).unwrap();
     check_log_gradient(&mle, Theta::new(20.0, 0.5), 1e-4);
-    let fr = Objective::new(Adapter::Kmp(&kmp), &r.mean, MetricKind::Frechet, None, None).unwrap();
+    let fr = Objective::new(&kmp, MetricKind::Frechet, None).unwrap();
     assert!(fr.value_and_log_gradient(Theta::DEFAULT).is_err());
 
     // The composite: L plus the weighted squared constraint errors, with its exact gradient. A
@@ -103,26 +82,12 @@ fn objective_gradients_are_exact() {
         }],
         ..c
     };
-    let kmp = Kmp::new(&r, &c, KmpConfig::default()).unwrap();
-    let composite = Objective::new(
-        Adapter::Kmp(&kmp),
-        &r.mean,
-        MetricKind::LearnedConstrained,
-        Some(&enc),
-        None,
-    )
-    .unwrap();
-    let plain = Objective::new(
-        Adapter::Kmp(&kmp),
-        &r.mean,
-        MetricKind::Learned,
-        Some(&enc),
-        None,
-    )
-    .unwrap();
+    let kmp = FittedPrimitive::kmp(&r, &c, KmpConfig::default()).unwrap();
+    let composite = Objective::new(&kmp, MetricKind::LearnedConstrained, Some(&enc)).unwrap();
+    let plain = Objective::new(&kmp, MetricKind::Learned, Some(&enc)).unwrap();
     let radius = r.mean.rms_radius();
     let theta = Theta::new(20.0, 0.5);
-    let adapted = kmp.predict(theta).unwrap();
+    let adapted = kmp.adapt(theta).unwrap();
     let (e2, _) = c.squared_error_and_gradient(&adapted);
     assert!(
         c.errors(&adapted).max() > 0.05 * radius,
@@ -137,9 +102,9 @@ fn objective_gradients_are_exact() {
 fn gd_and_bo_lower_the_learned_cost_of_a_dmp_adaptation() {
     let enc = shipped_encoder();
     let demo = letter_demos('A', 10, 0).unwrap().remove(0);
-    let dmp = GpDmp::fit(&demo).unwrap();
     let g = dvector![1.0, -1.0];
-    let obj = readme_a_objective(&dmp, &demo, &enc);
+    let dmp = readme_a(&demo);
+    let obj = Objective::new(&dmp, MetricKind::Learned, Some(&enc)).unwrap();
     let bounds = ThetaBounds::DEFAULT;
     let gd = tuner::gradient_descent(&obj, &bounds, &GdConfig::default()).unwrap();
     assert_eq!(gd.history.len(), 31);
@@ -163,9 +128,7 @@ fn gd_and_bo_lower_the_learned_cost_of_a_dmp_adaptation() {
     );
     let again = tuner::bayesian_optimization(&obj, &bounds, &bo_cfg).unwrap();
     assert_eq!(bo.best_theta, again.best_theta, "same seed, same result");
-    let best = dmp
-        .adapt(bo.best_theta, &dvector![-5.0, -12.0], &g)
-        .unwrap();
+    let best = dmp.adapt(bo.best_theta).unwrap();
     assert!((best.end() - &g).norm() < 0.05 * demo.extent());
 }
 
@@ -175,8 +138,8 @@ fn gd_and_bo_lower_the_learned_cost_of_a_dmp_adaptation() {
 fn line_search_descends_where_a_fixed_step_overshoots() {
     let enc = shipped_encoder();
     let demo = letter_demos('A', 10, 0).unwrap().remove(0);
-    let dmp = GpDmp::fit(&demo).unwrap();
-    let obj = readme_a_objective(&dmp, &demo, &enc);
+    let dmp = readme_a(&demo);
+    let obj = Objective::new(&dmp, MetricKind::Learned, Some(&enc)).unwrap();
     let bounds = ThetaBounds::DEFAULT;
     let config = |line_search| GdConfig {
         learning_rate: 50.0,
@@ -212,19 +175,8 @@ fn line_search_descends_where_a_fixed_step_overshoots() {
 #[test]
 fn hostile_optimizer_settings_are_refused() {
     let demo = letter_demos('A', 1, 0).unwrap().remove(0);
-    let dmp = GpDmp::fit(&demo).unwrap();
-    let objective = Objective::new(
-        Adapter::Dmp {
-            dmp: &dmp,
-            start: dvector![-5.0, -12.0],
-            goal: dvector![1.0, -1.0],
-        },
-        &demo,
-        MetricKind::Mse,
-        None,
-        None,
-    )
-    .unwrap();
+    let dmp = readme_a(&demo);
+    let objective = Objective::new(&dmp, MetricKind::Mse, None).unwrap();
     let bounds = ThetaBounds::DEFAULT;
     for learning_rate in [-5.0, 0.0, f64::NAN, f64::INFINITY] {
         let config = GdConfig {
