@@ -1,12 +1,15 @@
 //! The workspace's layout holds: crates depend in one direction (`lfd-core` <- `siamese` <-
-//! `tuner`; `sim` on `lfd-core` only; `harness` on all four; `xtask` on `harness`), no two
+//! `tuner`; `sim` on `lfd-core` only; `harness` on all four; `viz` beside it, drawing what
+//! `lfd-core`, `tuner` and `sim` give; `xtask` on `harness` and `viz`), no two
 //! sibling modules of a crate use each other, directly or around a cycle, and no module uses its
 //! parent's items (the crate root's re-exports aside).
 
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};
 
-const CRATES: [&str; 6] = ["lfd-core", "siamese", "tuner", "sim", "harness", "xtask"];
+const CRATES: [&str; 7] = [
+    "lfd-core", "siamese", "tuner", "sim", "harness", "viz", "xtask",
+];
 
 fn root() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("..")
@@ -43,9 +46,10 @@ fn crates_depend_in_the_documented_direction() {
         ("tuner", &["lfd-core", "siamese"][..]),
         ("sim", &["lfd-core"][..]),
         ("harness", &["lfd-core", "siamese", "tuner", "sim"][..]),
+        ("viz", &["lfd-core", "tuner", "sim"][..]),
         (
             "xtask",
-            &["lfd-core", "siamese", "tuner", "sim", "harness"][..],
+            &["lfd-core", "siamese", "tuner", "sim", "harness", "viz"][..],
         ),
     ]);
     for (name, allowed) in &allowed {
@@ -60,6 +64,7 @@ fn crates_depend_in_the_documented_direction() {
         );
     }
     assert!(dependencies("xtask").contains("harness"));
+    assert!(dependencies("xtask").contains("viz"));
     assert!(dependencies("harness").contains("sim"));
 }
 

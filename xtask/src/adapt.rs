@@ -9,7 +9,7 @@ use serde_json::{Value, json};
 use tuner::PrimitiveKind;
 
 use crate::demos::{DemoArgs, PointArgs};
-use crate::plot::{self, Curve};
+use viz::plot::{self, Curve};
 
 /// Flags of `cargo xtask adapt`.
 #[derive(Args, Debug)]

@@ -350,24 +350,24 @@ fn mistake_figures(
                     if p.abrupt { ", abrupt" } else { "" }
                 )
             };
-            let mut curves = crate::plot::demo_curves(&case.demos);
-            curves.push(crate::plot::Curve {
+            let mut curves = viz::plot::demo_curves(&case.demos);
+            curves.push(viz::plot::Curve {
                 label: label(a, "judge prefers"),
                 trajectory: &good,
-                color: crate::plot::ADAPTED,
+                color: viz::plot::ADAPTED,
                 width: 3,
             });
-            curves.push(crate::plot::Curve {
+            curves.push(viz::plot::Curve {
                 label: label(b, "learned prefers"),
                 trajectory: &bad,
-                color: crate::plot::BASELINE,
+                color: viz::plot::BASELINE,
                 width: 3,
             });
-            crate::plot::xy(
+            viz::plot::xy(
                 &args.out.join(format!("cv-{primitive}-mistake-{k}.png")),
                 &format!("{}: judge gap {gap:.2}", case.name),
                 &curves,
-                &crate::plot::desired_xy(case.constraints()),
+                &viz::plot::desired_xy(case.constraints()),
             )?;
         }
     }

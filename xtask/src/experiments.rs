@@ -12,7 +12,7 @@ use serde_json::json;
 
 use crate::args::{ExperimentArgs, demo_sets};
 use crate::models::load_encoder;
-use crate::plot::{self, Curve};
+use viz::plot::{self, Curve};
 
 /// Runs `cargo xtask experiments`.
 pub fn run(args: &ExperimentArgs) -> Result<()> {
@@ -87,7 +87,7 @@ fn metric(args: &ExperimentArgs) -> Result<()> {
                     &args.out.join(format!("e1-{}-pair.png", case.name)),
                     &format!("E1 {}", case.name),
                     &curves,
-                    &crate::plot::desired_xy(case.constraints()),
+                    &viz::plot::desired_xy(case.constraints()),
                 )?;
             }
             summaries.push(summary);

@@ -27,8 +27,6 @@ mod demos;
 mod experiments;
 mod models;
 mod physics_training;
-mod plot;
-mod record;
 mod regress;
 mod robot;
 mod simulate;

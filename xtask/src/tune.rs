@@ -14,7 +14,7 @@ use tuner::{
 
 use crate::args::parse_point;
 use crate::demos::{DemoArgs, PointArgs};
-use crate::plot::{self, Curve};
+use viz::plot::{self, Curve};
 
 /// Flags of `cargo xtask tune`.
 #[derive(Args, Debug)]

@@ -14,7 +14,7 @@ use harness::tuning_experiments::{
 
 use crate::args::{ExperimentArgs, demo_sets};
 use crate::models::load_encoder;
-use crate::plot::{self, Curve};
+use viz::plot::{self, Curve};
 
 /// Runs E2–E4 and writes `e2-e4-letters.md` and `.json` with figures into `args.out`.
 pub fn run(args: &ExperimentArgs) -> Result<()> {
@@ -125,7 +125,7 @@ pub fn run(args: &ExperimentArgs) -> Result<()> {
             &args.out.join(format!("e23-{}-adapted.png", case.name)),
             &format!("E2/E3 {}", case.name),
             &curves,
-            &crate::plot::desired_xy(case.constraints()),
+            &viz::plot::desired_xy(case.constraints()),
         )?;
     }
 

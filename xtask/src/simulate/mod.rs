@@ -196,7 +196,7 @@ fn simulate<T: Shown>(scenario: &Path, asked: &[MetricKind], flags: &RunFlags) -
     // The shipped letter weights are 2-D; a 3-D path is scored over its coordinate planes.
     let (encoder, _) = crate::models::load_encoder(flags.weights.as_deref(), 3)?;
     let demos = TaskDemos::new(&task, flags.frame.choice())?;
-    let mut recorder = crate::record::Recorder::new(flags.rerun.as_deref())?;
+    let mut recorder = viz::record::Recorder::new(flags.rerun.as_deref())?;
     recorder.static_scene(&demos.world)?;
     let bar = progress(
         task.settings().len() * (metrics.len() + reference_plans().len()),
@@ -314,7 +314,7 @@ fn tuned_runs<T: sim::Task>(
     metrics: &[MetricKind],
     optimizer: Optimizer,
     encoder: &siamese::Encoder,
-    recorder: &mut crate::record::Recorder,
+    recorder: &mut viz::record::Recorder,
     bar: &ProgressBar,
     marks: impl Fn(&T::Setting) -> SceneMarks,
 ) -> Result<Vec<TaskRun<T::Outcome>>> {

@@ -9,7 +9,7 @@ use sim::controller::PhaseTracking;
 use sim::peg::{PegOutcome, PegScenario};
 
 use super::shown::{SceneMarks, Shown, table_box};
-use crate::plot::{self, Curve};
+use viz::plot::{self, Curve};
 
 impl Shown for PegScenario {
     fn load(path: &Path, package_paths: &[PathBuf]) -> Result<Self> {

@@ -7,7 +7,7 @@ use anyhow::Result;
 use harness::TaskRun;
 
 /// What a recording shows of a setting besides the arm: boxes, and named desired points.
-pub type SceneMarks = (crate::record::StaticBoxes, Vec<(&'static str, [f64; 3])>);
+pub type SceneMarks = (viz::record::StaticBoxes, Vec<(&'static str, [f64; 3])>);
 
 /// What `sim` shows of a task beyond what every task shares.
 pub trait Shown: sim::Task {

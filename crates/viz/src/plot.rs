@@ -6,9 +6,14 @@
 use std::path::Path;
 use std::sync::OnceLock;
 
-use anyhow::{Context, Result, bail};
+use crate::{Result, VizError};
 use lfd_core::Trajectory;
 use plotters::prelude::*;
+
+/// The plotting backend's error, as the figure's.
+fn draw_error(e: impl std::fmt::Debug) -> VizError {
+    VizError::Draw(format!("{e:?}"))
+}
 
 /// One curve of a figure.
 pub struct Curve<'a> {
@@ -193,7 +198,10 @@ pub fn plane(
         .unwrap_or("")
         .to_ascii_lowercase();
     if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
-        std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
+        std::fs::create_dir_all(dir).map_err(|source| VizError::Io {
+            path: dir.display().to_string(),
+            source,
+        })?;
     }
     // draw to a temporary name, then rename: no half-written figure is left behind
     let staged = lfd_core::io::StagedOutput::new(path)?;
@@ -213,7 +221,7 @@ pub fn plane(
             points,
             axes,
         )?,
-        _ => bail!("{}: figures are written as .png or .svg", path.display()),
+        _ => return Err(VizError::Format(path.display().to_string())),
     }
     staged.commit()?;
     Ok(())
@@ -230,7 +238,7 @@ where
     DB::ErrorType: 'static,
 {
     let text = font_available();
-    root.fill(&WHITE).map_err(|e| anyhow::anyhow!("{e:?}"))?;
+    root.fill(&WHITE).map_err(draw_error)?;
     let (mut x0, mut x1, mut y0, mut y1) = (
         f64::INFINITY,
         f64::NEG_INFINITY,
@@ -271,20 +279,20 @@ where
             cx - span / 2.0..cx + span / 2.0,
             cy - span / 2.0..cy + span / 2.0,
         )
-        .map_err(|e| anyhow::anyhow!("{e:?}"))?;
+        .map_err(draw_error)?;
     let mut mesh = chart.configure_mesh();
     mesh.light_line_style(RGBColor(235, 235, 235));
     if !text {
         mesh.disable_x_axis().disable_y_axis();
     }
-    mesh.draw().map_err(|e| anyhow::anyhow!("{e:?}"))?;
+    mesh.draw().map_err(draw_error)?;
     for c in curves {
         let p = c.trajectory.positions();
         let series = (0..p.ncols()).map(|k| (coordinate(p, axes[0], k), coordinate(p, axes[1], k)));
         let style = c.color.stroke_width(c.width);
         let drawn = chart
             .draw_series(LineSeries::new(series, style))
-            .map_err(|e| anyhow::anyhow!("{e:?}"))?;
+            .map_err(draw_error)?;
         if text && !c.label.is_empty() {
             let color = c.color;
             drawn.label(c.label.clone()).legend(move |(x, y)| {
@@ -299,7 +307,7 @@ where
                     .iter()
                     .map(|&(x, y)| Circle::new((x, y), 6, DESIRED.filled())),
             )
-            .map_err(|e| anyhow::anyhow!("{e:?}"))?;
+            .map_err(draw_error)?;
         if text {
             drawn
                 .label("desired points")
@@ -314,9 +322,9 @@ where
             .border_style(BLACK)
             .position(legend_corner(curves, points, axes, view))
             .draw()
-            .map_err(|e| anyhow::anyhow!("{e:?}"))?;
+            .map_err(draw_error)?;
     }
-    root.present().map_err(|e| anyhow::anyhow!("{e:?}"))?;
+    root.present().map_err(draw_error)?;
     Ok(())
 }
 
@@ -386,14 +394,17 @@ fn legend_corner(
 /// Cost per evaluation with the running minimum, as a PNG.
 pub fn cost_curve(path: &Path, title: &str, costs: &[f64]) -> Result<()> {
     if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
-        std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
+        std::fs::create_dir_all(dir).map_err(|source| VizError::Io {
+            path: dir.display().to_string(),
+            source,
+        })?;
     }
     let staged = lfd_core::io::StagedOutput::new(path)?;
     let tmp = staged.path().to_path_buf();
     {
         let text = font_available();
         let root = BitMapBackend::new(&tmp, (900, 500)).into_drawing_area();
-        root.fill(&WHITE).map_err(|e| anyhow::anyhow!("{e:?}"))?;
+        root.fill(&WHITE).map_err(draw_error)?;
         let finite: Vec<f64> = costs.iter().copied().filter(|c| c.is_finite()).collect();
         let (lo, hi) = finite
             .iter()
@@ -415,14 +426,14 @@ pub fn cost_curve(path: &Path, title: &str, costs: &[f64]) -> Result<()> {
         }
         let mut chart = builder
             .build_cartesian_2d(0usize..costs.len().max(2), lo..hi + 0.05 * (hi - lo))
-            .map_err(|e| anyhow::anyhow!("{e:?}"))?;
+            .map_err(draw_error)?;
         let mut mesh = chart.configure_mesh();
         if text {
             mesh.x_desc("evaluation").y_desc("cost");
         } else {
             mesh.disable_x_axis().disable_y_axis();
         }
-        mesh.draw().map_err(|e| anyhow::anyhow!("{e:?}"))?;
+        mesh.draw().map_err(draw_error)?;
         chart
             .draw_series(
                 costs
@@ -431,7 +442,7 @@ pub fn cost_curve(path: &Path, title: &str, costs: &[f64]) -> Result<()> {
                     .filter(|(_, c)| c.is_finite())
                     .map(|(i, &c)| Circle::new((i, c), 3, BASELINE.filled())),
             )
-            .map_err(|e| anyhow::anyhow!("{e:?}"))?;
+            .map_err(draw_error)?;
         let mut best = f64::INFINITY;
         let running: Vec<(usize, f64)> = costs
             .iter()
@@ -444,8 +455,8 @@ pub fn cost_curve(path: &Path, title: &str, costs: &[f64]) -> Result<()> {
             .collect();
         chart
             .draw_series(LineSeries::new(running, ADAPTED.stroke_width(3)))
-            .map_err(|e| anyhow::anyhow!("{e:?}"))?;
-        root.present().map_err(|e| anyhow::anyhow!("{e:?}"))?;
+            .map_err(draw_error)?;
+        root.present().map_err(draw_error)?;
     }
     staged.commit()?;
     Ok(())

@@ -14,7 +14,7 @@
 
 use std::path::Path;
 
-use anyhow::Result;
+use crate::Result;
 use sim::controller::SceneFrame;
 
 /// Fixed boxes of a scene: entity name, centres and half extents (m).
@@ -38,9 +38,11 @@ impl Recorder {
         #[cfg(not(feature = "rerun"))]
         {
             if path.is_some() {
-                anyhow::bail!(
-                    "--rerun needs the Rerun SDK: this xtask was built without its `rerun` feature (on by default)"
-                );
+                return Err(crate::VizError::Recording(
+                    "a recording needs the Rerun SDK: this build lacks the `rerun` feature (xtask \
+                     turns it on by default)"
+                        .into(),
+                ));
             }
             Ok(Self {})
         }
@@ -111,7 +113,7 @@ impl Recorder {
 mod active {
     use std::path::Path;
 
-    use anyhow::{Context, Result, anyhow};
+    use crate::{Result, VizError};
     use rerun::blueprint::{
         BarChartView, Blueprint, BlueprintActivation, Horizontal, Spatial3DView, Tabs,
         TextDocumentView, TimePanel, TimeSeriesView, Vertical,
@@ -164,7 +166,7 @@ mod active {
         stream: RecordingStream,
         output: lfd_core::io::StagedOutput,
         step: usize,
-        error: Option<anyhow::Error>,
+        error: Option<VizError>,
         /// The runs begun, in order: one blueprint tab each.
         runs: Vec<Run>,
     }
@@ -246,16 +248,18 @@ mod active {
         pub fn new(path: &Path) -> Result<Self> {
             let output = lfd_core::io::StagedOutput::new(path)?;
             if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
-                std::fs::create_dir_all(dir)
-                    .with_context(|| format!("creating {}", dir.display()))?;
+                std::fs::create_dir_all(dir).map_err(|source| VizError::Io {
+                    path: dir.display().to_string(),
+                    source,
+                })?;
             }
             let stream = RecordingStreamBuilder::new("autolfd")
                 .save(output.path())
-                .with_context(|| {
-                    format!(
-                        "opening {} for the Rerun recording",
+                .map_err(|e| {
+                    VizError::Recording(format!(
+                        "opening {} for the Rerun recording: {e}",
                         output.path().display()
-                    )
+                    ))
                 })?;
             Ok(Self {
                 stream,
@@ -270,7 +274,9 @@ mod active {
             if let Err(e) = result
                 && self.error.is_none()
             {
-                self.error = Some(anyhow!("writing the Rerun recording: {e}"));
+                self.error = Some(VizError::Recording(format!(
+                    "writing the Rerun recording: {e}"
+                )));
             }
         }
 
@@ -333,9 +339,8 @@ mod active {
         /// attached tool under `arm/<link>/tool`. Returns the links drawn.
         fn log_shapes(&mut self, base: &str, frame: &SceneFrame<'_>) -> Result<RunLinks> {
             let world = frame.world;
-            let visuals = world
-                .link_visuals()
-                .context("reading the arm's visual geometry for the recording")?;
+            // the error names the link and the file whose visual could not be read
+            let visuals = world.link_visuals()?;
             let mut links = RunLinks::default();
             for (link, colliders) in &world.arm.colliders {
                 let path = format!("{base}/arm/{link}");
@@ -664,10 +669,10 @@ mod active {
         pub fn finish(self) -> Result<()> {
             blueprint(&self.runs)
                 .send(&self.stream, BlueprintActivation::default())
-                .map_err(|e| anyhow!("writing the Rerun blueprint: {e}"))?;
+                .map_err(|e| VizError::Recording(format!("writing the Rerun blueprint: {e}")))?;
             self.stream
                 .flush_blocking()
-                .map_err(|e| anyhow!("flushing the Rerun recording: {e}"))?;
+                .map_err(|e| VizError::Recording(format!("flushing the Rerun recording: {e}")))?;
             drop(self.stream);
             self.output.commit()?;
             Ok(())
