@@ -150,6 +150,21 @@ impl Abort {
     pub fn is_unstable(&self) -> bool {
         matches!(self, Abort::Unstable { .. })
     }
+
+    /// What an episode this ended reports, whatever the task: its class (`unstable` for a
+    /// blow-up, otherwise `unreachable`), no tracking measure, and the reason.
+    pub fn verdict<C>(&self, unstable: C, unreachable: C) -> (C, TrackingReport, Option<String>) {
+        let class = if self.is_unstable() {
+            unstable
+        } else {
+            unreachable
+        };
+        let untracked = TrackingReport {
+            rms_error: f64::NAN,
+            ..TrackingReport::default()
+        };
+        (class, untracked, Some(self.to_string()))
+    }
 }
 
 impl std::fmt::Display for Abort {

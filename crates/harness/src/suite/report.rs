@@ -54,9 +54,10 @@ struct FloorsFile {
     floor: Vec<Floor>,
 }
 
-/// Success of one combination under each declared perturbation, beside its nominal rate.
-#[derive(Clone, Debug, Serialize)]
-pub struct Robustness {
+/// Where a group of runs ran: the arm, the task, the suite set and the coordinates the primitive
+/// adapted in. Every report groups by it first.
+#[derive(Clone, Debug, PartialEq, Eq, PartialOrd, Ord, Serialize)]
+pub struct Scope {
     /// The arm (its URDF's file stem).
     pub robot: String,
     /// The task.
@@ -65,12 +66,96 @@ pub struct Robustness {
     pub set: SetKind,
     /// The coordinates the primitive adapted in.
     pub frame: FrameChoice,
+}
+
+impl Scope {
+    /// The scope a record ran in.
+    pub fn of(r: &Record) -> Self {
+        Scope {
+            robot: r.robot.clone(),
+            task: r.task,
+            set: r.set,
+            frame: r.frame,
+        }
+    }
+
+    /// The four table cells `robot | task | set | frame`.
+    fn cells(&self) -> String {
+        format!(
+            "{} | {} | {} | {}",
+            self.robot,
+            self.task.name(),
+            self.set.name(),
+            self.frame.name()
+        )
+    }
+
+    /// The scope in a sentence: `robot task set frame`.
+    fn words(&self) -> String {
+        format!(
+            "{} {} {} {}",
+            self.robot,
+            self.task.name(),
+            self.set.name(),
+            self.frame.name()
+        )
+    }
+}
+
+/// One tuned combination: a scope and how its runs chose `Theta`. Ordered by the scope, then
+/// the metric's name, the weights and the optimizer (the reports' row order).
+#[derive(Clone, Debug, PartialEq, Eq, Serialize)]
+pub struct Combination {
+    /// Where.
+    #[serde(flatten)]
+    pub scope: Scope,
     /// The metric tuned.
     pub metric: MetricKind,
-    /// `letters` or `physics` for the learned metric.
+    /// `letters` or `physics` for the learned metric, `-` otherwise.
     pub weights: String,
-    /// The optimizer's name.
+    /// The optimizer.
     pub optimizer: OptimizerKind,
+}
+
+impl Combination {
+    /// The combination a record belongs to.
+    pub fn of(r: &Record) -> Self {
+        Combination {
+            scope: Scope::of(r),
+            metric: r.metric,
+            weights: r.weights.clone(),
+            optimizer: r.optimizer,
+        }
+    }
+
+    fn order(&self) -> (&Scope, &'static str, &str, OptimizerKind) {
+        (
+            &self.scope,
+            self.metric.name(),
+            &self.weights,
+            self.optimizer,
+        )
+    }
+}
+
+impl Ord for Combination {
+    fn cmp(&self, other: &Self) -> std::cmp::Ordering {
+        self.order().cmp(&other.order())
+    }
+}
+
+impl PartialOrd for Combination {
+    fn partial_cmp(&self, other: &Self) -> Option<std::cmp::Ordering> {
+        Some(self.cmp(other))
+    }
+}
+
+/// Success of one combination under each declared perturbation, beside its nominal rate.
+#[derive(Clone, Debug, Serialize)]
+pub struct Robustness {
+    /// The combination.
+    #[serde(flatten)]
+    pub combination: Combination,
     /// Successes without a perturbation.
     pub nominal_successes: usize,
     /// Runs without a perturbation.
@@ -102,20 +187,9 @@ pub struct PerturbedRate {
 /// Success rate of one combination.
 #[derive(Clone, Debug, Serialize)]
 pub struct Rate {
-    /// The arm (its URDF's file stem).
-    pub robot: String,
-    /// The task.
-    pub task: TaskKind,
-    /// The suite set.
-    pub set: SetKind,
-    /// The coordinates the primitive adapted in.
-    pub frame: FrameChoice,
-    /// The metric tuned.
-    pub metric: MetricKind,
-    /// `letters` or `physics` for the learned metric.
-    pub weights: String,
-    /// The optimizer's name.
-    pub optimizer: OptimizerKind,
+    /// The combination.
+    #[serde(flatten)]
+    pub combination: Combination,
     /// Runs.
     pub runs: usize,
     /// Runs that succeeded.
@@ -143,14 +217,9 @@ pub struct Rate {
 /// How many settings of one task, set and frame some reference succeeded on.
 #[derive(Clone, Debug, Serialize)]
 pub struct Ceiling {
-    /// The arm (its URDF's file stem).
-    pub robot: String,
-    /// The task.
-    pub task: TaskKind,
-    /// The suite set.
-    pub set: SetKind,
-    /// The coordinates the primitive adapted in.
-    pub frame: FrameChoice,
+    /// Where.
+    #[serde(flatten)]
+    pub scope: Scope,
     /// Settings.
     pub settings: usize,
     /// Settings some reference succeeded on.
@@ -167,14 +236,9 @@ pub struct Ceiling {
 /// weights): McNemar's exact test on the discordant pairs.
 #[derive(Clone, Debug, Serialize)]
 pub struct Separation {
-    /// The arm (its URDF's file stem).
-    pub robot: String,
-    /// The task.
-    pub task: TaskKind,
-    /// The suite set.
-    pub set: SetKind,
-    /// The coordinates the primitive adapted in.
-    pub frame: FrameChoice,
+    /// Where.
+    #[serde(flatten)]
+    pub scope: Scope,
     /// The optimizer's name.
     pub optimizer: OptimizerKind,
     /// The classic metric compared with.
@@ -196,14 +260,9 @@ pub struct Separation {
 /// ROC AUC of one metric on one task.
 #[derive(Clone, Debug, Serialize)]
 pub struct Auc {
-    /// The arm (its URDF's file stem).
-    pub robot: String,
-    /// The task.
-    pub task: TaskKind,
-    /// The suite set.
-    pub set: SetKind,
-    /// The coordinates the primitive adapted in.
-    pub frame: FrameChoice,
+    /// Where.
+    #[serde(flatten)]
+    pub scope: Scope,
     /// `learned`, `learned (physics)`, `mse`, `mle` or `frechet`.
     pub metric: String,
     /// ROC AUC (lower cost = success); none with one class only.
@@ -217,35 +276,17 @@ pub struct Auc {
 /// Success per combination under each perturbation (tuned jobs beside their perturbed
 /// executions); empty without `--perturb`.
 pub fn robustness(records: &[Record]) -> Vec<Robustness> {
-    type Key = (
-        String,
-        TaskKind,
-        SetKind,
-        FrameChoice,
-        &'static str,
-        String,
-        OptimizerKind,
-    );
-    let mut groups: BTreeMap<Key, Vec<&Record>> = BTreeMap::new();
+    let mut groups: BTreeMap<Combination, Vec<&Record>> = BTreeMap::new();
     for r in records
         .iter()
         .filter(|r| r.kind == JobKind::Tuned.name() || r.kind == JobKind::Perturbed.name())
     {
-        let key = (
-            r.robot.clone(),
-            r.task,
-            r.set,
-            r.frame,
-            r.metric.name(),
-            r.weights.clone(),
-            r.optimizer,
-        );
-        groups.entry(key).or_default().push(r);
+        groups.entry(Combination::of(r)).or_default().push(r);
     }
     groups
-        .into_values()
-        .filter(|rs| rs.iter().any(|r| r.perturbation.is_some()))
-        .map(|rs| {
+        .into_iter()
+        .filter(|(_, rs)| rs.iter().any(|r| r.perturbation.is_some()))
+        .map(|(combination, rs)| {
             let count = |name: Option<&str>| {
                 let of: Vec<_> = rs
                     .iter()
@@ -284,15 +325,8 @@ pub fn robustness(records: &[Record]) -> Vec<Robustness> {
                     }
                 })
                 .collect();
-            let r = rs[0];
             Robustness {
-                robot: r.robot.clone(),
-                task: r.task,
-                set: r.set,
-                frame: r.frame,
-                metric: r.metric,
-                weights: r.weights.clone(),
-                optimizer: r.optimizer,
+                combination,
                 nominal_successes,
                 nominal_runs,
                 nominal_median_task_error,
@@ -319,19 +353,17 @@ pub fn robustness_markdown(rows: &[Robustness]) -> String {
     s.push_str(&"---|".repeat(first.perturbed.len()));
     s.push('\n');
     for r in rows {
-        let metric = if r.weights == Weights::Physics.name() {
-            format!("{} (physics)", r.metric.name())
+        let c = &r.combination;
+        let metric = if c.weights == Weights::Physics.name() {
+            format!("{} (physics)", c.metric.name())
         } else {
-            r.metric.name().to_string()
+            c.metric.name().to_string()
         };
         let _ = write!(
             s,
-            "| {} | {} | {} | {} | {metric} | {} | {}/{} ({:.1}; {:.2}) |",
-            r.robot,
-            r.task.name(),
-            r.set.name(),
-            r.frame.name(),
-            r.optimizer,
+            "| {} | {metric} | {} | {}/{} ({:.1}; {:.2}) |",
+            c.scope.cells(),
+            c.optimizer,
             r.nominal_successes,
             r.nominal_runs,
             r.nominal_median_task_error * 1e3,
@@ -352,59 +384,31 @@ pub fn robustness_markdown(rows: &[Robustness]) -> String {
     s
 }
 
-/// A setting of one task, set and frame.
-pub type SettingKey = (String, TaskKind, SetKind, FrameChoice, String);
+/// A setting of one scope.
+pub type SettingKey = (Scope, String);
 
 /// The settings on which some reference (shape-preserving map or reference grid) succeeded.
 pub fn attainable_settings(records: &[Record]) -> std::collections::BTreeSet<SettingKey> {
     records
         .iter()
         .filter(|r| r.kind == JobKind::Reference.name() && r.success)
-        .map(|r| (r.robot.clone(), r.task, r.set, r.frame, r.setting.clone()))
+        .map(|r| (Scope::of(r), r.setting.clone()))
         .collect()
 }
 
 /// Success rate of every tuned combination, over all and over the attainable settings.
 pub fn rates(records: &[Record], attainable: &std::collections::BTreeSet<SettingKey>) -> Vec<Rate> {
-    type Key<'a> = (
-        &'a str,
-        TaskKind,
-        SetKind,
-        FrameChoice,
-        &'a str,
-        &'a str,
-        OptimizerKind,
-    );
-    let mut groups: BTreeMap<Key, Vec<&Record>> = BTreeMap::new();
+    let mut groups: BTreeMap<Combination, Vec<&Record>> = BTreeMap::new();
     for r in records.iter().filter(|r| r.kind == JobKind::Tuned.name()) {
-        groups
-            .entry((
-                r.robot.as_str(),
-                r.task,
-                r.set,
-                r.frame,
-                r.metric.name(),
-                &r.weights,
-                r.optimizer,
-            ))
-            .or_default()
-            .push(r);
+        groups.entry(Combination::of(r)).or_default().push(r);
     }
     groups
         .into_iter()
-        .map(|((robot, task, set, frame, _, weights, optimizer), rs)| {
+        .map(|(combination, rs)| {
             let successes = rs.iter().filter(|r| r.success).count();
             let on_attainable: Vec<&&Record> = rs
                 .iter()
-                .filter(|r| {
-                    attainable.contains(&(
-                        r.robot.clone(),
-                        r.task,
-                        r.set,
-                        r.frame,
-                        r.setting.clone(),
-                    ))
-                })
+                .filter(|r| attainable.contains(&(Scope::of(r), r.setting.clone())))
                 .collect();
             let mut classes = BTreeMap::new();
             for r in &rs {
@@ -414,13 +418,7 @@ pub fn rates(records: &[Record], attainable: &std::collections::BTreeSet<Setting
                 median(&rs.iter().filter_map(|r| f(r)).collect::<Vec<_>>())
             };
             Rate {
-                robot: robot.to_string(),
-                task,
-                set,
-                frame,
-                metric: rs[0].metric,
-                weights: weights.to_string(),
-                optimizer,
+                combination,
                 runs: rs.len(),
                 successes,
                 rate: successes as f64 / rs.len() as f64,
@@ -442,20 +440,16 @@ pub fn ceilings(
     records: &[Record],
     attainable: &std::collections::BTreeSet<SettingKey>,
 ) -> Vec<Ceiling> {
-    type Key = (String, TaskKind, SetKind, FrameChoice);
-    let mut groups: BTreeMap<Key, Vec<&Record>> = BTreeMap::new();
+    let mut groups: BTreeMap<Scope, Vec<&Record>> = BTreeMap::new();
     for r in records
         .iter()
         .filter(|r| r.kind == JobKind::Reference.name())
     {
-        groups
-            .entry((r.robot.clone(), r.task, r.set, r.frame))
-            .or_default()
-            .push(r);
+        groups.entry(Scope::of(r)).or_default().push(r);
     }
     groups
         .into_iter()
-        .map(|((robot, task, set, frame), rs)| {
+        .map(|(scope, rs)| {
             let settings: std::collections::BTreeSet<&str> =
                 rs.iter().map(|r| r.setting.as_str()).collect();
             let grid: Vec<&&Record> = rs
@@ -463,16 +457,10 @@ pub fn ceilings(
                 .filter(|r| r.optimizer != OptimizerKind::ShapeMap)
                 .collect();
             Ceiling {
-                robot: robot.clone(),
-                task,
-                set,
-                frame,
                 settings: settings.len(),
                 attainable: settings
                     .iter()
-                    .filter(|s| {
-                        attainable.contains(&(robot.clone(), task, set, frame, s.to_string()))
-                    })
+                    .filter(|s| attainable.contains(&(scope.clone(), s.to_string())))
                     .count(),
                 shape_map: rs
                     .iter()
@@ -480,6 +468,7 @@ pub fn ceilings(
                     .count(),
                 grid_successes: grid.iter().filter(|r| r.success).count(),
                 grid_runs: grid.len(),
+                scope,
             }
         })
         .collect()
@@ -488,11 +477,11 @@ pub fn ceilings(
 /// Per task, set, frame and optimizer: the learned metric (letter weights) against the task's
 /// classic metric, paired by setting.
 pub fn separations(records: &[Record]) -> Vec<Separation> {
-    type Key = (String, TaskKind, SetKind, FrameChoice, OptimizerKind);
+    type Key = (Scope, OptimizerKind);
     let mut learned: BTreeMap<Key, BTreeMap<&str, bool>> = BTreeMap::new();
     let mut baseline: BTreeMap<Key, BTreeMap<&str, bool>> = BTreeMap::new();
     for r in records.iter().filter(|r| r.kind == JobKind::Tuned.name()) {
-        let key = (r.robot.clone(), r.task, r.set, r.frame, r.optimizer);
+        let key = (Scope::of(r), r.optimizer);
         if r.metric == MetricKind::Learned && r.weights == Weights::Letters.name() {
             learned
                 .entry(key)
@@ -515,14 +504,11 @@ pub fn separations(records: &[Record]) -> Vec<Separation> {
                 .collect();
             let only_learned = pairs.iter().filter(|p| p.0 && !p.1).count();
             let only_baseline = pairs.iter().filter(|p| !p.0 && p.1).count();
-            let (robot, task, set, frame, optimizer) = key;
+            let (scope, optimizer) = key;
             Some(Separation {
-                robot,
-                task,
-                set,
-                frame,
+                baseline: scope.task.baseline(),
+                scope,
                 optimizer,
-                baseline: task.baseline(),
                 pairs: pairs.len(),
                 learned_successes: pairs.iter().filter(|p| p.0).count(),
                 baseline_successes: pairs.iter().filter(|p| p.1).count(),
@@ -536,21 +522,17 @@ pub fn separations(records: &[Record]) -> Vec<Separation> {
 
 /// ROC AUC of every metric per task, set and frame over the tuned and random-Theta runs.
 pub fn aucs(records: &[Record]) -> Vec<Auc> {
-    let mut groups: BTreeMap<(String, TaskKind, SetKind, FrameChoice), Vec<&Record>> =
-        BTreeMap::new();
+    let mut groups: BTreeMap<Scope, Vec<&Record>> = BTreeMap::new();
     // The references are not a metric's choice, and the grid would weigh them heavily: the AUC
     // stays over tuned and random-Theta runs.
     for r in records
         .iter()
         .filter(|r| r.kind == JobKind::Tuned.name() || r.kind == JobKind::Random.name())
     {
-        groups
-            .entry((r.robot.clone(), r.task, r.set, r.frame))
-            .or_default()
-            .push(r);
+        groups.entry(Scope::of(r)).or_default().push(r);
     }
     let mut out = Vec::new();
-    for ((robot, task, set, frame), rs) in groups {
+    for (scope, rs) in groups {
         let success: Vec<bool> = rs.iter().map(|r| r.success).collect();
         let mut columns: Vec<(&str, Vec<f64>)> = vec![
             (
@@ -558,7 +540,7 @@ pub fn aucs(records: &[Record]) -> Vec<Auc> {
                 rs.iter().map(|r| r.learned.unwrap_or(f64::NAN)).collect(),
             ),
             (
-                task.baseline().name(),
+                scope.task.baseline().name(),
                 rs.iter().map(|r| r.baseline).collect(),
             ),
             ("frechet", rs.iter().map(|r| r.frechet).collect()),
@@ -569,10 +551,7 @@ pub fn aucs(records: &[Record]) -> Vec<Auc> {
         }
         for (name, costs) in columns {
             out.push(Auc {
-                robot: robot.clone(),
-                task,
-                set,
-                frame,
+                scope: scope.clone(),
                 metric: name.into(),
                 auc: auc_lower_is_positive(&costs, &success),
                 successes: success.iter().filter(|s| **s).count(),
@@ -613,13 +592,14 @@ pub fn check_floors(rates: &[Rate], floors: &[Floor]) -> Vec<String> {
         .iter()
         .filter_map(|f| {
             let rate = rates.iter().find(|r| {
-                r.robot == f.robot
-                    && r.task == f.task
-                    && r.set == f.set
-                    && r.frame == f.frame
-                    && r.metric == f.metric
-                    && (r.metric != MetricKind::Learned || r.weights == f.weights)
-                    && r.optimizer == f.optimizer
+                let (c, s) = (&r.combination, &r.combination.scope);
+                s.robot == f.robot
+                    && s.task == f.task
+                    && s.set == f.set
+                    && s.frame == f.frame
+                    && c.metric == f.metric
+                    && (c.metric != MetricKind::Learned || c.weights == f.weights)
+                    && c.optimizer == f.optimizer
             })?;
             (rate.rate < f.min_success).then(|| {
                 format!(
@@ -628,7 +608,7 @@ pub fn check_floors(rates: &[Rate], floors: &[Floor]) -> Vec<String> {
                     f.task.name(),
                     f.set.name(),
                     f.frame.name(),
-                    metric_label(rate.metric, &rate.weights),
+                    metric_label(rate.combination.metric, &rate.combination.weights),
                     f.optimizer,
                     100.0 * rate.rate,
                     100.0 * f.min_success
@@ -662,11 +642,8 @@ pub fn markdown(
     for c in ceilings {
         let _ = writeln!(
             s,
-            "| {} | {} | {} | {} | {} | {} ({:.0} %) | {} | {}/{} |",
-            c.robot,
-            c.task.name(),
-            c.set.name(),
-            c.frame.name(),
+            "| {} | {} | {} ({:.0} %) | {} | {}/{} |",
+            c.scope.cells(),
             c.settings,
             c.attainable,
             100.0 * c.attainable as f64 / c.settings.max(1) as f64,
@@ -687,13 +664,10 @@ pub fn markdown(
             .collect();
         let _ = writeln!(
             s,
-            "| {} | {} | {} | {} | {} | {} | {} | {:.0} % | [{:.0}, {:.0}] % | {}/{} | {} | {:.2} | {:.3e} | {} | {:.2} |",
-            r.robot,
-            r.task.name(),
-            r.set.name(),
-            r.frame.name(),
-            metric_label(r.metric, &r.weights),
-            r.optimizer,
+            "| {} | {} | {} | {} | {:.0} % | [{:.0}, {:.0}] % | {}/{} | {} | {:.2} | {:.3e} | {} | {:.2} |",
+            r.combination.scope.cells(),
+            metric_label(r.combination.metric, &r.combination.weights),
+            r.combination.optimizer,
             r.runs,
             100.0 * r.rate,
             100.0 * r.wilson95.0,
@@ -727,11 +701,8 @@ pub fn markdown(
             };
             let _ = writeln!(
                 s,
-                "- {} {} {} {} {}: learned {}/{} vs {} {}/{}; only learned {}, only {} {}; p = {}: {verdict}",
-                p.robot,
-                p.task.name(),
-                p.set.name(),
-                p.frame.name(),
+                "- {} {}: learned {}/{} vs {} {}/{}; only learned {}, only {} {}; p = {}: {verdict}",
+                p.scope.words(),
                 p.optimizer,
                 p.learned_successes,
                 p.pairs,
@@ -753,11 +724,8 @@ pub fn markdown(
     for a in aucs {
         let _ = writeln!(
             s,
-            "| {} | {} | {} | {} | {} | {} | {} | {} |",
-            a.robot,
-            a.task.name(),
-            a.set.name(),
-            a.frame.name(),
+            "| {} | {} | {} | {} | {} |",
+            a.scope.cells(),
             a.metric,
             a.auc
                 .map_or("– (one class only)".into(), |v| format!("{v:.2}")),
@@ -782,13 +750,17 @@ mod tests {
 
     fn rate(weights: &str, value: f64) -> Rate {
         Rate {
-            robot: "panda7".into(),
-            task: TaskKind::Peg,
-            set: SetKind::Quick,
-            frame: FrameChoice::Task,
-            metric: MetricKind::Learned,
-            weights: weights.into(),
-            optimizer: OptimizerKind::Gd,
+            combination: Combination {
+                scope: Scope {
+                    robot: "panda7".into(),
+                    task: TaskKind::Peg,
+                    set: SetKind::Quick,
+                    frame: FrameChoice::Task,
+                },
+                metric: MetricKind::Learned,
+                weights: weights.into(),
+                optimizer: OptimizerKind::Gd,
+            },
             runs: 10,
             successes: (10.0 * value) as usize,
             rate: value,

@@ -11,9 +11,7 @@ use nalgebra::{DVector, Isometry3, Point3, Translation3, UnitQuaternion};
 use rapier3d::prelude::ColliderHandle;
 use serde::{Deserialize, Serialize};
 
-use crate::controller::{
-    Command, PhaseTracking, Phases, SceneFrame, TipPath, Tracker, TrackingReport, follow,
-};
+use crate::controller::{Command, PhaseTracking, Phases, SceneFrame, TipPath, Tracker, follow};
 use crate::error::{InvalidValue, Result};
 use crate::perturbation::Perturbation;
 use crate::robot::{Rig, RobotSpec, ToolSpec};
@@ -398,18 +396,7 @@ impl PegScene {
                 };
                 (class, report, None)
             }
-            Err(abort) => (
-                if abort.is_unstable() {
-                    PegClass::Unstable
-                } else {
-                    PegClass::Unreachable
-                },
-                TrackingReport {
-                    rms_error: f64::NAN,
-                    ..TrackingReport::default()
-                },
-                Some(abort.to_string()),
-            ),
+            Err(abort) => abort.verdict(PegClass::Unstable, PegClass::Unreachable),
         };
         Ok(PegOutcome {
             success: class == PegClass::Success,

@@ -8,9 +8,7 @@ use nalgebra::{DVector, Isometry3, Point3, Vector3};
 use rapier3d::prelude::*;
 use serde::{Deserialize, Serialize};
 
-use crate::controller::{
-    Command, PhaseTracking, Phases, SceneFrame, TipPath, Tracker, TrackingReport, follow,
-};
+use crate::controller::{Command, PhaseTracking, Phases, SceneFrame, TipPath, Tracker, follow};
 use crate::convert::{from_glam_pose, to_glam_pose};
 use crate::error::{InvalidValue, Result};
 use crate::robot::{Rig, RobotSpec, ToolSpec};
@@ -347,18 +345,7 @@ impl PushScene {
                 };
                 (class, report, None)
             }
-            Err(abort) => (
-                if abort.is_unstable() {
-                    PushClass::Unstable
-                } else {
-                    PushClass::Unreachable
-                },
-                TrackingReport {
-                    rms_error: f64::NAN,
-                    ..TrackingReport::default()
-                },
-                Some(abort.to_string()),
-            ),
+            Err(abort) => abort.verdict(PushClass::Unstable, PushClass::Unreachable),
         };
         Ok(PushOutcome {
             success: class == PushClass::Success,
