@@ -3,10 +3,11 @@
 use std::path::PathBuf;
 
 use anyhow::{Context, Result, bail};
-use clap::Args;
+use clap::{Args, ValueEnum};
 use harness::experiments::DemoSet;
 use lfd_core::letters::letter_demos;
 use nalgebra::DVector;
+use sim::task_frame::FrameChoice;
 use tuner::OptimizerKind;
 
 /// `X,Y[,Z…]` as a vector.
@@ -171,4 +172,23 @@ pub fn demo_set(entry: &str) -> Result<DemoSet> {
         bail!("--letters entry `{entry}`: no demonstrations");
     }
     Ok(DemoSet { name, demos })
+}
+
+/// `--frame` flag.
+#[derive(Clone, Copy, Debug, ValueEnum, PartialEq, Eq)]
+pub enum FrameArg {
+    /// The task frame: at the hole (peg) or the block, x toward the target (push).
+    Task,
+    /// World coordinates.
+    World,
+}
+
+impl FrameArg {
+    /// The library's choice.
+    pub(crate) fn choice(self) -> FrameChoice {
+        match self {
+            FrameArg::Task => FrameChoice::Task,
+            FrameArg::World => FrameChoice::World,
+        }
+    }
 }

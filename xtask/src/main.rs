@@ -27,6 +27,7 @@ mod demos;
 mod experiments;
 mod models;
 mod physics_training;
+mod progress;
 mod regress;
 mod robot;
 mod simulate;

@@ -47,3 +47,13 @@ pub fn load_encoders(letters: Option<&Path>, physics_dir: Option<&Path>) -> Resu
         )
     })
 }
+
+/// A flag's relative path that does not exist here, taken from the workspace root (the
+/// shipped scenarios and suites), otherwise as given.
+pub fn resolve(path: &std::path::Path) -> std::path::PathBuf {
+    if path.is_relative() && !path.exists() {
+        crate::models::workspace_root().join(path)
+    } else {
+        path.to_path_buf()
+    }
+}

@@ -12,7 +12,8 @@ use sim::suite::Suite;
 use sim::task_frame::FrameChoice;
 
 use crate::models::load_encoders;
-use crate::simulate::{progress, resolve};
+use crate::models::resolve;
+use crate::progress::progress;
 use crate::train::{EpochBar, TrainArgs, write_report};
 
 /// Runs `cargo xtask train peg|push --labels physics`.

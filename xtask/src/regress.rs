@@ -14,7 +14,9 @@ use sim::suite::{SetKind, Suite};
 use sim::task_frame::FrameChoice;
 use tuner::{Optimizer, OptimizerKind};
 
-use crate::simulate::{FrameArg, progress, resolve};
+use crate::args::FrameArg;
+use crate::models::resolve;
+use crate::progress::progress;
 
 /// Flags of `cargo xtask regress`.
 #[derive(Args, Debug)]

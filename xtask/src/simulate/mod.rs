@@ -8,21 +8,23 @@ mod peg;
 mod push;
 mod shown;
 
-use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use anyhow::{Context, Result};
-use clap::{Args, Subcommand, ValueEnum};
+use clap::{Args, Subcommand};
 use harness::ceiling::{Attainable, SettingCeiling, ceilings, metric_rates};
 use harness::tuning::{Plan, reference_plans};
 use harness::{TaskDemos, TaskRun, run_setting};
-use indicatif::{ProgressBar, ProgressStyle};
+use indicatif::ProgressBar;
 use sim::TaskOutcome;
-use sim::task_frame::FrameChoice;
 use tuner::{MetricKind, Optimizer, OptimizerKind};
 
 use shown::{SceneMarks, Shown};
+
+use crate::args::FrameArg;
+use crate::models::resolve;
+use crate::progress::progress;
 
 /// `cargo xtask sim …`
 #[derive(Args)]
@@ -106,25 +108,6 @@ impl RunFlags {
     }
 }
 
-/// `--frame` flag.
-#[derive(Clone, Copy, Debug, ValueEnum, PartialEq, Eq)]
-pub enum FrameArg {
-    /// The task frame: at the hole (peg) or the block, x toward the target (push).
-    Task,
-    /// World coordinates.
-    World,
-}
-
-impl FrameArg {
-    /// The library's choice.
-    pub(crate) fn choice(self) -> FrameChoice {
-        match self {
-            FrameArg::Task => FrameChoice::Task,
-            FrameArg::World => FrameChoice::World,
-        }
-    }
-}
-
 /// `cargo xtask sim peg` flags.
 #[derive(Args)]
 pub struct PegArgs {
@@ -145,27 +128,6 @@ pub fn run(args: &SimArgs) -> Result<()> {
         SimTask::Peg(a) => simulate::<sim::peg::PegScenario>(&a.scenario, &a.metric, &a.run),
         SimTask::Push(a) => simulate::<sim::push::PushScenario>(&a.scenario, &a.metric, &a.run),
     }
-}
-
-pub(crate) fn resolve(path: &std::path::Path) -> PathBuf {
-    if path.is_relative() && !path.exists() {
-        crate::models::workspace_root().join(path)
-    } else {
-        path.to_path_buf()
-    }
-}
-
-/// A progress bar over `len` runs on a terminal, hidden otherwise or with `--json`.
-pub(crate) fn progress(len: usize, json: bool) -> ProgressBar {
-    if !std::io::stderr().is_terminal() || json {
-        return ProgressBar::hidden();
-    }
-    let bar = ProgressBar::new(len as u64);
-    bar.set_style(
-        ProgressStyle::with_template("{bar:30} {pos}/{len} {msg} [{elapsed}]")
-            .unwrap_or_else(|_| ProgressStyle::default_bar()),
-    );
-    bar
 }
 
 /// One setting's ceiling as the `--json` report gives it.
