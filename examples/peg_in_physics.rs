@@ -6,6 +6,7 @@
 
 use harness::{Optimizer, Plan, TaskDemos, run_setting};
 use lfd_core::Theta;
+use sim::ScenarioFile as _;
 use sim::peg::PegScenario;
 use sim::task_frame::FrameChoice;
 use tuner::{BoConfig, MetricKind};

@@ -8,6 +8,7 @@
 use std::path::{Path, PathBuf};
 
 use proptest::prelude::*;
+use sim::ScenarioFile as _;
 
 fn workspace() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("..")

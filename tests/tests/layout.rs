@@ -1,6 +1,6 @@
 //! The workspace's layout holds: crates depend in one direction (`lfd-core` <- `siamese` <-
-//! `tuner`; `sim` on `lfd-core` only; `harness` on all four; `viz` beside it, drawing what
-//! `lfd-core`, `tuner` and `sim` give; `xtask` on `harness` and `viz`), no two
+//! `tuner`; `sim` on `lfd-core` only; `harness` on all four; `viz` on it, drawing what
+//! the libraries computed; `xtask` on `harness` and `viz`), no two
 //! sibling modules of a crate use each other, directly or around a cycle, and no module uses its
 //! parent's items (the crate root's re-exports aside).
 
@@ -46,7 +46,10 @@ fn crates_depend_in_the_documented_direction() {
         ("tuner", &["lfd-core", "siamese"][..]),
         ("sim", &["lfd-core"][..]),
         ("harness", &["lfd-core", "siamese", "tuner", "sim"][..]),
-        ("viz", &["lfd-core", "tuner", "sim"][..]),
+        (
+            "viz",
+            &["lfd-core", "siamese", "tuner", "sim", "harness"][..],
+        ),
         (
             "xtask",
             &["lfd-core", "siamese", "tuner", "sim", "harness", "viz"][..],

@@ -8,8 +8,7 @@ use lfd_core::{Theta, io};
 use serde_json::{Value, json};
 use tuner::PrimitiveKind;
 
-use crate::demos::{DemoArgs, PointArgs};
-use viz::plot::{self, Curve};
+use harness::demos::{Demos, DesiredPoints};
 
 /// Flags of `cargo xtask adapt`.
 #[derive(Args, Debug)]
@@ -22,9 +21,9 @@ pub struct AdaptArgs {
     #[arg(long, default_value = "per-axis")]
     pub dmp_scaling: lfd_core::ForcingScaling,
     #[command(flatten)]
-    pub source: DemoArgs,
+    pub source: Demos,
     #[command(flatten)]
-    pub points: PointArgs,
+    pub points: DesiredPoints,
     /// Kernel width k_h.
     #[arg(long, allow_hyphen_values = true, default_value_t = Theta::DEFAULT.k_h)]
     pub kh: f64,
@@ -78,21 +77,6 @@ pub fn run(args: &AdaptArgs) -> Result<()> {
     let constraints = primitive.constraints();
     let errors = constraints.errors(&adapted);
     if let Some(path) = &args.plot {
-        let mut curves = plot::demo_curves(&demos);
-        if args.model == PrimitiveKind::Kmp {
-            curves.push(Curve {
-                label: "GMR reference".into(),
-                trajectory: primitive.reference(),
-                color: plot::BASELINE,
-                width: 2,
-            });
-        }
-        curves.push(Curve {
-            label: "adapted".into(),
-            trajectory: &adapted,
-            color: plot::ADAPTED,
-            width: 3,
-        });
         let title = format!(
             "{} {}, k_h = {}, lambda = {}",
             args.model.name(),
@@ -100,7 +84,8 @@ pub fn run(args: &AdaptArgs) -> Result<()> {
             theta.k_h,
             theta.lambda
         );
-        plot::views(path, &title, &curves, &plot::desired_positions(constraints))?;
+        let reference = (args.model == PrimitiveKind::Kmp).then(|| primitive.reference());
+        viz::experiments::adaptation(path, &title, &demos, reference, &adapted, constraints)?;
     }
     if let Some(path) = &args.out {
         io::csv::write(path, std::slice::from_ref(&adapted))?;

@@ -1,59 +1,33 @@
-//! Parsers for the command line's point and via-point arguments.
+//! Flags and checks several commands share: `experiments`' flags, `--letters` entries and
+//! count bounds.
 
 use std::path::PathBuf;
 
-use anyhow::{Context, Result, bail};
-use clap::{Args, ValueEnum};
+use anyhow::{Result, bail};
+use clap::Args;
 use harness::experiments::DemoSet;
-use lfd_core::letters::letter_demos;
-use nalgebra::DVector;
-use sim::task_frame::FrameChoice;
 use tuner::OptimizerKind;
 
-/// `X,Y[,Z…]` as a vector.
-pub fn parse_point(text: &str) -> Result<DVector<f64>> {
-    let values: Vec<f64> = text
-        .split(',')
-        .map(|s| {
-            s.trim()
-                .parse::<f64>()
-                .with_context(|| format!("`{s}` in `{text}` is not a number"))
-        })
-        .collect::<Result<_>>()?;
-    if values.iter().any(|v| !v.is_finite()) {
-        bail!("`{text}` contains a non-finite value");
+/// Fails before any work when an output flag's file (`files`: flag and path) or folder
+/// (`folders`) cannot be written.
+pub fn check_outputs(
+    files: &[(&str, Option<&std::path::Path>)],
+    folders: &[(&str, Option<&std::path::Path>)],
+) -> Result<()> {
+    use anyhow::Context as _;
+    for &(flag, path) in files {
+        if let Some(path) = path {
+            lfd_core::io::check_output(path)
+                .with_context(|| format!("{flag} {}: cannot be written", path.display()))?;
+        }
     }
-    Ok(DVector::from_vec(values))
-}
-
-/// A via-point `T:X,Y[,…]` or `T:X,Y,…;VX,VY,…` (time in seconds, position, optional velocity).
-pub struct ViaArg {
-    /// Time in seconds.
-    pub t: f64,
-    /// Position.
-    pub position: DVector<f64>,
-    /// Velocity, if given after a `;`.
-    pub velocity: Option<DVector<f64>>,
-}
-
-/// Parses [`ViaArg`].
-pub fn parse_via(text: &str) -> Result<ViaArg> {
-    let (t, rest) = text
-        .split_once(':')
-        .with_context(|| format!("via-point `{text}` should look like T:X,Y (time in seconds)"))?;
-    let t: f64 = t
-        .trim()
-        .parse()
-        .with_context(|| format!("via-point time `{t}` is not a number"))?;
-    let (p, v) = match rest.split_once(';') {
-        Some((p, v)) => (p, Some(v)),
-        None => (rest, None),
-    };
-    Ok(ViaArg {
-        t,
-        position: parse_point(p)?,
-        velocity: v.map(parse_point).transpose()?,
-    })
+    for &(flag, dir) in folders {
+        if let Some(dir) = dir {
+            lfd_core::io::check_output_dir(dir)
+                .with_context(|| format!("{flag} {}: cannot be written", dir.display()))?;
+        }
+    }
+    Ok(())
 }
 
 /// Fails unless `value` of `flag` lies in `range`; `why` says what the bound protects.
@@ -135,60 +109,5 @@ pub fn demo_sets(args: &ExperimentArgs) -> Result<[DemoSet; 2]> {
             args.letters.len()
         );
     };
-    Ok([demo_set(first)?, demo_set(second)?])
-}
-
-/// One `--letters` entry: a letter of the project's handwriting or `NAME=FILE`.
-pub fn demo_set(entry: &str) -> Result<DemoSet> {
-    let entry = entry.trim();
-    let (name, demos) = match entry.split_once('=') {
-        Some((name, file)) => {
-            let name = name.trim();
-            if name.is_empty() || !name.chars().all(|c| c.is_ascii_alphanumeric() || c == '_') {
-                bail!(
-                    "--letters entry `{entry}`: the name before `=` names report rows and \
-                     figure files; use letters, digits or `_`"
-                );
-            }
-            if file.trim().is_empty() {
-                bail!("--letters entry `{entry}`: give a demonstration file after `=`");
-            }
-            let demos =
-                harness::letter_training::load_letter_file(std::path::Path::new(file.trim()))?;
-            (name.to_string(), demos)
-        }
-        None => {
-            let mut letters = entry.chars();
-            let (Some(letter), None) = (letters.next(), letters.next()) else {
-                bail!(
-                    "--letters entry `{entry}`: give one letter of the project's handwriting \
-                     (e.g. `A`) or `NAME=FILE`"
-                );
-            };
-            (letter.to_string(), letter_demos(letter, 10, 0)?)
-        }
-    };
-    if demos.is_empty() {
-        bail!("--letters entry `{entry}`: no demonstrations");
-    }
-    Ok(DemoSet { name, demos })
-}
-
-/// `--frame` flag.
-#[derive(Clone, Copy, Debug, ValueEnum, PartialEq, Eq)]
-pub enum FrameArg {
-    /// The task frame: at the hole (peg) or the block, x toward the target (push).
-    Task,
-    /// World coordinates.
-    World,
-}
-
-impl FrameArg {
-    /// The library's choice.
-    pub(crate) fn choice(self) -> FrameChoice {
-        match self {
-            FrameArg::Task => FrameChoice::Task,
-            FrameArg::World => FrameChoice::World,
-        }
-    }
+    Ok([DemoSet::parse(first)?, DemoSet::parse(second)?])
 }

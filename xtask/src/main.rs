@@ -27,7 +27,6 @@ mod demos;
 mod experiments;
 mod models;
 mod physics_training;
-mod progress;
 mod regress;
 mod robot;
 mod simulate;

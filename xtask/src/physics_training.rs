@@ -4,17 +4,17 @@
 use std::path::PathBuf;
 use std::time::Instant;
 
-use anyhow::{Context, Result, bail};
+use anyhow::{Context, Result};
 use harness::physics_training::{PhysicsEvent, PhysicsTraining, train_physics};
 use harness::suite::{TaskKind, physics_weights_name};
-use serde_json::json;
 use sim::suite::Suite;
 use sim::task_frame::FrameChoice;
 
 use crate::models::load_encoders;
 use crate::models::resolve;
-use crate::progress::progress;
-use crate::train::{EpochBar, TrainArgs, write_report};
+use crate::train::{TrainArgs, write_report};
+use viz::progress::EpochBar;
+use viz::progress::progress;
 
 /// Runs `cargo xtask train peg|push --labels physics`.
 pub fn run(args: &TrainArgs, task: TaskKind) -> Result<()> {
@@ -40,14 +40,7 @@ pub fn run(args: &TrainArgs, task: TaskKind) -> Result<()> {
     crate::train::check_epochs(args)?;
     let suite = Suite::load(&resolve(&args.suite))?;
     let encoders = load_encoders(None, None)?;
-    let frame = match args.frame.as_deref() {
-        None | Some("task") => FrameChoice::Task,
-        Some("world") => FrameChoice::World,
-        Some(other) => bail!(
-            "`train {}` takes --frame task or world, got `{other}`",
-            task.name()
-        ),
-    };
+    let frame = args.frame.unwrap_or(FrameChoice::Task);
     let training = PhysicsTraining {
         suite: &suite,
         task,
@@ -84,23 +77,7 @@ pub fn run(args: &TrainArgs, task: TaskKind) -> Result<()> {
     drop(epochs);
     trained.encoder.save(&out, &trained.metadata)?;
     let (best, extrapolation) = (trained.validation_accuracy, trained.extrapolation_accuracy);
-    let report = json!({
-        "weights": out.display().to_string(),
-        "task": task.name(),
-        "labels": "physics",
-        "frame": frame.name(),
-        "seed": args.seed,
-        "runs": {"training": trained.runs.0, "extrapolation": trained.extrapolation_runs.0,
-                 "training_success_rate": trained.runs.1,
-                 "extrapolation_success_rate": trained.extrapolation_runs.1},
-        "triplets": {"train": trained.train_set.triplets.len(), "validation": trained.validation_triplets,
-                     "extrapolation": trained.extrapolation_triplets},
-        "negative_kinds": trained.train_set.negative_kinds(),
-        "validation_accuracy": best,
-        "extrapolation_accuracy": extrapolation,
-        "epochs": trained.epochs,
-        "seconds": {"simulate": trained.simulate_seconds, "total": started.elapsed().as_secs_f64()},
-    });
+    let report = trained.report(&out, &training, started.elapsed().as_secs_f64());
     write_report(&out, &report, args.json)?;
     if !args.json {
         outln!(
@@ -110,11 +87,7 @@ pub fn run(args: &TrainArgs, task: TaskKind) -> Result<()> {
                 |a| format!("{a:.3}")
             )
         )?;
-        outln!(
-            "wrote {} (and its .json metadata and .train-report.json) in {:.0} s",
-            out.display(),
-            started.elapsed().as_secs_f64()
-        )?;
+        crate::train::wrote(&out, started)?;
     }
     Ok(())
 }

@@ -4,19 +4,18 @@
 //! physical success (over the tuned runs and runs at random `Theta`); committed floors
 //! (`scenarios/floors.toml`) that make it exit non-zero when a rate falls below them.
 
-use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result, bail};
 use clap::Args;
-use harness::suite::{self, Job, PlanOptions, Record, Scenarios, execute_all, report};
+use harness::suite::report::{self, Report};
+use harness::suite::{self, JournalAt, JournalEvent, PlanOptions, Record, Scenarios};
 use sim::suite::{SetKind, Suite};
 use sim::task_frame::FrameChoice;
 use tuner::{Optimizer, OptimizerKind};
 
-use crate::args::FrameArg;
 use crate::models::resolve;
-use crate::progress::progress;
+use viz::progress::progress;
 
 /// Flags of `cargo xtask regress`.
 #[derive(Args, Debug)]
@@ -48,7 +47,7 @@ pub struct RegressArgs {
     random_thetas: usize,
     /// Coordinates the primitives adapt in; `task,world` runs both into one report.
     #[arg(long, value_enum, value_delimiter = ',', default_value = "task")]
-    frame: Vec<FrameArg>,
+    frame: Vec<FrameChoice>,
     /// Encoder weights (default: the shipped letter weights).
     #[arg(long)]
     weights: Option<PathBuf>,
@@ -92,64 +91,34 @@ pub fn run(args: &RegressArgs) -> Result<()> {
     if let Some(jobs) = args.jobs {
         crate::args::check_count("--jobs", jobs, 1..=1_024, "worker threads")?;
     }
-    for (flag, path) in [("--json", &args.json), ("--markdown", &args.markdown)] {
-        if let Some(path) = path {
-            lfd_core::io::check_output(path)
-                .with_context(|| format!("{flag} {}: cannot be written", path.display()))?;
-        }
-    }
+    crate::args::check_outputs(
+        &[
+            ("--json", args.json.as_deref()),
+            ("--markdown", args.markdown.as_deref()),
+        ],
+        &[],
+    )?;
     let records = if args.merge.is_empty() {
         run_jobs(args)?
     } else {
         let mut all = Vec::new();
         for path in &args.merge {
-            let text = std::fs::read_to_string(path)
-                .with_context(|| format!("reading shard output {}", path.display()))?;
-            let value: serde_json::Value = serde_json::from_str(&text)
-                .with_context(|| format!("{} is not JSON", path.display()))?;
-            let records: Vec<Record> = serde_json::from_value(
-                value
-                    .get("records")
-                    .cloned()
-                    .with_context(|| format!("{}: no `records` field", path.display()))?,
-            )
-            .with_context(|| format!("{}: field `records`", path.display()))?;
-            if records.is_empty() {
-                bail!(
-                    "{}: `records` is empty; merge the JSON that `regress --json` wrote",
-                    path.display()
-                );
-            }
-            all.extend(records);
+            all.extend(suite::read_records(path).context("--merge")?);
         }
         all
     };
-    let attainable = report::attainable_settings(&records);
-    let rates = report::rates(&records, &attainable);
-    let ceilings = report::ceilings(&records, &attainable);
-    let separations = report::separations(&records);
-    let aucs = report::aucs(&records);
-    let robustness = report::robustness(&records);
     let floors = report::load_floors(&resolve(&args.floors))?;
-    let breaches = report::check_floors(&rates, &floors);
-    let mut report = report::markdown(&rates, &ceilings, &separations, &aucs, &breaches);
-    report.push_str(&report::robustness_markdown(&robustness));
-    out!("{report}")?;
+    let report = Report::of(&records, &floors);
+    let markdown = report.markdown();
+    out!("{markdown}")?;
     if let Some(path) = &args.markdown {
-        write_output_file(path, report.as_bytes())?;
+        write_output_file(path, markdown.as_bytes())?;
     }
     if let Some(path) = &args.json {
-        let value = serde_json::json!({
-            "records": records,
-            "rates": rates,
-            "ceilings": ceilings,
-            "separations": separations,
-            "auc": aucs,
-            "perturbations": robustness,
-            "floor_breaches": breaches,
-        });
+        let value = report.json(&records);
         write_output_file(path, serde_json::to_string_pretty(&value)?.as_bytes())?;
     }
+    let breaches = &report.breaches;
     if !breaches.is_empty() {
         bail!(
             "{} success rate(s) fell below their floor in {}: {}",
@@ -171,17 +140,6 @@ fn set_kind(args: &RegressArgs) -> SetKind {
     }
 }
 
-/// `I/N` into `(I, N)`.
-fn parse_shard(text: &str) -> Result<(usize, usize)> {
-    let parsed = text
-        .split_once('/')
-        .and_then(|(i, n)| Some((i.trim().parse().ok()?, n.trim().parse().ok()?)));
-    match parsed {
-        Some((i, n)) if n > 0 && i < n => Ok((i, n)),
-        _ => bail!("--shard must be I/N with 0 <= I < N, e.g. 0/4; got `{text}`"),
-    }
-}
-
 fn run_jobs(args: &RegressArgs) -> Result<Vec<Record>> {
     let set = set_kind(args);
     let suite = Suite::load(&resolve(&args.suite))?;
@@ -189,7 +147,7 @@ fn run_jobs(args: &RegressArgs) -> Result<Vec<Record>> {
         args.weights.as_deref(),
         Some(&resolve(&args.physics_weights)),
     )?;
-    let mut frames: Vec<FrameChoice> = args.frame.iter().map(|f| f.choice()).collect();
+    let mut frames: Vec<FrameChoice> = args.frame.clone();
     frames.dedup();
     let scenarios = Scenarios::draw(&suite, set, &frames)?;
     let options = PlanOptions {
@@ -202,24 +160,13 @@ fn run_jobs(args: &RegressArgs) -> Result<Vec<Record>> {
         seed: suite.seed,
     };
     let mut jobs = suite::plan(&scenarios, &encoders, &frames, &options);
-    if let Some(shard) = &args.shard {
-        let (i, n) = parse_shard(shard)?;
-        jobs = jobs
-            .into_iter()
-            .enumerate()
-            .filter(|(k, _)| k % n == i)
-            .map(|(_, j)| j)
-            .collect();
+    if let Some(text) = &args.shard {
+        jobs = suite::shard(jobs, text)?;
     }
-    let keys: Vec<String> = jobs.iter().map(|job| format!("{job:?}")).collect();
     let run = format!(
         "regress {} · frames {} · suite {} · shard {} · weights {} · physics weights {}",
         set.name(),
-        frames
-            .iter()
-            .map(|f| f.name())
-            .collect::<Vec<_>>()
-            .join(","),
+        frame_names(&frames, ","),
         args.suite.display(),
         args.shard.as_deref().unwrap_or("all"),
         args.weights
@@ -227,64 +174,44 @@ fn run_jobs(args: &RegressArgs) -> Result<Vec<Record>> {
             .map_or("shipped".into(), |w| w.display().to_string()),
         args.physics_weights.display(),
     );
-    let fingerprint = suite::journal::fingerprint(
-        std::iter::once(run.as_str()).chain(keys.iter().map(String::as_str)),
-    );
-    let (journal, mut finished) = match &args.resume {
-        Some(path) => suite::Journal::resume::<Record>(path, &fingerprint)
-            .with_context(|| format!("--resume {}", path.display()))?,
-        None => {
-            let path = args
-                .journal
+    let at = match &args.resume {
+        Some(path) => JournalAt::Resume(path),
+        None => JournalAt::New(
+            args.journal
                 .clone()
-                .unwrap_or_else(|| default_journal(args, set, &frames));
-            if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
-                std::fs::create_dir_all(dir)
-                    .with_context(|| format!("creating {}", dir.display()))?;
-            }
-            let journal = suite::Journal::create(&path, &run, &fingerprint, jobs.len())
-                .with_context(|| format!("starting the journal {}", path.display()))?;
-            (journal, HashMap::new())
-        }
+                .unwrap_or_else(|| default_journal(args, set, &frames)),
+        ),
     };
-    let pending: Vec<usize> = (0..jobs.len())
-        .filter(|&k| !finished.contains_key(&keys[k]))
-        .collect();
-    eprintln!(
-        "journal: {} ({} of {} jobs finished before; after an interruption, `--resume {}` \
-         continues)",
-        journal.path().display(),
-        jobs.len() - pending.len(),
-        jobs.len(),
-        journal.path().display()
-    );
-    let pending_jobs: Vec<Job> = pending.iter().map(|&k| jobs[k].clone()).collect();
-    let bar = progress(pending_jobs.len(), false);
+    let bar = progress(0, false);
     bar.set_message(format!("regress {}", set.name()));
-    let results = execute_all::<anyhow::Error>(
+    let records = suite::run_journaled(
         &scenarios,
-        &pending_jobs,
+        &jobs,
         &encoders,
         args.jobs,
-        &|k, executed| {
-            bar.inc(1);
-            journal
-                .append(&keys[pending[k]], &executed.record)
-                .map_err(anyhow::Error::from)
+        &run,
+        at,
+        &|event| match event {
+            JournalEvent::Opened(path, before, all) => {
+                eprintln!(
+                    "journal: {} ({before} of {all} jobs finished before; after an \
+                     interruption, `--resume {}` continues)",
+                    path.display(),
+                    path.display()
+                );
+                bar.set_length((all - before) as u64);
+            }
+            JournalEvent::Finished => bar.inc(1),
         },
     )?;
     bar.finish_and_clear();
-    for (k, executed) in pending.into_iter().zip(results) {
-        finished.insert(keys[k].clone(), executed.record);
-    }
-    // in job order, as an uninterrupted run reports them
-    keys.iter()
-        .map(|key| {
-            finished
-                .remove(key)
-                .context("a job of the run has no record (it was listed twice)")
-        })
-        .collect()
+    Ok(records)
+}
+
+/// The frames' names joined by `separator`.
+fn frame_names(frames: &[FrameChoice], separator: &str) -> String {
+    let names: Vec<&str> = frames.iter().map(|f| f.name()).collect();
+    names.join(separator)
 }
 
 /// Where a run's journal goes unless `--journal` says.
@@ -294,15 +221,7 @@ fn default_journal(args: &RegressArgs, set: SetKind, frames: &[FrameChoice]) -> 
         .suite
         .file_stem()
         .map_or_else(|| "suite".into(), |s| s.to_string_lossy());
-    let mut name = format!(
-        "{suite}-{}-{}",
-        set.name(),
-        frames
-            .iter()
-            .map(|f| f.name())
-            .collect::<Vec<_>>()
-            .join("-")
-    );
+    let mut name = format!("{suite}-{}-{}", set.name(), frame_names(frames, "-"));
     if let Some(shard) = &args.shard {
         name.push_str(&format!("-shard-{}", shard.replace('/', "-of-")));
     }

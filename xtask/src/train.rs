@@ -1,20 +1,18 @@
 //! `cargo xtask train letters`: triplets, training, validation and extrapolation accuracy,
 //! weights with metadata.
 
-use std::collections::BTreeMap;
 use std::path::PathBuf;
 use std::time::Instant;
 
 use anyhow::{Context, Result, bail};
 use clap::Args;
 use harness::letter_training::{
-    LetterRecipe, LetterTraining, TrainedLetters, TrainingEvent, read_letter_folder, train_letters,
+    LetterRecipe, LetterTraining, TrainedLetters, TrainingEvent, letter_split,
+    read_training_folder, train_letters,
 };
-use indicatif::{ProgressBar, ProgressStyle};
-use serde_json::json;
-use siamese::train::Progress;
+use siamese::HELDOUT_LETTERS;
 use siamese::triplets::DemoSource;
-use siamese::{HELDOUT_LETTERS, train_letters as handwriting_train_letters};
+use viz::progress::EpochBar;
 
 /// Default location of the shipped letter encoder.
 pub const LETTERS_WEIGHTS: &str = "assets/models/letters.safetensors";
@@ -66,39 +64,13 @@ pub struct TrainArgs {
     pub recipe: Option<PathBuf>,
     /// Peg and push: the coordinates the executed adaptations are made and encoded in, `task`
     /// (the default) or `world`.
-    #[arg(long)]
-    pub frame: Option<String>,
+    #[arg(long, value_enum)]
+    pub frame: Option<sim::task_frame::FrameChoice>,
     /// Train on recorded letters instead of the project's handwriting: a folder with one file
     /// per letter named by it (`A.mat`, `B.csv`, …; 2-D, at least two demonstrations each).
     /// A and G must be among them: they are held out for validation.
     #[arg(long)]
     pub demos: Option<PathBuf>,
-}
-
-/// The recorded letters of `--demos DIR`; A and G (the validation split) must be among them.
-fn recorded_letters(dir: &std::path::Path) -> Result<BTreeMap<char, Vec<lfd_core::Trajectory>>> {
-    let letters = read_letter_folder(dir).with_context(|| format!("--demos {}", dir.display()))?;
-    let missing: String = HELDOUT_LETTERS
-        .iter()
-        .filter(|c| !letters.contains_key(c))
-        .collect();
-    if !missing.is_empty() {
-        bail!(
-            "--demos {}: no file for the held-out letter(s) {missing} (`{}.mat`, `.csv` or \
-             `.npy`); they are the validation split",
-            dir.display(),
-            missing.chars().next().unwrap_or('A')
-        );
-    }
-    if letters.len() < HELDOUT_LETTERS.len() + 2 {
-        bail!(
-            "--demos {}: found letters {:?}; training needs at least two besides {:?}",
-            dir.display(),
-            letters.keys().collect::<String>(),
-            HELDOUT_LETTERS
-        );
-    }
-    Ok(letters)
 }
 
 /// What `cargo xtask train TASK --labels LABELS` trains.
@@ -133,32 +105,10 @@ pub fn run(args: &TrainArgs) -> Result<()> {
     check_weights_output(&out)?;
     let started = Instant::now();
     let source = match &args.demos {
-        Some(dir) => DemoSource::Recorded(recorded_letters(dir)?),
+        Some(dir) => DemoSource::Recorded(read_training_folder(dir).context("--demos")?),
         None => DemoSource::Handwriting,
     };
-    let (letters, all): (Vec<char>, Vec<char>) = match &source {
-        DemoSource::Recorded(recorded) => {
-            // the project's letter order first, so that files of the project's own letters
-            // give the built-in triplets exactly
-            let builtin = lfd_core::letters::available_letters();
-            let mut all: Vec<char> = builtin
-                .iter()
-                .copied()
-                .filter(|c| recorded.contains_key(c))
-                .collect();
-            all.extend(recorded.keys().filter(|c| !builtin.contains(c)));
-            let train = all
-                .iter()
-                .copied()
-                .filter(|c| !HELDOUT_LETTERS.contains(c))
-                .collect();
-            (train, all)
-        }
-        DemoSource::Handwriting => (
-            handwriting_train_letters(),
-            lfd_core::letters::available_letters(),
-        ),
-    };
+    let (letters, all) = letter_split(&source);
     if args.frame.is_some() {
         bail!("--frame is for `train peg|push`; a letter recipe sets `frame` in --recipe FILE");
     }
@@ -194,29 +144,14 @@ pub fn run(args: &TrainArgs) -> Result<()> {
     };
     let trained = train_with_progress(&training)?;
     trained.encoder.save(&out, &trained.metadata)?;
-    let per_kind: Vec<(&str, f64, usize)> = trained
-        .by_kind
-        .iter()
-        .map(|k| (k.kind.as_str(), k.accuracy, k.triplets))
-        .collect();
+    let report = trained.report(
+        &out,
+        args.seed,
+        &training.recipe,
+        started.elapsed().as_secs_f64(),
+    );
     let (best, extrapolation) = (trained.validation_accuracy, trained.extrapolation_accuracy);
     let (positive_distance, distance_ratio) = (trained.positive_distance, trained.distance_ratio);
-    let report = json!({
-        "weights": out.display().to_string(),
-        "seed": args.seed,
-        "triplets": {"train": trained.train_set.triplets.len(), "validation": trained.validation_triplets, "extrapolation": trained.extrapolation_triplets},
-        "recipe": &trained.train_config,
-        "average_epochs": training.recipe.average_epochs.unwrap_or(1),
-        "positive_pull": training.recipe.positive_pull.unwrap_or(0.0),
-        "validation_median_positive_distance": positive_distance,
-        "validation_median_distance_ratio": distance_ratio,
-        "negative_kinds": trained.train_set.negative_kinds(),
-        "validation_accuracy": best,
-        "extrapolation_accuracy": extrapolation,
-        "validation_accuracy_by_negative_kind": per_kind,
-        "members": trained.members,
-        "seconds": {"generate": trained.generate_seconds, "total": started.elapsed().as_secs_f64()},
-    });
     write_report(&out, &report, args.json)?;
     if !args.json {
         outln!(
@@ -225,14 +160,10 @@ pub fn run(args: &TrainArgs) -> Result<()> {
         outln!(
             "held-out medians: d(demo, positive) {positive_distance:.2}, d(demo, negative) / d(demo, positive) {distance_ratio:.2}"
         )?;
-        for (k, a, n) in &per_kind {
-            outln!("  {k:>22}: {a:.3} ({n})")?;
+        for k in &trained.by_kind {
+            outln!("  {:>22}: {:.3} ({})", k.kind, k.accuracy, k.triplets)?;
         }
-        outln!(
-            "wrote {} (and its .json metadata and .train-report.json) in {:.0} s",
-            out.display(),
-            started.elapsed().as_secs_f64()
-        )?;
+        crate::train::wrote(&out, started)?;
     }
     Ok(())
 }
@@ -280,57 +211,19 @@ pub fn write_report(
     Ok(())
 }
 
-/// A progress bar of steps per epoch and a line per epoch.
-pub struct EpochBar(ProgressBar);
-
-impl EpochBar {
-    /// A bar at epoch 1.
-    pub fn new() -> Self {
-        let bar = ProgressBar::new(0);
-        bar.set_style(
-            ProgressStyle::with_template("epoch {prefix} [{bar:30}] {pos}/{len} steps {msg}")
-                .expect("template")
-                .progress_chars("=> "),
-        );
-        bar.set_prefix("1");
-        EpochBar(bar)
-    }
-
-    /// Shows one step or epoch of training.
-    pub fn update(&self, progress: Progress) {
-        let bar = &self.0;
-        match progress {
-            Progress::Step(s, n) => {
-                bar.set_length(n as u64);
-                bar.set_position(s as u64);
-            }
-            Progress::Epoch(r) => {
-                let line = format!(
-                    "epoch {:>2}: loss {:.4}, train accuracy {:.3}, validation accuracy {:.3}",
-                    r.epoch, r.train_loss, r.train_accuracy, r.validation_accuracy
-                );
-                if bar.is_hidden() {
-                    eprintln!("{line}");
-                } else {
-                    bar.println(line);
-                }
-                bar.set_prefix((r.epoch + 1).to_string());
-                bar.set_position(0);
-            }
-        }
-    }
-}
-
-impl Drop for EpochBar {
-    fn drop(&mut self) {
-        self.0.finish_and_clear();
-    }
+/// Says where the weights went and how long the training took.
+pub fn wrote(weights: &std::path::Path, started: Instant) -> Result<()> {
+    outln!(
+        "wrote {} (and its .json metadata and .train-report.json) in {:.0} s",
+        weights.display(),
+        started.elapsed().as_secs_f64()
+    )
 }
 
 /// Trains `training` with a progress bar per member.
-pub fn train_with_progress(training: &LetterTraining) -> Result<TrainedLetters> {
+pub fn train_with_progress(training: &LetterTraining) -> harness::Result<TrainedLetters> {
     let mut bar = EpochBar::new();
-    Ok(train_letters(training, &mut |event| match event {
+    train_letters(training, &mut |event| match event {
         TrainingEvent::Generating(train, validation, extrapolation) => eprintln!(
             "generating {train} training, {validation} validation (held-out letters {:?}) and \
              {extrapolation} extrapolation triplets …",
@@ -343,5 +236,5 @@ pub fn train_with_progress(training: &LetterTraining) -> Result<TrainedLetters> 
             }
         }
         TrainingEvent::Train(p) => bar.update(p),
-    })?)
+    })
 }

@@ -3,18 +3,13 @@
 use std::path::PathBuf;
 use std::time::Instant;
 
-use anyhow::{Context, Result, bail};
+use anyhow::{Result, bail};
 use clap::Args;
-use indicatif::{ProgressBar, ProgressStyle};
-use lfd_core::{Theta, ThetaBounds, Trajectory, io};
+use lfd_core::{Theta, ThetaBounds, io};
 use serde_json::json;
-use tuner::{
-    BoConfig, GdConfig, MetricKind, Objective, Optimizer, OptimizerKind, PrimitiveKind, TuneReport,
-};
+use tuner::{BoConfig, GdConfig, MetricKind, Optimizer, OptimizerKind, PrimitiveKind};
 
-use crate::args::parse_point;
-use crate::demos::{DemoArgs, PointArgs};
-use viz::plot::{self, Curve};
+use harness::demos::{Demos, DesiredPoints, parse_point};
 
 /// Flags of `cargo xtask tune`.
 #[derive(Args, Debug)]
@@ -27,9 +22,9 @@ pub struct TuneArgs {
     #[arg(long, default_value = "per-axis")]
     pub dmp_scaling: lfd_core::ForcingScaling,
     #[command(flatten)]
-    pub source: DemoArgs,
+    pub source: Demos,
     #[command(flatten)]
-    pub points: PointArgs,
+    pub points: DesiredPoints,
     /// The optimizer.
     #[arg(long, value_enum, default_value = "bo")]
     pub optimizer: OptimizerKind,
@@ -68,14 +63,10 @@ pub struct TuneArgs {
 /// Runs `cargo xtask tune`.
 pub fn run(args: &TuneArgs) -> Result<()> {
     let started = Instant::now();
-    if let Some(out) = &args.out {
-        lfd_core::io::check_output(out)
-            .with_context(|| format!("--out {}: cannot be written", out.display()))?;
-    }
-    if let Some(dir) = &args.plot {
-        lfd_core::io::check_output_dir(dir)
-            .with_context(|| format!("--plot {}: cannot be written", dir.display()))?;
-    }
+    crate::args::check_outputs(
+        &[("--out", args.out.as_deref())],
+        &[("--plot", args.plot.as_deref())],
+    )?;
     let metric = args.metric;
     let bounds = ThetaBounds::DEFAULT;
     let (primitive, demos) = args
@@ -88,7 +79,6 @@ pub fn run(args: &TuneArgs) -> Result<()> {
     } else {
         None
     };
-    let objective = Objective::new(&primitive, metric, encoder.as_ref())?;
     let init = match &args.init {
         Some(s) => {
             let p = parse_point(s)?;
@@ -100,17 +90,12 @@ pub fn run(args: &TuneArgs) -> Result<()> {
         None => Theta::DEFAULT,
     };
     init.check(&bounds)?;
-    let bar = ProgressBar::new_spinner();
-    bar.set_style(
-        ProgressStyle::with_template("{spinner} tuning {msg} {elapsed}").expect("template"),
-    );
-    bar.set_message(format!(
-        "{} with {} on {}",
+    let bar = viz::progress::spinner(format!(
+        "tuning {} with {} on {}",
         args.model.name(),
         metric.name(),
         args.source.describe()
     ));
-    bar.enable_steady_tick(std::time::Duration::from_millis(120));
     // the flags this command adds to the optimizer's defaults
     let optimizer = match Optimizer::of_kind(args.optimizer, args.iters, args.seed)? {
         Optimizer::Gd(gd) => Optimizer::Gd(GdConfig {
@@ -125,26 +110,46 @@ pub fn run(args: &TuneArgs) -> Result<()> {
         }),
         fixed @ Optimizer::Fixed(_) => fixed,
     };
-    let report: TuneReport = optimizer.minimise(&objective, &bounds).map_err(|e| {
-        let fix = matches!(e, tuner::TuneError::NoGradient(_));
-        let e = anyhow::Error::new(e);
-        if fix {
-            e.context("--metric without a gradient: pass --optimizer bo")
-        } else {
-            e
-        }
-    })?;
+    let tuning =
+        harness::tuning::tune(&primitive, metric, encoder.as_ref(), &optimizer).map_err(|e| {
+            let fix = matches!(
+                e,
+                harness::HarnessError::Tuning(tuner::TuneError::NoGradient(_))
+            );
+            let e = anyhow::Error::new(e);
+            if fix {
+                e.context("--metric without a gradient: pass --optimizer bo")
+            } else {
+                e
+            }
+        })?;
     bar.finish_and_clear();
     let seconds = started.elapsed().as_secs_f64();
-    let best = primitive.adapt(report.best_theta)?;
-    let initial = primitive.adapt(report.initial_theta)?;
-    let costs = primitive.costs(&best, encoder.as_ref())?;
-    let judgement = siamese::judge::judge(reference, &best, constraints)?;
+    let (report, best, costs, judgement) = (
+        &tuning.report,
+        &tuning.best,
+        tuning.costs,
+        &tuning.judgement,
+    );
     if let Some(path) = &args.out {
-        io::csv::write(path, std::slice::from_ref(&best))?;
+        io::csv::write(path, std::slice::from_ref(best))?;
     }
     if let Some(dir) = &args.plot {
-        figures(dir, args, &report, &demos, &initial, &best, constraints)?;
+        let title = format!(
+            "{} {} {} — {}",
+            args.model.name(),
+            report.optimizer,
+            report.metric.name(),
+            args.source.describe()
+        );
+        viz::experiments::tuning(
+            dir,
+            &title,
+            report,
+            &demos,
+            (&tuning.initial, best),
+            constraints,
+        )?;
     }
     let out = json!({
         "model": args.model.name(),
@@ -157,7 +162,7 @@ pub fn run(args: &TuneArgs) -> Result<()> {
         "best_cost": report.best_cost,
         "evaluations": report.history.len(),
         "history": report.history,
-        "constraint_errors": constraints.errors(&best),
+        "constraint_errors": constraints.errors(best),
         "costs": costs,
         "judge": judgement,
         "seconds": seconds,
@@ -180,7 +185,7 @@ pub fn run(args: &TuneArgs) -> Result<()> {
             report.history.len(),
             seconds
         )?;
-        outln!("constraint errors: {}", json!(constraints.errors(&best)))?;
+        outln!("constraint errors: {}", json!(constraints.errors(best)))?;
         outln!("costs of the result: {}", serde_json::to_value(costs)?)?;
         outln!(
             "judge: shape {:.3}, constraints {:.3}, jerk ratio {:.1}, total {:.3}",
@@ -190,55 +195,5 @@ pub fn run(args: &TuneArgs) -> Result<()> {
             judgement.total
         )?;
     }
-    Ok(())
-}
-
-fn figures(
-    dir: &std::path::Path,
-    args: &TuneArgs,
-    report: &TuneReport,
-    demos: &[Trajectory],
-    initial: &Trajectory,
-    best: &Trajectory,
-    constraints: &lfd_core::Constraints,
-) -> Result<()> {
-    let mut curves = plot::demo_curves(demos);
-    curves.push(Curve {
-        label: format!(
-            "initial (k_h={:.2e}, lambda={:.2e})",
-            report.initial_theta.k_h, report.initial_theta.lambda
-        ),
-        trajectory: initial,
-        color: plot::BASELINE,
-        width: 2,
-    });
-    curves.push(Curve {
-        label: format!(
-            "best (k_h={:.2e}, lambda={:.2e})",
-            report.best_theta.k_h, report.best_theta.lambda
-        ),
-        trajectory: best,
-        color: plot::ADAPTED,
-        width: 3,
-    });
-    let title = format!(
-        "{} {} {} — {}",
-        args.model.name(),
-        report.optimizer,
-        report.metric.name(),
-        args.source.describe()
-    );
-    plot::views(
-        &dir.join("adapted.png"),
-        &title,
-        &curves,
-        &plot::desired_positions(constraints),
-    )?;
-    let costs: Vec<f64> = report.history.iter().map(|e| e.cost).collect();
-    plot::cost_curve(
-        &dir.join("cost.png"),
-        &format!("{} cost per evaluation", report.metric.name()),
-        &costs,
-    )?;
     Ok(())
 }

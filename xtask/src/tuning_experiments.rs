@@ -3,7 +3,7 @@
 //! curves.
 
 use anyhow::Result;
-use lfd_core::{Theta, Trajectory};
+use lfd_core::Theta;
 use serde_json::json;
 use tuner::MetricKind;
 
@@ -14,7 +14,7 @@ use harness::tuning_experiments::{
 
 use crate::args::{ExperimentArgs, demo_sets};
 use crate::models::load_encoder;
-use viz::plot::{self, Curve};
+use viz::experiments::Tuned;
 
 /// Runs E2–E4 and writes `e2-e4-letters.md` and `.json` with figures into `args.out`.
 pub fn run(args: &ExperimentArgs) -> Result<()> {
@@ -37,63 +37,13 @@ pub fn run(args: &ExperimentArgs) -> Result<()> {
     let cases = cases(&sets, 0, args.dmp_scaling)?;
     let mut runs = Vec::new();
     for case in &cases {
-        let mut curves_data: Vec<(String, Trajectory, plotters::style::RGBColor)> = Vec::new();
+        let mut tuned = Vec::new();
         for bo in [false, true] {
             let tuning = optimizer(&gd, bo, Theta::DEFAULT, 0);
-            let optimizer = tuning.kind().name();
             for kind in [learned_kind, case.primitive.baseline()] {
-                eprintln!("E2/E3 {} {optimizer} {}", case.name, kind.name());
+                eprintln!("E2/E3 {} {} {}", case.name, tuning.kind(), kind.name());
                 let (run, report, best) = tuned_run(case, kind, &tuning, &encoder)?;
-                if kind == learned_kind {
-                    plot::cost_curve(
-                        &args
-                            .out
-                            .join(format!("e23-{}-{optimizer}-cost.png", case.name)),
-                        &format!("{} {optimizer}: learned cost per evaluation", case.name),
-                        &report.history.iter().map(|e| e.cost).collect::<Vec<_>>(),
-                    )?;
-                    if optimizer != "bo" {
-                        // The paper's row of GD iterations: the start, two intermediate, the end.
-                        let n = report.history.len();
-                        for (i, color) in [
-                            (0, plot::BASELINE),
-                            (n / 6, plotters::style::RGBColor(120, 170, 120)),
-                            (n / 3, plotters::style::RGBColor(60, 140, 60)),
-                        ] {
-                            let e = &report.history[i.min(n - 1)];
-                            // a line search's history also holds its rejected trials
-                            let label = match optimizer {
-                                "gd" => "GD iteration",
-                                "adam" => "Adam iteration",
-                                _ => "line-search evaluation",
-                            };
-                            curves_data.push((
-                                format!("{label} {i} (L = {:.2})", e.cost),
-                                case.adapt(e.theta)?,
-                                color,
-                            ));
-                        }
-                    }
-                    curves_data.push((
-                        format!(
-                            "{} result (L = {:.2})",
-                            optimizer.to_uppercase(),
-                            report.best_cost
-                        ),
-                        best,
-                        if optimizer != "bo" {
-                            plot::ADAPTED
-                        } else {
-                            plotters::style::RGBColor(148, 103, 189)
-                        },
-                    ));
-                } else if optimizer == "bo" {
-                    curves_data.push((
-                        format!("{}-tuned BO result", kind.name().to_uppercase()),
-                        best,
-                        plotters::style::RGBColor(255, 127, 14),
-                    ));
-                }
+                tuned.push((tuning.kind(), kind, report, best));
                 runs.push(run);
             }
         }
@@ -102,31 +52,17 @@ pub fn run(args: &ExperimentArgs) -> Result<()> {
             .iter()
             .find(|r: &&harness::tuning_experiments::TunedRun| r.case == case.name)
             .and_then(|r| r.shape_preserving_learned);
-        if let (Some(ideal), Some(l)) = (case.shape_preserving()?, scored) {
-            curves_data.insert(
-                0,
-                (
-                    format!("shape-preserving map (L = {l:.2})"),
-                    ideal,
-                    plotters::style::RGBColor(140, 86, 75),
-                ),
-            );
-        }
-        let mut curves = plot::demo_curves(&case.demos);
-        for (label, t, color) in &curves_data {
-            curves.push(Curve {
-                label: label.clone(),
-                trajectory: t,
-                color: *color,
-                width: 2,
-            });
-        }
-        plot::xy(
-            &args.out.join(format!("e23-{}-adapted.png", case.name)),
-            &format!("E2/E3 {}", case.name),
-            &curves,
-            &viz::plot::desired_xy(case.constraints()),
-        )?;
+        let shape_preserving = case.shape_preserving()?.zip(scored);
+        let tunings: Vec<Tuned> = tuned
+            .iter()
+            .map(|(optimizer, metric, report, best)| Tuned {
+                optimizer: *optimizer,
+                metric: *metric,
+                report,
+                best,
+            })
+            .collect();
+        viz::experiments::e23_case(&args.out, case, learned_kind, &tunings, shape_preserving)?;
     }
 
     // E4: GD from random initial Theta (log-uniform in the bounds) vs BO with different seeds.

@@ -26,6 +26,51 @@ pub struct DemoSet {
     pub demos: Vec<Trajectory>,
 }
 
+impl DemoSet {
+    /// One `--letters` entry: a letter of the project's handwriting or `NAME=FILE`.
+    pub fn parse(entry: &str) -> Result<DemoSet> {
+        let entry = entry.trim();
+        let (name, demos) = match entry.split_once('=') {
+            Some((name, file)) => {
+                let name = name.trim();
+                if name.is_empty() || !name.chars().all(|c| c.is_ascii_alphanumeric() || c == '_') {
+                    return Err(HarnessError::Invalid(format!(
+                        "--letters entry `{entry}`: the name before `=` names report rows and \
+                         figure files; use letters, digits or `_`"
+                    )));
+                }
+                if file.trim().is_empty() {
+                    return Err(HarnessError::Invalid(format!(
+                        "--letters entry `{entry}`: give a demonstration file after `=`"
+                    )));
+                }
+                let demos =
+                    crate::letter_training::load_letter_file(std::path::Path::new(file.trim()))?;
+                (name.to_string(), demos)
+            }
+            None => {
+                let mut letters = entry.chars();
+                let (Some(letter), None) = (letters.next(), letters.next()) else {
+                    return Err(HarnessError::Invalid(format!(
+                        "--letters entry `{entry}`: give one letter of the project's handwriting \
+                         (e.g. `A`) or `NAME=FILE`"
+                    )));
+                };
+                (
+                    letter.to_string(),
+                    lfd_core::letters::letter_demos(letter, 10, 0)?,
+                )
+            }
+        };
+        if demos.is_empty() {
+            return Err(HarnessError::Invalid(format!(
+                "--letters entry `{entry}`: no demonstrations"
+            )));
+        }
+        Ok(DemoSet { name, demos })
+    }
+}
+
 /// A primitive fitted to a drawn setting, as a function of Theta.
 pub struct Case {
     /// Name, e.g. `A-dmp-seed0`.
@@ -325,4 +370,97 @@ pub fn sweep(case: &Case, encoder: &siamese::Encoder) -> Result<(SweepSummary, V
         },
         trajs,
     ))
+}
+
+/// E1's report (`e1-metric.md`): each case's Spearman and the judge's rank of each metric's
+/// minimum, then per family of cases (`<names[0]>-dmp`, `<names[1]>-kmp`) over the `draws`
+/// the mean Spearman, the best-fifth count and the regrets.
+pub fn e1_markdown(
+    meta: &siamese::EncoderMetadata,
+    summaries: &[SweepSummary],
+    names: [&str; 2],
+    draws: u64,
+) -> String {
+    use std::fmt::Write as _;
+    let mut md = String::new();
+    let _ = writeln!(
+        md,
+        "# E1 — metric validity\n\nEncoder: validation accuracy {:.3} on held-out letters {}, trained on {} triplets (seed {}).\n",
+        meta.validation_accuracy, meta.heldout_letters, meta.triplets, meta.seed
+    );
+    let _ = writeln!(
+        md,
+        "Spearman correlation with the evaluation judge over a 25-point Theta sweep (higher is better), and the judge's rank (1 = best of 25) of each metric's minimum.\n"
+    );
+    let _ = writeln!(
+        md,
+        "| case | learned | MSE | MLE | Fréchet | rank of min: learned | MSE | MLE | Fréchet |\n|---|---|---|---|---|---|---|---|---|"
+    );
+    for s in summaries {
+        let g = |v: &BTreeMap<String, f64>, k: &str| {
+            v.get(k)
+                .copied()
+                .filter(|x| x.is_finite())
+                .map(|x| format!("{x:.2}"))
+                .unwrap_or("–".into())
+        };
+        let _ = writeln!(
+            md,
+            "| {} | {} | {} | {} | {} | {} | {} | {} | {} |",
+            s.case,
+            g(&s.spearman, "learned"),
+            g(&s.spearman, "mse"),
+            g(&s.spearman, "mle"),
+            g(&s.spearman, "frechet"),
+            g(&s.argmin_judge_rank, "learned"),
+            g(&s.argmin_judge_rank, "mse"),
+            g(&s.argmin_judge_rank, "mle"),
+            g(&s.argmin_judge_rank, "frechet")
+        );
+    }
+    let _ = writeln!(
+        md,
+        "\nOver the {} draws: mean Spearman, how often the metric's minimum is in the judge's best fifth (rank <= 5), and the judge regret of the minimum, `(J(argmin) - J_best) / (J_worst - J_best)` (0 = the judge's best; the judge's top ranks are often a plateau of near-equal adaptations, where a rank says little and the regret says how much worse the chosen adaptation is).\n\n| cases | metric | mean Spearman | min in best fifth | median regret | largest regret |\n|---|---|---|---|---|---|",
+        draws
+    );
+    let families = [format!("{}-dmp", names[0]), format!("{}-kmp", names[1])];
+    for family in &families {
+        for metric in ["learned", "mse", "mle", "frechet"] {
+            let of = |v: &BTreeMap<String, f64>| v.get(metric).copied().filter(|x| x.is_finite());
+            let rows: Vec<&SweepSummary> = summaries
+                .iter()
+                .filter(|s| {
+                    s.case
+                        .strip_prefix(family.as_str())
+                        .is_some_and(|rest| rest.starts_with("-seed"))
+                        && of(&s.spearman).is_some()
+                })
+                .collect();
+            if rows.is_empty() {
+                continue;
+            }
+            let n = rows.len() as f64;
+            let mean_rho = rows.iter().filter_map(|s| of(&s.spearman)).sum::<f64>() / n;
+            let fifth = rows
+                .iter()
+                .filter(|s| of(&s.argmin_judge_rank).is_some_and(|r| r <= 5.0))
+                .count();
+            let regrets: Vec<f64> = rows
+                .iter()
+                .filter_map(|s| of(&s.argmin_judge_regret))
+                .collect();
+            let _ = writeln!(
+                md,
+                "| {family} | {metric} | {mean_rho:.2} | {fifth}/{} | {:.3} | {:.3} |",
+                rows.len(),
+                crate::stats::median(&regrets),
+                regrets.iter().copied().fold(f64::NAN, f64::max)
+            );
+        }
+    }
+    let _ = writeln!(
+        md,
+        "\nFigures `e1-<case>-pair.png` show, where one exists, the pair with the largest judge gap on which MSE (DMP) or MLE (KMP) prefers the worse adaptation and the learned metric the better one, the better one without an abrupt change (jerk ratio <= {ABRUPT_JERK_RATIO})."
+    );
+    md
 }

@@ -204,6 +204,59 @@ pub fn read_letter_folder(dir: &Path) -> Result<BTreeMap<char, Vec<Trajectory>>>
     Ok(letters)
 }
 
+/// The recorded letters of `dir` to train on ([`read_letter_folder`]); the held-out letters
+/// (A and G, the validation split) must be among them, and two more besides.
+pub fn read_training_folder(dir: &Path) -> Result<BTreeMap<char, Vec<Trajectory>>> {
+    let letters = read_letter_folder(dir)?;
+    let folder_error = |message: String| HarnessError::File {
+        path: dir.to_path_buf(),
+        message,
+    };
+    let missing: String = siamese::HELDOUT_LETTERS
+        .iter()
+        .filter(|c| !letters.contains_key(c))
+        .collect();
+    if !missing.is_empty() {
+        return Err(folder_error(format!(
+            "no file for the held-out letter(s) {missing} (`{}.mat`, `.csv` or `.npy`); they are \
+             the validation split",
+            missing.chars().next().unwrap_or('A')
+        )));
+    }
+    if letters.len() < siamese::HELDOUT_LETTERS.len() + 2 {
+        return Err(folder_error(format!(
+            "found letters {:?}; training needs at least two besides {:?}",
+            letters.keys().collect::<String>(),
+            siamese::HELDOUT_LETTERS
+        )));
+    }
+    Ok(letters)
+}
+
+/// The letters `source` trains on and all of its letters, the held-out letters (A and G)
+/// validating. Recorded letters follow the project's letter order first, so that files of the
+/// project's own letters give the built-in triplets exactly.
+pub fn letter_split(source: &DemoSource) -> (Vec<char>, Vec<char>) {
+    let builtin = lfd_core::letters::available_letters();
+    match source {
+        DemoSource::Recorded(recorded) => {
+            let mut all: Vec<char> = builtin
+                .iter()
+                .copied()
+                .filter(|c| recorded.contains_key(c))
+                .collect();
+            all.extend(recorded.keys().filter(|c| !builtin.contains(c)));
+            let train = all
+                .iter()
+                .copied()
+                .filter(|c| !siamese::HELDOUT_LETTERS.contains(c))
+                .collect();
+            (train, all)
+        }
+        DemoSource::Handwriting => (siamese::train_letters(), builtin),
+    }
+}
+
 /// One letter-encoder training: which letters train and which validate, from which source,
 /// with which recipe.
 pub struct LetterTraining<'a> {
@@ -289,6 +342,42 @@ pub struct TrainedLetters {
     pub members: Vec<MemberReport>,
     /// Seconds spent generating triplets.
     pub generate_seconds: f64,
+}
+
+impl TrainedLetters {
+    /// The training report written beside the weights (`letters.train-report.json`):
+    /// `weights`, the `seed`, the triplet counts and recipe (`recipe`'s departures), the
+    /// validation distances and accuracies, the members and the seconds (`total_seconds`
+    /// with the generation's).
+    pub fn report(
+        &self,
+        weights: &Path,
+        seed: u64,
+        recipe: &LetterRecipe,
+        total_seconds: f64,
+    ) -> serde_json::Value {
+        let per_kind: Vec<(&str, f64, usize)> = self
+            .by_kind
+            .iter()
+            .map(|k| (k.kind.as_str(), k.accuracy, k.triplets))
+            .collect();
+        serde_json::json!({
+            "weights": weights.display().to_string(),
+            "seed": seed,
+            "triplets": {"train": self.train_set.triplets.len(), "validation": self.validation_triplets, "extrapolation": self.extrapolation_triplets},
+            "recipe": &self.train_config,
+            "average_epochs": recipe.average_epochs.unwrap_or(1),
+            "positive_pull": recipe.positive_pull.unwrap_or(0.0),
+            "validation_median_positive_distance": self.positive_distance,
+            "validation_median_distance_ratio": self.distance_ratio,
+            "negative_kinds": self.train_set.negative_kinds(),
+            "validation_accuracy": self.validation_accuracy,
+            "extrapolation_accuracy": self.extrapolation_accuracy,
+            "validation_accuracy_by_negative_kind": per_kind,
+            "members": self.members,
+            "seconds": {"generate": self.generate_seconds, "total": total_seconds},
+        })
+    }
 }
 
 /// Trains a letter encoder as `t` says, reporting progress to `progress`.

@@ -9,13 +9,16 @@
 
 pub mod ceiling;
 pub mod cross_validation;
+pub mod demos;
 pub mod error;
 pub mod experiments;
+pub mod human_cv;
 pub mod letter_training;
 pub mod models;
 pub mod physics_labels;
 pub mod physics_training;
 pub mod run;
+pub mod simulate;
 pub mod stats;
 pub mod suite;
 pub mod tuning;

@@ -89,6 +89,36 @@ pub struct TrainedPhysics {
     pub simulate_seconds: f64,
 }
 
+impl TrainedPhysics {
+    /// The training report written beside the weights: `weights`, how `training` was asked,
+    /// the runs and their success rates, the triplets, the accuracies and the seconds
+    /// (`total_seconds` with the simulation's).
+    pub fn report(
+        &self,
+        weights: &std::path::Path,
+        training: &PhysicsTraining,
+        total_seconds: f64,
+    ) -> serde_json::Value {
+        serde_json::json!({
+            "weights": weights.display().to_string(),
+            "task": training.task.name(),
+            "labels": "physics",
+            "frame": training.frame.name(),
+            "seed": training.seed,
+            "runs": {"training": self.runs.0, "extrapolation": self.extrapolation_runs.0,
+                     "training_success_rate": self.runs.1,
+                     "extrapolation_success_rate": self.extrapolation_runs.1},
+            "triplets": {"train": self.train_set.triplets.len(), "validation": self.validation_triplets,
+                         "extrapolation": self.extrapolation_triplets},
+            "negative_kinds": self.train_set.negative_kinds(),
+            "validation_accuracy": self.validation_accuracy,
+            "extrapolation_accuracy": self.extrapolation_accuracy,
+            "epochs": self.epochs,
+            "seconds": {"simulate": self.simulate_seconds, "total": total_seconds},
+        })
+    }
+}
+
 /// Executes `t.thetas` random adaptations of every setting of `set`; returns the scenarios' demo
 /// (or reference mean) and the labelled runs, both in the frame's coordinates.
 pub fn labelled_runs(

@@ -74,3 +74,41 @@ pub fn reference_plans() -> Vec<Plan> {
         )
         .collect()
 }
+
+/// One primitive tuned by `tune`: the optimizer's report, the adaptations at its start and
+/// its best `Theta`, every metric's cost and the judge's verdict of the best.
+pub struct Tuning {
+    /// The optimizer's history and optimum.
+    pub report: tuner::TuneReport,
+    /// The adaptation at the initial `Theta`.
+    pub initial: Trajectory,
+    /// The adaptation at the best `Theta`.
+    pub best: Trajectory,
+    /// Every metric's cost of the best adaptation.
+    pub costs: tuner::Costs,
+    /// The judge's verdict of the best adaptation.
+    pub judgement: siamese::judge::Judgement,
+}
+
+/// Tunes `primitive` with `metric` (scored by `encoder` where it is learned) and `optimizer`
+/// within the default bounds.
+pub fn tune(
+    primitive: &tuner::FittedPrimitive,
+    metric: tuner::MetricKind,
+    encoder: Option<&siamese::Encoder>,
+    optimizer: &Optimizer,
+) -> Result<Tuning> {
+    let objective = tuner::Objective::new(primitive, metric, encoder)?;
+    let report = optimizer.minimise(&objective, &ThetaBounds::DEFAULT)?;
+    let best = primitive.adapt(report.best_theta)?;
+    let initial = primitive.adapt(report.initial_theta)?;
+    let costs = primitive.costs(&best, encoder)?;
+    let judgement = siamese::judge::judge(primitive.reference(), &best, primitive.constraints())?;
+    Ok(Tuning {
+        report,
+        initial,
+        best,
+        costs,
+        judgement,
+    })
+}

@@ -13,6 +13,7 @@ pub mod controller;
 pub mod convert;
 pub mod description;
 pub mod error;
+pub mod fields;
 pub mod iiwa14;
 pub mod ik;
 pub mod mesh;
@@ -32,4 +33,5 @@ pub mod world;
 pub use error::{Result, SimError};
 /// rapier, re-exported so that recorders read shapes with the same version.
 pub use rapier3d;
+pub use scenario::ScenarioFile;
 pub use task::{Primitive, Task, TaskOutcome};

@@ -132,9 +132,9 @@ impl RobotSpec {
     /// Paths written in the scenario at `scenario` made relative to its folder, then
     /// `package_paths` (the command line's) appended.
     pub fn locate_beside(&mut self, scenario: &Path, package_paths: &[PathBuf]) {
-        self.urdf = crate::scenario::beside(scenario, &self.urdf);
+        self.urdf = crate::fields::beside(scenario, &self.urdf);
         for package in &mut self.package_paths {
-            *package = crate::scenario::beside(scenario, package);
+            *package = crate::fields::beside(scenario, package);
         }
         self.package_paths.extend_from_slice(package_paths);
     }
@@ -469,7 +469,7 @@ impl ToolSpec {
     /// Checks the values; errors name the field.
     pub fn validate(&self) -> Result<()> {
         let bad = |field: &str, what: &str| SimError::Invalid(format!("tool.{field}: {what}"));
-        if let Some((field, what)) = crate::scenario::first_not_positive(&[
+        if let Some((field, what)) = crate::fields::first_not_positive(&[
             ("width", self.width),
             ("length", self.length),
             ("mass", self.mass),

@@ -1,18 +1,70 @@
-//! What every task's scenario file shares: reading TOML with located errors, paths relative
-//! to the file, the default arm.
+//! What every task's scenario file shares: [`ScenarioFile`] (loading and checking), reading
+//! TOML with located errors, paths relative to the file, the default arm.
 
 use std::path::{Path, PathBuf};
 
-use crate::error::{Result, SimError};
+use nalgebra::Isometry3;
 
-/// The first of `fields` (name, value) that is not a positive finite number: its name and
-/// what is wrong with it.
-pub(crate) fn first_not_positive<'a>(fields: &[(&'a str, f64)]) -> Option<(&'a str, String)> {
-    fields
-        .iter()
-        .find(|(_, value)| !(value.is_finite() && *value > 0.0))
-        .map(|&(name, value)| (name, format!("must be a positive number, got {value}")))
+use crate::error::{Result, SimError};
+use crate::robot::{RobotSpec, ToolSpec};
+
+/// A task read from a scenario file: its arm and tool, its seed and settings (a command line
+/// may override them), and the checks a file passes before any run.
+pub trait ScenarioFile: crate::task::Task + serde::de::DeserializeOwned {
+    /// The arm and the tool it holds.
+    fn arm_mut(&mut self) -> (&mut RobotSpec, Option<&mut ToolSpec>);
+    /// The scenario's seed, to read or to override.
+    fn seed_mut(&mut self) -> &mut u64;
+    /// The scenario's settings, to run a selection of them.
+    fn settings_mut(&mut self) -> &mut Vec<Self::Setting>;
+    /// Checks every value; errors name the field.
+    fn validate(&self, path: &Path) -> Result<()>;
+    /// Refuses a scenario whose demonstration or settings put the tool where the arm cannot
+    /// place it, or an object inside the arm's base; the error names the field.
+    fn check_reach(&self, path: &Path) -> Result<()>;
+    /// Where the tool must go, the demonstration's start first (the arm's home is solved for
+    /// all of them).
+    fn reach_targets(&self) -> Vec<Isometry3<f64>>;
+
+    /// Reads and checks a scenario file.
+    fn load(path: &Path) -> Result<Self> {
+        Self::load_with_packages(path, &[])
+    }
+
+    /// Reads and checks a scenario file, with `package_paths` searched for `package://` meshes
+    /// after the scenario's own.
+    fn load_with_packages(path: &Path, package_paths: &[PathBuf]) -> Result<Self> {
+        let mut scenario: Self = read_toml(path)?;
+        scenario.arm_mut().0.locate_beside(path, package_paths);
+        scenario.validate(path)?;
+        let targets = scenario.reach_targets();
+        let (robot, tool) = scenario.arm_mut();
+        robot
+            .resolve_home(tool, &targets)
+            .map_err(|e| arm_error(path, e))?;
+        scenario.check_reach(path)?;
+        Ok(scenario)
+    }
 }
+
+/// The [`ScenarioFile`] accessors of a scenario whose fields are `robot`, `tool`, `seed` and
+/// `settings`.
+macro_rules! scenario_fields {
+    () => {
+        fn arm_mut(&mut self) -> (&mut RobotSpec, Option<&mut ToolSpec>) {
+            (&mut self.robot, self.tool.as_mut())
+        }
+
+        fn seed_mut(&mut self) -> &mut u64 {
+            &mut self.seed
+        }
+
+        fn settings_mut(&mut self) -> &mut Vec<Self::Setting> {
+            &mut self.settings
+        }
+    };
+}
+pub(crate) use scenario_fields;
 
 /// The error for `field` of the scenario at `path`.
 pub(crate) fn field_error(path: &Path, field: &str, message: impl std::fmt::Display) -> SimError {
@@ -103,15 +155,6 @@ fn field_at(before: &str, message: &str) -> String {
         (Some(table), None) => table,
         (None, Some(key)) => key,
         (None, None) => "-".into(),
-    }
-}
-
-/// `file` as written in the scenario at `scenario`: relative paths are relative to its folder.
-pub(crate) fn beside(scenario: &Path, file: &Path) -> PathBuf {
-    if file.is_relative() {
-        scenario.parent().unwrap_or(Path::new(".")).join(file)
-    } else {
-        file.to_path_buf()
     }
 }
 

@@ -16,9 +16,11 @@ use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
 use crate::error::{Result, SimError};
+use crate::fields::beside;
 use crate::peg::{PegScenario, PegSetting};
 use crate::push::{PushScenario, PushSetting};
-use crate::scenario::{beside, field_error, read_toml};
+use crate::scenario::ScenarioFile as _;
+use crate::scenario::{field_error, read_toml};
 
 /// Which set of a suite.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]

@@ -20,10 +20,12 @@ use crate::error::Result;
     Clone, Copy, Debug, Default, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize,
 )]
 #[serde(rename_all = "lowercase")]
+#[cfg_attr(feature = "clap", derive(clap::ValueEnum))]
 pub enum FrameChoice {
     /// World coordinates: the demonstration as recorded, constraints as given.
     World,
-    /// The task's frame (the scenario's `[frame]`).
+    /// The task's frame (the scenario's `[frame]`: at the hole for the peg, at the block with
+    /// x toward the target for pushing).
     #[default]
     Task,
 }

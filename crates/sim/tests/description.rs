@@ -5,6 +5,7 @@
 use std::path::{Path, PathBuf};
 
 use nalgebra::{DVector, Isometry3};
+use sim::ScenarioFile as _;
 use sim::arm::ArmModel;
 use sim::description::read_robot;
 use sim::mesh::capsules_to_meshes;

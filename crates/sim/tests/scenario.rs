@@ -2,6 +2,7 @@
 
 use std::path::{Path, PathBuf};
 
+use sim::ScenarioFile as _;
 use sim::peg::PegScenario;
 
 fn shipped() -> PathBuf {

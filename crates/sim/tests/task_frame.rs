@@ -6,6 +6,7 @@ use std::path::PathBuf;
 
 use lfd_core::Trajectory;
 use nalgebra::DVector;
+use sim::ScenarioFile as _;
 use sim::Task;
 use sim::peg::PegScenario;
 use sim::push::PushScenario;

@@ -9,6 +9,12 @@ pub enum VizError {
     /// From the simulation (reading an arm's geometry).
     #[error(transparent)]
     Sim(#[from] sim::SimError),
+    /// From the evaluation library (a case adapted for a figure).
+    #[error(transparent)]
+    Harness(#[from] harness::HarnessError),
+    /// Adapting a primitive for a figure failed.
+    #[error(transparent)]
+    Tuning(#[from] tuner::TuneError),
     /// A folder or file could not be made.
     #[error("{path}: {source}")]
     Io {

@@ -197,14 +197,7 @@ pub fn plane(
         .and_then(|e| e.to_str())
         .unwrap_or("")
         .to_ascii_lowercase();
-    if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
-        std::fs::create_dir_all(dir).map_err(|source| VizError::Io {
-            path: dir.display().to_string(),
-            source,
-        })?;
-    }
-    // draw to a temporary name, then rename: no half-written figure is left behind
-    let staged = lfd_core::io::StagedOutput::new(path)?;
+    let staged = stage(path)?;
     let tmp = staged.path().to_path_buf();
     match ext.as_str() {
         "png" => draw(
@@ -391,15 +384,21 @@ fn legend_corner(
     best.0
 }
 
-/// Cost per evaluation with the running minimum, as a PNG.
-pub fn cost_curve(path: &Path, title: &str, costs: &[f64]) -> Result<()> {
+/// The temporary file a figure at `path` is drawn into (its folder made), renamed into place
+/// when complete: no half-written figure is left behind.
+fn stage(path: &Path) -> Result<lfd_core::io::StagedOutput> {
     if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
         std::fs::create_dir_all(dir).map_err(|source| VizError::Io {
             path: dir.display().to_string(),
             source,
         })?;
     }
-    let staged = lfd_core::io::StagedOutput::new(path)?;
+    Ok(lfd_core::io::StagedOutput::new(path)?)
+}
+
+/// Cost per evaluation with the running minimum, as a PNG.
+pub fn cost_curve(path: &Path, title: &str, costs: &[f64]) -> Result<()> {
+    let staged = stage(path)?;
     let tmp = staged.path().to_path_buf();
     {
         let text = font_available();

@@ -15,10 +15,9 @@
 use std::path::Path;
 
 use crate::Result;
+use crate::task::TaskView;
+use harness::TaskRun;
 use sim::controller::SceneFrame;
-
-/// Fixed boxes of a scene: entity name, centres and half extents (m).
-pub type StaticBoxes = Vec<(&'static str, Vec<[f64; 3]>, Vec<[f64; 3]>)>;
 
 /// Records runs into one `.rrd` file, or does nothing when no file was asked for.
 pub struct Recorder {
@@ -57,16 +56,18 @@ impl Recorder {
         Ok(())
     }
 
-    /// Starts run `name`: logs its fixed boxes and labelled desired points.
-    pub fn begin_run(
+    /// Starts run `name` of `task`'s `setting`: logs the boxes and labelled desired points the
+    /// task shows of it.
+    pub fn begin_run<T: TaskView>(
         &mut self,
         _name: &str,
-        _boxes: &StaticBoxes,
-        _desired: &[(&str, [f64; 3])],
+        _task: &T,
+        _setting: &T::Setting,
     ) -> Result<()> {
         #[cfg(feature = "rerun")]
         if let Some(a) = &mut self.inner {
-            a.begin_run(_name, _boxes, _desired)?;
+            let (boxes, desired) = _task.marks(_setting);
+            a.begin_run(_name, &boxes, &desired)?;
         }
         Ok(())
     }
@@ -81,20 +82,16 @@ impl Recorder {
 
     /// Ends run `name`: logs its adapted path, the cost of each tuning evaluation and its
     /// outcome as a markdown text.
-    pub fn end_run(
-        &mut self,
-        _name: &str,
-        _adapted: Option<&lfd_core::Trajectory>,
-        _tuning: Option<&tuner::TuneReport>,
-        _frame: Option<&lfd_core::TaskFrame>,
-        _outcome: &str,
-    ) -> Result<()> {
+    pub fn end_run<O: sim::TaskOutcome>(&mut self, _name: &str, _run: &TaskRun<O>) -> Result<()> {
         #[cfg(feature = "rerun")]
         if let Some(a) = &mut self.inner {
-            let costs: Vec<f64> = _tuning
+            let costs: Vec<f64> = _run
+                .tuning
+                .as_ref()
                 .map(|t| t.history.iter().map(|e| e.cost).collect())
                 .unwrap_or_default();
-            a.end_run(_name, _adapted, &costs, _frame, _outcome)?;
+            let text = crate::task::outcome_text(_name, _run);
+            a.end_run(_name, Some(&_run.adapted), &costs, Some(&_run.frame), &text)?;
         }
         Ok(())
     }
@@ -126,7 +123,7 @@ mod active {
     use sim::controller::SceneFrame;
     use sim::rapier3d::prelude::{ColliderHandle, Pose, Shape, ShapeType};
 
-    use super::StaticBoxes;
+    use crate::task::StaticBoxes;
 
     const DEMO: [u8; 3] = [150, 150, 150];
     const ADAPTED: [u8; 3] = [214, 39, 40];

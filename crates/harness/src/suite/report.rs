@@ -744,6 +744,66 @@ pub fn markdown(
     s
 }
 
+/// Everything `regress` reports of a run's records, with the floors' verdict.
+pub struct Report {
+    /// Success rates per combination.
+    pub rates: Vec<Rate>,
+    /// The attainable settings per scope.
+    pub ceilings: Vec<Ceiling>,
+    /// Paired tests of the learned metric against the classic ones.
+    pub separations: Vec<Separation>,
+    /// How well each metric predicts success.
+    pub aucs: Vec<Auc>,
+    /// Success under each perturbation beside the nominal rate.
+    pub robustness: Vec<Robustness>,
+    /// The rates below their floor, described.
+    pub breaches: Vec<String>,
+}
+
+impl Report {
+    /// The report of `records` checked against `floors`.
+    pub fn of(records: &[Record], floors: &[Floor]) -> Self {
+        let attainable = attainable_settings(records);
+        let rates = rates(records, &attainable);
+        let breaches = check_floors(&rates, floors);
+        Report {
+            ceilings: ceilings(records, &attainable),
+            separations: separations(records),
+            aucs: aucs(records),
+            robustness: robustness(records),
+            rates,
+            breaches,
+        }
+    }
+
+    /// The report as markdown: ceilings, rates, separations, AUCs, the floors' verdict and the
+    /// robustness under perturbations.
+    pub fn markdown(&self) -> String {
+        let mut md = markdown(
+            &self.rates,
+            &self.ceilings,
+            &self.separations,
+            &self.aucs,
+            &self.breaches,
+        );
+        md.push_str(&robustness_markdown(&self.robustness));
+        md
+    }
+
+    /// The report as `regress --json` writes it, with every record.
+    pub fn json(&self, records: &[Record]) -> serde_json::Value {
+        serde_json::json!({
+            "records": records,
+            "rates": self.rates,
+            "ceilings": self.ceilings,
+            "separations": self.separations,
+            "auc": self.aucs,
+            "perturbations": self.robustness,
+            "floor_breaches": self.breaches,
+        })
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -1,6 +1,6 @@
 //! The peg-in-hole scenario file: the demonstration, the hole, tolerances and the settings.
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 use nalgebra::{Isometry3, Translation3, Vector3};
 
@@ -9,9 +9,10 @@ use serde::{Deserialize, Serialize};
 use super::demo::PegDemoSpec;
 use super::scene::{HoleBlock, PegTask};
 use crate::error::Result;
+use crate::fields::first_not_positive;
 use crate::perturbation::Perturbation;
 use crate::robot::{Rig, RobotSpec, ToolSpec};
-use crate::scenario::{arm_error, field_error, first_not_positive, read_toml, table_error};
+use crate::scenario::{ScenarioFile, arm_error, field_error, scenario_fields, table_error};
 
 /// A peg-in-hole scenario file.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -80,29 +81,11 @@ pub struct PegSetting {
     pub hole: Option<[f64; 2]>,
 }
 
-impl PegScenario {
-    /// Reads and checks a scenario file.
-    pub fn load(path: &Path) -> Result<Self> {
-        Self::load_with_packages(path, &[])
-    }
-
-    /// Reads and checks a scenario file, with `package_paths` searched for `package://` meshes
-    /// after the scenario's own.
-    pub fn load_with_packages(path: &Path, package_paths: &[PathBuf]) -> Result<Self> {
-        let mut scenario: PegScenario = read_toml(path)?;
-        scenario.robot.locate_beside(path, package_paths);
-        scenario.validate(path)?;
-        let targets = scenario.reach_targets();
-        scenario
-            .robot
-            .resolve_home(scenario.tool.as_mut(), &targets)
-            .map_err(|e| arm_error(path, e))?;
-        scenario.check_reach(path)?;
-        Ok(scenario)
-    }
+impl ScenarioFile for PegScenario {
+    scenario_fields!();
 
     /// Checks every value; errors name the field.
-    pub fn validate(&self, path: &Path) -> Result<()> {
+    fn validate(&self, path: &Path) -> Result<()> {
         self.demo
             .validate("demo")
             .map_err(|e| table_error(path, "demo", e))?;
@@ -184,7 +167,7 @@ impl PegScenario {
     /// Refuses a scenario whose demonstration or settings put the peg where the arm cannot
     /// place it (the start, the hole's top, the insertion's end) or a hole block inside the
     /// arm's base; the error names the field.
-    pub fn check_reach(&self, path: &Path) -> Result<()> {
+    fn check_reach(&self, path: &Path) -> Result<()> {
         let rig = Rig::new(&self.robot, self.tool.as_ref(), &Default::default())
             .map_err(|e| arm_error(path, e))?;
         let arm = crate::reach::Workspace::of(&rig.world, &rig.home);
@@ -212,7 +195,7 @@ impl PegScenario {
 
     /// Where the tool must go, pointing down: the demonstration's start first, then the hole's
     /// top and insertion end, then each setting's start and hole.
-    pub fn reach_targets(&self) -> Vec<Isometry3<f64>> {
+    fn reach_targets(&self) -> Vec<Isometry3<f64>> {
         let down = crate::tool::peg_down();
         let at =
             |p: nalgebra::Point3<f64>| Isometry3::from_parts(Translation3::from(p.coords), down);
@@ -226,7 +209,9 @@ impl PegScenario {
         targets.extend(self.settings.iter().map(|s| at(point(s.start))));
         targets
     }
+}
 
+impl PegScenario {
     /// The hole of `setting`.
     pub fn hole_for(&self, setting: &PegSetting) -> HoleBlock {
         HoleBlock {

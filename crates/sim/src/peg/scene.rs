@@ -80,7 +80,7 @@ impl HoleBlock {
         if !finite {
             return Err(InvalidValue(format!("{what}: values must be finite")));
         }
-        if let Some((field, message)) = crate::scenario::first_not_positive(&[
+        if let Some((field, message)) = crate::fields::first_not_positive(&[
             ("peg_side", self.peg_side),
             ("clearance", self.clearance),
             ("depth", self.depth),

@@ -1,15 +1,16 @@
 //! The pushing scenario file: the demonstrations, the block, tolerances and the settings.
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 use serde::{Deserialize, Serialize};
 
 use super::demo::PushDemoSpec;
 use super::scene::{PushBlock, PushTask};
 use crate::error::Result;
+use crate::fields::first_not_positive;
 use crate::perturbation::Perturbation;
 use crate::robot::{Rig, RobotSpec, ToolSpec};
-use crate::scenario::{arm_error, field_error, first_not_positive, read_toml, table_error};
+use crate::scenario::{ScenarioFile, arm_error, field_error, scenario_fields, table_error};
 
 /// A pushing scenario file.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -83,31 +84,13 @@ pub struct PushSetting {
     pub target: [f64; 2],
 }
 
-impl PushScenario {
-    /// Reads and checks a scenario file.
-    pub fn load(path: &Path) -> Result<Self> {
-        Self::load_with_packages(path, &[])
-    }
-
-    /// Reads and checks a scenario file, with `package_paths` searched for `package://` meshes
-    /// after the scenario's own.
-    pub fn load_with_packages(path: &Path, package_paths: &[PathBuf]) -> Result<Self> {
-        let mut scenario: PushScenario = read_toml(path)?;
-        scenario.robot.locate_beside(path, package_paths);
-        scenario.validate(path)?;
-        let targets = scenario.reach_targets();
-        scenario
-            .robot
-            .resolve_home(scenario.tool.as_mut(), &targets)
-            .map_err(|e| arm_error(path, e))?;
-        scenario.check_reach(path)?;
-        Ok(scenario)
-    }
+impl ScenarioFile for PushScenario {
+    scenario_fields!();
 
     /// Refuses a scenario whose demonstrations or settings put the tool where the arm cannot
     /// place it (the start, the contact on the block's face, the push's end) or a block inside
     /// the arm's base; the error names the field.
-    pub fn check_reach(&self, path: &Path) -> Result<()> {
+    fn check_reach(&self, path: &Path) -> Result<()> {
         let rig = Rig::new(&self.robot, self.tool.as_ref(), &Default::default())
             .map_err(|e| arm_error(path, e))?;
         let arm = crate::reach::Workspace::of(&rig.world, &rig.home);
@@ -163,7 +146,7 @@ impl PushScenario {
     }
 
     /// Checks every value; errors name the field.
-    pub fn validate(&self, path: &Path) -> Result<()> {
+    fn validate(&self, path: &Path) -> Result<()> {
         self.block
             .validate("block")
             .map_err(|m| table_error(path, "block", m))?;
@@ -225,7 +208,7 @@ impl PushScenario {
     /// Where the tool must go, turned to its push: the demonstrations' start first, then their
     /// contact on the block's face and push end, then each setting's start, contact and end (a
     /// push whose points cannot be placed contributes its start only).
-    pub fn reach_targets(&self) -> Vec<nalgebra::Isometry3<f64>> {
+    fn reach_targets(&self) -> Vec<nalgebra::Isometry3<f64>> {
         let pushes = std::iter::once((self.demo.start, self.block.centre, self.demo.target))
             .chain(self.settings.iter().map(|s| (s.start, s.block, s.target)));
         let mut targets = Vec::new();
@@ -252,7 +235,9 @@ impl PushScenario {
         }
         targets
     }
+}
 
+impl PushScenario {
     /// Half the width of the tool's pushing face (m): the `[tool]` bar's, or the repository
     /// peg's when the URDF carries the tool.
     pub fn tool_half_width(&self) -> f64 {

@@ -1,0 +1,275 @@
+//! Where a command's demonstrations come from — a file or the project's handwriting letters
+//! ([`Demos`]) — and the desired points given as text ([`DesiredPoints`], [`parse_point`],
+//! [`parse_via`]); [`Demos::fit`] fits either primitive to them. With the `clap` feature both
+//! are command-line flag groups.
+
+use std::path::PathBuf;
+
+use lfd_core::gmm::GmmConfig;
+use lfd_core::gmr::{self, DEFAULT_REFERENCE_POINTS};
+use lfd_core::io;
+use lfd_core::kmp::KmpConfig;
+use lfd_core::letters::Handwriting;
+use lfd_core::{Constraints, Trajectory, ViaPoint, Waypoint};
+use nalgebra::DVector;
+use tuner::{FittedPrimitive, PrimitiveKind};
+
+use crate::error::{HarnessError, Result};
+
+fn invalid(message: String) -> HarnessError {
+    HarnessError::Invalid(message)
+}
+
+/// Demonstration source flags shared by every command that adapts.
+#[derive(Clone, Debug)]
+#[cfg_attr(feature = "clap", derive(clap::Args))]
+pub struct Demos {
+    /// Built-in handwriting letter (A, G, …) used when no --demos file is given.
+    #[cfg_attr(feature = "clap", arg(long, default_value = "A"))]
+    pub letter: char,
+    /// Demonstrations from a file: .mat (PbDlib letters layout), .csv or .npy.
+    #[cfg_attr(feature = "clap", arg(long))]
+    pub demos: Option<PathBuf>,
+    /// Which demonstration the DMP uses (0-based).
+    #[cfg_attr(feature = "clap", arg(long, default_value_t = 0))]
+    pub demo_index: usize,
+    /// How many demonstrations KMP's GMM uses.
+    #[cfg_attr(feature = "clap", arg(long, default_value_t = 5))]
+    pub n_demos: usize,
+    /// Seed of the built-in handwriting generator.
+    #[cfg_attr(feature = "clap", arg(long, default_value_t = 0))]
+    pub demo_seed: u64,
+    /// Resample every demonstration evenly in time to N points (for recordings longer than a
+    /// primitive can factor; off by default).
+    #[cfg_attr(feature = "clap", arg(long))]
+    pub resample: Option<usize>,
+}
+
+impl Demos {
+    /// All demonstrations: the file's, or 10 built-in ones of the letter.
+    pub fn load_all(&self) -> Result<Vec<Trajectory>> {
+        let demos = match &self.demos {
+            Some(path) => io::load_demos(path)?,
+            None => Handwriting::default().demos(self.letter, 10, self.demo_seed)?,
+        };
+        match self.resample {
+            None => Ok(demos),
+            Some(n) if (3..=lfd_core::linalg::MAX_DENSE_SYSTEM).contains(&n) => {
+                demos.iter().map(|d| Ok(d.resample(n)?)).collect()
+            }
+            Some(n) => Err(invalid(format!(
+                "--resample {n}: resample to between 3 and {} points",
+                lfd_core::linalg::MAX_DENSE_SYSTEM
+            ))),
+        }
+    }
+
+    /// The one demonstration a DMP learns from.
+    pub fn single(&self) -> Result<Trajectory> {
+        let mut all = self.load_all()?;
+        if self.demo_index >= all.len() {
+            return Err(invalid(format!(
+                "--demo-index {} but {} holds {} demonstrations",
+                self.demo_index,
+                self.describe(),
+                all.len()
+            )));
+        }
+        Ok(all.swap_remove(self.demo_index))
+    }
+
+    /// The first `--n-demos` demonstrations.
+    pub fn several(&self) -> Result<Vec<Trajectory>> {
+        let all = self.load_all()?;
+        if self.n_demos == 0 {
+            return Err(invalid("--n-demos must be at least 1".into()));
+        }
+        if all.len() < self.n_demos {
+            return Err(invalid(format!(
+                "--n-demos {} but {} holds only {} demonstrations",
+                self.n_demos,
+                self.describe(),
+                all.len()
+            )));
+        }
+        Ok(all.into_iter().take(self.n_demos).collect())
+    }
+
+    /// The DMP learned from `demo` (this source's `--demo-index`), a failure naming both.
+    pub fn fit_dmp(
+        &self,
+        demo: &Trajectory,
+        scaling: lfd_core::ForcingScaling,
+    ) -> Result<lfd_core::GpDmp> {
+        lfd_core::GpDmp::fit_scaled(demo, scaling).map_err(|e| {
+            // the library says what is wrong; which flag fixes it is the command line's to say
+            let fix = if matches!(e, lfd_core::LfdError::TooLarge { .. }) {
+                " (pass --resample N)"
+            } else {
+                ""
+            };
+            invalid(format!(
+                "fitting the DMP to demonstration {} of {}{fix}: {e}",
+                self.demo_index,
+                self.describe()
+            ))
+        })
+    }
+
+    /// A human-readable name of the source.
+    pub fn describe(&self) -> String {
+        match &self.demos {
+            Some(p) => p.display().to_string(),
+            None => format!("built-in letter {}", self.letter),
+        }
+    }
+}
+
+/// The desired-point flags shared by `adapt` and `tune`.
+#[derive(Clone, Debug, Default)]
+#[cfg_attr(feature = "clap", derive(clap::Args))]
+pub struct DesiredPoints {
+    /// New start X,Y[,Z] (DMP default: the demonstration's; KMP: the reference's stays).
+    #[cfg_attr(feature = "clap", arg(long, allow_hyphen_values = true))]
+    pub start: Option<String>,
+    /// New end X,Y[,Z] (DMP default: the demonstration's; KMP: the reference's stays).
+    #[cfg_attr(feature = "clap", arg(long, allow_hyphen_values = true))]
+    pub end: Option<String>,
+    /// Via-point T:X,Y or T:X,Y;VX,VY (KMP; time in seconds of the demonstration's clock);
+    /// repeatable.
+    #[cfg_attr(feature = "clap", arg(long, allow_hyphen_values = true))]
+    pub via: Vec<String>,
+}
+
+impl DesiredPoints {
+    /// The constraints these flags describe; see [`constraints_from`].
+    pub fn constraints(&self, demo: &Trajectory, fill_endpoints: bool) -> Result<Constraints> {
+        constraints_from(&self.start, &self.end, &self.via, demo, fill_endpoints)
+    }
+}
+
+/// Builds the constraints from the flags. With `fill_endpoints` (DMP), the demonstration's own
+/// start and end stand in for those not given; otherwise (KMP) they stay unconstrained and the
+/// reference's own points remain.
+pub fn constraints_from(
+    start: &Option<String>,
+    end: &Option<String>,
+    via: &[String],
+    demo: &Trajectory,
+    fill_endpoints: bool,
+) -> Result<Constraints> {
+    let endpoint = |given: &Option<String>, own: DVector<f64>| -> Result<Option<Waypoint>> {
+        Ok(match given {
+            Some(s) => Some(Waypoint::position(parse_point(s)?)),
+            None if fill_endpoints => Some(Waypoint::position(own)),
+            None => None,
+        })
+    };
+    let start = endpoint(start, demo.start())?;
+    let end = endpoint(end, demo.end())?;
+    let via = via
+        .iter()
+        .map(|v| {
+            let v = parse_via(v)?;
+            Ok(ViaPoint {
+                t: v.t,
+                point: Waypoint {
+                    position: v.position,
+                    velocity: v.velocity,
+                    covariance: None,
+                },
+            })
+        })
+        .collect::<Result<Vec<_>>>()?;
+    let c = Constraints { start, via, end };
+    c.validate(demo.dim(), demo.start_time(), demo.end_time())?;
+    Ok(c)
+}
+
+impl Demos {
+    /// The primitive `model` fitted to these demonstrations with the desired points `points`
+    /// gives, and the demonstrations it was fitted to (for figures). A DMP takes the
+    /// `--demo-index`-th demonstration and its own start and end where none is given; KMP the
+    /// first `--n-demos`, its GMR reference keeping its own points where none is given.
+    pub fn fit(
+        &self,
+        model: PrimitiveKind,
+        scaling: lfd_core::ForcingScaling,
+        points: &DesiredPoints,
+    ) -> Result<(FittedPrimitive, Vec<Trajectory>)> {
+        match model {
+            PrimitiveKind::Dmp => {
+                let demo = self.single()?;
+                let c = points.constraints(&demo, true)?;
+                if !c.via.is_empty() {
+                    return Err(invalid(
+                        "--via is not supported by --model dmp (a DMP adapts start and end \
+                         only); use --model kmp"
+                            .into(),
+                    ));
+                }
+                let dmp = self.fit_dmp(&demo, scaling)?;
+                Ok((FittedPrimitive::from_dmp(dmp, &c)?, vec![demo]))
+            }
+            PrimitiveKind::Kmp => {
+                let demos = self.several()?;
+                let reference = gmr::reference_from_demos(
+                    &demos,
+                    &GmmConfig::default(),
+                    DEFAULT_REFERENCE_POINTS,
+                )?;
+                let c = points.constraints(&reference.mean, false)?;
+                let kmp = FittedPrimitive::kmp(&reference, &c, KmpConfig::default())?;
+                Ok((kmp, demos))
+            }
+        }
+    }
+}
+
+/// `X,Y[,Z…]` as a vector.
+pub fn parse_point(text: &str) -> Result<DVector<f64>> {
+    let values: Vec<f64> = text
+        .split(',')
+        .map(|s| {
+            s.trim()
+                .parse::<f64>()
+                .map_err(|e| invalid(format!("`{s}` in `{text}` is not a number: {e}")))
+        })
+        .collect::<Result<_>>()?;
+    if values.iter().any(|v| !v.is_finite()) {
+        return Err(invalid(format!("`{text}` contains a non-finite value")));
+    }
+    Ok(DVector::from_vec(values))
+}
+
+/// A via-point `T:X,Y[,…]` or `T:X,Y,…;VX,VY,…` (time in seconds, position, optional velocity).
+pub struct ViaArg {
+    /// Time in seconds.
+    pub t: f64,
+    /// Position.
+    pub position: DVector<f64>,
+    /// Velocity, if given after a `;`.
+    pub velocity: Option<DVector<f64>>,
+}
+
+/// Parses [`ViaArg`].
+pub fn parse_via(text: &str) -> Result<ViaArg> {
+    let (t, rest) = text.split_once(':').ok_or_else(|| {
+        invalid(format!(
+            "via-point `{text}` should look like T:X,Y (time in seconds)"
+        ))
+    })?;
+    let t: f64 = t
+        .trim()
+        .parse()
+        .map_err(|e| invalid(format!("via-point time `{t}` is not a number: {e}")))?;
+    let (p, v) = match rest.split_once(';') {
+        Some((p, v)) => (p, Some(v)),
+        None => (rest, None),
+    };
+    Ok(ViaArg {
+        t,
+        position: parse_point(p)?,
+        velocity: v.map(parse_point).transpose()?,
+    })
+}
