@@ -72,10 +72,17 @@ pub struct ExperimentArgs {
     /// desired-point term) instead of the plain learned cost; cuts stay those of plain `L`.
     #[arg(long)]
     pub composite: bool,
-    /// How the DMP's forcing term follows new endpoints: `per-axis` (the method's: each
-    /// coordinate scaled by its own gap ratio) or `similarity` (turned and scaled as a whole).
-    #[arg(long, default_value = "per-axis")]
+    /// How the DMP's forcing term follows new endpoints: `similarity` (turned and scaled as a
+    /// whole; the default: on recorded letters the method's per-axis sweeps rank as noise) or
+    /// `per-axis` (the method's: each coordinate scaled by its own gap ratio).
+    #[arg(long, default_value = "similarity")]
     pub dmp_scaling: lfd_core::ForcingScaling,
+    /// How far E1's draws move start and end, as a share of the letter's size: `near`
+    /// (10–25 %), `far` (25–50 %), `extrapolation` (50–100 %; a KMP via-point in proportion),
+    /// several comma-separated, or `all`. Each grade gets its rows, and `e1-grades-*.png`
+    /// (or `human-cv-grades-*.png`) draws the scores against the grade.
+    #[arg(long, default_value = "near")]
+    pub grade: String,
     /// The two demonstration sets, comma-separated: a letter of the project's handwriting (ten
     /// seeded demos) or `NAME=FILE` (2-D demos from a .mat, .csv or .npy file). E1 adapts the
     /// first with DMP and the second with KMP; E2–E4 adapt both with both.

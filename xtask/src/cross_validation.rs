@@ -7,9 +7,11 @@ use std::path::Path;
 
 use anyhow::{Context, Result};
 use harness::cross_validation::letter_folds;
+use harness::experiments::Grade;
 use harness::human_cv::HumanCv;
 use harness::letter_training::{LetterRecipe, read_letter_folder};
 use tuner::MetricKind;
+use viz::experiments::GradePoint;
 
 use crate::args::ExperimentArgs;
 
@@ -37,6 +39,7 @@ pub fn run(args: &ExperimentArgs, dir: &Path, bo: bool) -> Result<()> {
         recipe: (recipe, args.recipe.as_deref()),
         draws: args.seeds,
         scaling: args.dmp_scaling,
+        grades: Grade::list(&args.grade)?,
         objective: if args.composite {
             MetricKind::LearnedConstrained
         } else {
@@ -52,6 +55,29 @@ pub fn run(args: &ExperimentArgs, dir: &Path, bo: bool) -> Result<()> {
     })?;
     for mistake in cv.worst_mistakes(&report)? {
         viz::experiments::mistake(&args.out, &mistake)?;
+    }
+    if let Some(run) = report.runs.first() {
+        let points: Vec<GradePoint> = run
+            .summary
+            .iter()
+            .flat_map(|c| {
+                c.mean_spearman
+                    .iter()
+                    .map(|(metric, &spearman)| GradePoint {
+                        primitive: c.primitive,
+                        grade: c.grade,
+                        metric,
+                        spearman,
+                        regret: c.median_regret.get(metric).copied().unwrap_or(f64::NAN),
+                    })
+            })
+            .collect();
+        viz::experiments::grades(
+            &args.out,
+            "human-cv-grades",
+            "recorded letters, cross-validated, by displacement grade",
+            &points,
+        )?;
     }
     lfd_core::io::write_output(
         &args.out.join("human-cv.json"),

@@ -17,9 +17,10 @@ pub struct TuneArgs {
     /// The movement primitive.
     #[arg(long, value_enum, default_value = "dmp")]
     pub model: PrimitiveKind,
-    /// How the DMP's forcing term follows new endpoints: `per-axis` (the method's: each
-    /// coordinate scaled by its own gap ratio) or `similarity` (turned and scaled as a whole).
-    #[arg(long, default_value = "per-axis")]
+    /// How the DMP's forcing term follows new endpoints: `similarity` (turned and scaled as a
+    /// whole; the default: on recorded letters the method's per-axis sweeps rank as noise) or
+    /// `per-axis` (the method's: each coordinate scaled by its own gap ratio).
+    #[arg(long, default_value = "similarity")]
     pub dmp_scaling: lfd_core::ForcingScaling,
     #[command(flatten)]
     pub source: Demos,

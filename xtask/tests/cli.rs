@@ -42,28 +42,29 @@ fn adapt_dmp_json_and_csv() {
     assert!(std::fs::metadata(&png).unwrap().len() > 1000);
 }
 
-/// `--dmp-scaling`: at the demo's own endpoints both scalings reproduce the demo; at new ones
-/// they differ; a bad value is refused with the choices named.
+/// `--dmp-scaling`: similarity by default; at the demo's own endpoints both scalings reproduce
+/// the demo; at new ones they differ; a bad value is refused with the choices named.
 #[test]
 fn adapt_dmp_with_similarity_scaling() {
     let base = [
         "adapt", "--model", "dmp", "--letter", "A", "--kh", "1e5", "--lambda", "1e-6", "--json",
     ];
-    let per_axis = json(&base);
     let with = |extra: &[&str]| {
         let mut a = base.to_vec();
         a.extend_from_slice(extra);
         json(&a)
     };
-    let similar = with(&["--dmp-scaling", "similarity"]);
+    let per_axis = with(&["--dmp-scaling", "per-axis"]);
+    // similarity is the default
+    let similar = json(&base);
     // the demo's own endpoints: both reproduce the demo
     for v in [&per_axis, &similar] {
         assert!(v["costs"]["mse"].as_f64().unwrap() < 1e-3, "{v}");
     }
     let moved = ["--start", "-5,-12", "--end", "1,-1"];
     let (a, b) = (
+        with(&[&moved[..], &["--dmp-scaling", "per-axis"]].concat()),
         with(&moved),
-        with(&[&moved[..], &["--dmp-scaling", "similarity"]].concat()),
     );
     let (ma, mb) = (
         a["costs"]["mse"].as_f64().unwrap(),
@@ -768,7 +769,7 @@ fn experiments_run_on_demonstrations_from_a_file() {
         .collect();
     assert_eq!(cases, ["A-dmp-seed0", "mine-kmp-seed0"]);
     let md = std::fs::read_to_string(report.join("e1-metric.md")).unwrap();
-    assert!(md.contains("| mine-kmp | learned |"), "{md}");
+    assert!(md.contains("| mine-kmp | near | learned |"), "{md}");
 
     for (letters, expected) in [
         ("A", "two entries"),
@@ -855,7 +856,7 @@ fn experiments_cross_validate_on_recorded_letters() {
     assert!(!trained.contains(['B', 'D', 'J']), "{trained}");
     assert_eq!(meta["demos"], recorded.to_str().unwrap());
     let md = std::fs::read_to_string(out.join("human-cv.md")).unwrap();
-    assert!(md.contains("| 0 | kmp | 6 |"), "{md}");
+    assert!(md.contains("| 0 | near | kmp | 6 |"), "{md}");
 
     let second = stderr(assert_succeeded(run()));
     assert!(

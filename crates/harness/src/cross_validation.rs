@@ -15,12 +15,11 @@ use serde::Serialize;
 use tuner::{BoConfig, MetricKind};
 
 use crate::error::{HarnessError, Result};
-use crate::experiments::{Case, DemoSet, SweepSummary, dmp_case, kmp_case, sweep};
+use crate::experiments::{Case, DemoSet, Grade, SweepSummary, dmp_case, kmp_case, sweep};
 use crate::tuning_experiments::tuned_run;
 use tuner::Optimizer;
 
-/// Tolerance of the tolerant best-fifth count, as a fraction of the sweep's judge range.
-pub const BEST_FIFTH_TOLERANCE: f64 = 0.01;
+pub use crate::experiments::{BEST_FIFTH_TOLERANCE, BestFifth, best_fifth};
 
 /// The letters dealt into `k` folds round-robin in the given order (fold `i` holds letters
 /// `i, i + k, …`).
@@ -39,46 +38,6 @@ pub fn letter_folds(letters: &[char], k: usize) -> Result<Vec<Vec<char>>> {
     Ok(folds)
 }
 
-/// Whether a metric's sweep minimum is among the judge's best fifth.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize)]
-pub struct BestFifth {
-    /// Its judge rank is at most `n / 5`.
-    pub strict: bool,
-    /// Its judge score is within [`BEST_FIFTH_TOLERANCE`] of the sweep's judge range of the
-    /// fifth-best point's (near-ties count).
-    pub tolerant: bool,
-}
-
-/// [`BestFifth`] of `metric`'s minimum over `summary`'s sweep (`None` when the sweep has no
-/// such metric, e.g. MLE on a DMP case).
-pub fn best_fifth(summary: &SweepSummary, metric: &str) -> Option<BestFifth> {
-    let values: Vec<f64> = summary
-        .points
-        .iter()
-        .map(|p| match metric {
-            "learned" => Some(p.learned),
-            "mse" => Some(p.mse),
-            "mle" => p.mle,
-            "frechet" => Some(p.frechet),
-            _ => None,
-        })
-        .collect::<Option<_>>()?;
-    if values.is_empty() || values.iter().any(|v| !v.is_finite()) {
-        return None;
-    }
-    let judge: Vec<f64> = summary.points.iter().map(|p| p.judge).collect();
-    let chosen = judge[crate::stats::argmin(&values)];
-    let mut sorted = judge.clone();
-    sorted.sort_by(f64::total_cmp);
-    let fifth = (sorted.len() / 5).max(1);
-    let boundary = sorted[fifth - 1];
-    let range = sorted[sorted.len() - 1] - sorted[0];
-    Some(BestFifth {
-        strict: chosen <= boundary,
-        tolerant: chosen <= boundary + BEST_FIFTH_TOLERANCE * range,
-    })
-}
-
 /// One held-out letter and primitive over its constraint draws.
 #[derive(Clone, Debug, Serialize)]
 pub struct LetterScore {
@@ -86,6 +45,8 @@ pub struct LetterScore {
     pub letter: String,
     /// `dmp` or `kmp`.
     pub primitive: &'static str,
+    /// How far the draws moved the endpoints.
+    pub grade: Grade,
     /// The fold whose encoder scored it.
     pub fold: usize,
     /// Constraint draws.
@@ -125,6 +86,8 @@ pub struct ScoreOptions {
     /// Also tune each draw with BO (100 evaluations, seed 0) and this objective (the learned
     /// metric, or it plus the desired-point term).
     pub bo: Option<MetricKind>,
+    /// How far the draws move the endpoints.
+    pub grade: Grade,
 }
 
 /// Scores one held-out letter with `encoder`: its DMP and KMP sweeps over `options.draws`.
@@ -136,10 +99,10 @@ pub fn score_letter(
 ) -> Result<[LetterScore; 2]> {
     Ok([
         score_primitive(set, "dmp", fold, encoder, options, &|seed| {
-            dmp_case(set, seed, options.scaling)
+            dmp_case(set, seed, options.grade, options.scaling)
         })?,
         score_primitive(set, "kmp", fold, encoder, options, &|seed| {
-            kmp_case(set, seed)
+            kmp_case(set, seed, options.grade)
         })?,
     ])
 }
@@ -188,7 +151,7 @@ fn score_primitive(
     }
     let mut score = summarise(
         &set.name,
-        primitive,
+        (primitive, options.grade),
         fold,
         &summaries,
         options.bo.map(|_| worsened),
@@ -222,7 +185,7 @@ pub fn score_letters(
 
 fn summarise(
     letter: &str,
-    primitive: &'static str,
+    (primitive, grade): (&'static str, Grade),
     fold: usize,
     summaries: &[SweepSummary],
     bo_worsened: Option<usize>,
@@ -266,6 +229,7 @@ fn summarise(
     LetterScore {
         letter: letter.to_string(),
         primitive,
+        grade,
         fold,
         draws: summaries.len(),
         spearman,
@@ -281,11 +245,13 @@ fn summarise(
     }
 }
 
-/// One primitive's criteria over every held-out letter.
+/// One primitive's criteria at one grade over every held-out letter.
 #[derive(Clone, Debug, Serialize)]
 pub struct CriteriaSummary {
     /// `dmp` or `kmp`.
     pub primitive: &'static str,
+    /// How far the draws moved the endpoints.
+    pub grade: Grade,
     /// Letters scored.
     pub letters: usize,
     /// Mean over letters of the mean Spearman, per metric.
@@ -294,24 +260,29 @@ pub struct CriteriaSummary {
     pub mean_tolerant_best_fifth: BTreeMap<String, f64>,
     /// Mean over letters of the strict best-fifth count, per metric.
     pub mean_strict_best_fifth: BTreeMap<String, f64>,
+    /// Median judge regret of the minimum over every scored draw, per metric.
+    pub median_regret: BTreeMap<String, f64>,
     /// BO with the learned metric worsened the judge on this many of `bo_draws`.
     pub bo_worsened: Option<(usize, usize)>,
     /// The learned metric's mean Spearman is at least every classic metric's and 0.7.
     pub spearman_bar: bool,
     /// The learned metric's tolerant best-fifth count is at least 7 in 10 on average.
     pub best_fifth_bar: bool,
+    /// The learned metric's median regret is at most every classic metric's.
+    pub regret_bar: bool,
     /// BO worsens the judge on at most 1 in 10 draws (when BO was run).
     pub bo_bar: Option<bool>,
 }
 
-/// The criteria per primitive over `scores`.
+/// The criteria per grade and primitive over `scores`.
 pub fn criteria(scores: &[LetterScore]) -> Vec<CriteriaSummary> {
-    ["dmp", "kmp"]
+    Grade::ALL
         .into_iter()
-        .filter_map(|primitive| {
+        .flat_map(|grade| ["dmp", "kmp"].map(|primitive| (grade, primitive)))
+        .filter_map(|(grade, primitive)| {
             let rows: Vec<&LetterScore> = scores
                 .iter()
-                .filter(|s| s.primitive == primitive && s.skipped.is_none())
+                .filter(|s| s.primitive == primitive && s.grade == grade && s.skipped.is_none())
                 .collect();
             if rows.is_empty() {
                 return None;
@@ -323,7 +294,17 @@ pub fn criteria(scores: &[LetterScore]) -> Vec<CriteriaSummary> {
             let mut mean_spearman = BTreeMap::new();
             let mut tolerant = BTreeMap::new();
             let mut strict = BTreeMap::new();
+            let mut median_regret = BTreeMap::new();
             for metric in ["learned", "mse", "mle", "frechet"] {
+                let regrets: Vec<f64> = rows
+                    .iter()
+                    .flat_map(|s| &s.sweeps)
+                    .filter_map(|sweep| sweep.argmin_judge_regret.get(metric).copied())
+                    .filter(|r| r.is_finite())
+                    .collect();
+                if !regrets.is_empty() {
+                    median_regret.insert(metric.to_string(), crate::stats::median(&regrets));
+                }
                 if let Some(m) = mean(&|s| s.spearman.get(metric).copied()) {
                     mean_spearman.insert(metric.to_string(), m);
                 }
@@ -347,6 +328,11 @@ pub fn criteria(scores: &[LetterScore]) -> Vec<CriteriaSummary> {
                     .filter(|(k, _)| k.as_str() != "learned")
                     .all(|(_, &v)| learned >= v);
             let best_fifth_bar = tolerant.get("learned").is_some_and(|&t| t >= 7.0);
+            let learned_regret = median_regret.get("learned").copied().unwrap_or(f64::NAN);
+            let regret_bar = median_regret
+                .iter()
+                .filter(|(k, _)| k.as_str() != "learned")
+                .all(|(_, &v)| learned_regret <= v);
             let bo = rows
                 .iter()
                 .map(|s| s.bo_worsened.map(|w| (w, s.draws)))
@@ -354,13 +340,16 @@ pub fn criteria(scores: &[LetterScore]) -> Vec<CriteriaSummary> {
                 .map(|v| v.iter().fold((0, 0), |(w, n), &(a, b)| (w + a, n + b)));
             Some(CriteriaSummary {
                 primitive,
+                grade,
                 letters: rows.len(),
                 mean_spearman,
                 mean_tolerant_best_fifth: tolerant,
                 mean_strict_best_fifth: strict,
+                median_regret,
                 bo_worsened: bo,
                 spearman_bar,
                 best_fifth_bar,
+                regret_bar,
                 bo_bar: bo.map(|(w, n)| 10 * w <= n),
             })
         })
@@ -485,6 +474,7 @@ mod tests {
         let score = LetterScore {
             letter: "X".into(),
             primitive: "kmp",
+            grade: Grade::Near,
             fold: 0,
             draws: 2,
             spearman: BTreeMap::new(),

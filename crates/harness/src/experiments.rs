@@ -124,21 +124,104 @@ impl Case {
     }
 }
 
-fn offset(rng: &mut ChaCha8Rng, size: f64, lo: f64, hi: f64) -> DVector<f64> {
+/// How far a drawn setting moves the demonstration's start and end, as a fraction of its
+/// size: E1 asks its question at each.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Grade {
+    /// Start and end moved 10–25 % of the size (the via-point 5–15 %).
+    Near,
+    /// Start and end moved 25–50 % (the via-point 12.5–30 %).
+    Far,
+    /// Start and end moved 50–100 % (the via-point 25–60 %): beyond what the letter
+    /// weights were trained on.
+    Extrapolation,
+}
+
+impl Grade {
+    /// Every grade, nearest first.
+    pub const ALL: [Grade; 3] = [Grade::Near, Grade::Far, Grade::Extrapolation];
+
+    /// The grades `text` names: `all`, or names separated by commas (`near,far`), each once,
+    /// nearest first.
+    pub fn list(text: &str) -> Result<Vec<Grade>> {
+        if text.trim() == "all" {
+            return Ok(Grade::ALL.to_vec());
+        }
+        let mut grades = Vec::new();
+        for name in text.split(',').map(str::trim) {
+            let grade = Grade::ALL
+                .into_iter()
+                .find(|g| g.name() == name)
+                .ok_or_else(|| {
+                    HarnessError::Invalid(format!(
+                        "--grade {text}: `{name}` is not a grade; give near, far, \
+                         extrapolation (comma-separated) or all"
+                    ))
+                })?;
+            if !grades.contains(&grade) {
+                grades.push(grade);
+            }
+        }
+        grades.sort();
+        Ok(grades)
+    }
+
+    /// `near`, `far` or `extrapolation`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Grade::Near => "near",
+            Grade::Far => "far",
+            Grade::Extrapolation => "extrapolation",
+        }
+    }
+
+    /// The range of the start's and end's displacement, as fractions of the size.
+    pub fn endpoint_range(self) -> (f64, f64) {
+        match self {
+            Grade::Near => (0.1, 0.25),
+            Grade::Far => (0.25, 0.5),
+            Grade::Extrapolation => (0.5, 1.0),
+        }
+    }
+
+    /// The range of a KMP via-point's displacement: in proportion to the endpoints' (half
+    /// their lower bound to 0.6 of their upper).
+    pub fn via_range(self) -> (f64, f64) {
+        let (lo, hi) = self.endpoint_range();
+        (0.5 * lo, 0.6 * hi)
+    }
+
+    /// What a case of this grade adds to its name: nothing for `near` (the cases E1 has always
+    /// drawn), `-far` or `-extrapolation` otherwise.
+    fn tag(self) -> String {
+        match self {
+            Grade::Near => String::new(),
+            other => format!("-{}", other.name()),
+        }
+    }
+}
+
+fn offset(rng: &mut ChaCha8Rng, size: f64, (lo, hi): (f64, f64)) -> DVector<f64> {
     let a = rng.random_range(0.0..std::f64::consts::TAU);
     let r = rng.random_range(lo..hi) * size;
     DVector::from_vec(vec![r * a.cos(), r * a.sin()])
 }
 
 /// DMP on one demo of `set` (the `seed`-th, cyclically) with a new start and end drawn from
-/// `seed` (moved 10–25 % of the size).
-pub fn dmp_case(set: &DemoSet, seed: u64, scaling: lfd_core::ForcingScaling) -> Result<Case> {
+/// `seed`, moved as far as `grade` says.
+pub fn dmp_case(
+    set: &DemoSet,
+    seed: u64,
+    grade: Grade,
+    scaling: lfd_core::ForcingScaling,
+) -> Result<Case> {
     let index = seed as usize % set.demos.len();
     let demo = set.demos[index].clone();
     let mut rng = ChaCha8Rng::seed_from_u64(100 + seed);
     let size = demo.extent();
-    let start = demo.start() + offset(&mut rng, size, 0.1, 0.25);
-    let end = demo.end() + offset(&mut rng, size, 0.1, 0.25);
+    let start = demo.start() + offset(&mut rng, size, grade.endpoint_range());
+    let end = demo.end() + offset(&mut rng, size, grade.endpoint_range());
     let primitive = FittedPrimitive::dmp(&demo, scaling, &Constraints::start_end(start, end))
         .map_err(|e| {
             HarnessError::Invalid(format!(
@@ -147,7 +230,7 @@ pub fn dmp_case(set: &DemoSet, seed: u64, scaling: lfd_core::ForcingScaling) -> 
             ))
         })?;
     Ok(Case {
-        name: format!("{}-dmp-seed{seed}", set.name),
+        name: format!("{}-dmp{}-seed{seed}", set.name, grade.tag()),
         demos: vec![demo],
         primitive,
         precisions: None,
@@ -158,8 +241,9 @@ pub fn dmp_case(set: &DemoSet, seed: u64, scaling: lfd_core::ForcingScaling) -> 
 const KMP_DEMOS: usize = 5;
 
 /// KMP on a window of five demos of `set` (fewer if it has fewer; the window moves with
-/// `seed`) with a new start, a via-point and a new end from `seed`.
-pub fn kmp_case(set: &DemoSet, seed: u64) -> Result<Case> {
+/// `seed`) with a new start, a via-point and a new end from `seed`, moved as far as `grade`
+/// says.
+pub fn kmp_case(set: &DemoSet, seed: u64, grade: Grade) -> Result<Case> {
     let all = &set.demos;
     if all.len() < 2 {
         return Err(HarnessError::Invalid(format!(
@@ -177,21 +261,21 @@ pub fn kmp_case(set: &DemoSet, seed: u64) -> Result<Case> {
     let mean = &reference.mean;
     let size = mean.extent();
     let t_via = mean.start_time() + rng.random_range(0.35..0.65) * mean.duration();
-    let via_pos = mean.sample(t_via).0 + offset(&mut rng, size, 0.05, 0.15);
+    let via_pos = mean.sample(t_via).0 + offset(&mut rng, size, grade.via_range());
     let constraints = Constraints {
         start: Some(Waypoint::position(
-            mean.start() + offset(&mut rng, size, 0.1, 0.25),
+            mean.start() + offset(&mut rng, size, grade.endpoint_range()),
         )),
         via: vec![ViaPoint {
             t: t_via,
             point: Waypoint::position(via_pos),
         }],
         end: Some(Waypoint::position(
-            mean.end() + offset(&mut rng, size, 0.1, 0.25),
+            mean.end() + offset(&mut rng, size, grade.endpoint_range()),
         )),
     };
     Ok(Case {
-        name: format!("{}-kmp-seed{seed}", set.name),
+        name: format!("{}-kmp{}-seed{seed}", set.name, grade.tag()),
         precisions: Some(metrics::precisions(&reference.covariances)?),
         primitive: FittedPrimitive::kmp(&reference, &constraints, KmpConfig::default())?,
         demos,
@@ -215,8 +299,7 @@ pub fn sweep_grid(kmp: bool) -> Vec<Theta> {
         .collect()
 }
 
-/// Jerk ratio above which an adaptation has an abrupt change.
-pub const ABRUPT_JERK_RATIO: f64 = 3.0;
+pub use siamese::judge::ABRUPT_JERK_RATIO;
 /// Shape residual (fraction of the demo's RMS radius) above which it is distorted.
 pub const DISTORTED_SHAPE: f64 = 0.10;
 /// Constraint error (fraction of the letter's size) above which a desired point is missed.
@@ -242,7 +325,7 @@ pub fn verdict(case: &Case, adapted: &Trajectory) -> Result<Verdict> {
     let j = judge(case.reference(), adapted, case.constraints())?;
     let constraint_error = case.constraints().errors(adapted).max() / case.reference().extent();
     Ok(Verdict {
-        abrupt: j.jerk_ratio > ABRUPT_JERK_RATIO,
+        abrupt: j.abrupt,
         distorted: j.shape > DISTORTED_SHAPE,
         misses: constraint_error > MISSED_CONSTRAINT,
         judge: j,
@@ -372,13 +455,136 @@ pub fn sweep(case: &Case, encoder: &siamese::Encoder) -> Result<(SweepSummary, V
     ))
 }
 
+/// Tolerance of the tolerant best-fifth count, as a fraction of the sweep's judge range.
+pub const BEST_FIFTH_TOLERANCE: f64 = 0.01;
+
+/// Whether a metric's sweep minimum is among the judge's best fifth.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize)]
+pub struct BestFifth {
+    /// Its judge rank is at most `n / 5`.
+    pub strict: bool,
+    /// Its judge score is within [`BEST_FIFTH_TOLERANCE`] of the sweep's judge range of the
+    /// fifth-best point's (near-ties count).
+    pub tolerant: bool,
+}
+
+/// [`BestFifth`] of `metric`'s minimum over `summary`'s sweep (`None` when the sweep has no
+/// such metric, e.g. MLE on a DMP case).
+pub fn best_fifth(summary: &SweepSummary, metric: &str) -> Option<BestFifth> {
+    let values: Vec<f64> = summary
+        .points
+        .iter()
+        .map(|p| match metric {
+            "learned" => Some(p.learned),
+            "mse" => Some(p.mse),
+            "mle" => p.mle,
+            "frechet" => Some(p.frechet),
+            _ => None,
+        })
+        .collect::<Option<_>>()?;
+    if values.is_empty() || values.iter().any(|v| !v.is_finite()) {
+        return None;
+    }
+    let judge: Vec<f64> = summary.points.iter().map(|p| p.judge).collect();
+    let chosen = judge[crate::stats::argmin(&values)];
+    let mut sorted = judge.clone();
+    sorted.sort_by(f64::total_cmp);
+    let fifth = (sorted.len() / 5).max(1);
+    let boundary = sorted[fifth - 1];
+    let range = sorted[sorted.len() - 1] - sorted[0];
+    Some(BestFifth {
+        strict: chosen <= boundary,
+        tolerant: chosen <= boundary + BEST_FIFTH_TOLERANCE * range,
+    })
+}
+
+/// One family of E1's cases (a demo set, a primitive, a grade) under one metric, over its
+/// draws.
+#[derive(Clone, Debug, Serialize)]
+pub struct GradeRow {
+    /// The cases' common name (`A-dmp`, `G-kmp-far` …).
+    pub family: String,
+    /// How far the draws moved the endpoints.
+    pub grade: Grade,
+    /// The primitive.
+    pub primitive: tuner::PrimitiveKind,
+    /// `learned`, `mse`, `mle` or `frechet`.
+    pub metric: String,
+    /// Draws with a finite Spearman for this metric.
+    pub draws: usize,
+    /// Mean Spearman with the judge.
+    pub mean_spearman: f64,
+    /// Draws whose minimum has a judge rank of at most 5 of 25.
+    pub best_fifth: usize,
+    /// Draws whose minimum is in the best fifth with near-ties ([`BestFifth::tolerant`]).
+    pub tolerant_best_fifth: usize,
+    /// Median judge regret of the minimum.
+    pub median_regret: f64,
+    /// Largest judge regret of the minimum.
+    pub largest_regret: f64,
+}
+
+/// E1's rows: per grade, the DMP family of `names[0]` and the KMP family of `names[1]`, per
+/// metric, over `summaries` (cases named as [`dmp_case`] and [`kmp_case`] name them).
+pub fn grade_rows(summaries: &[SweepSummary], names: [&str; 2], grades: &[Grade]) -> Vec<GradeRow> {
+    let mut out = Vec::new();
+    for &grade in grades {
+        for (name, primitive, kind) in [
+            (names[0], "dmp", tuner::PrimitiveKind::Dmp),
+            (names[1], "kmp", tuner::PrimitiveKind::Kmp),
+        ] {
+            let family = format!("{name}-{primitive}{}", grade.tag());
+            for metric in ["learned", "mse", "mle", "frechet"] {
+                let of =
+                    |v: &BTreeMap<String, f64>| v.get(metric).copied().filter(|x| x.is_finite());
+                let rows: Vec<&SweepSummary> = summaries
+                    .iter()
+                    .filter(|s| {
+                        s.case
+                            .strip_prefix(family.as_str())
+                            .is_some_and(|rest| rest.starts_with("-seed"))
+                            && of(&s.spearman).is_some()
+                    })
+                    .collect();
+                if rows.is_empty() {
+                    continue;
+                }
+                let n = rows.len() as f64;
+                let regrets: Vec<f64> = rows
+                    .iter()
+                    .filter_map(|s| of(&s.argmin_judge_regret))
+                    .collect();
+                out.push(GradeRow {
+                    family: family.clone(),
+                    grade,
+                    primitive: kind,
+                    metric: metric.to_string(),
+                    draws: rows.len(),
+                    mean_spearman: rows.iter().filter_map(|s| of(&s.spearman)).sum::<f64>() / n,
+                    best_fifth: rows
+                        .iter()
+                        .filter(|s| of(&s.argmin_judge_rank).is_some_and(|r| r <= 5.0))
+                        .count(),
+                    tolerant_best_fifth: rows
+                        .iter()
+                        .filter(|s| best_fifth(s, metric).is_some_and(|b| b.tolerant))
+                        .count(),
+                    median_regret: crate::stats::median(&regrets),
+                    largest_regret: regrets.iter().copied().fold(f64::NAN, f64::max),
+                });
+            }
+        }
+    }
+    out
+}
+
 /// E1's report (`e1-metric.md`): each case's Spearman and the judge's rank of each metric's
-/// minimum, then per family of cases (`<names[0]>-dmp`, `<names[1]>-kmp`) over the `draws`
-/// the mean Spearman, the best-fifth count and the regrets.
+/// minimum, then per family of cases over the `draws` ([`grade_rows`]) the mean Spearman,
+/// the best-fifth counts and the regrets.
 pub fn e1_markdown(
     meta: &siamese::EncoderMetadata,
     summaries: &[SweepSummary],
-    names: [&str; 2],
+    rows: &[GradeRow],
     draws: u64,
 ) -> String {
     use std::fmt::Write as _;
@@ -420,43 +626,25 @@ pub fn e1_markdown(
     }
     let _ = writeln!(
         md,
-        "\nOver the {} draws: mean Spearman, how often the metric's minimum is in the judge's best fifth (rank <= 5), and the judge regret of the minimum, `(J(argmin) - J_best) / (J_worst - J_best)` (0 = the judge's best; the judge's top ranks are often a plateau of near-equal adaptations, where a rank says little and the regret says how much worse the chosen adaptation is).\n\n| cases | metric | mean Spearman | min in best fifth | median regret | largest regret |\n|---|---|---|---|---|---|",
-        draws
+        "\nOver the {} draws of each grade (start and end moved 10–25 % of the size: near; 25–50 %: far; 50–100 %: extrapolation): mean Spearman, how often the metric's minimum is in the judge's best fifth (rank <= 5; tolerant: within {:.0} % of the judge's range of the fifth-best), and the judge regret of the minimum, `(J(argmin) - J_best) / (J_worst - J_best)` (0 = the judge's best; the judge's top ranks are often a plateau of near-equal adaptations, where a rank says little and the regret says how much worse the chosen adaptation is).\n\n| cases | grade | metric | mean Spearman | min in best fifth | tolerant | median regret | largest regret |\n|---|---|---|---|---|---|---|---|",
+        draws,
+        100.0 * BEST_FIFTH_TOLERANCE
     );
-    let families = [format!("{}-dmp", names[0]), format!("{}-kmp", names[1])];
-    for family in &families {
-        for metric in ["learned", "mse", "mle", "frechet"] {
-            let of = |v: &BTreeMap<String, f64>| v.get(metric).copied().filter(|x| x.is_finite());
-            let rows: Vec<&SweepSummary> = summaries
-                .iter()
-                .filter(|s| {
-                    s.case
-                        .strip_prefix(family.as_str())
-                        .is_some_and(|rest| rest.starts_with("-seed"))
-                        && of(&s.spearman).is_some()
-                })
-                .collect();
-            if rows.is_empty() {
-                continue;
-            }
-            let n = rows.len() as f64;
-            let mean_rho = rows.iter().filter_map(|s| of(&s.spearman)).sum::<f64>() / n;
-            let fifth = rows
-                .iter()
-                .filter(|s| of(&s.argmin_judge_rank).is_some_and(|r| r <= 5.0))
-                .count();
-            let regrets: Vec<f64> = rows
-                .iter()
-                .filter_map(|s| of(&s.argmin_judge_regret))
-                .collect();
-            let _ = writeln!(
-                md,
-                "| {family} | {metric} | {mean_rho:.2} | {fifth}/{} | {:.3} | {:.3} |",
-                rows.len(),
-                crate::stats::median(&regrets),
-                regrets.iter().copied().fold(f64::NAN, f64::max)
-            );
-        }
+    for r in rows {
+        let _ = writeln!(
+            md,
+            "| {} | {} | {} | {:.2} | {}/{} | {}/{} | {:.3} | {:.3} |",
+            r.family,
+            r.grade.name(),
+            r.metric,
+            r.mean_spearman,
+            r.best_fifth,
+            r.draws,
+            r.tolerant_best_fifth,
+            r.draws,
+            r.median_regret,
+            r.largest_regret
+        );
     }
     let _ = writeln!(
         md,

@@ -19,7 +19,7 @@ use crate::cross_validation::{
     demo_set, grid_disagreement, letter_folds, score_letters,
 };
 use crate::error::Result;
-use crate::experiments::{Case, SweepSummary, dmp_case, kmp_case};
+use crate::experiments::{Case, Grade, SweepSummary, dmp_case, kmp_case};
 use crate::letter_training::{LetterRecipe, LetterTraining, TrainedLetters};
 
 /// A cross-validation of the learned metric on recorded letters.
@@ -40,6 +40,8 @@ pub struct HumanCv<'a> {
     pub draws: u64,
     /// How the DMP's forcing term follows new endpoints.
     pub scaling: ForcingScaling,
+    /// The grades each held-out letter is scored at.
+    pub grades: Vec<Grade>,
     /// The learned objective BO tunes (the learned metric, or it plus the desired-point term).
     pub objective: MetricKind,
     /// BO per draw (`experiments letters`).
@@ -79,10 +81,11 @@ impl HumanCv<'_> {
         let letters: Vec<char> = self.recorded.keys().copied().collect();
         let folds = letter_folds(&letters, self.folds)?;
         let source = DemoSource::Recorded(self.recorded.clone());
-        let options = ScoreOptions {
+        let options = |grade| ScoreOptions {
             draws: self.draws,
             scaling: self.scaling,
             bo: self.bo.then_some(self.objective),
+            grade,
         };
         let mut runs = Vec::new();
         for seed in 0..self.train_seeds {
@@ -100,7 +103,9 @@ impl HumanCv<'_> {
                     .iter()
                     .map(|c| demo_set(*c, &self.recorded[c]))
                     .collect();
-                scores.extend(score_letters(&sets, f, &encoder, &options)?);
+                for &grade in &self.grades {
+                    scores.extend(score_letters(&sets, f, &encoder, &options(grade))?);
+                }
             }
             let summary = criteria(&scores);
             runs.push(CvRun {
@@ -184,6 +189,7 @@ impl HumanCv<'_> {
             "data": self.data.display().to_string(),
             "folds": report.folds.iter().map(|f| f.iter().collect::<String>()).collect::<Vec<_>>(),
             "draws": self.draws,
+            "grades": self.grades,
             "best_fifth_tolerance": BEST_FIFTH_TOLERANCE,
             "disagreement": &report.disagreement,
             "runs": report.runs.iter().map(|r| json!({
@@ -197,7 +203,7 @@ impl HumanCv<'_> {
         let mut md = String::new();
         let _ = writeln!(
             md,
-            "# The learned metric on recorded letters, letter-level cross-validation\n\nData: `{}`; folds {}; {} constraint draws per letter and primitive; encoders trained per fold without its letters ({} triplets, recipe {}).\n\nTolerant best fifth: the minimum's judge score within {:.0} % of the sweep's judge range of the fifth-best point's; counts per 10 draws. BO (where run: `experiments letters`): 100 evaluations, seed 0, objective `{}`, compared with the default Theta (6, 1) by the judge.\n",
+            "# The learned metric on recorded letters, letter-level cross-validation\n\nData: `{}`; folds {}; {} constraint draws per letter, primitive and grade ({}); encoders trained per fold without its letters ({} triplets, recipe {}).\n\nTolerant best fifth: the minimum's judge score within {:.0} % of the sweep's judge range of the fifth-best point's; counts per 10 draws. BO (where run: `experiments letters`): 100 evaluations, seed 0, objective `{}`, compared with the default Theta (6, 1) by the judge.\n",
             self.data.display(),
             report
                 .folds
@@ -206,6 +212,11 @@ impl HumanCv<'_> {
                 .collect::<Vec<_>>()
                 .join(" / "),
             self.draws,
+            self.grades
+                .iter()
+                .map(|g| g.name())
+                .collect::<Vec<_>>()
+                .join(", "),
             self.triplets,
             self.recipe
                 .1
@@ -215,23 +226,26 @@ impl HumanCv<'_> {
         );
         let _ = writeln!(
             md,
-            "| train seed | primitive | letters | mean Spearman: learned | MSE | MLE | Fréchet | tolerant best fifth (of 10): learned | MSE | MLE | Fréchet | strict: learned | BO worsens judge | bars: Spearman / best fifth / BO |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"
+            "| train seed | grade | primitive | letters | mean Spearman: learned | MSE | MLE | Fréchet | median regret: learned | MSE | MLE | Fréchet | tolerant best fifth (of 10): learned | MSE | MLE | Fréchet | strict: learned | BO worsens judge | bars: Spearman / regret / best fifth / BO |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"
         );
         let yes = |b: bool| if b { "met" } else { "**missed**" };
         for run in &report.runs {
             for c in &run.summary {
                 let _ = writeln!(
                     md,
-                    "| {} | {} | {} | {} | {} | {} | {} | {} / {} / {} |",
+                    "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} / {} / {} / {} |",
                     run.seed,
+                    c.grade.name(),
                     c.primitive,
                     c.letters,
                     metric_cells(&c.mean_spearman, 2),
+                    metric_cells(&c.median_regret, 3),
                     metric_cells(&c.mean_tolerant_best_fifth, 1),
                     cell(&c.mean_strict_best_fifth, "learned", 1),
                     c.bo_worsened
                         .map_or("–".to_string(), |(w, n)| format!("{w}/{n}")),
                     yes(c.spearman_bar),
+                    yes(c.regret_bar),
                     yes(c.best_fifth_bar),
                     c.bo_bar.map_or("–", yes)
                 );
@@ -239,7 +253,7 @@ impl HumanCv<'_> {
         }
         let _ = writeln!(
             md,
-            "\nPer letter (mean Spearman learned / MSE / MLE / Fréchet; tolerant best fifth of the learned metric):\n\n| train seed | letter | fold | primitive | learned | MSE | MLE | Fréchet | learned best fifth | BO worsens |\n|---|---|---|---|---|---|---|---|---|---|"
+            "\nPer letter (mean Spearman learned / MSE / MLE / Fréchet; tolerant best fifth of the learned metric):\n\n| train seed | letter | fold | grade | primitive | learned | MSE | MLE | Fréchet | learned best fifth | BO worsens |\n|---|---|---|---|---|---|---|---|---|---|---|"
         );
         for run in &report.runs {
             let seed = run.seed;
@@ -247,16 +261,20 @@ impl HumanCv<'_> {
                 if let Some(why) = &s.skipped {
                     let _ = writeln!(
                         md,
-                        "| {seed} | {} | {} | {} | skipped: {why} |||||||",
-                        s.letter, s.fold, s.primitive
+                        "| {seed} | {} | {} | {} | {} | skipped: {why} |||||||",
+                        s.letter,
+                        s.fold,
+                        s.grade.name(),
+                        s.primitive
                     );
                     continue;
                 }
                 let _ = writeln!(
                     md,
-                    "| {seed} | {} | {} | {} | {} | {}/{} | {} |",
+                    "| {seed} | {} | {} | {} | {} | {} | {}/{} | {} |",
                     s.letter,
                     s.fold,
+                    s.grade.name(),
                     s.primitive,
                     metric_cells(&s.spearman, 2),
                     s.tolerant_best_fifth.get("learned").copied().unwrap_or(0),
@@ -279,18 +297,18 @@ impl HumanCv<'_> {
         };
         let mut out = Vec::new();
         for primitive in ["dmp", "kmp"] {
-            let mut mistakes: Vec<(f64, &str, &SweepSummary, usize, usize)> = Vec::new();
+            let mut mistakes: Vec<(f64, &LetterScore, &SweepSummary, usize, usize)> = Vec::new();
             for s in scores.iter().filter(|s| s.primitive == primitive) {
                 for sweep in &s.sweeps {
                     if let Some((gap, a, b)) = worst_preference(sweep) {
-                        mistakes.push((gap, s.letter.as_str(), sweep, a, b));
+                        mistakes.push((gap, s, sweep, a, b));
                     }
                 }
             }
             mistakes.sort_by(|x, y| y.0.total_cmp(&x.0));
-            for (k, &(gap, letter, sweep, a, b)) in mistakes.iter().take(2).enumerate() {
+            for (k, &(gap, score, sweep, a, b)) in mistakes.iter().take(2).enumerate() {
                 let (Some(c), Some(seed)) = (
-                    letter.chars().next(),
+                    score.letter.chars().next(),
                     sweep
                         .case
                         .rsplit_once("-seed")
@@ -300,9 +318,9 @@ impl HumanCv<'_> {
                 };
                 let set = demo_set(c, &self.recorded[&c]);
                 let case = if primitive == "dmp" {
-                    dmp_case(&set, seed, self.scaling)?
+                    dmp_case(&set, seed, score.grade, self.scaling)?
                 } else {
-                    kmp_case(&set, seed)?
+                    kmp_case(&set, seed, score.grade)?
                 };
                 out.push(Mistake {
                     name: format!("cv-{primitive}-mistake-{k}"),

@@ -14,7 +14,7 @@ use tuner::{BoConfig, GdConfig, MetricKind, Objective, Optimizer, OptimizerKind,
 
 use crate::error::Result;
 use crate::experiments::{
-    ABRUPT_JERK_RATIO, Case, DISTORTED_SHAPE, DemoSet, MISSED_CONSTRAINT, Verdict, dmp_case,
+    ABRUPT_JERK_RATIO, Case, DISTORTED_SHAPE, DemoSet, Grade, MISSED_CONSTRAINT, Verdict, dmp_case,
     kmp_case, verdict,
 };
 use crate::stats::{median, quantile};
@@ -114,10 +114,10 @@ pub fn tuned_run(
 /// The four E2/E3 cases of one constraint draw: DMP on each set, then KMP on each set.
 pub fn cases(sets: &[DemoSet; 2], seed: u64, scaling: ForcingScaling) -> Result<[Case; 4]> {
     Ok([
-        dmp_case(&sets[0], seed, scaling)?,
-        dmp_case(&sets[1], seed, scaling)?,
-        kmp_case(&sets[0], seed)?,
-        kmp_case(&sets[1], seed)?,
+        dmp_case(&sets[0], seed, Grade::Near, scaling)?,
+        dmp_case(&sets[1], seed, Grade::Near, scaling)?,
+        kmp_case(&sets[0], seed, Grade::Near)?,
+        kmp_case(&sets[1], seed, Grade::Near)?,
     ])
 }
 

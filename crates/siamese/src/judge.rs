@@ -1,13 +1,17 @@
 //! The evaluation judge: how good an adaptation is, for *evaluating* metrics and tuners only.
 //! It never makes a training label and is never a tuning objective.
 //!
-//! `J = shape + constraints + roughness`:
+//! `J = shape + constraints + roughness + abrupt`:
 //! - `shape`: RMS distance between the adapted and the demo positions after the best
 //!   similarity alignment (rotation, uniform scale, translation; Procrustes), relative to the
 //!   demo's RMS radius, both resampled to 100 points;
 //! - `constraints`: the largest desired-point error relative to the demo's RMS radius;
 //! - `roughness`: `0.1 · ln(max(1, jerk ratio / 3))`, the largest jerk of the aligned adaptation
-//!   over the demo's — abrupt jumps are distortions a shape distance alone misses.
+//!   over the demo's — abrupt jumps are distortions a shape distance alone misses;
+//! - `abrupt`: 1 when the jerk ratio exceeds [`ABRUPT_JERK_RATIO`], else 0. An abrupt change is
+//!   a failed adaptation (the method's own reading: such a path loses the block in physics), so
+//!   it ranks behind every smooth adaptation whatever its shape; this is a settled definition,
+//!   not a knob.
 
 use lfd_core::{Constraints, Trajectory};
 use nalgebra::DMatrix;
@@ -15,6 +19,9 @@ use serde::{Deserialize, Serialize};
 
 use crate::error::Result;
 use crate::frame::DemoFrame;
+
+/// The jerk ratio above which an adaptation is abrupt: judged a failure.
+pub const ABRUPT_JERK_RATIO: f64 = 3.0;
 
 /// The judge's parts.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
@@ -25,7 +32,9 @@ pub struct Judgement {
     pub constraints: f64,
     /// Jerk ratio of the aligned adaptation to the demo.
     pub jerk_ratio: f64,
-    /// `shape + constraints + roughness`: lower is better.
+    /// The jerk ratio exceeds [`ABRUPT_JERK_RATIO`].
+    pub abrupt: bool,
+    /// `shape + constraints + roughness + (1 if abrupt)`: lower is better.
     pub total: f64,
 }
 
@@ -82,10 +91,12 @@ pub fn judge(
     let constraints_err = constraints.errors(adapted).max() / frame.scale;
     let jerk_ratio = max_jerk(&aligned) / max_jerk(d.positions()).max(1e-300);
     let roughness = 0.1 * (jerk_ratio / 3.0).max(1.0).ln();
+    let abrupt = jerk_ratio > ABRUPT_JERK_RATIO;
     Ok(Judgement {
         shape,
         constraints: constraints_err,
         jerk_ratio,
-        total: shape + constraints_err + roughness,
+        abrupt,
+        total: shape + constraints_err + roughness + if abrupt { 1.0 } else { 0.0 },
     })
 }

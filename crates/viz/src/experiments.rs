@@ -264,3 +264,68 @@ pub fn adaptation(
     });
     plot::views(path, title, &curves, &plot::desired_positions(constraints))
 }
+
+/// One metric's scores at one grade for one primitive, as [`grades`] draws them.
+pub struct GradePoint<'a> {
+    /// `dmp` or `kmp`.
+    pub primitive: &'a str,
+    /// The grade.
+    pub grade: harness::experiments::Grade,
+    /// `learned`, `mse`, `mle` or `frechet`.
+    pub metric: &'a str,
+    /// Mean Spearman with the judge.
+    pub spearman: f64,
+    /// Median judge regret of the metric's minimum.
+    pub regret: f64,
+}
+
+/// `<stem>-<primitive>.png` for each primitive in `points`: mean Spearman (higher is better)
+/// and median regret (lower is better) against the displacement grade, one line per metric.
+pub fn grades(dir: &Path, stem: &str, title: &str, points: &[GradePoint]) -> Result<()> {
+    use harness::experiments::Grade;
+    let x: Vec<&str> = Grade::ALL.iter().map(|g| g.name()).collect();
+    for primitive in ["dmp", "kmp"] {
+        let of = |metric: &str, value: &dyn Fn(&GradePoint) -> f64| -> Vec<f64> {
+            Grade::ALL
+                .iter()
+                .map(|&g| {
+                    points
+                        .iter()
+                        .find(|p| p.primitive == primitive && p.metric == metric && p.grade == g)
+                        .map_or(f64::NAN, value)
+                })
+                .collect()
+        };
+        let metrics = [
+            ("learned", plot::ADAPTED),
+            ("mse", plot::BASELINE),
+            ("mle", RGBColor(44, 160, 44)),
+            ("frechet", RGBColor(148, 103, 189)),
+        ];
+        let lines = |value: &dyn Fn(&GradePoint) -> f64| -> Vec<plot::Line> {
+            metrics
+                .iter()
+                .map(|&(metric, color)| plot::Line {
+                    label: metric.to_string(),
+                    color,
+                    values: of(metric, value),
+                })
+                .filter(|l| l.values.iter().any(|v| v.is_finite()))
+                .collect()
+        };
+        let (spearman, regret) = (lines(&|p| p.spearman), lines(&|p| p.regret));
+        if spearman.is_empty() {
+            continue;
+        }
+        plot::panels(
+            &dir.join(format!("{stem}-{primitive}.png")),
+            &format!("{title}: {}", primitive.to_uppercase()),
+            &x,
+            &[
+                ("mean Spearman with the judge (higher is better)", spearman),
+                ("median regret of the minimum (lower is better)", regret),
+            ],
+        )?;
+    }
+    Ok(())
+}

@@ -460,3 +460,112 @@ pub fn cost_curve(path: &Path, title: &str, costs: &[f64]) -> Result<()> {
     staged.commit()?;
     Ok(())
 }
+
+/// One line of a [`panels`] chart: its label, colour and a value per x position (NaN: none).
+pub struct Line {
+    /// Legend label.
+    pub label: String,
+    /// Colour.
+    pub color: RGBColor,
+    /// A value per x position.
+    pub values: Vec<f64>,
+}
+
+/// Side-by-side panels sharing categorical x positions (`x`), each titled and holding lines,
+/// as a PNG: e.g. a score against the displacement grade, one line per metric.
+pub fn panels(path: &Path, title: &str, x: &[&str], panels: &[(&str, Vec<Line>)]) -> Result<()> {
+    let staged = stage(path)?;
+    let tmp = staged.path().to_path_buf();
+    {
+        let text = font_available();
+        let root =
+            BitMapBackend::new(&tmp, (560 * panels.len().max(1) as u32, 480)).into_drawing_area();
+        root.fill(&WHITE).map_err(draw_error)?;
+        let root = if text {
+            root.titled(title, ("sans-serif", 22)).map_err(draw_error)?
+        } else {
+            root
+        };
+        for (area, (name, lines)) in root
+            .split_evenly((1, panels.len().max(1)))
+            .iter()
+            .zip(panels)
+        {
+            let finite = lines
+                .iter()
+                .flat_map(|l| &l.values)
+                .copied()
+                .filter(|v| v.is_finite());
+            let (lo, hi) = finite.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| {
+                (a.min(v), b.max(v))
+            });
+            let (lo, hi) = if lo < hi {
+                (lo, hi)
+            } else if lo.is_finite() {
+                (lo - 0.5, lo + 0.5)
+            } else {
+                (0.0, 1.0)
+            };
+            let pad = 0.08 * (hi - lo);
+            let mut builder = ChartBuilder::on(area);
+            builder.margin(15);
+            if text {
+                builder
+                    .caption(*name, ("sans-serif", 18))
+                    .x_label_area_size(35)
+                    .y_label_area_size(50);
+            }
+            let n = x.len().max(1);
+            let mut chart = builder
+                .build_cartesian_2d(-0.3f64..(n as f64 - 0.7), (lo - pad)..(hi + pad))
+                .map_err(draw_error)?;
+            let grade_label = |v: &f64| {
+                let k = v.round();
+                if (v - k).abs() < 1e-6 && k >= 0.0 && (k as usize) < x.len() {
+                    x[k as usize].to_string()
+                } else {
+                    String::new()
+                }
+            };
+            let mut mesh = chart.configure_mesh();
+            if text {
+                mesh.x_labels(n).x_label_formatter(&grade_label);
+            } else {
+                mesh.disable_x_axis().disable_y_axis();
+            }
+            mesh.draw().map_err(draw_error)?;
+            for line in lines {
+                let points: Vec<(f64, f64)> = line
+                    .values
+                    .iter()
+                    .enumerate()
+                    .filter(|(_, v)| v.is_finite())
+                    .map(|(k, &v)| (k as f64, v))
+                    .collect();
+                let color = line.color;
+                let series = chart
+                    .draw_series(LineSeries::new(points.clone(), color.stroke_width(3)))
+                    .map_err(draw_error)?;
+                if text {
+                    series.label(line.label.clone()).legend(move |(x, y)| {
+                        PathElement::new(vec![(x, y), (x + 18, y)], color.stroke_width(3))
+                    });
+                }
+                chart
+                    .draw_series(points.iter().map(|&p| Circle::new(p, 4, color.filled())))
+                    .map_err(draw_error)?;
+            }
+            if text {
+                chart
+                    .configure_series_labels()
+                    .background_style(WHITE.mix(0.8))
+                    .border_style(BLACK)
+                    .draw()
+                    .map_err(draw_error)?;
+            }
+        }
+        root.present().map_err(draw_error)?;
+    }
+    staged.commit()?;
+    Ok(())
+}
