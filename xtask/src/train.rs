@@ -58,7 +58,7 @@ pub struct TrainArgs {
     pub members: usize,
     /// Letters: a recipe file (TOML) departing from the shipped recipe; the measured variants
     /// are in docs/research/recipes/. Fields: `dmp_pairs`, `blend_pairs`, `gmr_anchors`,
-    /// `endpoint_warps`, `shrunk`, `kmp_lost`, `dmp_negatives`, `frame`, `accelerations`,
+    /// `endpoint_warps`, `shrunk`, `kmp_lost`, `kmp_collapse`, `dmp_negatives`, `frame`, `accelerations`,
     /// `max_map_scale`, `average_epochs`, `positive_pull`.
     #[arg(long)]
     pub recipe: Option<PathBuf>,

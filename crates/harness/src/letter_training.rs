@@ -31,6 +31,9 @@ pub struct LetterRecipe {
     pub shrunk: Option<f64>,
     /// Fraction of plain negatives that are KMP failing its own GMR reference.
     pub kmp_lost: Option<f64>,
+    /// Fraction of plain negatives that are KMP collapsed toward its prior mean under the
+    /// setting's desired points.
+    pub kmp_collapse: Option<f64>,
     /// Forcing scaling of the GP-DMP behind the DMP negatives.
     pub dmp_negatives: Option<lfd_core::ForcingScaling>,
     /// `demo` (the shipped frame) or `endpoints`.
@@ -70,6 +73,7 @@ impl LetterRecipe {
             ("endpoint_warps", self.endpoint_warps),
             ("shrunk", self.shrunk),
             ("kmp_lost", self.kmp_lost),
+            ("kmp_collapse", self.kmp_collapse),
         ] {
             if let Some(f) = value
                 && !(0.0..=1.0).contains(&f)
@@ -123,12 +127,13 @@ impl LetterRecipe {
         if let Some(scale) = self.max_map_scale {
             cfg.max_map_scale = scale;
         }
-        let fractions: [(Option<f64>, &mut f64); 6] = [
+        let fractions: [(Option<f64>, &mut f64); 7] = [
             (self.dmp_pairs, &mut cfg.dmp_graded_fraction),
             (self.gmr_anchors, &mut cfg.gmr_anchor_fraction),
             (self.endpoint_warps, &mut cfg.endpoint_warp_fraction),
             (self.shrunk, &mut cfg.shrunk_fraction),
             (self.kmp_lost, &mut cfg.kmp_lost_fraction),
+            (self.kmp_collapse, &mut cfg.kmp_collapse_fraction),
             (self.blend_pairs, &mut cfg.blend_graded_fraction),
         ];
         for (value, field) in fractions {

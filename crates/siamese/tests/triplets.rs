@@ -233,3 +233,32 @@ fn kmp_shape_lost_negatives_appear_when_asked_for() {
             .all(|t| t.negative_kind != NegativeKind::Plain(Failure::KmpShapeLost))
     );
 }
+
+#[test]
+fn kmp_collapse_negatives_appear_when_asked_for() {
+    let letters = ['B', 'C', 'S'];
+    let plain = TripletConfig::letters(&letters, 200, 13);
+    let mut cfg = plain.clone();
+    cfg.kmp_collapse_fraction = 0.5;
+    let a = generate(&cfg, &letters).unwrap();
+    assert_eq!(a.hash(), generate(&cfg, &letters).unwrap().hash());
+    let collapsed: Vec<_> = a
+        .triplets
+        .iter()
+        .filter(|t| t.negative_kind == NegativeKind::Plain(Failure::KmpCollapse))
+        .collect();
+    // about half of the ~150 plain triplets
+    assert!(
+        (40..110).contains(&collapsed.len()),
+        "{} collapse negatives",
+        collapsed.len()
+    );
+    assert!(collapsed.iter().all(|t| t.negative != t.positive));
+    let without = generate(&plain, &letters).unwrap();
+    assert!(
+        without
+            .triplets
+            .iter()
+            .all(|t| t.negative_kind != NegativeKind::Plain(Failure::KmpCollapse))
+    );
+}

@@ -58,6 +58,12 @@ pub struct TripletConfig {
     /// `dmp_shape_lost` is the DMP's).
     #[serde(default)]
     pub kmp_lost_fraction: f64,
+    /// Fraction of the plain negatives that are `kmp_collapse`: KMP on a GMR reference adapted
+    /// to the setting's own desired points at a `Theta` drawn log-uniformly from `k_h` 0.5–10 and
+    /// `lambda` 100–1000, where the path between the pinned points falls toward KMP's zero prior mean;
+    /// labelled by how it was made, not by a reproduction error.
+    #[serde(default)]
+    pub kmp_collapse_fraction: f64,
     /// Largest factor by which the start–end map may scale the demo (and its inverse the
     /// smallest): new endpoints are redrawn, up to [`SETTING_DRAWS`] times, until the map
     /// scales within it. `0` leaves every draw (a short start–end baseline, as in B, D or O,
@@ -101,6 +107,7 @@ impl TripletConfig {
             endpoint_warp_fraction: 0.0,
             shrunk_fraction: 0.0,
             kmp_lost_fraction: 0.0,
+            kmp_collapse_fraction: 0.0,
             max_map_scale: 0.0,
             blend_graded_fraction: 0.0,
             dmp_scaling: lfd_core::ForcingScaling::PerAxis,

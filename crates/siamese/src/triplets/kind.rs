@@ -65,6 +65,8 @@ pub enum Failure {
     DmpShapeLost,
     /// A KMP adaptation whose `Theta` lost the shape.
     KmpShapeLost,
+    /// A KMP adaptation collapsed toward its prior mean between the desired points.
+    KmpCollapse,
     /// The letter shrunk and re-pinned to the constraints.
     Shrunk,
     /// The adaptation under a distortion.
@@ -82,6 +84,7 @@ impl Failure {
             Failure::SpikedPoints => "spiked_points",
             Failure::DmpShapeLost => "dmp_shape_lost",
             Failure::KmpShapeLost => "kmp_shape_lost",
+            Failure::KmpCollapse => "kmp_collapse",
             Failure::Shrunk => "shrunk",
             Failure::Distorted(d) => d.name(),
         }

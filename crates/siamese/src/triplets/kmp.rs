@@ -11,6 +11,13 @@ use crate::error::Result;
 use crate::frame::DemoFrame;
 use crate::shape;
 
+/// Where KMP collapses toward its zero prior mean between the desired points: a `k_h` too
+/// small to carry the reference's correlations, a `lambda` that lets the prior outweigh it.
+pub(crate) const KMP_COLLAPSE: lfd_core::ThetaBounds = lfd_core::ThetaBounds {
+    k_h: (0.5, 10.0),
+    lambda: (100.0, 1e3),
+};
+
 /// `Theta`s drawn log-uniformly per GMR run, to find where KMP loses its own reference.
 pub(crate) const KMP_THETA_DRAWS: usize = 8;
 

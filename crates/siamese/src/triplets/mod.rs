@@ -185,12 +185,25 @@ pub fn generate_from(
                     }
                     _ => None,
                 };
+                let collapse_theta = match run {
+                    Some(_) if optional_draw(&mut rng, config.kmp_collapse_fraction) => {
+                        Some(kmp::KMP_COLLAPSE.sample_log_uniform(&mut rng))
+                    }
+                    _ => None,
+                };
                 if let (Some(run), Some(theta)) = (run, lost_theta) {
                     (
                         p,
                         pk,
                         Negative::Kmp(run, theta),
                         NegativeKind::Plain(Failure::KmpShapeLost),
+                    )
+                } else if let (Some(run), Some(theta)) = (run, collapse_theta) {
+                    (
+                        p,
+                        pk,
+                        Negative::Kmp(run, theta),
+                        NegativeKind::Plain(Failure::KmpCollapse),
                     )
                 } else {
                     let (n, nk) = negative(
@@ -250,6 +263,27 @@ mod tests {
     use super::kmp::{GmrRun, kmp_lost_thetas, kmp_reproduction_error};
     use super::*;
     use crate::frame::FrameKind;
+
+    /// The collapse corner's label holds by construction: every draw of it loses the letter's
+    /// own reference by more than the shape-lost threshold, for letters of different shapes.
+    #[test]
+    fn every_collapse_theta_loses_the_reference() {
+        let mut rng = ChaCha8Rng::seed_from_u64(5);
+        for letter in ['B', 'C', 'S', 'W'] {
+            let demos = Handwriting::default().demos(letter, 10, 1000).unwrap();
+            let reference = lfd_core::gmr::reference_from_demos(
+                &demos[..GMR_DEMOS],
+                &Default::default(),
+                lfd_core::gmr::DEFAULT_REFERENCE_POINTS,
+            )
+            .unwrap();
+            for _ in 0..8 {
+                let theta = super::kmp::KMP_COLLAPSE.sample_log_uniform(&mut rng);
+                let e = kmp_reproduction_error(&reference, theta).unwrap();
+                assert!(e > SHAPE_LOST, "{letter} at {theta:?}: {e}");
+            }
+        }
+    }
 
     #[test]
     fn kmp_negatives_are_labelled_by_kmp_s_own_reproduction_and_meet_the_desired_points() {

@@ -66,7 +66,10 @@ impl Pools {
             demos.insert(c, d);
         }
         let mut runs = BTreeMap::new();
-        if config.gmr_anchor_fraction > 0.0 || config.kmp_lost_fraction > 0.0 {
+        if config.gmr_anchor_fraction > 0.0
+            || config.kmp_lost_fraction > 0.0
+            || config.kmp_collapse_fraction > 0.0
+        {
             for &c in &config.letters {
                 let d: &Vec<Trajectory> = &demos[&c];
                 let h = GMR_DEMOS.min(d.len());
