@@ -20,6 +20,7 @@ pub mod kmp;
 pub mod letters;
 pub mod linalg;
 pub mod metrics;
+pub mod pose;
 pub mod theta;
 pub mod trajectory;
 

@@ -25,6 +25,52 @@ pub fn position_names(o: usize) -> Vec<String> {
     }
 }
 
+/// The pose header `t, x, y, z, qw, qx, qy, qz` (and `demo`, `vx`… as in any CSV) renamed to
+/// seven coordinates `x0 … x6`, so that [`parse`] reads a pose file as a 7-coordinate one.
+pub fn pose_columns_as_coordinates(bytes: &[u8], path: &Path) -> Result<Vec<u8>> {
+    let text = std::str::from_utf8(bytes)
+        .map_err(|e| LfdError::file(path, format!("not UTF-8 text: {e}")))?;
+    let text = text.strip_prefix('\u{feff}').unwrap_or(text);
+    let mut out = String::with_capacity(text.len());
+    let mut renamed = false;
+    for line in text.lines() {
+        if !renamed && !line.trim().is_empty() && !line.trim_start().starts_with('#') {
+            let cols: Vec<String> = line
+                .split(',')
+                .map(|c| c.trim().to_ascii_lowercase())
+                .collect();
+            const POSE: [&str; 7] = ["x", "y", "z", "qw", "qx", "qy", "qz"];
+            if let Some(missing) = POSE.iter().find(|n| !cols.iter().any(|c| c == *n)) {
+                return Err(LfdError::file(
+                    path,
+                    format!(
+                        "pose header `{line}` has no `{missing}` column: give t, x, y, z, qw, qx, qy, qz"
+                    ),
+                ));
+            }
+            let named: Vec<String> = cols
+                .iter()
+                .map(|c| {
+                    let (v, base) = c
+                        .strip_prefix('v')
+                        .filter(|b| POSE.contains(b))
+                        .map_or(("", c.as_str()), |b| ("v", b));
+                    match POSE.iter().position(|n| *n == base) {
+                        Some(k) => format!("{v}x{k}"),
+                        None => c.clone(),
+                    }
+                })
+                .collect();
+            out.push_str(&named.join(","));
+            renamed = true;
+        } else {
+            out.push_str(line);
+        }
+        out.push('\n');
+    }
+    Ok(out.into_bytes())
+}
+
 /// Parses CSV text; `path` is only used in error messages.
 pub fn parse(bytes: &[u8], path: &Path) -> Result<Vec<Trajectory>> {
     let text = std::str::from_utf8(bytes)

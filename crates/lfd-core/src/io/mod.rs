@@ -16,6 +16,33 @@ use std::path::Path;
 use crate::error::{LfdError, Result};
 use crate::trajectory::Trajectory;
 
+/// Loads every pose demonstration in `path` (`.csv` with columns `t, x, y, z, qw, qx, qy, qz`,
+/// or `.npy`/`.mat` with seven coordinates per sample in that order: position, then the
+/// quaternion scalar first); errors name the file, the demonstration and the sample.
+pub fn load_poses(path: &Path) -> Result<Vec<crate::pose::PoseTrajectory>> {
+    let demos = if path
+        .extension()
+        .and_then(|e| e.to_str())
+        .is_some_and(|e| e.eq_ignore_ascii_case("csv"))
+    {
+        let bytes = std::fs::read(path).map_err(|source| LfdError::Io {
+            path: path.to_path_buf(),
+            source,
+        })?;
+        csv::parse(&csv::pose_columns_as_coordinates(&bytes, path)?, path)?
+    } else {
+        load_demos(path)?
+    };
+    demos
+        .iter()
+        .enumerate()
+        .map(|(k, d)| {
+            crate::pose::PoseTrajectory::from_trajectory(d)
+                .map_err(|e| LfdError::file(path, format!("demonstration {k}: {e}")))
+        })
+        .collect()
+}
+
 /// Loads every demonstration in `path`, choosing the format by extension
 /// (`.csv`, `.npy`, `.mat`).
 pub fn load_demos(path: &Path) -> Result<Vec<Trajectory>> {
