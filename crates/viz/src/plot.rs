@@ -259,14 +259,7 @@ where
     // equal aspect: the same span on both axes
     let span = (x1 - x0).max(y1 - y0).max(1e-9) * 1.1;
     let (cx, cy) = ((x0 + x1) / 2.0, (y0 + y1) / 2.0);
-    let mut builder = ChartBuilder::on(&root);
-    builder.margin(15);
-    if text {
-        builder
-            .caption(title, ("sans-serif", 22))
-            .x_label_area_size(35)
-            .y_label_area_size(45);
-    }
+    let mut builder = chart_on(&root, text.then_some((title, 22)), 45);
     let mut chart = builder
         .build_cartesian_2d(
             cx - span / 2.0..cx + span / 2.0,
@@ -415,14 +408,7 @@ pub fn cost_curve(path: &Path, title: &str, costs: &[f64]) -> Result<()> {
         } else {
             (lo - 1.0, lo + 1.0)
         };
-        let mut builder = ChartBuilder::on(&root);
-        builder.margin(15);
-        if text {
-            builder
-                .caption(title, ("sans-serif", 22))
-                .x_label_area_size(35)
-                .y_label_area_size(55);
-        }
+        let mut builder = chart_on(&root, text.then_some((title, 22)), 55);
         let mut chart = builder
             .build_cartesian_2d(0usize..costs.len().max(2), lo..hi + 0.05 * (hi - lo))
             .map_err(draw_error)?;
@@ -507,14 +493,7 @@ pub fn panels(path: &Path, title: &str, x: &[&str], panels: &[(&str, Vec<Line>)]
                 (0.0, 1.0)
             };
             let pad = 0.08 * (hi - lo);
-            let mut builder = ChartBuilder::on(area);
-            builder.margin(15);
-            if text {
-                builder
-                    .caption(*name, ("sans-serif", 18))
-                    .x_label_area_size(35)
-                    .y_label_area_size(50);
-            }
+            let mut builder = chart_on(area, text.then_some((*name, 18)), 50);
             let n = x.len().max(1);
             let mut chart = builder
                 .build_cartesian_2d(-0.3f64..(n as f64 - 0.7), (lo - pad)..(hi + pad))
@@ -568,4 +547,22 @@ pub fn panels(path: &Path, title: &str, x: &[&str], panels: &[(&str, Vec<Line>)]
     }
     staged.commit()?;
     Ok(())
+}
+
+/// A chart builder with the figures' margin and, where text can be drawn, a caption of `size`
+/// and axis label areas (`y_label` pixels wide for the y axis).
+fn chart_on<'a, 'b, DB: DrawingBackend>(
+    area: &'a DrawingArea<DB, plotters::coord::Shift>,
+    caption: Option<(&str, u32)>,
+    y_label: u32,
+) -> ChartBuilder<'a, 'b, DB> {
+    let mut builder = ChartBuilder::on(area);
+    builder.margin(15);
+    if let Some((title, size)) = caption {
+        builder
+            .caption(title, ("sans-serif", size))
+            .x_label_area_size(35)
+            .y_label_area_size(y_label);
+    }
+    builder
 }

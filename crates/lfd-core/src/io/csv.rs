@@ -25,12 +25,17 @@ pub fn position_names(o: usize) -> Vec<String> {
     }
 }
 
+/// The file's text without the byte-order mark spreadsheet programs start UTF-8 files with.
+fn utf8_text<'a>(bytes: &'a [u8], path: &Path) -> Result<&'a str> {
+    let text = std::str::from_utf8(bytes)
+        .map_err(|e| LfdError::file(path, format!("not UTF-8 text: {e}")))?;
+    Ok(text.strip_prefix('\u{feff}').unwrap_or(text))
+}
+
 /// The pose header `t, x, y, z, qw, qx, qy, qz` (and `demo`, `vx`… as in any CSV) renamed to
 /// seven coordinates `x0 … x6`, so that [`parse`] reads a pose file as a 7-coordinate one.
 pub fn pose_columns_as_coordinates(bytes: &[u8], path: &Path) -> Result<Vec<u8>> {
-    let text = std::str::from_utf8(bytes)
-        .map_err(|e| LfdError::file(path, format!("not UTF-8 text: {e}")))?;
-    let text = text.strip_prefix('\u{feff}').unwrap_or(text);
+    let text = utf8_text(bytes, path)?;
     let mut out = String::with_capacity(text.len());
     let mut renamed = false;
     for line in text.lines() {
@@ -73,10 +78,7 @@ pub fn pose_columns_as_coordinates(bytes: &[u8], path: &Path) -> Result<Vec<u8>>
 
 /// Parses CSV text; `path` is only used in error messages.
 pub fn parse(bytes: &[u8], path: &Path) -> Result<Vec<Trajectory>> {
-    let text = std::str::from_utf8(bytes)
-        .map_err(|e| LfdError::file(path, format!("not UTF-8 text: {e}")))?;
-    // spreadsheet programs start UTF-8 files with a byte-order mark
-    let text = text.strip_prefix('\u{feff}').unwrap_or(text);
+    let text = utf8_text(bytes, path)?;
     let mut lines = text
         .lines()
         .enumerate()
