@@ -2,10 +2,20 @@
 //! velocity. Files hold seven coordinates per sample, `x, y, z, qw, qx, qy, qz` (the scalar
 //! part first); see [`crate::io::load_poses`].
 
-use nalgebra::{DMatrix, Quaternion, UnitQuaternion, Vector3};
+use nalgebra::{DMatrix, Isometry3, Quaternion, Translation3, UnitQuaternion, Vector3};
 
 use crate::error::{LfdError, Result};
 use crate::trajectory::Trajectory;
+
+mod coordinates;
+mod dmp;
+mod kmp;
+pub mod metrics;
+pub mod quaternion;
+
+pub use coordinates::{PoseConstraints, PoseCoordinates, PoseWaypoint};
+pub use dmp::{CLOSED_TURN, OrientationDerivatives, PoseDmp, QuaternionDmp};
+pub use kmp::PoseKmp;
 
 /// How far a recorded quaternion's norm may be from 1 before it is refused (recorders round;
 /// a norm farther off is a wrong column, not rounding).
@@ -109,6 +119,38 @@ impl PoseTrajectory {
     /// World-frame angular velocities (`3 x N`, rad/s).
     pub fn angular_velocities(&self) -> &DMatrix<f64> {
         &self.angular_velocities
+    }
+
+    /// Sample `i` as an isometry (position and orientation).
+    pub fn pose(&self, i: usize) -> Isometry3<f64> {
+        let p = self.position.positions().column(i);
+        Isometry3::from_parts(Translation3::new(p[0], p[1], p[2]), self.orientations[i])
+    }
+
+    /// The same motion at `n` equally spaced times over the same interval: positions as
+    /// [`Trajectory::resample`], orientations by slerp between neighbours.
+    pub fn resample(&self, n: usize) -> Result<PoseTrajectory> {
+        let position = self.position.resample(n)?;
+        let times = self.position.times();
+        let quaternions: Vec<Quaternion<f64>> = position
+            .times()
+            .iter()
+            .map(|&t| {
+                let i = times
+                    .partition_point(|&ti| ti <= t)
+                    .clamp(1, times.len() - 1)
+                    - 1;
+                let w = ((t - times[i]) / (times[i + 1] - times[i])).clamp(0.0, 1.0);
+                self.orientations[i]
+                    .slerp(&self.orientations[i + 1], w)
+                    .into_inner()
+            })
+            .collect();
+        PoseTrajectory::new(
+            position.times().to_vec(),
+            position.positions().clone(),
+            &quaternions,
+        )
     }
 
     /// Number of samples.

@@ -1,0 +1,430 @@
+//! The quaternion DMP with a GP forcing term (after Ude et al. 2014), and [`PoseDmp`]: the
+//! position DMP beside it under one `Theta`.
+//!
+//! ```text
+//! tau²·w_dot = Kp·log(g ⊗ q⁻¹) - tau·Kv·w + s·M·f(s)      (world-frame angular velocity w)
+//! q_{n+1}    = exp(dt·w_{n+1}) ⊗ q_n
+//! ```
+//!
+//! The error to the goal is the rotation vector of `g ⊗ q⁻¹` on the sphere of quaternions (up to
+//! a full turn, so a demonstration turning 270° is carried as 270°, not as -90°). The
+//! discretisation is the position DMP's ([`crate::dmp`]): semi-implicit Euler from rest, the
+//! targets `f(s_n)` solving that update for the demonstration (backward rotation vectors
+//! `log(q_n ⊗ q_{n-1}⁻¹)/dt`), so that with `lambda -> 0` the demonstration is reproduced exactly.
+//!
+//! `M` carries the forcing term to a new start and goal by the similarity turning the demo's
+//! start-to-goal rotation vector onto the new one (the identity when the demonstration ends in
+//! its starting orientation). Per-axis scaling is not offered: it divides by each axis's share
+//! of the turn, which is zero for any turn about a coordinate plane's normal.
+//!
+//! The spring leaves a small residual at the last sample (as the position DMP's does); it is
+//! removed by turning sample `n` by `β(n/(N-1))·r`, `r = log(g ⊗ q_{N-1}⁻¹)` and `β` the
+//! minimum-jerk blend `10u³ - 15u⁴ + 6u⁵`, so the start is untouched and the goal is met to
+//! rounding. A new goal's sign (which way round it is reached) is the one whose start-to-goal
+//! rotation vector is nearer the demonstration's.
+//!
+//! Derivatives with respect to `Theta` are exact, as for position: forward-mode dual numbers
+//! through the rollout, the correction and the logarithms.
+
+use faer::Mat;
+use nalgebra::{DMatrix, Isometry3, Matrix3, SVector, UnitQuaternion, Vector3};
+use num_dual::{Derivative, DualNum, DualSVec64};
+
+use super::PoseTrajectory;
+use super::coordinates::PoseCoordinates;
+use super::quaternion::{self, array, conj, exp, log, mul, normalize};
+use crate::dmp::{DmpParams, ForcingScaling, GpDmp, ThetaDerivatives, TrajectoryTangent};
+use crate::error::{LfdError, Result, ensure_finite};
+use crate::gp;
+use crate::linalg::SolveOptions;
+use crate::theta::{Theta, ThetaBounds};
+use crate::trajectory::{Trajectory, central_differences, evenly_spaced};
+
+/// Below this turn (rad) a demonstration ends in its starting orientation: its forcing term is
+/// carried to any new start and goal unchanged.
+pub const CLOSED_TURN: f64 = 1e-6;
+
+/// World-frame turns of every orientation along `k_h` and `lambda` (`3 x N` each, rad per unit
+/// parameter): `dq = ½ δ ⊗ q`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct OrientationDerivatives {
+    /// Along `k_h`.
+    pub k_h: DMatrix<f64>,
+    /// Along `lambda`.
+    pub lambda: DMatrix<f64>,
+}
+
+/// A quaternion DMP with GP forcing term learned from one demonstration's orientations.
+#[derive(Clone, Debug)]
+pub struct QuaternionDmp {
+    params: DmpParams,
+    bounds: ThetaBounds,
+    times: Vec<f64>,
+    dt: f64,
+    tau: f64,
+    phase: Vec<f64>,
+    /// Training targets `f(s_n)`, `(N-1) x 3`.
+    targets: Mat<f64>,
+    demo: Vec<UnitQuaternion<f64>>,
+    /// The demonstration's start-to-goal rotation vector.
+    demo_turn: Vector3<f64>,
+    solve: SolveOptions,
+}
+
+impl QuaternionDmp {
+    /// Learns the forcing term from `demo`'s orientations with default constants and bounds.
+    /// A demonstration whose times are not uniform is first resampled to as many uniform
+    /// samples (slerp between neighbours).
+    pub fn fit(demo: &PoseTrajectory) -> Result<Self> {
+        QuaternionDmp::fit_with(demo, DmpParams::default(), ThetaBounds::DEFAULT)
+    }
+
+    /// As [`QuaternionDmp::fit`] with given constants (their `scaling` is not used; see the
+    /// module's documentation) and bounds.
+    pub fn fit_with(demo: &PoseTrajectory, params: DmpParams, bounds: ThetaBounds) -> Result<Self> {
+        let n = demo.len();
+        if n < 3 {
+            return Err(LfdError::Invalid(format!(
+                "a DMP needs a demonstration of at least 3 points, got {n}"
+            )));
+        }
+        if n > crate::linalg::MAX_DENSE_SYSTEM {
+            return Err(LfdError::TooLarge {
+                what: "the demonstration's number of points".into(),
+                size: n,
+                limit: crate::linalg::MAX_DENSE_SYSTEM,
+                hint: "the GP forcing term factors an N x N matrix; resample the demonstration \
+                       evenly to fewer points"
+                    .into(),
+            });
+        }
+        let demo = if evenly_spaced(demo.position().times(), 1e-9) {
+            demo.clone()
+        } else {
+            demo.resample(n)?
+        };
+        let times = demo.position().times().to_vec();
+        let tau = demo.position().duration();
+        let dt = tau / (n - 1) as f64;
+        let decay = 1.0 - params.alpha * dt / tau;
+        if !(params.kp > 0.0 && params.kv > 0.0 && decay > 0.0 && decay < 1.0) {
+            return Err(LfdError::Invalid(format!(
+                "DMP constants Kp {}, Kv {}, alpha {} must be > 0 with alpha·dt/tau < 1",
+                params.kp, params.kv, params.alpha
+            )));
+        }
+        let phase: Vec<f64> = (0..n - 1).map(|k| decay.powi(k as i32)).collect();
+        let q = demo.orientations();
+        let g = q[n - 1];
+        let omega = |j: usize| {
+            if j == 0 {
+                Vector3::zeros()
+            } else {
+                quaternion::turn(&q[j - 1], &q[j]) / dt
+            }
+        };
+        let mut targets = Mat::<f64>::zeros(n - 1, 3);
+        for k in 0..n - 1 {
+            let (w, w_next) = (omega(k), omega(k + 1));
+            let a = (w_next - w) / dt;
+            let e = quaternion::turn(&q[k], &g);
+            let f = (a * tau * tau - e * params.kp + w * (tau * params.kv)) / phase[k];
+            for d in 0..3 {
+                targets[(k, d)] = f[d];
+            }
+        }
+        ensure_finite(
+            "quaternion DMP forcing targets",
+            (0..3).flat_map(|d| targets.col_as_slice(d).iter()),
+        )?;
+        Ok(QuaternionDmp {
+            params,
+            bounds,
+            demo_turn: quaternion::turn(&q[0], &g),
+            times,
+            dt,
+            tau,
+            phase,
+            targets,
+            demo: q.to_vec(),
+            solve: SolveOptions::default(),
+        })
+    }
+
+    /// The demonstration's orientations (uniformly resampled if they were not).
+    pub fn demo(&self) -> &[UnitQuaternion<f64>] {
+        &self.demo
+    }
+
+    /// The sample times of every adaptation.
+    pub fn times(&self) -> &[f64] {
+        &self.times
+    }
+
+    /// `goal`, its sign chosen so that the turn from `start` is nearest the demonstration's.
+    fn signed_goal(&self, start: &UnitQuaternion<f64>, goal: &UnitQuaternion<f64>) -> [f64; 4] {
+        let flipped = UnitQuaternion::new_unchecked(-goal.into_inner());
+        let a = (quaternion::turn(start, goal) - self.demo_turn).norm();
+        let b = (quaternion::turn(start, &flipped) - self.demo_turn).norm();
+        array(if b < a { &flipped } else { goal })
+    }
+
+    fn forcing_map(&self, start: &UnitQuaternion<f64>, goal: [f64; 4]) -> Matrix3<f64> {
+        if self.demo_turn.norm() < CLOSED_TURN {
+            return Matrix3::identity();
+        }
+        let new = Vector3::from(log(mul(goal, conj(array(start)))));
+        let m = crate::dmp::similarity_between(
+            &nalgebra::DVector::from_column_slice(self.demo_turn.as_slice()),
+            &nalgebra::DVector::from_column_slice(new.as_slice()),
+        );
+        Matrix3::from_fn(|i, j| m[(i, j)])
+    }
+
+    /// Adapts the demonstration to a new start and goal orientation.
+    pub fn adapt(
+        &self,
+        theta: Theta,
+        start: &UnitQuaternion<f64>,
+        goal: &UnitQuaternion<f64>,
+    ) -> Result<Vec<UnitQuaternion<f64>>> {
+        check_quaternions(start, goal)?;
+        theta.check(&self.bounds)?;
+        let p = gp::predict_at_inputs_with(&self.phase, &self.targets, theta, false, self.solve)?;
+        let goal = self.signed_goal(start, goal);
+        let out = self.rollout(array(start), goal, self.forcing_map(start, goal), |k, d| {
+            p.mean[(k, d)]
+        });
+        out.into_iter().map(finite_unit).collect()
+    }
+
+    /// Adapts and returns the exact world-frame derivatives of every orientation.
+    pub fn adapt_with_derivatives(
+        &self,
+        theta: Theta,
+        start: &UnitQuaternion<f64>,
+        goal: &UnitQuaternion<f64>,
+    ) -> Result<(Vec<UnitQuaternion<f64>>, OrientationDerivatives)> {
+        let (dual, _) = self.dual_rollout(theta, start, goal)?;
+        let orientations = dual
+            .iter()
+            .map(|q| finite_unit(q.map(|c| c.re)))
+            .collect::<Result<Vec<_>>>()?;
+        let part = |i: usize| {
+            DMatrix::from_fn(3, dual.len(), |d, k| {
+                let q = dual[k];
+                let re = q.map(|c| c.re);
+                let eps = q.map(|c| c.eps.0.map_or(0.0, |e| e[i]));
+                // δ = 2·vec(dq ⊗ q⁻¹)
+                2.0 * mul(eps, conj(re))[d + 1]
+            })
+        };
+        Ok((
+            orientations,
+            OrientationDerivatives {
+                k_h: part(0),
+                lambda: part(1),
+            },
+        ))
+    }
+
+    /// The rollout in dual numbers seeded with the GP's `Theta` derivatives.
+    fn dual_rollout(
+        &self,
+        theta: Theta,
+        start: &UnitQuaternion<f64>,
+        goal: &UnitQuaternion<f64>,
+    ) -> Result<(Vec<[DualSVec64<2>; 4]>, [f64; 4])> {
+        check_quaternions(start, goal)?;
+        theta.check(&self.bounds)?;
+        let p = gp::predict_at_inputs_with(&self.phase, &self.targets, theta, true, self.solve)?;
+        let [dk, dl] = p.derivatives.as_ref().expect("derivatives were requested");
+        let goal = self.signed_goal(start, goal);
+        let f = |k: usize, d: usize| {
+            DualSVec64::<2>::new(
+                p.mean[(k, d)],
+                Derivative::some(SVector::from([dk[(k, d)], dl[(k, d)]])),
+            )
+        };
+        Ok((
+            self.rollout(array(start), goal, self.forcing_map(start, goal), f),
+            goal,
+        ))
+    }
+
+    fn rollout<T: DualNum<Primitive = f64> + Copy>(
+        &self,
+        start: [f64; 4],
+        goal: [f64; 4],
+        map: Matrix3<f64>,
+        f: impl Fn(usize, usize) -> T,
+    ) -> Vec<[T; 4]> {
+        let n = self.times.len();
+        let DmpParams { kp, kv, .. } = self.params;
+        let (tau, dt) = (self.tau, self.dt);
+        let g = goal.map(T::from);
+        let mut q = start.map(T::from);
+        let mut w = [T::from(0.0); 3];
+        let mut out = Vec::with_capacity(n);
+        out.push(q);
+        for k in 0..n - 1 {
+            let e = log(mul(g, conj(q)));
+            let mut a = [T::from(0.0); 3];
+            for d in 0..3 {
+                let mut forcing = T::from(0.0);
+                for j in 0..3 {
+                    let m = map[(d, j)];
+                    if m != 0.0 {
+                        forcing += f(k, j) * (self.phase[k] * m);
+                    }
+                }
+                a[d] = (e[d] * kp - w[d] * (tau * kv) + forcing) * (1.0 / (tau * tau));
+            }
+            for d in 0..3 {
+                w[d] += a[d] * dt;
+            }
+            q = normalize(mul(exp(w.map(|c| c * dt)), q));
+            out.push(q);
+        }
+        let r = log(mul(g, conj(out[n - 1])));
+        for (i, q) in out.iter_mut().enumerate() {
+            let u = i as f64 / (n - 1) as f64;
+            let blend = u * u * u * (10.0 - 15.0 * u + 6.0 * u * u);
+            *q = normalize(mul(exp(r.map(|c| c * blend)), *q));
+        }
+        out
+    }
+}
+
+fn check_quaternions(start: &UnitQuaternion<f64>, goal: &UnitQuaternion<f64>) -> Result<()> {
+    ensure_finite("DMP start orientation", start.coords.iter())?;
+    ensure_finite("DMP goal orientation", goal.coords.iter())
+}
+
+fn finite_unit(q: [f64; 4]) -> Result<UnitQuaternion<f64>> {
+    ensure_finite("quaternion DMP rollout", q.iter())?;
+    Ok(quaternion::unit(q))
+}
+
+/// A position DMP and a quaternion DMP learned from one pose demonstration, adapted under one
+/// `Theta` (both share the phase and the GP kernel).
+#[derive(Clone, Debug)]
+pub struct PoseDmp {
+    position: GpDmp,
+    orientation: QuaternionDmp,
+    demo: PoseTrajectory,
+}
+
+impl PoseDmp {
+    /// Learns both parts from `demo` (uniformly resampled first if it is not), the position's
+    /// forcing term carried to new endpoints by `scaling`.
+    pub fn fit(demo: &PoseTrajectory, scaling: ForcingScaling) -> Result<Self> {
+        let demo = if evenly_spaced(demo.position().times(), 1e-9) {
+            demo.clone()
+        } else {
+            demo.resample(demo.len())?
+        };
+        Ok(PoseDmp {
+            position: GpDmp::fit_scaled(demo.position(), scaling)?,
+            orientation: QuaternionDmp::fit(&demo)?,
+            demo,
+        })
+    }
+
+    /// The demonstration (uniformly resampled if it was not).
+    pub fn demo(&self) -> &PoseTrajectory {
+        &self.demo
+    }
+
+    /// The position part.
+    pub fn position(&self) -> &GpDmp {
+        &self.position
+    }
+
+    /// The orientation part.
+    pub fn orientation(&self) -> &QuaternionDmp {
+        &self.orientation
+    }
+
+    /// Adapts to a new start and goal pose.
+    pub fn adapt(
+        &self,
+        theta: Theta,
+        start: &Isometry3<f64>,
+        goal: &Isometry3<f64>,
+    ) -> Result<PoseTrajectory> {
+        let positions = self
+            .position
+            .adapt(theta, &position_of(start), &position_of(goal))?;
+        let orientations = self
+            .orientation
+            .adapt(theta, &start.rotation, &goal.rotation)?;
+        pose_of(&positions, &orientations)
+    }
+
+    /// The adaptation in `coordinates` (6-D, see [`PoseCoordinates`]) with its exact `Theta`
+    /// derivatives, as the tuner scores it.
+    pub fn adapt_coordinates_with_derivatives(
+        &self,
+        theta: Theta,
+        start: &Isometry3<f64>,
+        goal: &Isometry3<f64>,
+        coordinates: &PoseCoordinates,
+    ) -> Result<(Trajectory, ThetaDerivatives)> {
+        let (positions, pd) =
+            self.position
+                .adapt_with_derivatives(theta, &position_of(start), &position_of(goal))?;
+        let (dual, _) = self
+            .orientation
+            .dual_rollout(theta, &start.rotation, &goal.rotation)?;
+        let base = array(&coordinates.base()).map(DualSVec64::<2>::from);
+        let sign = if mul(dual[0].map(|c| c.re), conj(array(&coordinates.base())))[0] < 0.0 {
+            -1.0
+        } else {
+            1.0
+        };
+        let n = dual.len();
+        let rho = coordinates.length();
+        let mut value = DMatrix::zeros(6, n);
+        let mut d = [DMatrix::zeros(6, n), DMatrix::zeros(6, n)];
+        for (k, q) in dual.iter().enumerate() {
+            let v = log(mul(q.map(|c| c * sign), conj(base)));
+            for r in 0..3 {
+                value[(r, k)] = positions.positions()[(r, k)];
+                value[(3 + r, k)] = v[r].re * rho;
+                d[0][(r, k)] = pd.k_h.positions[(r, k)];
+                d[1][(r, k)] = pd.lambda.positions[(r, k)];
+                for (i, di) in d.iter_mut().enumerate() {
+                    di[(3 + r, k)] = v[r].eps.0.map_or(0.0, |e| e[i]) * rho;
+                }
+            }
+        }
+        ensure_finite("pose DMP rollout", value.iter())?;
+        let times = self.orientation.times();
+        let tangent = |p: &DMatrix<f64>| TrajectoryTangent {
+            velocities: central_differences(times, p),
+            positions: p.clone(),
+        };
+        let derivatives = ThetaDerivatives {
+            k_h: tangent(&d[0]),
+            lambda: tangent(&d[1]),
+        };
+        Ok((
+            Trajectory::from_positions(times.to_vec(), value)?,
+            derivatives,
+        ))
+    }
+}
+
+fn position_of(pose: &Isometry3<f64>) -> nalgebra::DVector<f64> {
+    nalgebra::DVector::from_column_slice(pose.translation.vector.as_slice())
+}
+
+fn pose_of(positions: &Trajectory, orientations: &[UnitQuaternion<f64>]) -> Result<PoseTrajectory> {
+    let quaternions: Vec<_> = orientations.iter().map(|q| q.into_inner()).collect();
+    PoseTrajectory::new(
+        positions.times().to_vec(),
+        positions.positions().clone(),
+        &quaternions,
+    )
+}
