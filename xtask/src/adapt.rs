@@ -4,7 +4,7 @@ use std::path::PathBuf;
 
 use anyhow::Result;
 use clap::Args;
-use lfd_core::{Theta, io};
+use lfd_core::Theta;
 use serde_json::{Value, json};
 use tuner::PrimitiveKind;
 
@@ -75,8 +75,7 @@ pub fn run(args: &AdaptArgs) -> Result<()> {
     let adapted = primitive.adapt(theta)?;
     let encoder = learned_encoder(args.weights.as_deref(), adapted.dim())?;
     let costs = primitive.costs(&adapted, encoder.as_ref())?;
-    let constraints = primitive.constraints();
-    let errors = constraints.errors(&adapted);
+    let shown = harness::demos::Shown::of(&primitive, &demos, &adapted)?;
     if let Some(path) = &args.plot {
         let title = format!(
             "{} {}, k_h = {}, lambda = {}",
@@ -85,11 +84,28 @@ pub fn run(args: &AdaptArgs) -> Result<()> {
             theta.k_h,
             theta.lambda
         );
-        let reference = (args.model == PrimitiveKind::Kmp).then(|| primitive.reference());
-        viz::experiments::adaptation(path, &title, &demos, reference, &adapted, constraints)?;
+        let kmp = args.model == PrimitiveKind::Kmp;
+        let draw = |path: &std::path::Path, title: &str, d: &harness::demos::Drawn| {
+            viz::experiments::adaptation(
+                path,
+                title,
+                &d.demos,
+                kmp.then_some(&d.reference),
+                &d.adapted,
+                &d.constraints,
+            )
+        };
+        draw(path, &title, &shown.position)?;
+        if let Some(orientation) = &shown.orientation {
+            draw(
+                &crate::args::beside(path, "orientation"),
+                &format!("{title}, orientation (rad, rotation vector at the base)"),
+                orientation,
+            )?;
+        }
     }
     if let Some(path) = &args.out {
-        io::csv::write(path, std::slice::from_ref(&adapted))?;
+        shown.write(path)?;
     }
     let report = json!({
         "model": args.model.name(),
@@ -97,7 +113,8 @@ pub fn run(args: &AdaptArgs) -> Result<()> {
         "dim": adapted.dim(),
         "n_points": adapted.len(),
         "theta": {"k_h": theta.k_h, "lambda": theta.lambda},
-        "constraint_errors": errors,
+        "constraint_errors": shown.errors,
+        "orientation_errors": shown.orientation_errors,
         "costs": costs,
         "out": args.out.as_ref().map(|p| p.display().to_string()),
     });
@@ -120,6 +137,9 @@ fn print_text(r: &Value) -> Result<()> {
         r["theta"]["lambda"]
     )?;
     outln!("constraint errors: {}", r["constraint_errors"])?;
+    if !r["orientation_errors"].is_null() {
+        outln!("orientation errors (rad): {}", r["orientation_errors"])?;
+    }
     if let Some(costs) = r["costs"].as_object() {
         for (k, v) in costs {
             outln!("  {k:>8}: {v}")?;

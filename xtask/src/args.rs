@@ -118,3 +118,14 @@ pub fn demo_sets(args: &ExperimentArgs) -> Result<[DemoSet; 2]> {
     };
     Ok([DemoSet::parse(first)?, DemoSet::parse(second)?])
 }
+
+/// `path` with `-<suffix>` added to its stem (`adapt.png` -> `adapt-orientation.png`): a
+/// second figure beside the one a flag names.
+pub fn beside(path: &std::path::Path, suffix: &str) -> std::path::PathBuf {
+    let stem = path
+        .file_stem()
+        .and_then(|s| s.to_str())
+        .unwrap_or("figure");
+    let ext = path.extension().and_then(|e| e.to_str()).unwrap_or("png");
+    path.with_file_name(format!("{stem}-{suffix}.{ext}"))
+}

@@ -26,7 +26,7 @@ pub fn letters_weights() -> PathBuf {
 pub fn load_encoder(path: Option<&Path>, dim: usize) -> Result<(Encoder, EncoderMetadata)> {
     if !learned_metric_supports(dim) {
         anyhow::bail!(
-            "the learned metric scores 2-D and 3-D trajectories, these are {dim}-D; choose a \
+            "the learned metric scores 2-D and 3-D trajectories and poses, these are {dim}-D; choose a \
              classic metric (`--metric mse|mle|frechet`)"
         );
     }

@@ -5,7 +5,7 @@ use std::time::Instant;
 
 use anyhow::{Result, bail};
 use clap::Args;
-use lfd_core::{Theta, ThetaBounds, io};
+use lfd_core::{Theta, ThetaBounds};
 use serde_json::json;
 use tuner::{BoConfig, GdConfig, MetricKind, Optimizer, OptimizerKind, PrimitiveKind};
 
@@ -74,7 +74,6 @@ pub fn run(args: &TuneArgs) -> Result<()> {
         .source
         .fit(args.model, args.dmp_scaling, &args.points)?;
     let reference = primitive.reference();
-    let constraints = primitive.constraints();
     let encoder = if matches!(metric, MetricKind::Learned | MetricKind::LearnedConstrained) {
         Some(crate::models::load_encoder(args.weights.as_deref(), reference.dim())?.0)
     } else {
@@ -132,8 +131,9 @@ pub fn run(args: &TuneArgs) -> Result<()> {
         tuning.costs,
         &tuning.judgement,
     );
+    let shown = harness::demos::Shown::of(&primitive, &demos, best)?;
     if let Some(path) = &args.out {
-        io::csv::write(path, std::slice::from_ref(best))?;
+        shown.write(path)?;
     }
     if let Some(dir) = &args.plot {
         let title = format!(
@@ -147,10 +147,25 @@ pub fn run(args: &TuneArgs) -> Result<()> {
             dir,
             &title,
             report,
-            &demos,
-            (&tuning.initial, best),
-            constraints,
+            &shown.position.demos,
+            (
+                &harness::demos::Shown::of(&primitive, &demos, &tuning.initial)?
+                    .position
+                    .adapted,
+                &shown.position.adapted,
+            ),
+            &shown.position.constraints,
         )?;
+        if let Some(o) = &shown.orientation {
+            viz::experiments::adaptation(
+                &dir.join("orientation.png"),
+                &format!("{title}, orientation (rad, rotation vector at the base)"),
+                &o.demos,
+                (args.model == PrimitiveKind::Kmp).then_some(&o.reference),
+                &o.adapted,
+                &o.constraints,
+            )?;
+        }
     }
     let out = json!({
         "model": args.model.name(),
@@ -163,7 +178,8 @@ pub fn run(args: &TuneArgs) -> Result<()> {
         "best_cost": report.best_cost,
         "evaluations": report.history.len(),
         "history": report.history,
-        "constraint_errors": constraints.errors(best),
+        "constraint_errors": shown.errors,
+        "orientation_errors": shown.orientation_errors,
         "costs": costs,
         "judge": judgement,
         "seconds": seconds,
@@ -186,7 +202,10 @@ pub fn run(args: &TuneArgs) -> Result<()> {
             report.history.len(),
             seconds
         )?;
-        outln!("constraint errors: {}", json!(constraints.errors(best)))?;
+        outln!("constraint errors: {}", json!(shown.errors))?;
+        if let Some(e) = &shown.orientation_errors {
+            outln!("orientation errors (rad): {}", json!(e))?;
+        }
         outln!("costs of the result: {}", serde_json::to_value(costs)?)?;
         outln!(
             "judge: shape {:.3}, constraints {:.3}, jerk ratio {:.1}, total {:.3}",

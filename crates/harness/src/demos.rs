@@ -10,6 +10,10 @@ use lfd_core::gmr::{self, DEFAULT_REFERENCE_POINTS};
 use lfd_core::io;
 use lfd_core::kmp::KmpConfig;
 use lfd_core::letters::Handwriting;
+use lfd_core::pose::{
+    PoseConstraints, PoseKmp, PoseTrajectory, PoseWaypoint, position_constraints, position_part,
+    tangent_constraints, tangent_part,
+};
 use lfd_core::{Constraints, Trajectory, ViaPoint, Waypoint};
 use nalgebra::DVector;
 use tuner::{FittedPrimitive, PrimitiveKind};
@@ -30,6 +34,11 @@ pub struct Demos {
     /// Demonstrations from a file: .mat (PbDlib letters layout), .csv or .npy.
     #[cfg_attr(feature = "clap", arg(long))]
     pub demos: Option<PathBuf>,
+    /// The --demos file holds poses (`t,x,y,z,qw,qx,qy,qz`; NPY/MAT: seven coordinates per
+    /// sample, the quaternion scalar first): position and orientation are adapted, and desired
+    /// points are given as X,Y,Z/QW,QX,QY,QZ.
+    #[cfg_attr(feature = "clap", arg(long, requires = "demos"))]
+    pub poses: bool,
     /// Which demonstration the DMP uses (0-based).
     #[cfg_attr(feature = "clap", arg(long, default_value_t = 0))]
     pub demo_index: usize,
@@ -116,6 +125,19 @@ impl Demos {
         })
     }
 
+    /// Every pose demonstration of the --demos file (resampled as --resample says).
+    pub fn load_poses(&self) -> Result<Vec<PoseTrajectory>> {
+        let path = self
+            .demos
+            .as_ref()
+            .ok_or_else(|| invalid("--poses needs a --demos file".into()))?;
+        let poses = io::load_poses(path)?;
+        match self.resample {
+            None => Ok(poses),
+            Some(n) => poses.iter().map(|p| Ok(p.resample(n)?)).collect(),
+        }
+    }
+
     /// A human-readable name of the source.
     pub fn describe(&self) -> String {
         match &self.demos {
@@ -129,14 +151,16 @@ impl Demos {
 #[derive(Clone, Debug, Default)]
 #[cfg_attr(feature = "clap", derive(clap::Args))]
 pub struct DesiredPoints {
-    /// New start X,Y[,Z] (DMP default: the demonstration's; KMP: the reference's stays).
+    /// New start X,Y[,Z], or X,Y,Z/QW,QX,QY,QZ with --poses (DMP default: the
+    /// demonstration's; KMP: the reference's stays).
     #[cfg_attr(feature = "clap", arg(long, allow_hyphen_values = true))]
     pub start: Option<String>,
-    /// New end X,Y[,Z] (DMP default: the demonstration's; KMP: the reference's stays).
+    /// New end X,Y[,Z], or X,Y,Z/QW,QX,QY,QZ with --poses (DMP default: the demonstration's;
+    /// KMP: the reference's stays).
     #[cfg_attr(feature = "clap", arg(long, allow_hyphen_values = true))]
     pub end: Option<String>,
-    /// Via-point T:X,Y or T:X,Y;VX,VY (KMP; time in seconds of the demonstration's clock);
-    /// repeatable.
+    /// Via-point T:X,Y or T:X,Y;VX,VY, or T:X,Y,Z/QW,QX,QY,QZ with --poses (KMP; time in
+    /// seconds of the demonstration's clock); repeatable.
     #[cfg_attr(feature = "clap", arg(long, allow_hyphen_values = true))]
     pub via: Vec<String>,
 }
@@ -197,6 +221,9 @@ impl Demos {
         scaling: lfd_core::ForcingScaling,
         points: &DesiredPoints,
     ) -> Result<(FittedPrimitive, Vec<Trajectory>)> {
+        if self.poses {
+            return self.fit_poses(model, scaling, points);
+        }
         match model {
             PrimitiveKind::Dmp => {
                 let demo = self.single()?;
@@ -224,6 +251,216 @@ impl Demos {
             }
         }
     }
+}
+
+impl Demos {
+    /// [`Demos::fit`] on pose demonstrations: the primitive works in pose coordinates (6-D,
+    /// [`lfd_core::pose::PoseCoordinates`]), and the demonstrations come back in them.
+    fn fit_poses(
+        &self,
+        model: PrimitiveKind,
+        scaling: lfd_core::ForcingScaling,
+        points: &DesiredPoints,
+    ) -> Result<(FittedPrimitive, Vec<Trajectory>)> {
+        let poses = self.load_poses()?;
+        let constraints = points.pose_constraints()?;
+        let chosen: Vec<PoseTrajectory> = match model {
+            PrimitiveKind::Dmp => {
+                if !constraints.via.is_empty() {
+                    return Err(invalid(
+                        "--via is not supported by --model dmp (a DMP adapts start and end \
+                         only); use --model kmp"
+                            .into(),
+                    ));
+                }
+                let demo = poses.get(self.demo_index).ok_or_else(|| {
+                    invalid(format!(
+                        "--demo-index {} but {} holds {} demonstrations",
+                        self.demo_index,
+                        self.describe(),
+                        poses.len()
+                    ))
+                })?;
+                vec![demo.clone()]
+            }
+            PrimitiveKind::Kmp => {
+                if self.n_demos == 0 || poses.len() < self.n_demos {
+                    return Err(invalid(format!(
+                        "--n-demos {} but {} holds {} demonstrations",
+                        self.n_demos,
+                        self.describe(),
+                        poses.len()
+                    )));
+                }
+                poses.into_iter().take(self.n_demos).collect()
+            }
+        };
+        let primitive = match model {
+            PrimitiveKind::Dmp => FittedPrimitive::pose_dmp(&chosen[0], scaling, &constraints)
+                .map_err(|e| {
+                    invalid(format!(
+                        "fitting the pose DMP to demonstration {} of {}: {e}",
+                        self.demo_index,
+                        self.describe()
+                    ))
+                })?,
+            PrimitiveKind::Kmp => FittedPrimitive::pose_kmp(PoseKmp::new(
+                &chosen,
+                &constraints,
+                &GmmConfig::default(),
+                DEFAULT_REFERENCE_POINTS,
+                KmpConfig::default(),
+            )?),
+        };
+        let coordinates = primitive
+            .pose_coordinates()
+            .expect("a pose primitive has pose coordinates");
+        let demos = chosen
+            .iter()
+            .enumerate()
+            .map(|(i, d)| Ok(coordinates.encode(d, &format!("pose demonstration {i}"))?))
+            .collect::<Result<Vec<_>>>()?;
+        Ok((primitive, demos))
+    }
+}
+
+impl DesiredPoints {
+    /// The desired poses these flags describe (each `X,Y,Z/QW,QX,QY,QZ`; via `T:` before it).
+    pub fn pose_constraints(&self) -> Result<PoseConstraints> {
+        Ok(PoseConstraints {
+            start: self.start.as_deref().map(parse_pose).transpose()?,
+            via: self
+                .via
+                .iter()
+                .map(|v| {
+                    let (t, rest) = v.split_once(':').ok_or_else(|| {
+                        invalid(format!(
+                            "via pose `{v}` should look like T:X,Y,Z/QW,QX,QY,QZ (time in seconds)"
+                        ))
+                    })?;
+                    let t: f64 = t.trim().parse().map_err(|e| {
+                        invalid(format!("via pose time `{t}` is not a number: {e}"))
+                    })?;
+                    Ok((t, parse_pose(rest)?))
+                })
+                .collect::<Result<Vec<_>>>()?,
+            end: self.end.as_deref().map(parse_pose).transpose()?,
+        })
+    }
+}
+
+/// What one figure of an adaptation draws.
+pub struct Drawn {
+    /// The demonstrations.
+    pub demos: Vec<Trajectory>,
+    /// The primitive's reference.
+    pub reference: Trajectory,
+    /// The adaptation.
+    pub adapted: Trajectory,
+    /// The desired points.
+    pub constraints: Constraints,
+}
+
+/// What a command shows of one adaptation: for a primitive on poses the position part and the
+/// orientation part (rotation vectors at the base, rad) as separate figures, the position and
+/// orientation errors apart, and the poses (what a written file holds); for positions,
+/// everything as it is.
+pub struct Shown {
+    /// The positions' figure.
+    pub position: Drawn,
+    /// The orientations' figure, on poses.
+    pub orientation: Option<Drawn>,
+    /// Distance from each desired position.
+    pub errors: lfd_core::ConstraintErrors,
+    /// Geodesic angle (rad) from each desired orientation, on poses.
+    pub orientation_errors: Option<lfd_core::ConstraintErrors>,
+    /// The adapted poses, on poses.
+    pub poses: Option<PoseTrajectory>,
+}
+
+impl Shown {
+    /// `adapted` by `primitive`, fitted to `demos`, as a command shows it.
+    pub fn of(
+        primitive: &FittedPrimitive,
+        demos: &[Trajectory],
+        adapted: &Trajectory,
+    ) -> Result<Self> {
+        let Some(coordinates) = primitive.pose_coordinates() else {
+            return Ok(Shown {
+                position: Drawn {
+                    demos: demos.to_vec(),
+                    reference: primitive.reference().clone(),
+                    adapted: adapted.clone(),
+                    constraints: primitive.constraints().clone(),
+                },
+                orientation: None,
+                errors: primitive.constraints().errors(adapted),
+                orientation_errors: None,
+                poses: None,
+            });
+        };
+        let (errors, orientation) = coordinates.errors(primitive.constraints(), adapted)?;
+        let tangent = |t: &Trajectory| tangent_part(t, coordinates);
+        Ok(Shown {
+            position: Drawn {
+                demos: demos
+                    .iter()
+                    .map(position_part)
+                    .collect::<lfd_core::Result<_>>()?,
+                reference: position_part(primitive.reference())?,
+                adapted: position_part(adapted)?,
+                constraints: position_constraints(primitive.constraints()),
+            },
+            orientation: Some(Drawn {
+                demos: demos.iter().map(tangent).collect::<lfd_core::Result<_>>()?,
+                reference: tangent(primitive.reference())?,
+                adapted: tangent(adapted)?,
+                constraints: tangent_constraints(primitive.constraints(), coordinates),
+            }),
+            errors,
+            orientation_errors: Some(orientation),
+            poses: Some(coordinates.decode(adapted)?),
+        })
+    }
+
+    /// Writes the adaptation as CSV: poses (`t,x,y,z,qw,qx,qy,qz`) or positions and velocities.
+    pub fn write(&self, path: &std::path::Path) -> Result<()> {
+        match &self.poses {
+            Some(p) => io::csv::write_poses(path, std::slice::from_ref(p))?,
+            None => io::csv::write(path, std::slice::from_ref(&self.position.adapted))?,
+        }
+        Ok(())
+    }
+}
+
+/// `X,Y,Z/QW,QX,QY,QZ` as a desired pose (the quaternion scalar first, of unit norm within
+/// [`lfd_core::pose::UNIT_TOLERANCE`]).
+pub fn parse_pose(text: &str) -> Result<PoseWaypoint> {
+    let (p, q) = text.split_once('/').ok_or_else(|| {
+        invalid(format!(
+            "pose `{text}` should look like X,Y,Z/QW,QX,QY,QZ (position, then the quaternion \
+             scalar first)"
+        ))
+    })?;
+    let (p, q) = (parse_point(p)?, parse_point(q)?);
+    if p.len() != 3 || q.len() != 4 {
+        return Err(invalid(format!(
+            "pose `{text}` has {} position and {} quaternion values; give X,Y,Z/QW,QX,QY,QZ",
+            p.len(),
+            q.len()
+        )));
+    }
+    let quaternion = nalgebra::Quaternion::new(q[0], q[1], q[2], q[3]);
+    let norm = quaternion.norm();
+    if (norm - 1.0).abs() > lfd_core::pose::UNIT_TOLERANCE {
+        return Err(invalid(format!(
+            "pose `{text}`: the quaternion's norm is {norm:.6}, not 1; give a unit quaternion"
+        )));
+    }
+    Ok(PoseWaypoint::new(
+        nalgebra::Vector3::new(p[0], p[1], p[2]),
+        nalgebra::UnitQuaternion::new_normalize(quaternion),
+    ))
 }
 
 /// `X,Y[,Z…]` as a vector.

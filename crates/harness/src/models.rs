@@ -1,6 +1,6 @@
 //! Loading encoder weights for a trajectory dimension: 2-D weights score 2-D paths, and 3-D
 //! paths take 3-D weights or 2-D ones (scored over the coordinate planes, see
-//! [`siamese::LearnedMetric`]).
+//! [`siamese::LearnedMetric`]); 6-D pose coordinates are two 3-D paths.
 
 use std::path::Path;
 
@@ -14,6 +14,8 @@ pub fn scorable_from(dim: usize) -> &'static [usize] {
     match dim {
         2 => &[2],
         3 => &[3, 2],
+        // pose coordinates: the position and the orientation's tangent path, each 3-D
+        6 => &[3, 2],
         _ => &[],
     }
 }
@@ -27,8 +29,8 @@ pub fn learned_metric_supports(dim: usize) -> bool {
 pub fn load_encoder(path: &Path, dim: usize) -> Result<(Encoder, EncoderMetadata)> {
     if !learned_metric_supports(dim) {
         return Err(HarnessError::Invalid(format!(
-            "the learned metric scores 2-D and 3-D trajectories, these are {dim}-D; score \
-             them with a classic metric (MSE, MLE or Fréchet)"
+            "the learned metric scores 2-D and 3-D trajectories and poses, these are {dim}-D; \
+             score them with a classic metric (MSE, MLE or Fréchet)"
         )));
     }
     Ok(Encoder::load_accepting(path, scorable_from(dim))?)

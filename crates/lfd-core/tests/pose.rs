@@ -97,3 +97,23 @@ fn seven_coordinates_are_required() {
     let err = PoseTrajectory::from_trajectory(&t).unwrap_err().to_string();
     assert!(err.contains("qw"), "{err}");
 }
+
+#[test]
+fn written_poses_read_back() {
+    let (times, positions, quaternions) = flipping_turn(30);
+    let pose = PoseTrajectory::new(times, positions, &quaternions).unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("poses.csv");
+    lfd_core::io::csv::write_poses(&path, &[pose.clone(), pose.clone()]).unwrap();
+    let back = load_poses(&path).unwrap();
+    assert_eq!(back.len(), 2);
+    for (a, b) in back[1].orientations().iter().zip(pose.orientations()) {
+        assert!(a.angle_to(b) < 1e-12);
+    }
+    assert!(
+        (back[0].position().positions() - pose.position().positions())
+            .abs()
+            .max()
+            < 1e-12
+    );
+}

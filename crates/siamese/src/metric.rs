@@ -17,10 +17,13 @@ use crate::frame::DemoFrame;
 /// A 3-D trajectory scored by a 2-D encoder (the letter weights scoring a peg approach) is
 /// projected onto the three coordinate planes, each with its own demo frame, and `L` is the sum
 /// of the three planes' distances. That is a stand-in until task-specific weights exist: the
-/// letter encoder knows shapes, not which plane matters for a task.
+/// letter encoder knows shapes, not which plane matters for a task. A pose path scores its
+/// position and its orientation's tangent path the same way (see [`TANGENT_PLANE_SHARE`]).
 pub struct LearnedMetric<'a> {
     encoder: &'a Encoder,
     planes: Vec<Plane>,
+    /// The demonstration's dimension.
+    dim: usize,
 }
 
 /// One projection of the trajectory that the encoder sees.
@@ -44,21 +47,52 @@ fn project<'t>(trajectory: &'t Trajectory, rows: &[usize]) -> Result<Cow<'t, Tra
     )?))
 }
 
+/// A pose demonstration's tangent plane counts when its RMS radius is at least this share of
+/// the position path's: in [`lfd_core::pose::PoseCoordinates`] (half a turn weighs as the
+/// motion's extent) that is a turn of about 2°. A flatter plane has no shape to compare, and its
+/// own demo frame would magnify noise into shape.
+pub const TANGENT_PLANE_SHARE: f64 = 0.01;
+
+/// Which rows of `demo` each encoder input sees: all of them when the dimensions agree; the three
+/// coordinate planes of a 3-D path for a 2-D encoder; for a 6-D pose path (position, then the
+/// rotation vector at a base, [`lfd_core::pose::PoseCoordinates`]) the position part as a 3-D
+/// path and the tangent part likewise, each plane of the tangent part kept only when it turns
+/// ([`TANGENT_PLANE_SHARE`]). Every plane weighs 1: the encoder normalises each by its own
+/// demo frame, so the orientation's shape counts as much as the position's.
+fn planes_for(encoder_dim: usize, demo: &Trajectory) -> Result<Vec<Vec<usize>>> {
+    let groups: Vec<Vec<usize>> = match demo.dim() {
+        d if d == encoder_dim => return Ok(vec![(0..d).collect()]),
+        3 if encoder_dim == 2 => return Ok(vec![vec![0, 1], vec![0, 2], vec![1, 2]]),
+        6 if encoder_dim == 3 => vec![vec![0, 1, 2], vec![3, 4, 5]],
+        6 if encoder_dim == 2 => vec![
+            vec![0, 1],
+            vec![0, 2],
+            vec![1, 2],
+            vec![3, 4],
+            vec![3, 5],
+            vec![4, 5],
+        ],
+        d => {
+            return Err(SiameseError::Invalid(format!(
+                "the encoder takes {encoder_dim}-D trajectories, the demonstration is {d}-D"
+            )));
+        }
+    };
+    let position_radius = project(demo, &[0, 1, 2])?.rms_radius();
+    Ok(groups
+        .into_iter()
+        .filter(|rows| {
+            rows[0] < 3
+                || project(demo, rows)
+                    .is_ok_and(|p| p.rms_radius() >= TANGENT_PLANE_SHARE * position_radius)
+        })
+        .collect())
+}
+
 impl<'a> LearnedMetric<'a> {
     /// Prepares the metric for `demo` (or a KMP reference mean).
     pub fn new(encoder: &'a Encoder, demo: &Trajectory) -> Result<Self> {
-        let encoder_dim = encoder.config.dim;
-        let row_sets: Vec<Vec<usize>> = if demo.dim() == encoder_dim {
-            vec![(0..encoder_dim).collect()]
-        } else if encoder_dim == 2 && demo.dim() == 3 {
-            vec![vec![0, 1], vec![0, 2], vec![1, 2]]
-        } else {
-            return Err(SiameseError::Invalid(format!(
-                "the encoder takes {}-D trajectories, the demonstration is {}-D",
-                encoder_dim,
-                demo.dim()
-            )));
-        };
+        let row_sets = planes_for(encoder.config.dim, demo)?;
         let planes = row_sets
             .into_iter()
             .map(|rows| {
@@ -74,19 +108,18 @@ impl<'a> LearnedMetric<'a> {
                 })
             })
             .collect::<Result<Vec<_>>>()?;
-        Ok(LearnedMetric { encoder, planes })
+        Ok(LearnedMetric {
+            encoder,
+            planes,
+            dim: demo.dim(),
+        })
     }
 
     fn check_dim(&self, adapted: &Trajectory) -> Result<()> {
-        let dim = self
-            .planes
-            .iter()
-            .flat_map(|p| &p.rows)
-            .max()
-            .map_or(0, |m| m + 1);
-        if adapted.dim() != dim {
+        if adapted.dim() != self.dim {
             return Err(SiameseError::Invalid(format!(
-                "the demonstration is {dim}-D, the adapted trajectory {}-D",
+                "the demonstration is {}-D, the adapted trajectory {}-D",
+                self.dim,
                 adapted.dim()
             )));
         }

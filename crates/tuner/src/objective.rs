@@ -1,6 +1,7 @@
 //! What a tuner minimises: a [`FittedPrimitive`]'s adaptation scored by a [`MetricKind`]
 //! against its reference, with the exact log-space gradient where the metric has one.
 
+use lfd_core::pose::PoseCoordinates;
 use lfd_core::{Constraints, Theta, Trajectory, metrics};
 use nalgebra::DMatrix;
 use serde::{Deserialize, Serialize};
@@ -62,12 +63,14 @@ pub struct Costs {
 
 impl Costs {
     /// The costs of `adapted` against `reference` (with its `covariances`, if any), the
-    /// learned one under `encoder`.
+    /// learned one under `encoder`; trajectories in `pose` coordinates take MSE's orientation
+    /// part as the geodesic angle.
     pub fn of(
         adapted: &Trajectory,
         reference: &Trajectory,
         covariances: Option<&[DMatrix<f64>]>,
         encoder: Option<&siamese::Encoder>,
+        pose: Option<&PoseCoordinates>,
     ) -> Result<Self> {
         let learned = match encoder {
             Some(e) => Some(LearnedMetric::new(e, reference)?.cost(adapted)?),
@@ -79,7 +82,10 @@ impl Costs {
         };
         Ok(Costs {
             learned,
-            mse: metrics::mse(adapted, reference)?,
+            mse: match pose {
+                Some(c) => lfd_core::pose::metrics::mse(c, adapted, reference)?,
+                None => metrics::mse(adapted, reference)?,
+            },
             mle,
             frechet: metrics::frechet(adapted, reference)?,
         })
@@ -91,6 +97,8 @@ enum Scorer<'a> {
     /// The learned metric, the desired points and `1 / r^2`.
     LearnedConstrained(LearnedMetric<'a>, &'a Constraints, f64),
     Mse,
+    /// MSE on pose coordinates, the orientation part by the geodesic angle.
+    PoseMse(PoseCoordinates),
     Mle(Vec<DMatrix<f64>>),
     Frechet,
 }
@@ -131,7 +139,10 @@ impl<'a> Objective<'a> {
                     1.0 / (radius * radius),
                 )
             }
-            MetricKind::Mse => Scorer::Mse,
+            MetricKind::Mse => match primitive.pose_coordinates() {
+                Some(c) => Scorer::PoseMse(*c),
+                None => Scorer::Mse,
+            },
             MetricKind::Mle => {
                 let c = primitive.covariances().ok_or_else(|| {
                     TuneError::Invalid("MLE needs reference covariances (KMP)".into())
@@ -167,6 +178,7 @@ impl<'a> Objective<'a> {
                     + CONSTRAINT_WEIGHT * inv_r2 * c.squared_error_and_gradient(adapted).0
             }
             Scorer::Mse => metrics::mse(adapted, self.reference)?,
+            Scorer::PoseMse(c) => lfd_core::pose::metrics::mse(c, adapted, self.reference)?,
             Scorer::Mle(p) => metrics::mle(adapted, self.reference, p)?,
             Scorer::Frechet => metrics::frechet(adapted, self.reference)?,
         })
@@ -191,6 +203,14 @@ impl<'a> Objective<'a> {
             Scorer::Mse => {
                 let (gp, gv) = metrics::mse_gradient(&adapted, self.reference)?;
                 (metrics::mse(&adapted, self.reference)?, gp, gv)
+            }
+            Scorer::PoseMse(c) => {
+                let (gp, gv) = lfd_core::pose::metrics::mse_gradient(c, &adapted, self.reference)?;
+                (
+                    lfd_core::pose::metrics::mse(c, &adapted, self.reference)?,
+                    gp,
+                    gv,
+                )
             }
             Scorer::Mle(p) => {
                 let (gp, gv) = metrics::mle_gradient(&adapted, self.reference, p)?;

@@ -4,8 +4,11 @@
 
 use lfd_core::gmr::Reference;
 use lfd_core::kmp::{Kmp, KmpConfig};
+use lfd_core::pose::{
+    PoseConstraints, PoseCoordinates, PoseDmp, PoseKmp, PoseTrajectory, PoseWaypoint,
+};
 use lfd_core::{Constraints, ForcingScaling, GpDmp, Theta, ThetaDerivatives, Trajectory, Waypoint};
-use nalgebra::{DMatrix, DVector};
+use nalgebra::{DMatrix, DVector, Isometry3, Translation3};
 use serde::{Deserialize, Serialize};
 
 use crate::{Costs, MetricKind, Result, TuneError};
@@ -47,16 +50,29 @@ enum Model {
         goal: DVector<f64>,
     },
     Kmp(Kmp),
+    /// A pose DMP, adapted in pose coordinates.
+    PoseDmp {
+        dmp: Box<PoseDmp>,
+        start: Isometry3<f64>,
+        goal: Isometry3<f64>,
+    },
 }
 
 /// A DMP or KMP fitted to demonstrations with one setting's desired points, as a function of
 /// `Theta`, beside the reference its metrics compare with (the DMP's demonstration, KMP's GMR
 /// mean with its covariances).
+///
+/// On poses ([`FittedPrimitive::pose_dmp`], [`FittedPrimitive::pose_kmp`]) every trajectory is
+/// 6-D in [`PoseCoordinates`] — position, then the rotation vector at a base orientation times
+/// a length — so the metrics, the optimizers and the reports work unchanged; MSE takes its
+/// orientation part as the geodesic angle ([`lfd_core::pose::metrics::mse`]), MLE the
+/// reference's tangent-space precision, and [`FittedPrimitive::adapt_pose`] maps back.
 pub struct FittedPrimitive {
     model: Model,
     reference: Trajectory,
     covariances: Option<Vec<DMatrix<f64>>>,
     constraints: Constraints,
+    pose: Option<PoseCoordinates>,
 }
 
 impl FittedPrimitive {
@@ -93,7 +109,75 @@ impl FittedPrimitive {
             covariances: None,
             constraints: Constraints::start_end(start.clone(), goal.clone()),
             model: Model::Dmp { dmp, start, goal },
+            pose: None,
         })
+    }
+
+    /// A pose DMP (position and quaternion DMP under one `Theta`) fitted to `demo`, to meet
+    /// `constraints`' start and end poses (the demonstration's own where not given); via poses
+    /// are refused.
+    pub fn pose_dmp(
+        demo: &PoseTrajectory,
+        scaling: ForcingScaling,
+        constraints: &PoseConstraints,
+    ) -> Result<Self> {
+        if !constraints.via.is_empty() {
+            return Err(TuneError::Invalid(
+                "a DMP adapts start and end only; via poses need KMP".into(),
+            ));
+        }
+        let dmp = PoseDmp::fit(demo, scaling)?;
+        let demo = dmp.demo();
+        let coordinates = PoseCoordinates::for_demos(std::slice::from_ref(demo))?;
+        let own =
+            |i: usize| PoseWaypoint::new(demo.pose(i).translation.vector, demo.orientations()[i]);
+        let start = constraints.start.clone().unwrap_or_else(|| own(0));
+        let goal = constraints
+            .end
+            .clone()
+            .unwrap_or_else(|| own(demo.len() - 1));
+        let isometry =
+            |w: &PoseWaypoint| Isometry3::from_parts(Translation3::from(w.position), w.orientation);
+        let desired = coordinates.constraints(&PoseConstraints {
+            start: Some(start.clone()),
+            via: Vec::new(),
+            end: Some(goal.clone()),
+        });
+        Ok(FittedPrimitive {
+            reference: coordinates.encode(demo, "the pose demonstration")?,
+            covariances: None,
+            constraints: desired,
+            model: Model::PoseDmp {
+                dmp: Box::new(dmp),
+                start: isometry(&start),
+                goal: isometry(&goal),
+            },
+            pose: Some(coordinates),
+        })
+    }
+
+    /// KMP on pose demonstrations ([`PoseKmp`]) with one setting's desired poses inserted.
+    pub fn pose_kmp(kmp: PoseKmp) -> Self {
+        FittedPrimitive {
+            reference: kmp.reference().mean.clone(),
+            covariances: Some(kmp.reference().covariances.clone()),
+            constraints: kmp.kmp().constraints().clone(),
+            pose: Some(*kmp.coordinates()),
+            model: Model::Kmp(kmp.kmp().clone()),
+        }
+    }
+
+    /// The pose coordinates every trajectory is in, for a primitive on poses.
+    pub fn pose_coordinates(&self) -> Option<&PoseCoordinates> {
+        self.pose.as_ref()
+    }
+
+    /// The adapted poses at `theta`, for a primitive on poses.
+    pub fn adapt_pose(&self, theta: Theta) -> Result<PoseTrajectory> {
+        let coordinates = self.pose.as_ref().ok_or_else(|| {
+            TuneError::Invalid("this primitive adapts positions, not poses".into())
+        })?;
+        Ok(coordinates.decode(&self.adapt(theta)?)?)
     }
 
     /// KMP on the GMR `reference` with `constraints` inserted as desired points (those not
@@ -109,13 +193,14 @@ impl FittedPrimitive {
             covariances: Some(reference.covariances.clone()),
             constraints: kmp.constraints().clone(),
             model: Model::Kmp(kmp),
+            pose: None,
         })
     }
 
     /// Which primitive.
     pub fn kind(&self) -> PrimitiveKind {
         match self.model {
-            Model::Dmp { .. } => PrimitiveKind::Dmp,
+            Model::Dmp { .. } | Model::PoseDmp { .. } => PrimitiveKind::Dmp,
             Model::Kmp(_) => PrimitiveKind::Kmp,
         }
     }
@@ -130,6 +215,10 @@ impl FittedPrimitive {
         Ok(match &self.model {
             Model::Dmp { dmp, start, goal } => dmp.adapt(theta, start, goal)?,
             Model::Kmp(kmp) => kmp.predict(theta)?,
+            Model::PoseDmp { dmp, start, goal } => {
+                let coordinates = self.pose.as_ref().expect("a pose DMP has pose coordinates");
+                dmp.adapt_coordinates(theta, start, goal, coordinates)?
+            }
         })
     }
 
@@ -138,6 +227,10 @@ impl FittedPrimitive {
         Ok(match &self.model {
             Model::Dmp { dmp, start, goal } => dmp.adapt_with_derivatives(theta, start, goal)?,
             Model::Kmp(kmp) => kmp.predict_with_derivatives(theta)?,
+            Model::PoseDmp { dmp, start, goal } => {
+                let coordinates = self.pose.as_ref().expect("a pose DMP has pose coordinates");
+                dmp.adapt_coordinates_with_derivatives(theta, start, goal, coordinates)?
+            }
         })
     }
 
@@ -160,7 +253,7 @@ impl FittedPrimitive {
     /// What the primitive noticed while fitting (KMP: desired points replacing reference points).
     pub fn warnings(&self) -> &[String] {
         match &self.model {
-            Model::Dmp { .. } => &[],
+            Model::Dmp { .. } | Model::PoseDmp { .. } => &[],
             Model::Kmp(kmp) => kmp.warnings(),
         }
     }
@@ -170,11 +263,18 @@ impl FittedPrimitive {
         match &self.model {
             Model::Dmp { dmp, .. } => Some(dmp),
             Model::Kmp(_) => None,
+            Model::PoseDmp { dmp, .. } => Some(dmp.position()),
         }
     }
 
     /// Every metric's cost of `adapted` against the reference, the learned one under `encoder`.
     pub fn costs(&self, adapted: &Trajectory, encoder: Option<&siamese::Encoder>) -> Result<Costs> {
-        Costs::of(adapted, &self.reference, self.covariances(), encoder)
+        Costs::of(
+            adapted,
+            &self.reference,
+            self.covariances(),
+            encoder,
+            self.pose.as_ref(),
+        )
     }
 }

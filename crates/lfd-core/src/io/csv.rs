@@ -226,3 +226,36 @@ pub fn to_string(demos: &[Trajectory]) -> String {
 pub fn write(path: &Path, demos: &[Trajectory]) -> Result<()> {
     super::output::write_output(path, to_string(demos).as_bytes())
 }
+
+/// CSV text of pose trajectories: `demo,t,x,y,z,qw,qx,qy,qz` (the `demo` column only when
+/// there is more than one), the layout [`crate::io::load_poses`] reads (velocities are
+/// estimated from the samples there, as for any recording).
+pub fn poses_to_string(poses: &[crate::pose::PoseTrajectory]) -> String {
+    let mut s = String::new();
+    let many = poses.len() > 1;
+    if many {
+        s.push_str("demo,");
+    }
+    s.push_str("t,x,y,z,qw,qx,qy,qz\n");
+    for (i, pose) in poses.iter().enumerate() {
+        let p = pose.position();
+        for k in 0..pose.len() {
+            if many {
+                let _ = write!(s, "{i},");
+            }
+            let q = pose.orientations()[k];
+            let _ = write!(s, "{}", p.times()[k]);
+            for r in 0..3 {
+                let _ = write!(s, ",{}", p.positions()[(r, k)]);
+            }
+            let _ = write!(s, ",{},{},{},{}", q.w, q.i, q.j, q.k);
+            s.push('\n');
+        }
+    }
+    s
+}
+
+/// Writes pose trajectories as CSV to `path` atomically ([`poses_to_string`]).
+pub fn write_poses(path: &Path, poses: &[crate::pose::PoseTrajectory]) -> Result<()> {
+    super::output::write_output(path, poses_to_string(poses).as_bytes())
+}

@@ -7,9 +7,9 @@
 use nalgebra::{DMatrix, DVector, UnitQuaternion, Vector3};
 use serde::{Deserialize, Serialize};
 
-use super::PoseTrajectory;
 use super::quaternion::{self, left_jacobian, left_jacobian_inverse};
-use crate::constraints::{Constraints, ViaPoint, Waypoint};
+use super::trajectory::PoseTrajectory;
+use crate::constraints::{ConstraintErrors, Constraints, ViaPoint, Waypoint};
 use crate::error::{LfdError, Result};
 use crate::trajectory::Trajectory;
 
@@ -223,6 +223,35 @@ impl PoseCoordinates {
         }
     }
 
+    /// How far `adapted` (coordinates) is from each desired point of `desired` (coordinates):
+    /// the position part in the positions' unit and the orientation part as the geodesic
+    /// angle (rad), as separate errors.
+    pub fn errors(
+        &self,
+        desired: &Constraints,
+        adapted: &Trajectory,
+    ) -> Result<(ConstraintErrors, ConstraintErrors)> {
+        let positions = position_part(adapted)?;
+        let position = position_constraints(desired).errors(&positions);
+        let orientation_at = |c: &DVector<f64>| {
+            let v = Vector3::new(c[3], c[4], c[5]) / self.length;
+            quaternion::turned(&v, &self.base)
+        };
+        let angle = |t: f64, w: &Waypoint| {
+            let (c, _) = adapted.sample(t);
+            quaternion::angle_between(&orientation_at(&c), &orientation_at(&w.position))
+        };
+        let orientation = ConstraintErrors {
+            start: desired
+                .start
+                .as_ref()
+                .map(|w| angle(adapted.start_time(), w)),
+            end: desired.end.as_ref().map(|w| angle(adapted.end_time(), w)),
+            via: desired.via.iter().map(|v| angle(v.t, &v.point)).collect(),
+        };
+        Ok((position, orientation))
+    }
+
     /// Derivatives of coordinates (`6 x N`, along one parameter) as world-frame turns of the
     /// orientations (`3 x N`, rad per unit parameter): `J_l(v) dv / ρ`.
     pub fn orientation_derivative(
@@ -239,5 +268,69 @@ impl PoseCoordinates {
             out.set_column(i, &(left_jacobian(&v) * dv));
         }
         out
+    }
+}
+
+/// The position part (rows 0–2) of a coordinate trajectory, for figures and position errors.
+pub fn position_part(coordinates: &Trajectory) -> Result<Trajectory> {
+    let rows = [0, 1, 2];
+    Trajectory::new(
+        coordinates.times().to_vec(),
+        coordinates.positions().select_rows(&rows),
+        coordinates.velocities().select_rows(&rows),
+    )
+}
+
+/// The orientation part (rows 3–5) of a coordinate trajectory in radians: the rotation vectors
+/// at the base, for figures.
+pub fn tangent_part(coordinates: &Trajectory, frame: &PoseCoordinates) -> Result<Trajectory> {
+    let rows = [3, 4, 5];
+    Trajectory::new(
+        coordinates.times().to_vec(),
+        coordinates.positions().select_rows(&rows) / frame.length,
+        coordinates.velocities().select_rows(&rows) / frame.length,
+    )
+}
+
+/// The orientation part of coordinate desired points in radians (see [`tangent_part`]).
+pub fn tangent_constraints(desired: &Constraints, frame: &PoseCoordinates) -> Constraints {
+    let part = |w: &Waypoint| Waypoint {
+        position: w.position.rows(3, 3) / frame.length,
+        velocity: w.velocity.as_ref().map(|v| v.rows(3, 3) / frame.length),
+        covariance: None,
+    };
+    Constraints {
+        start: desired.start.as_ref().map(part),
+        via: desired
+            .via
+            .iter()
+            .map(|v| ViaPoint {
+                t: v.t,
+                point: part(&v.point),
+            })
+            .collect(),
+        end: desired.end.as_ref().map(part),
+    }
+}
+
+/// The position part of coordinate desired points (a given covariance is dropped: it is over
+/// all six coordinates).
+pub fn position_constraints(desired: &Constraints) -> Constraints {
+    let part = |w: &Waypoint| Waypoint {
+        position: w.position.rows(0, 3).into_owned(),
+        velocity: w.velocity.as_ref().map(|v| v.rows(0, 3).into_owned()),
+        covariance: None,
+    };
+    Constraints {
+        start: desired.start.as_ref().map(part),
+        via: desired
+            .via
+            .iter()
+            .map(|v| ViaPoint {
+                t: v.t,
+                point: part(&v.point),
+            })
+            .collect(),
+        end: desired.end.as_ref().map(part),
     }
 }

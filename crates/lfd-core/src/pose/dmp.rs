@@ -30,9 +30,9 @@ use faer::Mat;
 use nalgebra::{DMatrix, Isometry3, Matrix3, SVector, UnitQuaternion, Vector3};
 use num_dual::{Derivative, DualNum, DualSVec64};
 
-use super::PoseTrajectory;
 use super::coordinates::PoseCoordinates;
 use super::quaternion::{self, array, conj, exp, log, mul, normalize};
+use super::trajectory::PoseTrajectory;
 use crate::dmp::{DmpParams, ForcingScaling, GpDmp, ThetaDerivatives, TrajectoryTangent};
 use crate::error::{LfdError, Result, ensure_finite};
 use crate::gp;
@@ -362,8 +362,35 @@ impl PoseDmp {
         pose_of(&positions, &orientations)
     }
 
-    /// The adaptation in `coordinates` (6-D, see [`PoseCoordinates`]) with its exact `Theta`
-    /// derivatives, as the tuner scores it.
+    /// The adaptation in `coordinates` (6-D, see [`PoseCoordinates`]; velocities are the
+    /// coordinates' central differences), as the tuner scores it.
+    pub fn adapt_coordinates(
+        &self,
+        theta: Theta,
+        start: &Isometry3<f64>,
+        goal: &Isometry3<f64>,
+        coordinates: &PoseCoordinates,
+    ) -> Result<Trajectory> {
+        let positions = self
+            .position
+            .adapt(theta, &position_of(start), &position_of(goal))?;
+        let orientations = self
+            .orientation
+            .adapt(theta, &start.rotation, &goal.rotation)?;
+        let q: Vec<[f64; 4]> = orientations.iter().map(array).collect();
+        let tangent = tangent_rows(&q, coordinates);
+        let value = DMatrix::from_fn(6, q.len(), |r, k| {
+            if r < 3 {
+                positions.positions()[(r, k)]
+            } else {
+                tangent[k][r - 3]
+            }
+        });
+        ensure_finite("pose DMP rollout", value.iter())?;
+        Trajectory::from_positions(self.orientation.times().to_vec(), value)
+    }
+
+    /// [`PoseDmp::adapt_coordinates`] with its exact `Theta` derivatives.
     pub fn adapt_coordinates_with_derivatives(
         &self,
         theta: Theta,
@@ -377,25 +404,18 @@ impl PoseDmp {
         let (dual, _) = self
             .orientation
             .dual_rollout(theta, &start.rotation, &goal.rotation)?;
-        let base = array(&coordinates.base()).map(DualSVec64::<2>::from);
-        let sign = if mul(dual[0].map(|c| c.re), conj(array(&coordinates.base())))[0] < 0.0 {
-            -1.0
-        } else {
-            1.0
-        };
+        let tangent = tangent_rows(&dual, coordinates);
         let n = dual.len();
-        let rho = coordinates.length();
         let mut value = DMatrix::zeros(6, n);
         let mut d = [DMatrix::zeros(6, n), DMatrix::zeros(6, n)];
-        for (k, q) in dual.iter().enumerate() {
-            let v = log(mul(q.map(|c| c * sign), conj(base)));
+        for (k, v) in tangent.iter().enumerate() {
             for r in 0..3 {
                 value[(r, k)] = positions.positions()[(r, k)];
-                value[(3 + r, k)] = v[r].re * rho;
+                value[(3 + r, k)] = v[r].re;
                 d[0][(r, k)] = pd.k_h.positions[(r, k)];
                 d[1][(r, k)] = pd.lambda.positions[(r, k)];
                 for (i, di) in d.iter_mut().enumerate() {
-                    di[(3 + r, k)] = v[r].eps.0.map_or(0.0, |e| e[i]) * rho;
+                    di[(3 + r, k)] = v[r].eps.0.map_or(0.0, |e| e[i]);
                 }
             }
         }
@@ -414,6 +434,24 @@ impl PoseDmp {
             derivatives,
         ))
     }
+}
+
+/// `ρ·log(q ⊗ q_b⁻¹)` of every orientation, the path's sign put in the base's hemisphere at its
+/// first sample (as [`PoseCoordinates::encode`] does).
+fn tangent_rows<T: DualNum<Primitive = f64> + Copy>(
+    q: &[[T; 4]],
+    coordinates: &PoseCoordinates,
+) -> Vec<[T; 3]> {
+    let base = array(&coordinates.base());
+    let sign = if mul(q[0].map(|c| c.re()), conj(base))[0] < 0.0 {
+        -1.0
+    } else {
+        1.0
+    };
+    let base = base.map(T::from);
+    q.iter()
+        .map(|q| log(mul(q.map(|c| c * sign), conj(base))).map(|c| c * coordinates.length()))
+        .collect()
 }
 
 fn position_of(pose: &Isometry3<f64>) -> nalgebra::DVector<f64> {

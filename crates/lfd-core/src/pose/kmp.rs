@@ -5,9 +5,9 @@
 
 use nalgebra::DMatrix;
 
-use super::PoseTrajectory;
 use super::coordinates::{PoseConstraints, PoseCoordinates};
 use super::dmp::OrientationDerivatives;
+use super::trajectory::PoseTrajectory;
 use crate::constraints::{FREE_VARIANCE, PINNED_VARIANCE, Waypoint};
 use crate::dmp::ThetaDerivatives;
 use crate::error::Result;

@@ -6,7 +6,7 @@
 
 use nalgebra::{DMatrix, Vector3};
 
-use super::PoseCoordinates;
+use super::coordinates::PoseCoordinates;
 use super::quaternion::{angle_between, left_jacobian, turn, turned};
 use crate::error::{LfdError, Result};
 use crate::trajectory::Trajectory;

@@ -95,9 +95,12 @@ pub fn turned(v: &Vector3<f64>, q: &UnitQuaternion<f64>) -> UnitQuaternion<f64> 
 
 /// The geodesic angle between two orientations (radians, in `[0, π]`; `q` and `-q` are one
 /// orientation).
+/// From the relative quaternion's parts by `atan2`, exact near zero (an `acos` of the dot
+/// product cannot resolve angles below about 1e-8).
 pub fn angle_between(a: &UnitQuaternion<f64>, b: &UnitQuaternion<f64>) -> f64 {
-    let d = a.coords.dot(&b.coords).abs().min(1.0);
-    2.0 * d.acos()
+    let r = mul(array(a), conj(array(b)));
+    let vector = (r[1] * r[1] + r[2] * r[2] + r[3] * r[3]).sqrt();
+    2.0 * vector.atan2(r[0].abs())
 }
 
 fn skew(v: &Vector3<f64>) -> Matrix3<f64> {
