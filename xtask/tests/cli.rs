@@ -288,6 +288,49 @@ fn sim_peg_json_and_rerun_recording() {
     }
 }
 
+/// The tilted peg (issue's E5 pair for orientation): the learned metric inserts on both settings
+/// along each hole's axis with the peg turned along it; the table says what MSE did; the
+/// recording draws the hole's axis and the tool's.
+#[test]
+fn sim_peg_into_tilted_holes() {
+    let dir = tempfile::tempdir().unwrap();
+    let rrd = dir.path().join("tilted.rrd");
+    let v = json(&[
+        "sim",
+        "peg",
+        "--scenario",
+        "scenarios/peg-tilted.toml",
+        "--json",
+        "--rerun",
+        rrd.to_str().unwrap(),
+    ]);
+    let runs = v["runs"].as_array().unwrap();
+    assert_eq!(runs.len(), 4);
+    for run in runs {
+        assert!(run["axis_error"].is_f64(), "{run}");
+        if run["metric"] == "learned" {
+            assert_eq!(run["class"], "success", "{run}");
+            assert!(run["axis_error"].as_f64().unwrap() < 5.0);
+        }
+    }
+    let table = String::from_utf8(
+        common::succeed(&["sim", "peg", "--scenario", "scenarios/peg-tilted.toml"]).stdout,
+    )
+    .unwrap();
+    assert!(table.contains("new_start_and_tilt   mse"), "{table}");
+    #[cfg(feature = "rerun")]
+    {
+        let entities = recorded_entities(&rrd);
+        let base = "/world/runs/new_start_and_tilt/learned";
+        for expected in [format!("{base}/hole_axis"), format!("{base}/tool_axis")] {
+            assert!(
+                entities.contains(&expected),
+                "{expected} not in {entities:?}"
+            );
+        }
+    }
+}
+
 /// A hole beyond the arm's reach is refused before any run, naming the setting's field; the
 /// scenario's own setting is attainable and the rates say so over all and over attainable
 /// settings.

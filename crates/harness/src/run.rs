@@ -12,10 +12,14 @@ use std::time::Instant;
 use lfd_core::gmm::GmmConfig;
 use lfd_core::gmr::{self, Reference};
 use lfd_core::kmp::KmpConfig;
+use lfd_core::pose::{
+    PoseCoordinates, PoseTrajectory, pose_constraints_to_frame, pose_to_frame, pose_to_world,
+};
 use lfd_core::{ConstraintErrors, GpDmp, TaskFrame, Trajectory, Waypoint, metrics};
+use nalgebra::UnitQuaternion;
 use serde::Serialize;
 use sim::controller::SceneFrame;
-use sim::task_frame::{FrameChoice, shape_map};
+use sim::task_frame::{FrameChoice, pose_shape_map, shape_map};
 use sim::{Primitive, Task};
 use tuner::{FittedPrimitive, MetricKind, Objective, TuneReport};
 
@@ -50,6 +54,20 @@ pub struct TaskDemos {
     pub demos: Vec<Trajectory>,
     /// The GMM/GMR reference in `frame`'s coordinates ([`Primitive::Kmp`] only).
     pub reference: Option<Reference>,
+    /// A pose task's demonstrations as poses and the coordinates its metrics compare in; then
+    /// `demos` are those coordinates (6-D, [`PoseCoordinates`]).
+    pub poses: Option<PoseDemos>,
+}
+
+/// A pose task's demonstrations (see [`TaskDemos::poses`]).
+#[derive(Clone, Debug)]
+pub struct PoseDemos {
+    /// In world coordinates.
+    pub world: Vec<PoseTrajectory>,
+    /// In the demonstrations' frame.
+    pub frame: Vec<PoseTrajectory>,
+    /// The pose coordinates (at the frame demonstrations' middle orientation).
+    pub coordinates: PoseCoordinates,
 }
 
 impl TaskDemos {
@@ -58,10 +76,35 @@ impl TaskDemos {
     pub fn new<T: Task>(task: &T, choice: FrameChoice) -> Result<Self> {
         let world = task.demonstrations()?;
         let frame = task.demo_frame(choice, &world)?;
-        let demos = world
+        let mut demos = world
             .iter()
             .map(|d| frame.trajectory_to_frame(d))
             .collect::<lfd_core::Result<Vec<_>>>()?;
+        let poses = match task.pose_demonstrations()? {
+            None => None,
+            Some(world_poses) => {
+                if task.primitive() != Primitive::Dmp {
+                    return Err(HarnessError::Invalid(format!(
+                        "the {} task turns the tool: poses are adapted with the DMP, not KMP",
+                        T::NAME
+                    )));
+                }
+                let in_frame = world_poses
+                    .iter()
+                    .map(|p| pose_to_frame(p, &frame))
+                    .collect::<lfd_core::Result<Vec<_>>>()?;
+                let coordinates = PoseCoordinates::for_demos(&in_frame)?;
+                demos = in_frame
+                    .iter()
+                    .map(|p| coordinates.encode(p, &format!("the {} demonstration", T::NAME)))
+                    .collect::<lfd_core::Result<Vec<_>>>()?;
+                Some(PoseDemos {
+                    world: world_poses,
+                    frame: in_frame,
+                    coordinates,
+                })
+            }
+        };
         let reference = match task.primitive() {
             Primitive::Dmp if demos.len() != 1 => {
                 return Err(HarnessError::Invalid(format!(
@@ -83,6 +126,7 @@ impl TaskDemos {
             world,
             demos,
             reference,
+            poses,
         })
     }
 
@@ -104,7 +148,10 @@ impl TaskDemos {
                 &reference.mean,
                 &metrics::precisions(&reference.covariances)?,
             )?,
-            None => metrics::mse(adapted, &self.demos[0])?,
+            None => match &self.poses {
+                Some(p) => lfd_core::pose::metrics::mse(&p.coordinates, adapted, &self.demos[0])?,
+                None => metrics::mse(adapted, &self.demos[0])?,
+            },
         })
     }
 }
@@ -140,9 +187,13 @@ pub struct TaskRun<O> {
     /// The executed trajectory (world).
     #[serde(skip)]
     pub adapted: Trajectory,
-    /// The executed trajectory in the frame it was adapted in.
+    /// The executed trajectory in the frame it was adapted in (pose coordinates for a pose
+    /// task).
     #[serde(skip)]
     pub adapted_in_frame: Trajectory,
+    /// The executed tool orientations (world), for a pose task.
+    #[serde(skip)]
+    pub orientations: Option<Vec<UnitQuaternion<f64>>>,
 }
 
 /// Adapts `demos` to `setting` as `plan` says (tuning `Theta` with `metric`, or the
@@ -157,6 +208,9 @@ pub fn run_setting<T: Task>(
     observe: impl FnMut(&SceneFrame<'_>),
 ) -> Result<TaskRun<T::Outcome>> {
     check_metric::<T>(task.primitive(), metric)?;
+    if let Some(poses) = &demos.poses {
+        return run_pose_setting(task, demos, poses, setting, metric, plan, encoder, observe);
+    }
     let started = Instant::now();
     let frame = task.setting_frame(demos.choice, &demos.world, setting)?;
     let target = demos.target();
@@ -217,6 +271,78 @@ pub fn run_setting<T: Task>(
         frame,
         adapted,
         adapted_in_frame,
+        orientations: None,
+    })
+}
+
+/// [`run_setting`] for a pose task: the pose DMP (position and quaternion DMP under one
+/// `Theta`) adapts the frame demonstration to the setting's desired poses, or the pose shape
+/// map does; the metrics compare in pose coordinates; the arm executes the poses.
+#[allow(clippy::too_many_arguments)]
+fn run_pose_setting<T: Task>(
+    task: &T,
+    demos: &TaskDemos,
+    poses: &PoseDemos,
+    setting: &T::Setting,
+    metric: MetricKind,
+    plan: &Plan,
+    encoder: Option<&siamese::Encoder>,
+    observe: impl FnMut(&SceneFrame<'_>),
+) -> Result<TaskRun<T::Outcome>> {
+    let started = Instant::now();
+    let frame = task.setting_frame(demos.choice, &demos.world, setting)?;
+    let world_poses = task.pose_constraints(setting)?;
+    let desired = pose_constraints_to_frame(&world_poses, &frame)?;
+    let (Some(start), Some(end)) = (&desired.start, &desired.end) else {
+        return Err(HarnessError::Invalid(format!(
+            "a {} setting needs a start and an end pose for the DMP",
+            T::NAME
+        )));
+    };
+    let coordinates = &poses.coordinates;
+    let (tuning, adapted_in_frame) = match plan {
+        Plan::Adapt(optimizer) => {
+            // per axis, as the position DMP of the tasks (in the task frame both coincide)
+            let primitive = FittedPrimitive::pose_dmp(
+                &poses.frame[0],
+                lfd_core::ForcingScaling::PerAxis,
+                &desired,
+            )?;
+            let objective = Objective::new(&primitive, metric, encoder)?;
+            let tuning = optimizer.minimise(&objective, &lfd_core::ThetaBounds::DEFAULT)?;
+            let adapted = primitive.adapt(tuning.best_theta)?;
+            (Some(tuning), adapted)
+        }
+        Plan::ShapeMap => {
+            let mapped = pose_shape_map(&poses.frame[0], start, end)?;
+            (None, coordinates.encode(&mapped, "the shape map")?)
+        }
+    };
+    let executed = pose_to_world(&coordinates.decode(&adapted_in_frame)?, &frame)?;
+    let tuning_seconds = started.elapsed().as_secs_f64();
+    let target = demos.target();
+    let learned_cost = learned_cost(encoder, target, &adapted_in_frame)?;
+    let baseline_cost = demos.baseline_cost(&adapted_in_frame)?;
+    let adapted = executed.position().clone();
+    let constraint_errors = task.constraints(setting, &demos.world[0])?.errors(&adapted);
+    let physics_started = Instant::now();
+    let outcome = task.execute_poses(setting, &executed, observe)?;
+    Ok(TaskRun {
+        setting: T::setting_name(setting).to_string(),
+        metric,
+        optimizer: plan.kind(),
+        frame_choice: demos.choice,
+        tuning,
+        learned_cost,
+        baseline_cost,
+        constraint_errors,
+        outcome,
+        tuning_seconds,
+        physics_seconds: physics_started.elapsed().as_secs_f64(),
+        frame,
+        adapted,
+        adapted_in_frame,
+        orientations: Some(executed.orientations().to_vec()),
     })
 }
 

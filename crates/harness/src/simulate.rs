@@ -31,6 +31,7 @@ impl Scenario for PegScenario {
         json!({
             "insertion_depth": o.insertion_depth,
             "lateral_error": o.lateral_error,
+            "axis_error": o.axis_error,
             "max_contact_force": o.max_contact_force,
             "protective_stop": o.protective_stop,
             "tracking_rms": o.tracking_rms,
@@ -44,13 +45,14 @@ impl Scenario for PegScenario {
         let mut out = String::new();
         let _ = writeln!(
             out,
-            "{:<20} {:<8} {:<8} {:<12} {:>9} {:>9} {:>9} {:>9} {:>9} {:>9} {:>10} {:>7}",
+            "{:<20} {:<8} {:<8} {:<12} {:>9} {:>9} {:>7} {:>9} {:>9} {:>9} {:>9} {:>10} {:>7}",
             "setting",
             "metric",
             "success",
             "class",
             "depth mm",
             "lat. mm",
+            "axis °",
             "force N",
             "track mm",
             "desc. mm",
@@ -62,13 +64,14 @@ impl Scenario for PegScenario {
             let o = &run.outcome;
             let _ = writeln!(
                 out,
-                "{:<20} {:<8} {:<8} {:<12} {:>9.1} {:>9.2} {:>9.0} {:>9.3} {:>9.3} {:>9.2} {:>10.2e} {:>7.2}",
+                "{:<20} {:<8} {:<8} {:<12} {:>9.1} {:>9.2} {:>7.1} {:>9.0} {:>9.3} {:>9.3} {:>9.2} {:>10.2e} {:>7.2}",
                 run.setting,
                 run.metric.name(),
                 if o.success { "yes" } else { "no" },
                 o.class.name(),
                 o.insertion_depth * 1e3,
                 o.lateral_error * 1e3,
+                o.axis_error,
                 o.max_contact_force,
                 o.tracking_rms * 1e3,
                 PhaseTracking::rms_of(&o.tracking_phases, "descent").unwrap_or(f64::NAN) * 1e3,

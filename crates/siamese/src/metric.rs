@@ -10,7 +10,7 @@ use nalgebra::DMatrix;
 
 use crate::encoder::Encoder;
 use crate::error::{Result, SiameseError};
-use crate::frame::DemoFrame;
+use crate::frame::{DemoFrame, FrameKind, MIN_ENDPOINT_SEPARATION};
 
 /// `L` for one demonstration: the demo's frame and embedding are computed once.
 ///
@@ -18,7 +18,7 @@ use crate::frame::DemoFrame;
 /// projected onto the three coordinate planes, each with its own demo frame, and `L` is the sum
 /// of the three planes' distances. That is a stand-in until task-specific weights exist: the
 /// letter encoder knows shapes, not which plane matters for a task. A pose path scores its
-/// position and its orientation's tangent path the same way (see [`TANGENT_PLANE_SHARE`]).
+/// position and its orientation's tangent path the same way (see [`tangent_frame`]).
 pub struct LearnedMetric<'a> {
     encoder: &'a Encoder,
     planes: Vec<Plane>,
@@ -47,22 +47,15 @@ fn project<'t>(trajectory: &'t Trajectory, rows: &[usize]) -> Result<Cow<'t, Tra
     )?))
 }
 
-/// A pose demonstration's tangent plane counts when its RMS radius is at least this share of
-/// the position path's: in [`lfd_core::pose::PoseCoordinates`] (half a turn weighs as the
-/// motion's extent) that is a turn of about 2°. A flatter plane has no shape to compare, and its
-/// own demo frame would magnify noise into shape.
-pub const TANGENT_PLANE_SHARE: f64 = 0.01;
-
 /// Which rows of `demo` each encoder input sees: all of them when the dimensions agree; the three
 /// coordinate planes of a 3-D path for a 2-D encoder; for a 6-D pose path (position, then the
 /// rotation vector at a base, [`lfd_core::pose::PoseCoordinates`]) the position part as a 3-D
-/// path and the tangent part likewise, each plane of the tangent part kept only when it turns
-/// ([`TANGENT_PLANE_SHARE`]). Every plane weighs 1: the encoder normalises each by its own
-/// demo frame, so the orientation's shape counts as much as the position's.
+/// path and the tangent part likewise. Every plane weighs 1; the tangent planes are normalised
+/// by the position path's radius, not their own (see [`tangent_frame`]).
 fn planes_for(encoder_dim: usize, demo: &Trajectory) -> Result<Vec<Vec<usize>>> {
-    let groups: Vec<Vec<usize>> = match demo.dim() {
-        d if d == encoder_dim => return Ok(vec![(0..d).collect()]),
-        3 if encoder_dim == 2 => return Ok(vec![vec![0, 1], vec![0, 2], vec![1, 2]]),
+    Ok(match demo.dim() {
+        d if d == encoder_dim => vec![(0..d).collect()],
+        3 if encoder_dim == 2 => vec![vec![0, 1], vec![0, 2], vec![1, 2]],
         6 if encoder_dim == 3 => vec![vec![0, 1, 2], vec![3, 4, 5]],
         6 if encoder_dim == 2 => vec![
             vec![0, 1],
@@ -77,28 +70,53 @@ fn planes_for(encoder_dim: usize, demo: &Trajectory) -> Result<Vec<Vec<usize>>> 
                 "the encoder takes {encoder_dim}-D trajectories, the demonstration is {d}-D"
             )));
         }
-    };
-    let position_radius = project(demo, &[0, 1, 2])?.rms_radius();
-    Ok(groups
-        .into_iter()
-        .filter(|rows| {
-            rows[0] < 3
-                || project(demo, rows)
-                    .is_ok_and(|p| p.rms_radius() >= TANGENT_PLANE_SHARE * position_radius)
-        })
-        .collect())
+    })
+}
+
+/// The demo frame of a pose path's tangent plane `tangent`: its own centre, the position
+/// path's radius `position_radius` as its scale. In pose coordinates (`ρ` = the motion's extent
+/// over π per radian) an orientation's deviation then counts as a position deviation of `ρ` per
+/// radian; normalised by its own radius, a demonstration that barely turns would magnify every
+/// small turn of an adaptation into a change of shape (measured on the tilted peg: the tangent
+/// planes outweighed the position's twentyfold and led the tuning to the kernel's widest corner).
+fn tangent_frame(tangent: &Trajectory, kind: FrameKind, position_radius: f64) -> Result<DemoFrame> {
+    if !(position_radius.is_finite() && position_radius > 0.0) {
+        return Err(SiameseError::Invalid(
+            "a pose demonstration's positions must move to define the frame of its orientation"
+                .into(),
+        ));
+    }
+    let (s, e) = (tangent.start(), tangent.end());
+    let aligned = kind == FrameKind::EndpointAligned
+        && tangent.dim() == 2
+        && (&e - &s).norm() >= MIN_ENDPOINT_SEPARATION * position_radius;
+    Ok(DemoFrame {
+        centre: tangent.positions().column_mean(),
+        scale: position_radius,
+        duration: tangent.duration(),
+        endpoints: aligned.then(|| ([s[0], s[1]], [e[0], e[1]])),
+        acceleration_weight: None,
+    })
 }
 
 impl<'a> LearnedMetric<'a> {
     /// Prepares the metric for `demo` (or a KMP reference mean).
     pub fn new(encoder: &'a Encoder, demo: &Trajectory) -> Result<Self> {
         let row_sets = planes_for(encoder.config.dim, demo)?;
+        let position_radius = (demo.dim() == 6)
+            .then(|| project(demo, &[0, 1, 2]).map(|p| p.rms_radius()))
+            .transpose()?;
         let planes = row_sets
             .into_iter()
             .map(|rows| {
                 let projected = project(demo, &rows)?;
-                let frame = DemoFrame::new(&projected, encoder.frame)?
-                    .with_accelerations(encoder.acceleration_weight);
+                let frame = match position_radius {
+                    Some(radius) if rows[0] >= 3 => {
+                        tangent_frame(&projected, encoder.frame, radius)?
+                    }
+                    _ => DemoFrame::new(&projected, encoder.frame)?,
+                }
+                .with_accelerations(encoder.acceleration_weight);
                 let demo_embedding =
                     encoder.embed(&frame.encode(&projected, encoder.config.n_points)?)?;
                 Ok(Plane {

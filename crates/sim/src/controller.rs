@@ -22,14 +22,17 @@ use crate::ik::{self, IkOptions};
 use crate::perturbation::ControlFaults;
 use crate::world::World;
 
-/// A tip path: positions (and velocities) over time with a fixed tool orientation.
+/// A tip path: positions (and velocities) over time, with a fixed tool orientation or one per
+/// sample (slerp between samples).
 #[derive(Clone, Debug)]
 pub struct TipPath {
     times: Vec<f64>,
     positions: Vec<Point3<f64>>,
     velocities: Vec<Vector3<f64>>,
-    /// Orientation held along the path.
+    /// Orientation held along the path, or the first of `orientations`.
     pub orientation: UnitQuaternion<f64>,
+    /// The orientation at every sample (a pose path), if it turns.
+    orientations: Option<Vec<UnitQuaternion<f64>>>,
 }
 
 impl TipPath {
@@ -56,7 +59,33 @@ impl TipPath {
                 .map(|i| Vector3::new(v[(0, i)], v[(1, i)], v[(2, i)]))
                 .collect(),
             orientation,
+            orientations: None,
         })
+    }
+
+    /// A path from a pose trajectory (world frame, metres): the tool turns as it says.
+    pub fn from_poses(poses: &lfd_core::pose::PoseTrajectory) -> Result<Self> {
+        let orientations = poses.orientations().to_vec();
+        let mut path = Self::new(poses.position(), orientations[0])?;
+        path.orientations = Some(orientations);
+        Ok(path)
+    }
+
+    /// Tool orientation at time `t` (slerp between samples; held outside the path's times).
+    pub fn orientation_at(&self, t: f64) -> UnitQuaternion<f64> {
+        let Some(q) = &self.orientations else {
+            return self.orientation;
+        };
+        let n = self.times.len();
+        if n == 1 || t <= self.times[0] {
+            return q[0];
+        }
+        if t >= self.times[n - 1] {
+            return q[n - 1];
+        }
+        let k = self.times.partition_point(|&s| s <= t).clamp(1, n - 1) - 1;
+        let s = (t - self.times[k]) / (self.times[k + 1] - self.times[k]);
+        q[k].slerp(&q[k + 1], s)
     }
 
     /// Time of the first point.
@@ -101,6 +130,7 @@ impl TipPath {
             positions: self.positions.clone(),
             velocities: self.velocities.iter().map(|v| v / factor).collect(),
             orientation: self.orientation,
+            orientations: self.orientations.clone(),
         }
     }
 
@@ -108,7 +138,7 @@ impl TipPath {
     pub fn pose(&self, t: f64) -> Isometry3<f64> {
         Isometry3::from_parts(
             Translation3::from(self.position(t).coords),
-            self.orientation,
+            self.orientation_at(t),
         )
     }
 }
@@ -657,4 +687,6 @@ pub struct SceneFrame<'a> {
     pub scalars: Vec<(&'static str, f64)>,
     /// Moving task objects: name, pose and box half extents (m).
     pub objects: Vec<(&'static str, Isometry3<f64>, [f64; 3])>,
+    /// Axes to draw this step: name, origin (m) and unit direction (e.g. the tool's axis).
+    pub axes: Vec<(&'static str, Point3<f64>, Vector3<f64>)>,
 }

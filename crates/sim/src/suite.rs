@@ -271,6 +271,8 @@ impl Suite {
                 name: format!("peg-{}-{k:02}", set.name()),
                 start,
                 hole: Some(hole),
+                tilt: None,
+                tilt_heading: None,
             });
         }
         scenario.settings = settings;

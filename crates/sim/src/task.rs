@@ -2,6 +2,7 @@
 //! they are fitted in, the desired points of a setting, and an episode in physics with its
 //! outcome. Tuning and scoring are not here (they live in `harness`); a task is physics only.
 
+use lfd_core::pose::{PoseConstraints, PoseTrajectory};
 use lfd_core::{Constraints, TaskFrame, Trajectory};
 
 use crate::controller::SceneFrame;
@@ -76,4 +77,29 @@ pub trait Task: Clone + Sync {
         path: &Trajectory,
         observe: impl FnMut(&SceneFrame<'_>),
     ) -> Result<Self::Outcome>;
+
+    /// The demonstrations as poses (world) when the task turns the tool (a tilted hole);
+    /// `None` when it adapts positions with the tool held (then the `pose` hooks are unused).
+    fn pose_demonstrations(&self) -> Result<Option<Vec<PoseTrajectory>>> {
+        Ok(None)
+    }
+    /// The desired poses of `setting` in world coordinates (a pose task).
+    fn pose_constraints(&self, _setting: &Self::Setting) -> Result<PoseConstraints> {
+        Err(positions_only(Self::NAME))
+    }
+    /// Executes tip poses `path` (world) in a fresh scene of `setting` (a pose task).
+    fn execute_poses(
+        &self,
+        _setting: &Self::Setting,
+        _path: &PoseTrajectory,
+        _observe: impl FnMut(&SceneFrame<'_>),
+    ) -> Result<Self::Outcome> {
+        Err(positions_only(Self::NAME))
+    }
+}
+
+fn positions_only(task: &str) -> crate::error::SimError {
+    crate::error::SimError::Invalid(format!(
+        "the {task} task adapts positions with the tool held; it has no pose demonstrations"
+    ))
 }

@@ -141,3 +141,41 @@ pub fn shape_map(reference: &Trajectory, start: &[f64], end: &[f64]) -> Result<T
     let map = TaskFrame::new(origin, rotation)?.with_scale(linear.scale().clone())?;
     Ok(map.trajectory_to_world(reference)?)
 }
+
+/// [`shape_map`] for poses: the positions as there, and the orientations turned by an offset
+/// that moves from the one putting the reference's start orientation on `start`'s to the one
+/// putting its end orientation on `end`'s (slerp, minimum-jerk in time), so that the map meets
+/// both desired poses and keeps the reference's turning in between.
+pub fn pose_shape_map(
+    reference: &lfd_core::pose::PoseTrajectory,
+    start: &lfd_core::pose::PoseWaypoint,
+    end: &lfd_core::pose::PoseWaypoint,
+) -> Result<lfd_core::pose::PoseTrajectory> {
+    let positions = shape_map(
+        reference.position(),
+        start.position.as_slice(),
+        end.position.as_slice(),
+    )?;
+    let q = reference.orientations();
+    let n = q.len();
+    let from = start.orientation * q[0].inverse();
+    let mut to = end.orientation * q[n - 1].inverse();
+    if from.coords.dot(&to.coords) < 0.0 {
+        to = nalgebra::UnitQuaternion::new_unchecked(-to.into_inner());
+    }
+    let times = positions.times();
+    let (t0, t1) = (times[0], times[n - 1]);
+    let quaternions: Vec<_> = q
+        .iter()
+        .zip(times)
+        .map(|(q, t)| {
+            let s = lfd_core::trajectory::min_jerk((t - t0) / (t1 - t0));
+            (from.slerp(&to, s) * q).into_inner()
+        })
+        .collect();
+    Ok(lfd_core::pose::PoseTrajectory::new(
+        times.to_vec(),
+        positions.positions().clone(),
+        &quaternions,
+    )?)
+}

@@ -5,7 +5,8 @@
 //! cylinders, capsules and spheres), `collision` (the shapes rapier collides) and `tool` (a tool
 //! the scenario attached); the blueprint's scene view shows the visuals, a tab beside it the
 //! collision shapes. Then the task's fixed boxes (`table`, `block` …), its moving objects
-//! (e.g. the pushed `block`, a box per step), `adapted` (path), `desired` (labelled points),
+//! (e.g. the pushed `block`, a box per step), fixed arrows (`hole_axis`) and arrows per step
+//! (`tool_axis`), `adapted` (path), `desired` (labelled points),
 //! `target` and `tip` (points per step), `contacts` (tool–object contact points per step), the
 //! task's scalars per step on the `sim_time` timeline (`insertion_depth`,
 //! `block_target_distance`) and `tuning/cost` (the tuned cost per evaluation, a static bar
@@ -66,8 +67,8 @@ impl Recorder {
     ) -> Result<()> {
         #[cfg(feature = "rerun")]
         if let Some(a) = &mut self.inner {
-            let (boxes, desired) = _task.marks(_setting);
-            a.begin_run(_name, &boxes, &desired)?;
+            let (boxes, desired, arrows) = _task.marks(_setting);
+            a.begin_run(_name, &boxes, &desired, &arrows)?;
         }
         Ok(())
     }
@@ -123,7 +124,7 @@ mod active {
     use sim::controller::SceneFrame;
     use sim::rapier3d::prelude::{ColliderHandle, Pose, Shape, ShapeType};
 
-    use crate::task::StaticBoxes;
+    use crate::task::{StaticArrows, StaticBoxes};
 
     const DEMO: [u8; 3] = [150, 150, 150];
     const ADAPTED: [u8; 3] = [214, 39, 40];
@@ -302,6 +303,7 @@ mod active {
             name: &str,
             boxes: &StaticBoxes,
             desired: &[(&str, [f64; 3])],
+            arrows: &StaticArrows,
         ) -> Result<()> {
             self.step = 0;
             self.runs.push(Run {
@@ -311,15 +313,35 @@ mod active {
             self.stream.reset_time();
             let base = format!("world/runs/{name}");
             let f = |v: &[f64; 3]| [v[0] as f32, v[1] as f32, v[2] as f32];
-            for (entity, centres, halves) in boxes {
+            for (entity, centres, halves, rotations) in boxes {
+                let mut shapes = Boxes3D::from_centers_and_half_sizes(
+                    centres.iter().map(f),
+                    halves.iter().map(f),
+                );
+                if !rotations.is_empty() {
+                    shapes = shapes.with_quaternions(rotations.iter().map(|q| {
+                        rerun::Quaternion::from_xyzw([
+                            q[0] as f32,
+                            q[1] as f32,
+                            q[2] as f32,
+                            q[3] as f32,
+                        ])
+                    }));
+                }
                 self.stream.log_static(
                     format!("{base}/{entity}"),
-                    &Boxes3D::from_centers_and_half_sizes(
-                        centres.iter().map(f),
-                        halves.iter().map(f),
-                    )
-                    .with_colors([rgb(BLOCK)])
-                    .with_fill_mode(rerun::FillMode::Solid),
+                    &shapes
+                        .with_colors([rgb(BLOCK)])
+                        .with_fill_mode(rerun::FillMode::Solid),
+                )?;
+            }
+            for (entity, origin, vector) in arrows {
+                self.stream.log_static(
+                    format!("{base}/{entity}"),
+                    &Arrows3D::from_vectors([f(vector)])
+                        .with_origins([f(origin)])
+                        .with_colors([rgb(DEMO)])
+                        .with_labels([entity.to_string()]),
                 )?;
             }
             self.stream.log_static(
@@ -551,6 +573,15 @@ mod active {
                     .with_radii([0.003])
                     .with_colors([rgb(TOOL)]),
             )?;
+            for (entity, origin, vector) in &frame.axes {
+                let v = |a: &nalgebra::Vector3<f64>| [a.x as f32, a.y as f32, a.z as f32];
+                self.stream.log(
+                    format!("{base}/{entity}"),
+                    &Arrows3D::from_vectors([v(&(vector * crate::task::AXIS_ARROW))])
+                        .with_origins([p(origin)])
+                        .with_colors([rgb(TOOL)]),
+                )?;
+            }
             for (entity, pose, half) in &frame.objects {
                 let t = pose.translation.vector;
                 let q = pose.rotation.quaternion();

@@ -11,11 +11,18 @@ use sim::push::{PushOutcome, PushScenario};
 use crate::Result;
 use crate::plot::{self, Curve};
 
-/// Fixed boxes of a scene: entity name, centres and half extents (m).
-pub type StaticBoxes = Vec<(&'static str, Vec<[f64; 3]>, Vec<[f64; 3]>)>;
+/// One entity of fixed boxes: name, centres, half extents (m) and rotations (`x, y, z, w`;
+/// none: axis-aligned).
+pub type BoxSet = (&'static str, Vec<[f64; 3]>, Vec<[f64; 3]>, Vec<[f64; 4]>);
 
-/// What a recording shows of a setting besides the arm: boxes, and named desired points.
-pub type SceneMarks = (StaticBoxes, Vec<(&'static str, [f64; 3])>);
+/// Fixed boxes of a scene.
+pub type StaticBoxes = Vec<BoxSet>;
+
+/// Fixed arrows of a scene: entity name, origin and vector (m).
+pub type StaticArrows = Vec<(&'static str, [f64; 3], [f64; 3])>;
+
+/// What a recording shows of a setting besides the arm: boxes, named desired points, arrows.
+pub type SceneMarks = (StaticBoxes, Vec<(&'static str, [f64; 3])>, StaticArrows);
 
 /// What a recording and the figures show of a task.
 pub trait TaskView: sim::Task {
@@ -31,26 +38,40 @@ pub trait TaskView: sim::Task {
 }
 
 /// The table as a fixed box of a recording.
-fn table_box() -> (&'static str, Vec<[f64; 3]>, Vec<[f64; 3]>) {
+fn table_box() -> BoxSet {
     (
         "table",
         vec![sim::world::TABLE_CENTRE],
         vec![sim::world::TABLE_HALF_EXTENTS],
+        Vec::new(),
     )
 }
+
+/// Length of the axis arrows a recording draws (m).
+pub const AXIS_ARROW: f64 = 0.08;
 
 impl TaskView for PegScenario {
     fn marks(&self, setting: &Self::Setting) -> SceneMarks {
         let hole = self.hole_for(setting);
-        let (wall_halves, wall_centres): (Vec<[f64; 3]>, Vec<[f64; 3]>) = hole
-            .walls()
+        let walls = hole.walls();
+        let halves = walls.iter().map(|(half, _)| *half).collect();
+        let centres = walls
             .iter()
-            .map(|(half, centre)| (*half, [centre.x, centre.y, centre.z]))
-            .unzip();
+            .map(|(_, pose)| pose.translation.vector.into())
+            .collect();
+        let rotations = walls
+            .iter()
+            .map(|(_, pose)| {
+                let q = pose.rotation;
+                [q.i, q.j, q.k, q.w]
+            })
+            .collect();
         let goal = hole.axis_point(self.task.insertion);
+        let (top, axis) = (hole.top_centre(), hole.axis() * AXIS_ARROW);
         (
-            vec![table_box(), ("block", wall_centres, wall_halves)],
+            vec![table_box(), ("block", centres, halves, rotations)],
             vec![("start", setting.start), ("goal", [goal.x, goal.y, goal.z])],
+            vec![("hole_axis", top.coords.into(), axis.into())],
         )
     }
 
@@ -112,6 +133,7 @@ impl TaskView for PushScenario {
                 ("block", [setting.block[0], setting.block[1], h]),
                 ("target", [setting.target[0], setting.target[1], h]),
             ],
+            Vec::new(),
         )
     }
 

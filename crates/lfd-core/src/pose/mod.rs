@@ -9,6 +9,7 @@
 
 mod coordinates;
 mod dmp;
+mod frame;
 mod kmp;
 pub mod metrics;
 mod pour;
@@ -20,6 +21,7 @@ pub use coordinates::{
     tangent_constraints, tangent_part,
 };
 pub use dmp::{CLOSED_TURN, OrientationDerivatives, PoseDmp, QuaternionDmp};
+pub use frame::{frame_rotation, pose_constraints_to_frame, pose_to_frame, pose_to_world};
 pub use kmp::PoseKmp;
 pub use pour::pour_demos;
 pub use trajectory::{POSE_COORDINATES, PoseTrajectory, UNIT_TOLERANCE};

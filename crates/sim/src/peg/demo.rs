@@ -69,11 +69,51 @@ pub fn peg_demo(
     insertion: f64,
     seed: u64,
 ) -> Result<Trajectory> {
+    Ok(scripted(spec, hole_top, &Vector3::z(), insertion, seed)?.0)
+}
+
+/// The demonstration into `hole` as poses: the hover and the descent along the hole's axis,
+/// the tool turning from pointing down at the start to the hole's insertion orientation over
+/// the transfer (minimum jerk, with it), then held. For an upright hole the positions are
+/// [`peg_demo`]'s.
+pub fn peg_pose_demo(
+    spec: &PegDemoSpec,
+    hole: &super::scene::HoleBlock,
+    insertion: f64,
+    seed: u64,
+) -> Result<lfd_core::pose::PoseTrajectory> {
+    let (positions, transfer_end) =
+        scripted(spec, &hole.top_centre(), &hole.axis(), insertion, seed)?;
+    let (from, to) = (crate::tool::peg_down(), hole.insertion_orientation());
+    let quaternions: Vec<_> = positions
+        .times()
+        .iter()
+        .map(|t| {
+            let s = min_jerk((t / spec.duration / transfer_end).min(1.0));
+            from.slerp(&to, s).into_inner()
+        })
+        .collect();
+    Ok(lfd_core::pose::PoseTrajectory::new(
+        positions.times().to_vec(),
+        positions.positions().clone(),
+        &quaternions,
+    )?)
+}
+
+/// The scripted positions along the hole's `axis` (unit, out of the hole) and the fraction of
+/// the duration the transfer ends at.
+fn scripted(
+    spec: &PegDemoSpec,
+    hole_top: &Point3<f64>,
+    axis: &Vector3<f64>,
+    insertion: f64,
+    seed: u64,
+) -> Result<(Trajectory, f64)> {
     spec.validate("demo")?;
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let start = Point3::from(spec.start);
-    let hover = hole_top + Vector3::new(0.0, 0.0, spec.hover);
-    let end = hole_top - Vector3::new(0.0, 0.0, insertion);
+    let hover = hole_top + axis * spec.hover;
+    let end = hole_top - axis * insertion;
     // Phase boundaries (fractions of the duration): transfer, hover pause, descent.
     let transfer_end = 0.62 + rng.random_range(-0.03..0.03);
     let descent_start = transfer_end + 0.06 + rng.random_range(0.0..0.03);
@@ -109,5 +149,5 @@ pub fn peg_demo(
         };
         positions.set_column(k, &p.coords);
     }
-    Ok(Trajectory::from_positions(times, positions)?)
+    Ok((Trajectory::from_positions(times, positions)?, transfer_end))
 }

@@ -7,10 +7,11 @@ pub mod demo;
 pub mod scenario;
 pub mod scene;
 
+use lfd_core::pose::{PoseConstraints, PoseTrajectory, PoseWaypoint};
 use lfd_core::{Constraints, TaskFrame, Trajectory, Waypoint};
-use nalgebra::DVector;
+use nalgebra::{DVector, Vector3};
 
-pub use demo::{PegDemoSpec, peg_demo};
+pub use demo::{PegDemoSpec, peg_demo, peg_pose_demo};
 pub use scenario::{PegScenario, PegSetting, PegTolerances};
 pub use scene::{HoleBlock, PegClass, PegOutcome, PegScene, PegTask};
 
@@ -43,10 +44,47 @@ impl TaskOutcome for PegOutcome {
 }
 
 impl PegScenario {
-    /// The scenario's demonstration, in world coordinates.
+    /// The scenario's demonstration, in world coordinates (the positions of
+    /// [`PegScenario::pose_demonstration`] when the scenario [adapts poses](PegScenario::adapts_poses)).
     pub fn demonstration(&self) -> Result<Trajectory> {
+        if self.adapts_poses() {
+            return Ok(self.pose_demonstration()?.position().clone());
+        }
         let top = self.hole.axis_point(0.0);
         peg_demo(&self.demo, &top, self.task.insertion, self.seed)
+    }
+
+    /// The demonstration as poses: into its own hole along the hole's axis, the tool turning
+    /// from pointing down to the hole's insertion orientation over the transfer.
+    pub fn pose_demonstration(&self) -> Result<lfd_core::pose::PoseTrajectory> {
+        peg_pose_demo(&self.demo, &self.hole, self.task.insertion, self.seed)
+    }
+
+    /// The frame of `hole` for a start at `start`: at the hole's mouth, turned about the
+    /// vertical as `[frame] heading` says and then with the hole's tilt, so that the frame's z
+    /// is the hole's axis (an upright hole: the tabletop frame).
+    fn hole_frame(
+        &self,
+        hole: &HoleBlock,
+        start: [f64; 3],
+        demos: &[Trajectory],
+    ) -> Result<TaskFrame> {
+        let top = hole.top_centre();
+        let tabletop = peg_frame(
+            &self.frame,
+            [top.x, top.y, top.z],
+            start,
+            self.demo_bearing(demos),
+        )?;
+        if !hole.is_tilted() {
+            return Ok(tabletop);
+        }
+        let tilt = hole.rotation().to_rotation_matrix();
+        let tilt = nalgebra::DMatrix::from_fn(3, 3, |i, j| tilt[(i, j)]);
+        Ok(TaskFrame::new(
+            tabletop.origin().clone(),
+            tilt * tabletop.rotation(),
+        )?)
     }
 
     /// The demonstration's start bearing from its hole (rad), which setting frames keep.
@@ -81,15 +119,8 @@ impl Task for PegScenario {
     fn demo_frame(&self, choice: FrameChoice, demos: &[Trajectory]) -> Result<TaskFrame> {
         match (choice, demos.first()) {
             (FrameChoice::Task, Some(demo)) => {
-                let top = self.hole.axis_point(0.0);
                 let start = demo.start();
-                let start = [start[0], start[1], start[2]];
-                peg_frame(
-                    &self.frame,
-                    [top.x, top.y, top.z],
-                    start,
-                    self.demo_bearing(demos),
-                )
+                self.hole_frame(&self.hole, [start[0], start[1], start[2]], demos)
             }
             _ => Ok(TaskFrame::identity(3)),
         }
@@ -103,15 +134,7 @@ impl Task for PegScenario {
     ) -> Result<TaskFrame> {
         match choice {
             FrameChoice::World => Ok(TaskFrame::identity(3)),
-            FrameChoice::Task => {
-                let top = self.hole_for(setting).axis_point(0.0);
-                peg_frame(
-                    &self.frame,
-                    [top.x, top.y, top.z],
-                    setting.start,
-                    self.demo_bearing(demos),
-                )
-            }
+            FrameChoice::Task => self.hole_frame(&self.hole_for(setting), setting.start, demos),
         }
     }
 
@@ -141,5 +164,37 @@ impl Task for PegScenario {
         observe: impl FnMut(&SceneFrame<'_>),
     ) -> Result<PegOutcome> {
         PegScene::new(&self.task_for(setting))?.run(path, observe)
+    }
+
+    fn pose_demonstrations(&self) -> Result<Option<Vec<PoseTrajectory>>> {
+        Ok(if self.adapts_poses() {
+            Some(vec![self.pose_demonstration()?])
+        } else {
+            None
+        })
+    }
+
+    /// The setting's start with the tool pointing down, and the goal `insertion` along its
+    /// hole's axis in the hole's insertion orientation.
+    fn pose_constraints(&self, setting: &PegSetting) -> Result<PoseConstraints> {
+        let hole = self.hole_for(setting);
+        let goal = hole.axis_point(self.task.insertion);
+        Ok(PoseConstraints {
+            start: Some(PoseWaypoint::new(
+                Vector3::from(setting.start),
+                crate::tool::peg_down(),
+            )),
+            via: Vec::new(),
+            end: Some(PoseWaypoint::new(goal.coords, hole.insertion_orientation())),
+        })
+    }
+
+    fn execute_poses(
+        &self,
+        setting: &PegSetting,
+        path: &PoseTrajectory,
+        observe: impl FnMut(&SceneFrame<'_>),
+    ) -> Result<PegOutcome> {
+        PegScene::new(&self.task_for(setting))?.run_poses(path, observe)
     }
 }

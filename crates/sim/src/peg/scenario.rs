@@ -55,6 +55,13 @@ pub struct PegTolerances {
     pub settle: f64,
     /// Contact force that triggers the protective stop (N).
     pub force_limit: f64,
+    /// Largest angle between the tool's and the hole's axis at the end for a success (degrees).
+    #[serde(default = "default_axis_tolerance")]
+    pub axis_tolerance: f64,
+}
+
+fn default_axis_tolerance() -> f64 {
+    super::scene::AXIS_TOLERANCE
 }
 
 impl Default for PegTolerances {
@@ -64,6 +71,7 @@ impl Default for PegTolerances {
             insertion: 0.03,
             settle: 0.5,
             force_limit: 100.0,
+            axis_tolerance: super::scene::AXIS_TOLERANCE,
         }
     }
 }
@@ -79,6 +87,12 @@ pub struct PegSetting {
     /// New hole centre on the table (m); the demonstration's hole when absent.
     #[serde(default)]
     pub hole: Option<[f64; 2]>,
+    /// The hole's tilt (degrees); the demonstration's hole's when absent.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub tilt: Option<f64>,
+    /// The direction the hole's axis leans toward (degrees); the demonstration's when absent.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub tilt_heading: Option<f64>,
 }
 
 impl ScenarioFile for PegScenario {
@@ -116,6 +130,7 @@ impl ScenarioFile for PegScenario {
             ("task.insertion", t.insertion),
             ("task.settle", t.settle),
             ("task.force_limit", t.force_limit),
+            ("task.axis_tolerance", t.axis_tolerance),
         ]) {
             return Err(field_error(path, name, what));
         }
@@ -160,6 +175,9 @@ impl ScenarioFile for PegScenario {
                     "must be finite",
                 ));
             }
+            self.hole_for(s)
+                .validate(&format!("settings[{i}]"))
+                .map_err(|m| table_error(path, &format!("settings[{i}]"), m))?;
         }
         Ok(())
     }
@@ -175,9 +193,10 @@ impl ScenarioFile for PegScenario {
         // the block's corner is its farthest point from the centre
         let half = 0.5 * self.hole.outer_side * std::f64::consts::SQRT_2;
         let check_hole = |field: &str, hole: &HoleBlock| {
+            let along = hole.insertion_orientation();
             arm.clear_of_base(hole.centre, half)
-                .and_then(|()| arm.reach(hole.axis_point(0.0).coords.into(), down))
-                .and_then(|()| arm.reach(hole.axis_point(self.task.insertion).coords.into(), down))
+                .and_then(|()| arm.reach(hole.axis_point(0.0).coords.into(), along))
+                .and_then(|()| arm.reach(hole.axis_point(self.task.insertion).coords.into(), along))
                 .map_err(|m| field_error(path, field, m))
         };
         arm.reach(self.demo.start, down)
@@ -186,7 +205,7 @@ impl ScenarioFile for PegScenario {
         for (i, setting) in self.settings.iter().enumerate() {
             arm.reach(setting.start, down)
                 .map_err(|m| field_error(path, &format!("settings[{i}].start"), m))?;
-            if setting.hole.is_some() {
+            if setting.hole.is_some() || setting.tilt.is_some() || setting.tilt_heading.is_some() {
                 check_hole(&format!("settings[{i}].hole"), &self.hole_for(setting))?;
             }
         }
@@ -198,15 +217,16 @@ impl ScenarioFile for PegScenario {
     fn reach_targets(&self) -> Vec<Isometry3<f64>> {
         let down = crate::tool::peg_down();
         let at =
-            |p: nalgebra::Point3<f64>| Isometry3::from_parts(Translation3::from(p.coords), down);
+            |p: nalgebra::Point3<f64>, q| Isometry3::from_parts(Translation3::from(p.coords), q);
         let point = |v: [f64; 3]| nalgebra::Point3::from(Vector3::from(v));
-        let mut targets = vec![at(point(self.demo.start))];
+        let mut targets = vec![at(point(self.demo.start), down)];
         for hole in std::iter::once(self.hole).chain(self.settings.iter().map(|s| self.hole_for(s)))
         {
-            targets.push(at(hole.axis_point(0.0)));
-            targets.push(at(hole.axis_point(self.task.insertion)));
+            let along = hole.insertion_orientation();
+            targets.push(at(hole.axis_point(0.0), along));
+            targets.push(at(hole.axis_point(self.task.insertion), along));
         }
-        targets.extend(self.settings.iter().map(|s| at(point(s.start))));
+        targets.extend(self.settings.iter().map(|s| at(point(s.start), down)));
         targets
     }
 }
@@ -216,8 +236,17 @@ impl PegScenario {
     pub fn hole_for(&self, setting: &PegSetting) -> HoleBlock {
         HoleBlock {
             centre: setting.hole.unwrap_or(self.hole.centre),
+            tilt: setting.tilt.unwrap_or(self.hole.tilt),
+            tilt_heading: setting.tilt_heading.unwrap_or(self.hole.tilt_heading),
             ..self.hole
         }
+    }
+
+    /// Whether the scenario turns the tool: its hole or a setting's is tilted. Such a scenario
+    /// adapts poses (position and orientation) with the pose DMP; an upright one positions,
+    /// the tool held pointing down.
+    pub fn adapts_poses(&self) -> bool {
+        self.hole.is_tilted() || self.settings.iter().any(|s| self.hole_for(s).is_tilted())
     }
 
     /// The physics task of `setting`.
@@ -228,6 +257,7 @@ impl PegScenario {
         task.success_depth = self.task.success_depth;
         task.settle = self.task.settle;
         task.force_limit = self.task.force_limit;
+        task.axis_tolerance = self.task.axis_tolerance;
         task.perturbation = self.perturbation;
         task
     }

@@ -7,7 +7,7 @@
 
 use std::path::Path;
 
-use nalgebra::{DVector, Isometry3, Point3, Translation3, UnitQuaternion};
+use nalgebra::{DVector, Isometry3, Point3, Translation3, UnitQuaternion, Vector3};
 use rapier3d::prelude::ColliderHandle;
 use serde::{Deserialize, Serialize};
 
@@ -34,6 +34,11 @@ pub struct HoleBlock {
     pub outer_side: f64,
     /// Friction coefficient of the block.
     pub friction: f64,
+    /// How far the hole's axis leans from the vertical (degrees, 0–60); the block turns with it
+    /// about the hole's top centre.
+    pub tilt: f64,
+    /// The horizontal direction the axis leans toward (degrees from world x, counter-clockwise).
+    pub tilt_heading: f64,
 }
 
 impl Default for HoleBlock {
@@ -45,6 +50,8 @@ impl Default for HoleBlock {
             depth: 0.04,
             outer_side: 0.12,
             friction: 0.4,
+            tilt: 0.0,
+            tilt_heading: 0.0,
         }
     }
 }
@@ -60,9 +67,51 @@ impl HoleBlock {
         0.5 * self.peg_side + self.clearance
     }
 
-    /// The point on the hole's axis `depth_below_top` below its top.
+    /// The centre of the hole's mouth (m, world).
+    pub fn top_centre(&self) -> Point3<f64> {
+        Point3::new(self.centre[0], self.centre[1], self.top())
+    }
+
+    /// The hole's orientation: the world turned about a horizontal axis so that z is the hole's
+    /// axis (pointing out of the hole); the identity for an upright hole.
+    pub fn rotation(&self) -> UnitQuaternion<f64> {
+        let heading = self.tilt_heading.to_radians();
+        let about = Vector3::new(-heading.sin(), heading.cos(), 0.0);
+        UnitQuaternion::from_scaled_axis(about * self.tilt.to_radians())
+    }
+
+    /// The hole's axis, a unit vector pointing out of the hole.
+    pub fn axis(&self) -> Vector3<f64> {
+        self.rotation() * Vector3::z()
+    }
+
+    /// Whether the axis leans at all.
+    pub fn is_tilted(&self) -> bool {
+        self.tilt != 0.0
+    }
+
+    /// The tool orientation that inserts along the axis: pointing into the hole, its sides
+    /// along the hole's walls.
+    pub fn insertion_orientation(&self) -> UnitQuaternion<f64> {
+        self.rotation() * peg_down()
+    }
+
+    /// The point on the hole's axis `depth_below_top` below its mouth.
     pub fn axis_point(&self, depth_below_top: f64) -> Point3<f64> {
-        Point3::new(self.centre[0], self.centre[1], self.top() - depth_below_top)
+        self.top_centre() - self.axis() * depth_below_top
+    }
+
+    /// `point` in the hole's coordinates: how far above the mouth along the axis (m; negative
+    /// inside), and how far from the axis (m).
+    pub fn axial_and_radial(&self, point: &Point3<f64>) -> (f64, f64) {
+        let d = point - self.top_centre();
+        let axial = d.dot(&self.axis());
+        (axial, (d - self.axis() * axial).norm())
+    }
+
+    /// `point` in the hole's frame (origin at the mouth's centre, z along the axis).
+    pub fn to_hole_frame(&self, point: &Point3<f64>) -> Vector3<f64> {
+        self.rotation().inverse() * (point - self.top_centre())
     }
 
     /// Checks the geometry; `what` names the source in the message.
@@ -93,6 +142,15 @@ impl HoleBlock {
                 self.friction
             )));
         }
+        if !(self.tilt.is_finite() && (0.0..=60.0).contains(&self.tilt)) {
+            return Err(InvalidValue(format!(
+                "{what}.tilt: must be between 0 and 60 degrees, got {}",
+                self.tilt
+            )));
+        }
+        if !self.tilt_heading.is_finite() {
+            return Err(InvalidValue(format!("{what}.tilt_heading: must be finite")));
+        }
         if self.outer_side <= self.peg_side + 2.0 * self.clearance + 0.01 {
             return Err(InvalidValue(format!(
                 "{what}: outer_side must exceed the hole by at least 10 mm"
@@ -101,19 +159,23 @@ impl HoleBlock {
         Ok(())
     }
 
-    /// Half extents and centres of the four walls that make the hole (no chamfer).
-    pub fn walls(&self) -> [([f64; 3], Point3<f64>); 4] {
+    /// Half extents and poses of the four walls that make the hole (no chamfer), turned with
+    /// the axis about the mouth's centre.
+    pub fn walls(&self) -> [([f64; 3], Isometry3<f64>); 4] {
         let h = self.hole_half_side();
         let b = 0.5 * self.outer_side;
         let z = 0.5 * self.depth;
-        let (cx, cy) = (self.centre[0], self.centre[1]);
         let side = 0.5 * (b - h);
         let mid = 0.5 * (b + h);
+        let (top, turn) = (self.top_centre(), self.rotation());
+        let at = |local: Vector3<f64>| {
+            Isometry3::from_parts(Translation3::from(top.coords + turn * local), turn)
+        };
         [
-            ([side, b, z], Point3::new(cx + mid, cy, z)),
-            ([side, b, z], Point3::new(cx - mid, cy, z)),
-            ([h, side, z], Point3::new(cx, cy + mid, z)),
-            ([h, side, z], Point3::new(cx, cy - mid, z)),
+            ([side, b, z], at(Vector3::new(mid, 0.0, -z))),
+            ([side, b, z], at(Vector3::new(-mid, 0.0, -z))),
+            ([h, side, z], at(Vector3::new(0.0, mid, -z))),
+            ([h, side, z], at(Vector3::new(0.0, -mid, -z))),
         ]
     }
 }
@@ -131,6 +193,8 @@ pub struct PegTask {
     pub success_depth: f64,
     /// Time the arm holds the trajectory's end before the outcome is read (s).
     pub settle: f64,
+    /// Largest angle between the tool's and the hole's axis at the end for a success (degrees).
+    pub axis_tolerance: f64,
     /// Peg–block contact force (N) at which the arm's protective stop halts the motion, as a
     /// collision reflex on a real arm would; without it a stiff position servo drives the peg
     /// across the block with kilonewtons.
@@ -150,6 +214,7 @@ impl PegTask {
             tool: None,
             hole,
             success_depth: 0.02,
+            axis_tolerance: AXIS_TOLERANCE,
             settle: 0.5,
             force_limit: 100.0,
             physics: PhysicsSettings::default(),
@@ -194,10 +259,10 @@ pub struct PegOutcome {
     pub class: PegClass,
     /// Whether the class is [`PegClass::Success`].
     pub success: bool,
-    /// Tip depth below the hole's top at the end (m; negative = above).
+    /// Tip depth below the hole's mouth along its axis at the end (m; negative = above).
     pub insertion_depth: f64,
-    /// Horizontal distance of the tip from the hole's axis when it first came down to the
-    /// hole's top, or at the end if it never did (m).
+    /// Distance of the tip from the hole's axis when it first came down to the hole's mouth,
+    /// or at the end if it never did (m).
     pub lateral_error: f64,
     /// Largest contact force between peg and block (N).
     pub max_contact_force: f64,
@@ -206,8 +271,8 @@ pub struct PegOutcome {
     /// RMS tip tracking error while the trajectory ran (m).
     pub tracking_rms: f64,
     /// The same per phase of the path: `transfer`, `hover` (within [`HOVER_RADIUS`] of the
-    /// hole's axis, higher than [`DESCENT_HEIGHT`] above its top), `descent` (from the first
-    /// target lower than that).
+    /// hole's axis, farther than [`DESCENT_HEIGHT`] above its mouth along the axis), `descent`
+    /// (from the first target nearer than that).
     #[serde(default)]
     pub tracking_phases: Vec<PhaseTracking>,
     /// How many times slower than planned the path ran to keep within the joints' velocity
@@ -218,6 +283,9 @@ pub struct PegOutcome {
     pub simulated_time: f64,
     /// What stopped the episode early, if anything.
     pub abort: Option<String>,
+    /// Angle between the tool's axis and the hole's at the end (degrees).
+    #[serde(default)]
+    pub axis_error: f64,
 }
 
 /// A peg-in-hole scene ready to run a trajectory.
@@ -249,16 +317,8 @@ impl PegScene {
             .hole
             .walls()
             .iter()
-            .map(|(half, centre)| {
-                world.add_fixed_cuboid(
-                    &Isometry3::from_parts(
-                        Translation3::from(centre.coords),
-                        UnitQuaternion::identity(),
-                    ),
-                    *half,
-                    groups::OBJECT,
-                    task.hole.friction,
-                )
+            .map(|(half, pose)| {
+                world.add_fixed_cuboid(pose, *half, groups::OBJECT, task.hole.friction)
             })
             .collect();
         task.perturbation.apply(&mut world);
@@ -279,15 +339,33 @@ impl PegScene {
             .unwrap_or_else(|| Point3::new(f64::NAN, f64::NAN, f64::NAN))
     }
 
-    /// Runs `trajectory` (3-D tip positions, world frame, m): places the arm at its start,
-    /// follows it, holds the end for the task's settle time and classifies the outcome;
-    /// `observe` sees every step.
+    /// Runs `trajectory` (3-D tip positions, world frame, m) with the tool held along the
+    /// hole's axis; see [`PegScene::run_path`].
     pub fn run(
         &mut self,
         trajectory: &lfd_core::Trajectory,
+        observe: impl FnMut(&SceneFrame<'_>),
+    ) -> Result<PegOutcome> {
+        let path = TipPath::new(trajectory, self.task.hole.insertion_orientation())?;
+        self.run_path(path, observe)
+    }
+
+    /// Runs tip poses (world frame, m): the tool turns as they say.
+    pub fn run_poses(
+        &mut self,
+        poses: &lfd_core::pose::PoseTrajectory,
+        observe: impl FnMut(&SceneFrame<'_>),
+    ) -> Result<PegOutcome> {
+        self.run_path(TipPath::from_poses(poses)?, observe)
+    }
+
+    /// Runs `path`: places the arm at its start, follows it, holds the end for the task's
+    /// settle time and classifies the outcome; `observe` sees every step.
+    pub fn run_path(
+        &mut self,
+        path: TipPath,
         mut observe: impl FnMut(&SceneFrame<'_>),
     ) -> Result<PegOutcome> {
-        let path = TipPath::new(trajectory, peg_down())?;
         let mut tracker = Tracker::new(&self.world, self.posture.clone());
         tracker.faults = self.task.perturbation.control(self.world.dt());
         let hole = self.task.hole;
@@ -303,6 +381,7 @@ impl PegScene {
             slowdown: 1.0,
             simulated_time: 0.0,
             abort: Some(message),
+            axis_error: f64::NAN,
         };
         if let Err(error) = tracker.place(&mut self.world, &path.pose(path.start_time())) {
             return Ok(unreachable(error.to_string()));
@@ -326,9 +405,10 @@ impl PegScene {
         // the phases run in order: a target that rises again stays in the later phase
         let reached = std::cell::Cell::new(0);
         let phase_of = |_: f64, target: &Point3<f64>| {
-            let phase = if target.z < hole.top() + DESCENT_HEIGHT {
+            let (axial, radial) = hole.axial_and_radial(target);
+            let phase = if axial < DESCENT_HEIGHT {
                 2
-            } else if horizontal_distance(target, &hole) <= HOVER_RADIUS {
+            } else if radial <= HOVER_RADIUS {
                 1
             } else {
                 0
@@ -357,8 +437,9 @@ impl PegScene {
                         .link_pose(&link)
                         .map(|pose| Point3::from((pose * offset).translation.vector))
                         .unwrap_or_else(|| Point3::new(f64::NAN, f64::NAN, f64::NAN));
-                    if lateral_at_top.is_none() && tip.z <= hole.top() + 1e-3 {
-                        lateral_at_top = Some(horizontal_distance(&tip, &hole));
+                    let (axial, radial) = hole.axial_and_radial(&tip);
+                    if lateral_at_top.is_none() && axial <= 1e-3 {
+                        lateral_at_top = Some(radial);
                     }
                     observe(&SceneFrame {
                         time,
@@ -366,8 +447,13 @@ impl PegScene {
                         target: path.position(time),
                         tip,
                         contacts,
-                        scalars: vec![("insertion_depth", hole.top() - tip.z)],
+                        scalars: vec![("insertion_depth", -axial)],
                         objects: Vec::new(),
+                        axes: world
+                            .link_pose(&link)
+                            .map(|pose| ("tool_axis", tip, (pose * offset).rotation * Vector3::z()))
+                            .into_iter()
+                            .collect(),
                     });
                     if force > force_limit && protective_stop.is_none() {
                         protective_stop = Some(time - path.start_time());
@@ -381,13 +467,20 @@ impl PegScene {
             )
         });
         let tip = self.tip();
-        let insertion_depth = hole.top() - tip.z;
-        let inside = (tip.x - hole.centre[0]).abs() < hole.hole_half_side()
-            && (tip.y - hole.centre[1]).abs() < hole.hole_half_side();
-        let lateral_error = lateral_at_top.unwrap_or_else(|| horizontal_distance(&tip, &hole));
+        let (axial, radial) = hole.axial_and_radial(&tip);
+        let insertion_depth = -axial;
+        let local = hole.to_hole_frame(&tip);
+        let inside = local.x.abs() < hole.hole_half_side() && local.y.abs() < hole.hole_half_side();
+        let lateral_error = lateral_at_top.unwrap_or(radial);
+        let axis_error = self.tool_axis().map_or(f64::NAN, |axis| {
+            axis.dot(&-hole.axis()).clamp(-1.0, 1.0).acos().to_degrees()
+        });
         let (class, tracking, abort) = match result {
             Ok(report) => {
-                let class = if inside && insertion_depth >= self.task.success_depth {
+                let class = if inside
+                    && insertion_depth >= self.task.success_depth
+                    && axis_error <= self.task.axis_tolerance
+                {
                     PegClass::Success
                 } else if touched {
                     PegClass::RimContact
@@ -410,9 +503,22 @@ impl PegScene {
             slowdown,
             simulated_time: last_time - path.start_time(),
             abort,
+            axis_error,
         })
     }
+
+    /// The tool's axis now (world, pointing out of the tip into the work), if the tip link is
+    /// in the world.
+    pub fn tool_axis(&self) -> Option<Vector3<f64>> {
+        self.world
+            .link_pose(&self.tip_link.0)
+            .map(|pose| (pose * self.tip_link.1).rotation * Vector3::z())
+    }
 }
+
+/// Default largest angle (degrees) between the tool's and the hole's axis for a success: a
+/// 20 mm peg 20 mm deep in a hole 0.5 mm wider each side cannot lean more than about 3°.
+pub const AXIS_TOLERANCE: f64 = 5.0;
 
 /// Height above the hole's top (m) below which a tip target belongs to the descent.
 pub const DESCENT_HEIGHT: f64 = 0.03;
@@ -420,7 +526,3 @@ pub const DESCENT_HEIGHT: f64 = 0.03;
 /// Horizontal distance from the hole's axis (m) within which a target higher than
 /// [`DESCENT_HEIGHT`] belongs to the hover.
 pub const HOVER_RADIUS: f64 = 0.005;
-
-fn horizontal_distance(tip: &Point3<f64>, hole: &HoleBlock) -> f64 {
-    ((tip.x - hole.centre[0]).powi(2) + (tip.y - hole.centre[1]).powi(2)).sqrt()
-}

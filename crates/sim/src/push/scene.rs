@@ -297,6 +297,7 @@ impl PushScene {
                 contacts,
                 scalars: vec![("block_target_distance", distance)],
                 objects: vec![("block", pose, [half, half, half])],
+                axes: Vec::new(),
             });
             Command::Continue
         };
