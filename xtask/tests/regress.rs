@@ -228,6 +228,69 @@ fn iiwa_quick_set_meets_its_floors() {
     assert!(said.contains("iiwa14 peg quick task mse gd"), "{said}");
 }
 
+/// The tilted-hole suite (tilts 0-25 degrees, headings all round) meets its floors
+/// (`task = "peg_tilted"` in scenarios/floors.toml), with ceilings and McNemar lines, and a
+/// floor raised above what it measured fails naming the task.
+#[test]
+fn tilted_quick_set_meets_its_floors() {
+    let dir = tempfile::tempdir().unwrap();
+    let quick = dir.path().join("tilted.json");
+    let md = dir.path().join("tilted.md");
+    let out = regress(&[
+        "--quick",
+        "--suite",
+        "scenarios/suite-tilted.toml",
+        "--json",
+        quick.to_str().unwrap(),
+        "--markdown",
+        md.to_str().unwrap(),
+    ]);
+    assert!(
+        out.status.success(),
+        "the tilted quick set fell below a floor in scenarios/floors.toml or failed:\n{}\n{}",
+        String::from_utf8_lossy(&out.stdout),
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let report = read_json(&quick);
+    let rates = report["rates"].as_array().unwrap();
+    // the peg only: learned and MSE by each optimizer
+    assert_eq!(rates.len(), 4, "{rates:?}");
+    assert!(rates.iter().all(|r| r["task"] == "peg_tilted"), "{rates:?}");
+    let ceilings = report["ceilings"].as_array().unwrap();
+    assert_eq!(ceilings.len(), 1);
+    assert_eq!(ceilings[0]["grid_runs"], 250);
+    let markdown = std::fs::read_to_string(&md).unwrap();
+    assert!(
+        markdown.contains("peg_tilted quick task bo: learned"),
+        "{markdown}"
+    );
+    let floors = std::fs::read_to_string(workspace().join("scenarios/floors.toml")).unwrap();
+    assert!(floors.matches("task = \"peg_tilted\"").count() >= 2);
+    let strict = dir.path().join("strict.toml");
+    std::fs::write(
+        &strict,
+        "[[floor]]\ntask = \"peg_tilted\"\nset = \"quick\"\nmetric = \"learned\"\n\
+         optimizer = \"gd\"\nmin_success = 0.9\n",
+    )
+    .unwrap();
+    let out = regress(&[
+        "--merge",
+        quick.to_str().unwrap(),
+        "--floors",
+        strict.to_str().unwrap(),
+    ]);
+    let said = format!(
+        "{}{}",
+        String::from_utf8_lossy(&out.stdout),
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(!out.status.success(), "{said}");
+    assert!(
+        said.contains("panda7 peg_tilted quick task learned gd"),
+        "{said}"
+    );
+}
+
 #[test]
 fn physics_labelled_training_writes_weights_a_task_can_load() {
     let dir = tempfile::tempdir().unwrap();

@@ -102,6 +102,10 @@ pub struct PegShifts {
     pub start: Range,
     /// How far the hole moves on the table.
     pub hole: Range,
+    /// The hole's tilt (degrees), its heading uniform over the full turn; absent: the base
+    /// scenario's hole keeps its tilt.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub tilt: Option<Range>,
 }
 
 /// Displacement ranges of the pushing task.
@@ -160,8 +164,9 @@ pub struct Suite {
     pub sets: SetSizes,
     /// Peg-in-hole.
     pub peg: PegSuite,
-    /// Pushing.
-    pub push: PushSuite,
+    /// Pushing; a suite without it runs the peg only.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub push: Option<PushSuite>,
 }
 
 fn check_range(path: &Path, field: &str, r: Range, positive: bool) -> Result<()> {
@@ -197,17 +202,32 @@ impl Suite {
     pub fn load(path: &Path) -> Result<Self> {
         let mut suite: Suite = read_toml(path)?;
         suite.peg.base = beside(path, &suite.peg.base);
-        suite.push.base = beside(path, &suite.push.base);
         for (field, s) in [
             ("peg.shifts", suite.peg.shifts),
             ("peg.extrapolation", suite.peg.extrapolation),
         ] {
             check_range(path, &format!("{field}.start"), s.start, true)?;
             check_range(path, &format!("{field}.hole"), s.hole, true)?;
+            if let Some(tilt) = s.tilt {
+                check_range(path, &format!("{field}.tilt"), tilt, true)?;
+                if tilt[1] > 60.0 {
+                    return Err(field_error(
+                        path,
+                        &format!("{field}.tilt"),
+                        "a hole leans at most 60 degrees",
+                    ));
+                }
+            }
         }
+        check_region(path, "peg.start_region", &suite.peg.start_region)?;
+        check_region(path, "peg.hole_region", &suite.peg.hole_region)?;
+        let Some(push) = suite.push.as_mut() else {
+            return Ok(suite);
+        };
+        push.base = beside(path, &push.base);
         for (field, s) in [
-            ("push.shifts", suite.push.shifts),
-            ("push.extrapolation", suite.push.extrapolation),
+            ("push.shifts", push.shifts),
+            ("push.extrapolation", push.extrapolation),
         ] {
             check_range(path, &format!("{field}.start"), s.start, true)?;
             check_range(path, &format!("{field}.block"), s.block, true)?;
@@ -217,10 +237,8 @@ impl Suite {
                 return Err(field_error(path, &format!("{field}.length"), "must be > 0"));
             }
         }
-        check_region(path, "peg.start_region", &suite.peg.start_region)?;
-        check_region(path, "peg.hole_region", &suite.peg.hole_region)?;
-        check_region(path, "push.start_region", &suite.push.start_region)?;
-        check_region(path, "push.table_region", &suite.push.table_region)?;
+        check_region(path, "push.start_region", &push.start_region)?;
+        check_region(path, "push.table_region", &push.table_region)?;
         Ok(suite)
     }
 
@@ -267,26 +285,37 @@ impl Suite {
                     .contains([h[0], h[1], self.peg.hole_region.min[2]])
                     .then_some(h)
             })?;
+            // drawn after the others, so a suite without tilts keeps its draws
+            let (tilt, tilt_heading) = match shifts.tilt {
+                Some([lo, hi]) => (
+                    Some(rng.random_range(lo..=hi)),
+                    Some(rng.random_range(0.0..360.0)),
+                ),
+                None => (None, None),
+            };
             settings.push(PegSetting {
                 name: format!("peg-{}-{k:02}", set.name()),
                 start,
                 hole: Some(hole),
-                tilt: None,
-                tilt_heading: None,
+                tilt,
+                tilt_heading,
             });
         }
         scenario.settings = settings;
         Ok((scenario, demo))
     }
 
-    /// The pushing scenario of `set`: starts moved from the demonstrations' start, blocks from
+    /// The pushing scenario of `set` (none when the suite has no `[push]`): starts moved from the demonstrations' start, blocks from
     /// their block, and push strokes turned and stretched from theirs (block centre to target).
-    pub fn push_scenario(&self, set: SetKind) -> Result<PushScenario> {
-        let mut scenario = PushScenario::load(&self.push.base)?;
+    pub fn push_scenario(&self, set: SetKind) -> Result<Option<PushScenario>> {
+        let Some(push) = &self.push else {
+            return Ok(None);
+        };
+        let mut scenario = PushScenario::load(&push.base)?;
         let shifts = if set.extrapolates() {
-            self.push.extrapolation
+            push.extrapolation
         } else {
-            self.push.shifts
+            push.shifts
         };
         let demo_start = scenario.demo.start;
         let block = scenario.block.centre;
@@ -303,7 +332,7 @@ impl Suite {
         let stroke_length = stroke[0].hypot(stroke[1]);
         let stroke_angle = stroke[1].atan2(stroke[0]);
         let mut rng = ChaCha8Rng::seed_from_u64(self.seed ^ set_salt(set) ^ 0x5a5);
-        let table = self.push.table_region;
+        let table = push.table_region;
         let on_table = |p: [f64; 2]| table.contains([p[0], p[1], table.min[2]]);
         let mut settings = Vec::new();
         for k in 0..self.size(set) {
@@ -313,7 +342,7 @@ impl Suite {
                     direction_3d(rng),
                     rng.random_range(shifts.start[0]..=shifts.start[1]) * extent,
                 );
-                self.push.start_region.contains(p).then_some(p)
+                push.start_region.contains(p).then_some(p)
             })?;
             let (new_block, new_target) = draw(&mut rng, "push block and target", |rng| {
                 let r = rng.random_range(shifts.block[0]..=shifts.block[1]) * extent;
@@ -338,7 +367,7 @@ impl Suite {
             });
         }
         scenario.settings = settings;
-        Ok(scenario)
+        Ok(Some(scenario))
     }
 }
 

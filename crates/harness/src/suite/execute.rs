@@ -19,9 +19,9 @@ use crate::tuning::learned_cost;
 pub struct Scenarios {
     set: SetKind,
     peg: PegScenario,
-    push: PushScenario,
+    push: Option<PushScenario>,
     /// Per frame drawn: the peg and the pushing demonstrations in its coordinates.
-    frames: Vec<(FrameChoice, TaskDemos, TaskDemos)>,
+    frames: Vec<(FrameChoice, TaskDemos, Option<TaskDemos>)>,
 }
 
 impl Scenarios {
@@ -31,7 +31,10 @@ impl Scenarios {
         let push = suite.push_scenario(set)?;
         let frames = frames
             .iter()
-            .map(|&f| Ok((f, TaskDemos::new(&peg, f)?, TaskDemos::new(&push, f)?)))
+            .map(|&f| {
+                let push = push.as_ref().map(|p| TaskDemos::new(p, f)).transpose()?;
+                Ok((f, TaskDemos::new(&peg, f)?, push))
+            })
             .collect::<Result<_>>()?;
         Ok(Scenarios {
             set,
@@ -41,15 +44,27 @@ impl Scenarios {
         })
     }
 
-    /// Number of settings of `task`.
-    pub fn settings(&self, task: TaskKind) -> usize {
-        match task {
-            TaskKind::Peg => self.peg.settings.len(),
-            TaskKind::Push => self.push.settings.len(),
+    /// Which peg task the suite's peg scenario is: tilted holes adapt poses.
+    pub fn peg_kind(&self) -> TaskKind {
+        if self.peg.adapts_poses() {
+            TaskKind::PegTilted
+        } else {
+            TaskKind::Peg
         }
     }
 
-    fn frame(&self, frame: FrameChoice) -> Result<&(FrameChoice, TaskDemos, TaskDemos)> {
+    /// Number of settings of `task` (none for a task the suite does not run).
+    pub fn settings(&self, task: TaskKind) -> usize {
+        match task {
+            TaskKind::Peg | TaskKind::PegTilted if task == self.peg_kind() => {
+                self.peg.settings.len()
+            }
+            TaskKind::Peg | TaskKind::PegTilted => 0,
+            TaskKind::Push => self.push.as_ref().map_or(0, |p| p.settings.len()),
+        }
+    }
+
+    fn frame(&self, frame: FrameChoice) -> Result<&(FrameChoice, TaskDemos, Option<TaskDemos>)> {
         self.frames.iter().find(|f| f.0 == frame).ok_or_else(|| {
             HarnessError::Invalid(format!("the {} frame was not drawn", frame.name()))
         })
@@ -59,8 +74,8 @@ impl Scenarios {
     pub fn reference(&self, task: TaskKind, frame: FrameChoice) -> Result<&Trajectory> {
         let (_, peg, push) = self.frame(frame)?;
         Ok(match task {
-            TaskKind::Peg => peg.target(),
-            TaskKind::Push => push.target(),
+            TaskKind::Peg | TaskKind::PegTilted => peg.target(),
+            TaskKind::Push => push_part(push.as_ref())?.target(),
         })
     }
 }
@@ -91,6 +106,8 @@ impl Encoders {
         match task {
             TaskKind::Peg => self.peg_physics.as_ref(),
             TaskKind::Push => self.push_physics.as_ref(),
+            // trained on upright holes with the tool held: not for poses
+            TaskKind::PegTilted => None,
         }
     }
 
@@ -101,6 +118,11 @@ impl Encoders {
             Weights::Physics => self.physics(task),
         }
     }
+}
+
+/// The suite's pushing part, or the error for a suite without `[push]`.
+fn push_part<T>(push: Option<&T>) -> Result<&T> {
+    push.ok_or_else(|| HarnessError::Invalid("the suite has no [push] table".into()))
 }
 
 /// One executed job.
@@ -152,8 +174,13 @@ fn execute(scenarios: &Scenarios, job: &Job, encoders: &Encoders) -> Result<Exec
     })?;
     let (_, peg_demos, push_demos) = scenarios.frame(job.frame)?;
     let run = match job.task {
-        TaskKind::Peg => run_job(&scenarios.peg, peg_demos, job, encoder)?,
-        TaskKind::Push => run_job(&scenarios.push, push_demos, job, encoder)?,
+        TaskKind::Peg | TaskKind::PegTilted => run_job(&scenarios.peg, peg_demos, job, encoder)?,
+        TaskKind::Push => run_job(
+            push_part(scenarios.push.as_ref())?,
+            push_part(push_demos.as_ref())?,
+            job,
+            encoder,
+        )?,
     };
     let JobRun {
         setting,
@@ -182,8 +209,8 @@ fn execute(scenarios: &Scenarios, job: &Job, encoders: &Encoders) -> Result<Exec
         ),
     };
     let robot = match job.task {
-        TaskKind::Peg => &scenarios.peg.robot,
-        TaskKind::Push => &scenarios.push.robot,
+        TaskKind::Peg | TaskKind::PegTilted => &scenarios.peg.robot,
+        TaskKind::Push => &push_part(scenarios.push.as_ref())?.robot,
     };
     let record = Record {
         robot: robot.name(),

@@ -20,21 +20,25 @@ pub enum TaskKind {
     Peg,
     /// Pushing.
     Push,
+    /// Peg-in-hole into tilted holes (a suite whose peg scenario turns the tool): poses adapted.
+    #[serde(rename = "peg_tilted")]
+    PegTilted,
 }
 
 impl TaskKind {
-    /// `peg` or `push`.
+    /// `peg`, `push` or `peg_tilted`.
     pub fn name(self) -> &'static str {
         match self {
             TaskKind::Peg => "peg",
             TaskKind::Push => "push",
+            TaskKind::PegTilted => "peg_tilted",
         }
     }
 
     /// The classic metric the paper compares with on this task.
     pub fn baseline(self) -> MetricKind {
         match self {
-            TaskKind::Peg => MetricKind::Mse,
+            TaskKind::Peg | TaskKind::PegTilted => MetricKind::Mse,
             TaskKind::Push => MetricKind::Mle,
         }
     }

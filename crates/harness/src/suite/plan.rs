@@ -34,7 +34,10 @@ pub fn plan(
     let references = reference_plans();
     let mut jobs = Vec::new();
     for &frame in frames {
-        for task in [TaskKind::Peg, TaskKind::Push] {
+        for task in [TaskKind::Peg, TaskKind::PegTilted, TaskKind::Push] {
+            if scenarios.settings(task) == 0 {
+                continue;
+            }
             let mut learned = vec![(MetricKind::Learned, Weights::Letters)];
             if encoders.physics(task).is_some() {
                 learned.push((MetricKind::Learned, Weights::Physics));
