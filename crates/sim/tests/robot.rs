@@ -275,7 +275,10 @@ fn the_iiwa_suite_draws_its_settings_for_the_iiwa() {
     use sim::suite::{SetKind, Suite};
     let suite = Suite::load(&workspace().join("scenarios/suite-iiwa.toml")).unwrap();
     let (peg, _) = suite.peg_scenario(SetKind::Quick).unwrap();
-    let push = suite.push_scenario(SetKind::Quick).unwrap();
+    let push = suite
+        .push_scenario(SetKind::Quick)
+        .unwrap()
+        .expect("the iiwa suite has a [push] table");
     for (name, settings) in [
         (peg.robot.name(), peg.settings.len()),
         (push.robot.name(), push.settings.len()),

@@ -94,3 +94,34 @@ fn the_tilted_demonstration_turns_the_tool_and_inserts() {
         .unwrap();
     assert_eq!(outcome.class, PegClass::Success, "{outcome:?}");
 }
+
+#[test]
+fn the_tilted_suite_draws_tilts_in_its_ranges_and_no_pushing() {
+    use sim::suite::{SetKind, Suite};
+    let root = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../..");
+    let suite = Suite::load(&root.join("scenarios/suite-tilted.toml")).unwrap();
+    assert!(suite.push_scenario(SetKind::Quick).unwrap().is_none());
+    for (set, [lo, hi]) in [
+        (SetKind::Quick, [0.0, 25.0]),
+        (SetKind::Extrapolation, [25.0, 35.0]),
+    ] {
+        let (peg, _) = suite.peg_scenario(set).unwrap();
+        assert!(peg.adapts_poses());
+        let headings: Vec<f64> = peg
+            .settings
+            .iter()
+            .map(|s| {
+                let tilt = s.tilt.unwrap();
+                assert!((lo..=hi).contains(&tilt), "{tilt}");
+                s.tilt_heading.unwrap()
+            })
+            .collect();
+        assert!(headings.iter().all(|h| (0.0..360.0).contains(h)));
+        // headings all round, not one side
+        assert!(headings.iter().any(|h| *h < 180.0) && headings.iter().any(|h| *h >= 180.0));
+    }
+    // the upright suite draws no tilt
+    let upright = Suite::load(&root.join("scenarios/suite.toml")).unwrap();
+    let (peg, _) = upright.peg_scenario(SetKind::Quick).unwrap();
+    assert!(!peg.adapts_poses() && peg.settings.iter().all(|s| s.tilt.is_none()));
+}
