@@ -1,4 +1,5 @@
-//! `cargo xtask letters`: the project's own handwriting demonstrations written to files.
+//! `cargo xtask letters` and `pour`: the project's own handwriting and pose demonstrations
+//! written to files.
 
 use std::path::PathBuf;
 
@@ -27,7 +28,7 @@ pub struct LettersArgs {
     pub format: String,
 }
 
-/// Most demonstrations per letter `letters` writes (a PbDlib letter file holds about 10).
+/// Most demonstrations per file `letters` and `pour` write (a PbDlib letter file holds about 10).
 const MAX_LETTER_COUNT: usize = 1_000;
 
 /// Writes the built-in demonstrations, one file per letter.
@@ -59,5 +60,36 @@ pub fn write_letters(args: &LettersArgs) -> Result<()> {
         io::write_output(&path, &bytes)?;
         outln!("wrote {}", path.display())?;
     }
+    Ok(())
+}
+
+/// Flags of `cargo xtask pour`.
+#[derive(Args, Debug)]
+pub struct PourArgs {
+    /// Demonstrations to write.
+    #[arg(long, default_value_t = 4)]
+    pub count: usize,
+    /// Generator seed.
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+    /// The pose CSV to write (`demo,t,x,y,z,qw,qx,qy,qz`).
+    #[arg(long, default_value = "out/pour.csv")]
+    pub out: PathBuf,
+}
+
+/// Writes the scripted pours ([`lfd_core::pose::pour_demos`]) as one pose CSV.
+pub fn write_pour(args: &PourArgs) -> Result<()> {
+    if args.count == 0 || args.count > MAX_LETTER_COUNT {
+        bail!(
+            "--count {}: write between 1 and {MAX_LETTER_COUNT} demonstrations",
+            args.count
+        );
+    }
+    if let Some(dir) = args.out.parent().filter(|d| !d.as_os_str().is_empty()) {
+        std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
+    }
+    let poses = lfd_core::pose::pour_demos(args.count, args.seed)?;
+    io::csv::write_poses(&args.out, &poses)?;
+    outln!("wrote {}", args.out.display())?;
     Ok(())
 }

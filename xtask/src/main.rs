@@ -60,6 +60,8 @@ enum Command {
     Train(train::TrainArgs),
     /// Write the project's own handwriting demonstrations to a file (CSV, NPY or MAT).
     Letters(demos::LettersArgs),
+    /// Write the project's own pose demonstrations (a scripted pour) as a pose CSV.
+    Pour(demos::PourArgs),
     /// Write a robot description the project generates itself (`robot iiwa14`).
     Robot(robot::RobotArgs),
     /// Rewrite `docs/cli.md`, this reference, from the command line's definitions.
@@ -76,6 +78,7 @@ fn main() {
     let result = match cli.command {
         Command::Adapt(a) => adapt::run(&a),
         Command::Letters(a) => demos::write_letters(&a),
+        Command::Pour(a) => demos::write_pour(&a),
         Command::Robot(a) => robot::run(&a),
         Command::Train(a) => match a.training() {
             Ok(train::Training::Letters) => train::run(&a),

@@ -87,6 +87,28 @@ fn tune_a_pose_kmp_through_a_via_pose() {
 }
 
 #[test]
+fn pour_writes_pose_demonstrations_the_loader_reads() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("pour.csv");
+    common::succeed(&[
+        "pour",
+        "--count",
+        "3",
+        "--seed",
+        "2",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    let poses = lfd_core::io::load_poses(&out).unwrap();
+    assert_eq!(poses.len(), 3);
+    let same = pour_demos(3, 2).unwrap();
+    for (a, b) in poses.iter().zip(&same) {
+        let last = a.len() - 1;
+        assert!(a.orientations()[last].angle_to(&b.orientations()[last]) < 1e-12);
+    }
+}
+
+#[test]
 fn bad_poses_are_refused_naming_what_to_fix() {
     let dir = tempfile::tempdir().unwrap();
     let demos = pour_file(dir.path());
