@@ -149,21 +149,7 @@ impl GpDmp {
     /// resampled to the same number of uniform samples.
     pub fn fit_with(demo: &Trajectory, params: DmpParams, bounds: ThetaBounds) -> Result<Self> {
         let n = demo.len();
-        if n < 3 {
-            return Err(LfdError::Invalid(format!(
-                "a DMP needs a demonstration of at least 3 points, got {n}"
-            )));
-        }
-        if n > crate::linalg::MAX_DENSE_SYSTEM {
-            return Err(LfdError::TooLarge {
-                what: "the demonstration's number of points".into(),
-                size: n,
-                limit: crate::linalg::MAX_DENSE_SYSTEM,
-                hint: "the GP forcing term factors an N x N matrix; resample the demonstration \
-                       evenly to fewer points"
-                    .into(),
-            });
-        }
+        check_demo_length(n)?;
         for (name, v) in [
             ("Kp", params.kp),
             ("Kv", params.kv),
@@ -414,6 +400,27 @@ impl GpDmp {
         }
         out
     }
+}
+
+/// Refuses a demonstration of `n` samples a DMP cannot learn from: fewer than 3, or more than
+/// the GP forcing term's dense factor takes.
+pub(crate) fn check_demo_length(n: usize) -> Result<()> {
+    if n < 3 {
+        return Err(LfdError::Invalid(format!(
+            "a DMP needs a demonstration of at least 3 points, got {n}"
+        )));
+    }
+    if n > crate::linalg::MAX_DENSE_SYSTEM {
+        return Err(LfdError::TooLarge {
+            what: "the demonstration's number of points".into(),
+            size: n,
+            limit: crate::linalg::MAX_DENSE_SYSTEM,
+            hint: "the GP forcing term factors an N x N matrix; resample the demonstration \
+                   evenly to fewer points"
+                .into(),
+        });
+    }
+    Ok(())
 }
 
 /// `k·R`: `R` the smallest rotation turning `from` onto the direction of `to` (in the plane

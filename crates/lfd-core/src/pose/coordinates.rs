@@ -294,31 +294,20 @@ pub fn tangent_part(coordinates: &Trajectory, frame: &PoseCoordinates) -> Result
 
 /// The orientation part of coordinate desired points in radians (see [`tangent_part`]).
 pub fn tangent_constraints(desired: &Constraints, frame: &PoseCoordinates) -> Constraints {
-    let part = |w: &Waypoint| Waypoint {
-        position: w.position.rows(3, 3) / frame.length,
-        velocity: w.velocity.as_ref().map(|v| v.rows(3, 3) / frame.length),
-        covariance: None,
-    };
-    Constraints {
-        start: desired.start.as_ref().map(part),
-        via: desired
-            .via
-            .iter()
-            .map(|v| ViaPoint {
-                t: v.t,
-                point: part(&v.point),
-            })
-            .collect(),
-        end: desired.end.as_ref().map(part),
-    }
+    part_of(desired, 3, 1.0 / frame.length)
 }
 
 /// The position part of coordinate desired points (a given covariance is dropped: it is over
 /// all six coordinates).
 pub fn position_constraints(desired: &Constraints) -> Constraints {
+    part_of(desired, 0, 1.0)
+}
+
+/// Rows `first..first + 3` of every desired point, times `scale`, without covariances.
+fn part_of(desired: &Constraints, first: usize, scale: f64) -> Constraints {
     let part = |w: &Waypoint| Waypoint {
-        position: w.position.rows(0, 3).into_owned(),
-        velocity: w.velocity.as_ref().map(|v| v.rows(0, 3).into_owned()),
+        position: w.position.rows(first, 3) * scale,
+        velocity: w.velocity.as_ref().map(|v| v.rows(first, 3) * scale),
         covariance: None,
     };
     Constraints {

@@ -83,21 +83,7 @@ impl QuaternionDmp {
     /// module's documentation) and bounds.
     pub fn fit_with(demo: &PoseTrajectory, params: DmpParams, bounds: ThetaBounds) -> Result<Self> {
         let n = demo.len();
-        if n < 3 {
-            return Err(LfdError::Invalid(format!(
-                "a DMP needs a demonstration of at least 3 points, got {n}"
-            )));
-        }
-        if n > crate::linalg::MAX_DENSE_SYSTEM {
-            return Err(LfdError::TooLarge {
-                what: "the demonstration's number of points".into(),
-                size: n,
-                limit: crate::linalg::MAX_DENSE_SYSTEM,
-                hint: "the GP forcing term factors an N x N matrix; resample the demonstration \
-                       evenly to fewer points"
-                    .into(),
-            });
-        }
+        crate::dmp::check_demo_length(n)?;
         let demo = if evenly_spaced(demo.position().times(), 1e-9) {
             demo.clone()
         } else {
@@ -353,13 +339,24 @@ impl PoseDmp {
         start: &Isometry3<f64>,
         goal: &Isometry3<f64>,
     ) -> Result<PoseTrajectory> {
+        let (positions, orientations) = self.adapt_parts(theta, start, goal)?;
+        pose_of(&positions, &orientations)
+    }
+
+    /// Both parts adapted: the positions and the orientations.
+    fn adapt_parts(
+        &self,
+        theta: Theta,
+        start: &Isometry3<f64>,
+        goal: &Isometry3<f64>,
+    ) -> Result<(Trajectory, Vec<UnitQuaternion<f64>>)> {
         let positions = self
             .position
             .adapt(theta, &position_of(start), &position_of(goal))?;
         let orientations = self
             .orientation
             .adapt(theta, &start.rotation, &goal.rotation)?;
-        pose_of(&positions, &orientations)
+        Ok((positions, orientations))
     }
 
     /// The adaptation in `coordinates` (6-D, see [`PoseCoordinates`]; velocities are the
@@ -371,12 +368,7 @@ impl PoseDmp {
         goal: &Isometry3<f64>,
         coordinates: &PoseCoordinates,
     ) -> Result<Trajectory> {
-        let positions = self
-            .position
-            .adapt(theta, &position_of(start), &position_of(goal))?;
-        let orientations = self
-            .orientation
-            .adapt(theta, &start.rotation, &goal.rotation)?;
+        let (positions, orientations) = self.adapt_parts(theta, start, goal)?;
         let q: Vec<[f64; 4]> = orientations.iter().map(array).collect();
         let tangent = tangent_rows(&q, coordinates);
         let value = DMatrix::from_fn(6, q.len(), |r, k| {
