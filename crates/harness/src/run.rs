@@ -249,13 +249,72 @@ pub fn run_setting<T: Task>(
             (None, shape_map(target, start.as_slice(), end.as_slice())?)
         }
     };
-    let adapted = frame.trajectory_to_world(&adapted_in_frame)?;
+    let path = ExecutedPath::Positions(frame.trajectory_to_world(&adapted_in_frame)?);
+    let adaptation = Adaptation {
+        started,
+        frame,
+        tuning,
+        adapted_in_frame,
+        world_constraints,
+        path,
+    };
+    execute_adaptation(
+        task, demos, setting, metric, plan, encoder, adaptation, observe,
+    )
+}
+
+/// The world path a run executes: positions with the tool held, or poses.
+enum ExecutedPath {
+    Positions(Trajectory),
+    Poses(PoseTrajectory),
+}
+
+/// What a run adapted, before it is scored and executed.
+struct Adaptation {
+    /// When the run started.
+    started: Instant,
+    frame: TaskFrame,
+    tuning: Option<TuneReport>,
+    adapted_in_frame: Trajectory,
+    /// The setting's desired points (world), the executed positions' errors are measured from.
+    world_constraints: lfd_core::Constraints,
+    path: ExecutedPath,
+}
+
+/// Scores `adaptation` in its frame, executes its world path and reports the run.
+#[allow(clippy::too_many_arguments)]
+fn execute_adaptation<T: Task>(
+    task: &T,
+    demos: &TaskDemos,
+    setting: &T::Setting,
+    metric: MetricKind,
+    plan: &Plan,
+    encoder: Option<&siamese::Encoder>,
+    adaptation: Adaptation,
+    observe: impl FnMut(&SceneFrame<'_>),
+) -> Result<TaskRun<T::Outcome>> {
+    let Adaptation {
+        started,
+        frame,
+        tuning,
+        adapted_in_frame,
+        world_constraints,
+        path,
+    } = adaptation;
     let tuning_seconds = started.elapsed().as_secs_f64();
+    let target = demos.target();
     let learned_cost = learned_cost(encoder, target, &adapted_in_frame)?;
     let baseline_cost = demos.baseline_cost(&adapted_in_frame)?;
+    let (adapted, orientations) = match &path {
+        ExecutedPath::Positions(p) => (p.clone(), None),
+        ExecutedPath::Poses(p) => (p.position().clone(), Some(p.orientations().to_vec())),
+    };
     let constraint_errors = world_constraints.errors(&adapted);
     let physics_started = Instant::now();
-    let outcome = task.execute(setting, &adapted, observe)?;
+    let outcome = match &path {
+        ExecutedPath::Positions(p) => task.execute(setting, p, observe)?,
+        ExecutedPath::Poses(p) => task.execute_poses(setting, p, observe)?,
+    };
     Ok(TaskRun {
         setting: T::setting_name(setting).to_string(),
         metric,
@@ -271,7 +330,7 @@ pub fn run_setting<T: Task>(
         frame,
         adapted,
         adapted_in_frame,
-        orientations: None,
+        orientations,
     })
 }
 
@@ -319,31 +378,17 @@ fn run_pose_setting<T: Task>(
         }
     };
     let executed = pose_to_world(&coordinates.decode(&adapted_in_frame)?, &frame)?;
-    let tuning_seconds = started.elapsed().as_secs_f64();
-    let target = demos.target();
-    let learned_cost = learned_cost(encoder, target, &adapted_in_frame)?;
-    let baseline_cost = demos.baseline_cost(&adapted_in_frame)?;
-    let adapted = executed.position().clone();
-    let constraint_errors = task.constraints(setting, &demos.world[0])?.errors(&adapted);
-    let physics_started = Instant::now();
-    let outcome = task.execute_poses(setting, &executed, observe)?;
-    Ok(TaskRun {
-        setting: T::setting_name(setting).to_string(),
-        metric,
-        optimizer: plan.kind(),
-        frame_choice: demos.choice,
-        tuning,
-        learned_cost,
-        baseline_cost,
-        constraint_errors,
-        outcome,
-        tuning_seconds,
-        physics_seconds: physics_started.elapsed().as_secs_f64(),
+    let adaptation = Adaptation {
+        started,
         frame,
-        adapted,
+        tuning,
         adapted_in_frame,
-        orientations: Some(executed.orientations().to_vec()),
-    })
+        world_constraints: task.constraints(setting, &demos.world[0])?,
+        path: ExecutedPath::Poses(executed),
+    };
+    execute_adaptation(
+        task, demos, setting, metric, plan, encoder, adaptation, observe,
+    )
 }
 
 /// Refuses the other primitive's classic metric for `T`: MLE needs a KMP's covariances, and a

@@ -96,6 +96,50 @@ impl DmpParams {
     pub fn with_scaling(self, scaling: ForcingScaling) -> Self {
         DmpParams { scaling, ..self }
     }
+
+    /// Refuses a constant that is not finite and positive, naming it.
+    pub(crate) fn check(&self) -> Result<()> {
+        for (name, v) in [("Kp", self.kp), ("Kv", self.kv), ("alpha", self.alpha)] {
+            if !v.is_finite() || v <= 0.0 {
+                return Err(LfdError::Invalid(format!(
+                    "DMP constant {name} = {v} must be > 0"
+                )));
+            }
+        }
+        Ok(())
+    }
+}
+
+/// The discrete clock of a DMP learned from uniform samples at `times`: `tau` the duration,
+/// `dt` the step, the phase `s_n = (1 - alpha·dt/tau)^n` for `n = 0 … N-2`.
+pub(crate) struct DmpClock {
+    pub times: Vec<f64>,
+    pub dt: f64,
+    pub tau: f64,
+    pub phase: Vec<f64>,
+}
+
+impl DmpClock {
+    /// The clock of `times` (uniform, at least 3) under `params`' `alpha`.
+    pub fn of(times: &[f64], params: &DmpParams) -> Result<Self> {
+        let n = times.len();
+        let tau = times[n - 1] - times[0];
+        let dt = tau / (n - 1) as f64;
+        let decay = 1.0 - params.alpha * dt / tau;
+        if decay <= 0.0 {
+            return Err(LfdError::Invalid(format!(
+                "alpha·dt/tau = {} >= 1: the discrete phase would not decay monotonically; \
+                 use more samples or a smaller alpha",
+                params.alpha * dt / tau
+            )));
+        }
+        Ok(DmpClock {
+            times: times.to_vec(),
+            dt,
+            tau,
+            phase: (0..n - 1).map(|k| decay.powi(k as i32)).collect(),
+        })
+    }
 }
 
 /// A DMP with GP forcing term learned from one demonstration.
@@ -109,10 +153,10 @@ pub struct GpDmp {
     /// `s_n`, `n = 0 … N-2`.
     phase: Vec<f64>,
     /// Training targets `f(s_n)`, `(N-1) x O`.
-    targets: Mat<f64>,
+    pub(crate) targets: Mat<f64>,
     demo: Trajectory,
     /// Which factors the GP's solve may use.
-    solve: SolveOptions,
+    pub(crate) solve: SolveOptions,
 }
 
 /// Derivative of a trajectory's positions and velocities (`O x N` each) along one parameter.
@@ -150,33 +194,18 @@ impl GpDmp {
     pub fn fit_with(demo: &Trajectory, params: DmpParams, bounds: ThetaBounds) -> Result<Self> {
         let n = demo.len();
         check_demo_length(n)?;
-        for (name, v) in [
-            ("Kp", params.kp),
-            ("Kv", params.kv),
-            ("alpha", params.alpha),
-        ] {
-            if !v.is_finite() || v <= 0.0 {
-                return Err(LfdError::Invalid(format!(
-                    "DMP constant {name} = {v} must be > 0"
-                )));
-            }
-        }
+        params.check()?;
         let demo = if evenly_spaced(demo.times(), 1e-9) {
             demo.clone()
         } else {
             demo.resample(n)?
         };
-        let tau = demo.duration();
-        let dt = tau / (n - 1) as f64;
-        let decay = 1.0 - params.alpha * dt / tau;
-        if decay <= 0.0 {
-            return Err(LfdError::Invalid(format!(
-                "alpha·dt/tau = {} >= 1: the discrete phase would not decay monotonically; \
-                 use more samples or a smaller alpha",
-                params.alpha * dt / tau
-            )));
-        }
-        let phase: Vec<f64> = (0..n - 1).map(|k| decay.powi(k as i32)).collect();
+        let DmpClock {
+            times,
+            dt,
+            tau,
+            phase,
+        } = DmpClock::of(demo.times(), &params)?;
         let x = demo.positions();
         let o = demo.dim();
         let x0 = demo.start();
@@ -222,7 +251,7 @@ impl GpDmp {
         Ok(GpDmp {
             params,
             bounds,
-            times: demo.times().to_vec(),
+            times,
             dt,
             tau,
             phase,
@@ -288,8 +317,19 @@ impl GpDmp {
         self.check_endpoints(start, goal)?;
         theta.check(&self.bounds)?;
         let p = gp::predict_at_inputs_with(&self.phase, &self.targets, theta, false, self.solve)?;
-        let f = |k: usize, d: usize| p.mean[(k, d)];
-        let positions = self.rollout(start, goal, f);
+        self.adapt_from(&p, 0, start, goal)
+    }
+
+    /// The rollout to `start` and `goal` with the forcing term in columns `column..column + O`
+    /// of `p` (a prediction at this DMP's phase; a pose DMP solves for both its parts at once).
+    pub(crate) fn adapt_from(
+        &self,
+        p: &gp::GpPrediction,
+        column: usize,
+        start: &DVector<f64>,
+        goal: &DVector<f64>,
+    ) -> Result<Trajectory> {
+        let positions = self.rollout(start, goal, |k, d| p.mean[(k, column + d)]);
         self.finish(positions)
     }
 
@@ -303,14 +343,18 @@ impl GpDmp {
         self.check_endpoints(start, goal)?;
         theta.check(&self.bounds)?;
         let p = gp::predict_at_inputs_with(&self.phase, &self.targets, theta, true, self.solve)?;
-        let [dk, dl] = p.derivatives.as_ref().expect("derivatives were requested");
-        let f = |k: usize, d: usize| {
-            DualSVec64::<2>::new(
-                p.mean[(k, d)],
-                Derivative::some(SVector::from([dk[(k, d)], dl[(k, d)]])),
-            )
-        };
-        let dual = self.rollout(start, goal, f);
+        self.derivatives_from(&p, 0, start, goal)
+    }
+
+    /// [`GpDmp::adapt_from`] with the exact `Theta` derivatives (`p` must carry them).
+    pub(crate) fn derivatives_from(
+        &self,
+        p: &gp::GpPrediction,
+        column: usize,
+        start: &DVector<f64>,
+        goal: &DVector<f64>,
+    ) -> Result<(Trajectory, ThetaDerivatives)> {
+        let dual = self.rollout(start, goal, dual_forcing(p, column));
         let o = dual.nrows();
         let n = dual.ncols();
         let part = |i: Option<usize>| {
@@ -337,7 +381,7 @@ impl GpDmp {
         Ok((self.finish(part(None))?, derivatives))
     }
 
-    fn check_endpoints(&self, start: &DVector<f64>, goal: &DVector<f64>) -> Result<()> {
+    pub(crate) fn check_endpoints(&self, start: &DVector<f64>, goal: &DVector<f64>) -> Result<()> {
         let o = self.demo.dim();
         if start.len() != o {
             return Err(LfdError::dimension("DMP start", o, start.len()));
@@ -399,6 +443,22 @@ impl GpDmp {
             }
         }
         out
+    }
+}
+
+/// The forcing term of columns `column..` of `p` as dual numbers seeded with its `k_h` and
+/// `lambda` derivatives (`p` must carry them).
+pub(crate) fn dual_forcing(
+    p: &gp::GpPrediction,
+    column: usize,
+) -> impl Fn(usize, usize) -> DualSVec64<2> + '_ {
+    let [dk, dl] = p.derivatives.as_ref().expect("derivatives were requested");
+    move |k, d| {
+        let c = column + d;
+        DualSVec64::<2>::new(
+            p.mean[(k, c)],
+            Derivative::some(SVector::from([dk[(k, c)], dl[(k, c)]])),
+        )
     }
 }
 

@@ -27,14 +27,16 @@
 //! through the rollout, the correction and the logarithms.
 
 use faer::Mat;
-use nalgebra::{DMatrix, Isometry3, Matrix3, SVector, UnitQuaternion, Vector3};
-use num_dual::{Derivative, DualNum, DualSVec64};
+use nalgebra::{DMatrix, Isometry3, Matrix3, UnitQuaternion, Vector3};
+use num_dual::{DualNum, DualSVec64};
 
 use super::coordinates::PoseCoordinates;
 use super::quaternion::{self, array, conj, exp, log, mul, normalize};
 use super::trajectory::PoseTrajectory;
-use crate::dmp::{DmpParams, ForcingScaling, GpDmp, ThetaDerivatives, TrajectoryTangent};
-use crate::error::{LfdError, Result, ensure_finite};
+use crate::dmp::{
+    DmpClock, DmpParams, ForcingScaling, GpDmp, ThetaDerivatives, TrajectoryTangent, dual_forcing,
+};
+use crate::error::{Result, ensure_finite};
 use crate::gp;
 use crate::linalg::SolveOptions;
 use crate::theta::{Theta, ThetaBounds};
@@ -89,17 +91,13 @@ impl QuaternionDmp {
         } else {
             demo.resample(n)?
         };
-        let times = demo.position().times().to_vec();
-        let tau = demo.position().duration();
-        let dt = tau / (n - 1) as f64;
-        let decay = 1.0 - params.alpha * dt / tau;
-        if !(params.kp > 0.0 && params.kv > 0.0 && decay > 0.0 && decay < 1.0) {
-            return Err(LfdError::Invalid(format!(
-                "DMP constants Kp {}, Kv {}, alpha {} must be > 0 with alpha·dt/tau < 1",
-                params.kp, params.kv, params.alpha
-            )));
-        }
-        let phase: Vec<f64> = (0..n - 1).map(|k| decay.powi(k as i32)).collect();
+        params.check()?;
+        let DmpClock {
+            times,
+            dt,
+            tau,
+            phase,
+        } = DmpClock::of(demo.position().times(), &params)?;
         let q = demo.orientations();
         let g = q[n - 1];
         let omega = |j: usize| {
@@ -177,9 +175,21 @@ impl QuaternionDmp {
         check_quaternions(start, goal)?;
         theta.check(&self.bounds)?;
         let p = gp::predict_at_inputs_with(&self.phase, &self.targets, theta, false, self.solve)?;
+        self.orientations_from(&p, 0, start, goal)
+    }
+
+    /// The rollout to `start` and `goal` with the forcing term in columns `column..column + 3`
+    /// of `p` (a prediction at this DMP's phase).
+    fn orientations_from(
+        &self,
+        p: &gp::GpPrediction,
+        column: usize,
+        start: &UnitQuaternion<f64>,
+        goal: &UnitQuaternion<f64>,
+    ) -> Result<Vec<UnitQuaternion<f64>>> {
         let goal = self.signed_goal(start, goal);
         let out = self.rollout(array(start), goal, self.forcing_map(start, goal), |k, d| {
-            p.mean[(k, d)]
+            p.mean[(k, column + d)]
         });
         out.into_iter().map(finite_unit).collect()
     }
@@ -191,7 +201,10 @@ impl QuaternionDmp {
         start: &UnitQuaternion<f64>,
         goal: &UnitQuaternion<f64>,
     ) -> Result<(Vec<UnitQuaternion<f64>>, OrientationDerivatives)> {
-        let (dual, _) = self.dual_rollout(theta, start, goal)?;
+        check_quaternions(start, goal)?;
+        theta.check(&self.bounds)?;
+        let p = gp::predict_at_inputs_with(&self.phase, &self.targets, theta, true, self.solve)?;
+        let dual = self.dual_from(&p, 0, start, goal);
         let orientations = dual
             .iter()
             .map(|q| finite_unit(q.map(|c| c.re)))
@@ -214,28 +227,22 @@ impl QuaternionDmp {
         ))
     }
 
-    /// The rollout in dual numbers seeded with the GP's `Theta` derivatives.
-    fn dual_rollout(
+    /// The rollout in dual numbers seeded with the `Theta` derivatives of columns
+    /// `column..column + 3` of `p`.
+    fn dual_from(
         &self,
-        theta: Theta,
+        p: &gp::GpPrediction,
+        column: usize,
         start: &UnitQuaternion<f64>,
         goal: &UnitQuaternion<f64>,
-    ) -> Result<(Vec<[DualSVec64<2>; 4]>, [f64; 4])> {
-        check_quaternions(start, goal)?;
-        theta.check(&self.bounds)?;
-        let p = gp::predict_at_inputs_with(&self.phase, &self.targets, theta, true, self.solve)?;
-        let [dk, dl] = p.derivatives.as_ref().expect("derivatives were requested");
+    ) -> Vec<[DualSVec64<2>; 4]> {
         let goal = self.signed_goal(start, goal);
-        let f = |k: usize, d: usize| {
-            DualSVec64::<2>::new(
-                p.mean[(k, d)],
-                Derivative::some(SVector::from([dk[(k, d)], dl[(k, d)]])),
-            )
-        };
-        Ok((
-            self.rollout(array(start), goal, self.forcing_map(start, goal), f),
+        self.rollout(
+            array(start),
             goal,
-        ))
+            self.forcing_map(start, goal),
+            dual_forcing(p, column),
+        )
     }
 
     fn rollout<T: DualNum<Primitive = f64> + Copy>(
@@ -299,6 +306,8 @@ pub struct PoseDmp {
     position: GpDmp,
     orientation: QuaternionDmp,
     demo: PoseTrajectory,
+    /// Both parts' forcing targets side by side, `(N-1) x 6`: one GP solve serves both.
+    targets: Mat<f64>,
 }
 
 impl PoseDmp {
@@ -310,11 +319,45 @@ impl PoseDmp {
         } else {
             demo.resample(demo.len())?
         };
+        let position = GpDmp::fit_scaled(demo.position(), scaling)?;
+        let orientation = QuaternionDmp::fit(&demo)?;
+        // one clock: the same uniform times and alpha
+        debug_assert_eq!(position.phase(), orientation.phase.as_slice());
+        let targets = Mat::<f64>::from_fn(orientation.phase.len(), 6, |k, d| {
+            if d < 3 {
+                position.targets[(k, d)]
+            } else {
+                orientation.targets[(k, d - 3)]
+            }
+        });
         Ok(PoseDmp {
-            position: GpDmp::fit_scaled(demo.position(), scaling)?,
-            orientation: QuaternionDmp::fit(&demo)?,
+            position,
+            orientation,
             demo,
+            targets,
         })
+    }
+
+    /// The GP forcing term of both parts at `theta` (with its derivatives if asked), after
+    /// checking `theta` and the endpoints.
+    fn forcing(
+        &self,
+        theta: Theta,
+        start: &Isometry3<f64>,
+        goal: &Isometry3<f64>,
+        derivatives: bool,
+    ) -> Result<gp::GpPrediction> {
+        self.position
+            .check_endpoints(&position_of(start), &position_of(goal))?;
+        check_quaternions(&start.rotation, &goal.rotation)?;
+        theta.check(&self.position.bounds())?;
+        gp::predict_at_inputs_with(
+            self.position.phase(),
+            &self.targets,
+            theta,
+            derivatives,
+            self.position.solve,
+        )
     }
 
     /// The demonstration (uniformly resampled if it was not).
@@ -350,12 +393,13 @@ impl PoseDmp {
         start: &Isometry3<f64>,
         goal: &Isometry3<f64>,
     ) -> Result<(Trajectory, Vec<UnitQuaternion<f64>>)> {
+        let p = self.forcing(theta, start, goal, false)?;
         let positions = self
             .position
-            .adapt(theta, &position_of(start), &position_of(goal))?;
-        let orientations = self
-            .orientation
-            .adapt(theta, &start.rotation, &goal.rotation)?;
+            .adapt_from(&p, 0, &position_of(start), &position_of(goal))?;
+        let orientations =
+            self.orientation
+                .orientations_from(&p, 3, &start.rotation, &goal.rotation)?;
         Ok((positions, orientations))
     }
 
@@ -390,12 +434,13 @@ impl PoseDmp {
         goal: &Isometry3<f64>,
         coordinates: &PoseCoordinates,
     ) -> Result<(Trajectory, ThetaDerivatives)> {
+        let p = self.forcing(theta, start, goal, true)?;
         let (positions, pd) =
             self.position
-                .adapt_with_derivatives(theta, &position_of(start), &position_of(goal))?;
-        let (dual, _) = self
+                .derivatives_from(&p, 0, &position_of(start), &position_of(goal))?;
+        let dual = self
             .orientation
-            .dual_rollout(theta, &start.rotation, &goal.rotation)?;
+            .dual_from(&p, 3, &start.rotation, &goal.rotation);
         let tangent = tangent_rows(&dual, coordinates);
         let n = dual.len();
         let mut value = DMatrix::zeros(6, n);
