@@ -30,11 +30,16 @@ use nalgebra::{DMatrix, DVector, SVector};
 use num_dual::{Derivative, DualNum, DualSVec64};
 use serde::{Deserialize, Serialize};
 
+use crate::constrained::{Correction, Limited, Representers, Row};
+use crate::constraints::Constraints;
 use crate::error::{LfdError, Result, ensure_finite};
 use crate::gp;
+use crate::limits::Limits;
 use crate::linalg::SolveOptions;
 use crate::theta::{Theta, ThetaBounds};
-use crate::trajectory::{Trajectory, central_differences, evenly_spaced};
+use crate::trajectory::{
+    Trajectory, central_differences, central_differences_adjoint, evenly_spaced,
+};
 
 /// Fixed DMP constants. `tau` is the demonstration's duration.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
@@ -381,6 +386,39 @@ impl GpDmp {
         Ok((self.finish(part(None))?, derivatives))
     }
 
+    /// Adapts to `start` and `goal` keeping `limits` (see [`crate::constrained`]): the forcing
+    /// term changed as little as the GP's prior norm at `theta`'s `k_h` allows, with the exact
+    /// `Theta` derivatives if `with_derivatives`. Limits that cannot hold are refused naming
+    /// them (a limit the start or goal breaks, or one the forcing term cannot reach).
+    pub fn adapt_limited(
+        &self,
+        theta: Theta,
+        start: &DVector<f64>,
+        goal: &DVector<f64>,
+        limits: &Limits,
+        with_derivatives: bool,
+    ) -> Result<Limited> {
+        self.check_endpoints(start, goal)?;
+        let t = &self.times;
+        limits.validate(
+            start.len(),
+            t[0],
+            t[t.len() - 1],
+            &Constraints::start_end(start.clone(), goal.clone()),
+        )?;
+        let (base, derivatives) = if with_derivatives {
+            let (b, d) = self.adapt_with_derivatives(theta, start, goal)?;
+            (b, Some(d))
+        } else {
+            (self.adapt(theta, start, goal)?, None)
+        };
+        if limits.is_empty() {
+            return crate::constrained::enforce(&base, derivatives.as_ref(), limits, &NoRows);
+        }
+        let representers = DmpRepresenters::new(self, theta, start, goal);
+        crate::constrained::enforce(&base, derivatives.as_ref(), limits, &representers)
+    }
+
     pub(crate) fn check_endpoints(&self, start: &DVector<f64>, goal: &DVector<f64>) -> Result<()> {
         let o = self.demo.dim();
         if start.len() != o {
@@ -443,6 +481,102 @@ impl GpDmp {
             }
         }
         out
+    }
+}
+
+/// The constrained DMP's representers. The rollout is affine in the forcing values `f` at the
+/// phase samples, `x = x(0) + B f` (`B` from unit impulses through the rollout itself, so it is
+/// the rollout's own response); the change `Δf` is measured in the GP prior norm
+/// `Δfᵀ (K ⊗ I)⁻¹ Δf` at `k_h`, whose representer of a row `l` is `Δf = (K ⊗ I) Bᵀ l`.
+struct DmpRepresenters<'a> {
+    dmp: &'a GpDmp,
+    /// `B`: rows `n·O + d` (position `d` at sample `n`), columns `k·O + j` (forcing `j` at
+    /// phase sample `k`).
+    response: DMatrix<f64>,
+    gram: DMatrix<f64>,
+    gram_k_h: DMatrix<f64>,
+}
+
+impl<'a> DmpRepresenters<'a> {
+    fn new(dmp: &'a GpDmp, theta: Theta, start: &DVector<f64>, goal: &DVector<f64>) -> Self {
+        let (o, n) = (start.len(), dmp.times.len());
+        let free = dmp.rollout(start, goal, |_, _| 0.0);
+        let mut response = DMatrix::zeros(n * o, (n - 1) * o);
+        for k in 0..n - 1 {
+            for j in 0..o {
+                let x = dmp.rollout(start, goal, |kk, jj| {
+                    f64::from(u8::from(kk == k && jj == j))
+                });
+                for m in k + 1..n {
+                    for d in 0..o {
+                        response[(m * o + d, k * o + j)] = x[(d, m)] - free[(d, m)];
+                    }
+                }
+            }
+        }
+        let s = &dmp.phase;
+        let gram = DMatrix::from_fn(n - 1, n - 1, |a, b| gp::kernel(theta.k_h, s[a], s[b]));
+        let gram_k_h = DMatrix::from_fn(n - 1, n - 1, |a, b| -(s[a] - s[b]).powi(2) * gram[(a, b)]);
+        DmpRepresenters {
+            dmp,
+            response,
+            gram,
+            gram_k_h,
+        }
+    }
+
+    /// `B vec(K g)` as positions and their central-difference velocities.
+    fn through(&self, kernel: &DMatrix<f64>, g: &DMatrix<f64>) -> TrajectoryTangent {
+        let (n1, o) = g.shape();
+        let df = kernel * g;
+        let flat = DVector::from_fn(n1 * o, |r, _| df[(r / o, r % o)]);
+        let x = &self.response * flat;
+        let positions = DMatrix::from_fn(o, n1 + 1, |d, m| x[m * o + d]);
+        let velocities = central_differences(&self.dmp.times, &positions);
+        TrajectoryTangent {
+            positions,
+            velocities,
+        }
+    }
+}
+
+impl Representers for DmpRepresenters<'_> {
+    fn corrections(&self, rows: &[Row], derivatives: bool) -> Result<Vec<Correction>> {
+        let times = &self.dmp.times;
+        let n = times.len();
+        Ok(rows
+            .iter()
+            .map(|r| {
+                let (cp, cv) = r.coefficients(n);
+                let on_positions = cp + central_differences_adjoint(times, &cv);
+                let o = on_positions.nrows();
+                let flat = DVector::from_fn(n * o, |i, _| on_positions[(i % o, i / o)]);
+                let g = self.response.transpose() * flat;
+                let g = DMatrix::from_fn(n - 1, o, |k, j| g[k * o + j]);
+                let c = self.through(&self.gram, &g);
+                let derivatives = derivatives.then(|| {
+                    let zero = TrajectoryTangent {
+                        positions: DMatrix::zeros(o, n),
+                        velocities: DMatrix::zeros(o, n),
+                    };
+                    [self.through(&self.gram_k_h, &g), zero]
+                });
+                Correction {
+                    positions: c.positions,
+                    velocities: c.velocities,
+                    derivatives,
+                }
+            })
+            .collect())
+    }
+}
+
+/// Representers of no rows, for limits that are empty.
+struct NoRows;
+
+impl Representers for NoRows {
+    fn corrections(&self, _: &[Row], _: bool) -> Result<Vec<Correction>> {
+        Ok(Vec::new())
     }
 }
 

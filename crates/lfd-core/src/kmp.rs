@@ -19,10 +19,12 @@ use faer::Mat;
 use nalgebra::{DMatrix, DVector};
 use serde::{Deserialize, Serialize};
 
+use crate::constrained::{Correction, Limited, Representers, Row};
 use crate::constraints::{Constraints, Waypoint};
 use crate::dmp::{ThetaDerivatives, TrajectoryTangent};
 use crate::error::{LfdError, Result};
 use crate::gmr::Reference;
+use crate::limits::Limits;
 use crate::linalg::{KernelSystem, SolveOptions, SolverKind, StructuredSolve};
 use crate::theta::{Theta, ThetaBounds};
 use crate::trajectory::Trajectory;
@@ -402,13 +404,24 @@ impl Kmp {
         with_derivatives: bool,
     ) -> Result<(Trajectory, Option<ThetaDerivatives>)> {
         theta.check(&self.config.bounds)?;
+        let table = self.lag_table(theta.k_h);
+        let factor = self.system_solve(theta, &table)?;
+        self.solve_with(theta, with_derivatives, &table, &factor)
+    }
+
+    /// [`Kmp::solve`] on a system already factored.
+    fn solve_with(
+        &self,
+        theta: Theta,
+        with_derivatives: bool,
+        table: &Option<Vec<([f64; 4], [f64; 4])>>,
+        factor: &StructuredSolve,
+    ) -> Result<(Trajectory, Option<ThetaDerivatives>)> {
         let o = self.o;
         let w2 = 2 * o;
         let m = self.times.len();
         let size = m * w2;
-        let table = self.lag_table(theta.k_h);
-        let blocks = self.blocks(theta.k_h, &table);
-        let factor = self.system_solve(theta, &table)?;
+        let blocks = self.blocks(theta.k_h, table);
 
         let mu = Mat::<f64>::from_fn(size, 1, |r, _| self.means[r / w2][r % w2]);
         let w = factor.solve(&mu);
@@ -456,6 +469,41 @@ impl Kmp {
                 lambda: tangent(d_l),
             }),
         ))
+    }
+
+    /// Predicts the mean kept within `limits` (LC-KMP, see [`crate::constrained`]), with its
+    /// exact `Theta` derivatives if `with_derivatives`. Limits that cannot hold with the desired
+    /// points are refused naming them.
+    pub fn predict_limited(
+        &self,
+        theta: Theta,
+        limits: &Limits,
+        with_derivatives: bool,
+    ) -> Result<Limited> {
+        theta.check(&self.config.bounds)?;
+        let grid = &self.grid;
+        limits.validate(self.o, grid[0], grid[grid.len() - 1], &self.constraints)?;
+        let table = self.lag_table(theta.k_h);
+        let factor = self.system_solve(theta, &table)?;
+        let (base, derivatives) = self.solve_with(theta, with_derivatives, &table, &factor)?;
+        let representers = KmpRepresenters {
+            kmp: self,
+            theta,
+            table: &table,
+            factor: &factor,
+        };
+        crate::constrained::enforce(&base, derivatives.as_ref(), limits, &representers)
+    }
+
+    /// `Sigma_hat x` (block diagonal, the reference's covariances) for every column of `x`.
+    fn sigma_times(&self, x: &Mat<f64>) -> Mat<f64> {
+        let w2 = 2 * self.o;
+        Mat::from_fn(x.nrows(), x.ncols(), |r, c| {
+            let (j, p) = (r / w2, r % w2);
+            (0..w2)
+                .map(|q| self.covariances[j][(p, q)] * x[(j * w2 + q, c)])
+                .sum()
+        })
     }
 
     /// KMP's predictive covariance at time `t`:
@@ -582,6 +630,84 @@ impl Kmp {
                 }
             }
         }
+    }
+}
+
+/// LC-KMP's representers: a row `c` (a functional of the output points) shifts the training
+/// means by `Sigma_hat c`, so the outputs move by `K A^-1 Sigma_hat c = Sigma_hat c - lambda·
+/// Sigma_hat A^-1 Sigma_hat c` (the outputs are training points).
+struct KmpRepresenters<'a> {
+    kmp: &'a Kmp,
+    theta: Theta,
+    table: &'a Option<Vec<([f64; 4], [f64; 4])>>,
+    factor: &'a StructuredSolve,
+}
+
+impl Representers for KmpRepresenters<'_> {
+    fn corrections(&self, rows: &[Row], derivatives: bool) -> Result<Vec<Correction>> {
+        let kmp = self.kmp;
+        let (o, w2, n) = (kmp.o, 2 * kmp.o, kmp.grid.len());
+        let size = kmp.times.len() * w2;
+        let lambda = self.theta.lambda;
+        let mut c = Mat::<f64>::zeros(size, rows.len());
+        for (k, r) in rows.iter().enumerate() {
+            for d in 0..o {
+                c[(r.sample * w2 + d, k)] += r.weights[0] * r.normal[d];
+                c[(r.sample * w2 + o + d, k)] += r.weights[1] * r.normal[d];
+                c[(r.next * w2 + d, k)] += r.weights[2] * r.normal[d];
+                c[(r.next * w2 + o + d, k)] += r.weights[3] * r.normal[d];
+            }
+        }
+        let sigma_c = kmp.sigma_times(&c);
+        let v = self.factor.solve(&sigma_c);
+        let sigma_v = kmp.sigma_times(&v);
+        // outputs of column `k` of `x`, scaled
+        let split = |x: &Mat<f64>, k: usize, scale: f64| {
+            (
+                DMatrix::from_fn(o, n, |d, g| scale * x[(g * w2 + d, k)]),
+                DMatrix::from_fn(o, n, |d, g| scale * x[(g * w2 + o + d, k)]),
+            )
+        };
+        let extra = if derivatives {
+            // d/dlambda = -Sigma v + lambda·Sigma A^-1 Sigma v; d/dk_h = lambda·Sigma A^-1 dK v
+            let mut dk_v = Mat::<f64>::zeros(size, rows.len());
+            let blocks = kmp.blocks(self.theta.k_h, self.table);
+            for k in 0..rows.len() {
+                kmp.apply_kernel_blocks(&blocks, v.col_as_slice(k), dk_v.col_as_slice_mut(k), true);
+            }
+            let mut a_sigma_v = sigma_v.clone();
+            self.factor.solve_in_place(&mut a_sigma_v);
+            self.factor.solve_in_place(&mut dk_v);
+            Some((kmp.sigma_times(&dk_v), kmp.sigma_times(&a_sigma_v)))
+        } else {
+            None
+        };
+        Ok((0..rows.len())
+            .map(|k| {
+                let (pc, vc) = split(&sigma_c, k, 1.0);
+                let (ps, vs) = split(&sigma_v, k, lambda);
+                let derivatives = extra.as_ref().map(|(dk, dl)| {
+                    let (pk, vk) = split(dk, k, lambda);
+                    let (pl, vl) = split(dl, k, lambda);
+                    let (p1, v1) = split(&sigma_v, k, 1.0);
+                    [
+                        TrajectoryTangent {
+                            positions: pk,
+                            velocities: vk,
+                        },
+                        TrajectoryTangent {
+                            positions: pl - p1,
+                            velocities: vl - v1,
+                        },
+                    ]
+                });
+                Correction {
+                    positions: pc - ps,
+                    velocities: vc - vs,
+                    derivatives,
+                }
+            })
+            .collect())
     }
 }
 
