@@ -76,6 +76,7 @@ pub fn run(args: &AdaptArgs) -> Result<()> {
     let encoder = learned_encoder(args.weights.as_deref(), adapted.dim())?;
     let costs = primitive.costs(&adapted, encoder.as_ref())?;
     let shown = harness::demos::Shown::of(&primitive, &demos, &adapted)?;
+    let limits = harness::demos::LimitReport::of(&primitive, theta)?;
     if let Some(path) = &args.plot {
         let title = format!(
             "{} {}, k_h = {}, lambda = {}",
@@ -86,13 +87,15 @@ pub fn run(args: &AdaptArgs) -> Result<()> {
         );
         let kmp = args.model == PrimitiveKind::Kmp;
         let draw = |path: &std::path::Path, title: &str, d: &harness::demos::Drawn| {
-            viz::experiments::adaptation(
+            viz::experiments::adaptation_within(
                 path,
                 title,
                 &d.demos,
                 kmp.then_some(&d.reference),
                 &d.adapted,
                 &d.constraints,
+                primitive.limits(),
+                limits.as_ref().map(|l| &l.unlimited),
             )
         };
         draw(path, &title, &shown.position)?;
@@ -116,17 +119,18 @@ pub fn run(args: &AdaptArgs) -> Result<()> {
         "constraint_errors": shown.errors,
         "orientation_errors": shown.orientation_errors,
         "costs": costs,
+        "limits": limits,
         "out": args.out.as_ref().map(|p| p.display().to_string()),
     });
     if args.json {
         outln!("{}", serde_json::to_string_pretty(&report)?)?;
     } else {
-        print_text(&report)?;
+        print_text(&report, limits.as_ref())?;
     }
     Ok(())
 }
 
-fn print_text(r: &Value) -> Result<()> {
+fn print_text(r: &Value, limits: Option<&harness::demos::LimitReport>) -> Result<()> {
     outln!(
         "{} adaptation of {} ({}-D, {} points), k_h = {}, lambda = {}",
         r["model"].as_str().unwrap_or(""),
@@ -139,6 +143,9 @@ fn print_text(r: &Value) -> Result<()> {
     outln!("constraint errors: {}", r["constraint_errors"])?;
     if !r["orientation_errors"].is_null() {
         outln!("orientation errors (rad): {}", r["orientation_errors"])?;
+    }
+    if let Some(limits) = limits {
+        outln!("{}", limits.line())?;
     }
     if let Some(costs) = r["costs"].as_object() {
         for (k, v) in costs {

@@ -132,6 +132,7 @@ pub fn run(args: &TuneArgs) -> Result<()> {
         &tuning.judgement,
     );
     let shown = harness::demos::Shown::of(&primitive, &demos, best)?;
+    let limits = harness::demos::LimitReport::of(&primitive, report.best_theta)?;
     if let Some(path) = &args.out {
         shown.write(path)?;
     }
@@ -155,6 +156,7 @@ pub fn run(args: &TuneArgs) -> Result<()> {
                 &shown.position.adapted,
             ),
             &shown.position.constraints,
+            primitive.limits(),
         )?;
         if let Some(o) = &shown.orientation {
             viz::experiments::adaptation(
@@ -181,6 +183,7 @@ pub fn run(args: &TuneArgs) -> Result<()> {
         "constraint_errors": shown.errors,
         "orientation_errors": shown.orientation_errors,
         "costs": costs,
+        "limits": limits,
         "judge": judgement,
         "seconds": seconds,
     });
@@ -207,6 +210,9 @@ pub fn run(args: &TuneArgs) -> Result<()> {
             outln!("orientation errors (rad): {}", json!(e))?;
         }
         outln!("costs of the result: {}", serde_json::to_value(costs)?)?;
+        if let Some(l) = &limits {
+            outln!("{}", l.line())?;
+        }
         outln!(
             "judge: shape {:.3}, constraints {:.3}, jerk ratio {:.1}, total {:.3}",
             judgement.shape,

@@ -14,7 +14,7 @@ use lfd_core::pose::{
     PoseConstraints, PoseKmp, PoseTrajectory, PoseWaypoint, position_constraints, position_part,
     tangent_constraints, tangent_part,
 };
-use lfd_core::{Constraints, Trajectory, ViaPoint, Waypoint};
+use lfd_core::{Constraints, Limits, Trajectory, ViaPoint, Waypoint};
 use nalgebra::DVector;
 use tuner::{FittedPrimitive, PrimitiveKind};
 
@@ -163,12 +163,56 @@ pub struct DesiredPoints {
     /// seconds of the demonstration's clock); repeatable.
     #[cfg_attr(feature = "clap", arg(long, allow_hyphen_values = true))]
     pub via: Vec<String>,
+    /// Position bounds every adaptation keeps, `AXIS>=V` or `AXIS<=V` comma-separated (axes
+    /// x, y, z or x0, x1, …), optionally `@T0:T1` (seconds of the demonstration's clock) for
+    /// all of them: `--bounds "x>=-4,x<=10,y>=-4@0.5:1.5"`; repeatable.
+    #[cfg_attr(feature = "clap", arg(long, allow_hyphen_values = true))]
+    pub bounds: Vec<String>,
+    /// Velocity bounds, as --bounds (units per second): `--velocity-bounds "x>=-32,y>=-20"`.
+    #[cfg_attr(feature = "clap", arg(long, allow_hyphen_values = true))]
+    pub velocity_bounds: Vec<String>,
+    /// A half-space of positions `N1,N2[,N3]>=C` (n·x >= c), optionally `@T0:T1`; repeatable.
+    #[cfg_attr(feature = "clap", arg(long, allow_hyphen_values = true))]
+    pub halfspace: Vec<String>,
+    /// A plane of positions `N1,N2[,N3]=C` (n·x = c), optionally `@T0:T1`; repeatable.
+    #[cfg_attr(feature = "clap", arg(long, allow_hyphen_values = true))]
+    pub plane: Vec<String>,
 }
 
 impl DesiredPoints {
     /// The constraints these flags describe; see [`constraints_from`].
     pub fn constraints(&self, demo: &Trajectory, fill_endpoints: bool) -> Result<Constraints> {
         constraints_from(&self.start, &self.end, &self.via, demo, fill_endpoints)
+    }
+
+    /// The limits of --bounds, --velocity-bounds, --halfspace and --plane for `dim`-D
+    /// demonstrations.
+    pub fn limits(&self, dim: usize) -> Result<Limits> {
+        use lfd_core::Quantity::{Position, Velocity};
+        let mut all = Limits::none();
+        let tagged = |flag: &str, text: &str, e: lfd_core::LfdError| {
+            invalid(format!("{flag} \"{text}\": {e}"))
+        };
+        for (flag, texts, quantity) in [
+            ("--bounds", &self.bounds, Position),
+            ("--velocity-bounds", &self.velocity_bounds, Velocity),
+        ] {
+            for t in texts {
+                let l = Limits::parse_bounds(t, quantity, dim).map_err(|e| tagged(flag, t, e))?;
+                all = all.and(l);
+            }
+        }
+        for (flag, texts, equal) in [
+            ("--halfspace", &self.halfspace, false),
+            ("--plane", &self.plane, true),
+        ] {
+            for t in texts {
+                let l = Limits::parse_half_space(t, Position, dim, equal)
+                    .map_err(|e| tagged(flag, t, e))?;
+                all = all.and(l);
+            }
+        }
+        Ok(all)
     }
 }
 
@@ -216,6 +260,18 @@ impl Demos {
     /// `--demo-index`-th demonstration and its own start and end where none is given; KMP the
     /// first `--n-demos`, its GMR reference keeping its own points where none is given.
     pub fn fit(
+        &self,
+        model: PrimitiveKind,
+        scaling: lfd_core::ForcingScaling,
+        points: &DesiredPoints,
+    ) -> Result<(FittedPrimitive, Vec<Trajectory>)> {
+        let (primitive, demos) = self.fit_points(model, scaling, points)?;
+        let dim = primitive.reference().dim();
+        let limits = points.limits(dim)?;
+        Ok((primitive.with_limits(limits)?, demos))
+    }
+
+    fn fit_points(
         &self,
         model: PrimitiveKind,
         scaling: lfd_core::ForcingScaling,
@@ -509,4 +565,79 @@ pub fn parse_via(text: &str) -> Result<ViaArg> {
         position: parse_point(p)?,
         velocity: v.map(parse_point).transpose()?,
     })
+}
+
+/// How an adaptation kept its limits, as `adapt` and `tune` report it.
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct LimitReport {
+    /// The limits as given.
+    pub limits: Vec<String>,
+    /// Largest violation of the limited adaptation on the dense check grid.
+    pub max_violation: lfd_core::Violation,
+    /// The same for the adaptation without limits, at the same `Theta`.
+    pub unconstrained_violation: lfd_core::Violation,
+    /// How far the limits moved the path from the adaptation without them.
+    pub shape_change: ShapeChange,
+    /// What the solver did.
+    pub enforcement: lfd_core::Enforcement,
+    /// The adaptation without limits (for figures).
+    #[serde(skip)]
+    pub unlimited: Trajectory,
+}
+
+/// Distances between two adaptations sample by sample.
+#[derive(Clone, Copy, Debug, serde::Serialize)]
+pub struct ShapeChange {
+    /// RMS distance between matching samples.
+    pub rms: f64,
+    /// Largest distance.
+    pub max: f64,
+    /// `rms` over the reference's extent.
+    pub relative_rms: f64,
+}
+
+impl LimitReport {
+    /// The report at `theta`, `None` when `primitive` has no limits.
+    pub fn of(primitive: &FittedPrimitive, theta: lfd_core::Theta) -> Result<Option<Self>> {
+        let limits = primitive.limits();
+        if limits.is_empty() {
+            return Ok(None);
+        }
+        let limited = primitive.adapt_limited(theta, false)?;
+        let unlimited = primitive.adapt_unlimited(theta)?;
+        let diff = limited.trajectory.positions() - unlimited.positions();
+        let distances: Vec<f64> = diff.column_iter().map(|c| c.norm()).collect();
+        let rms = (distances.iter().map(|d| d * d).sum::<f64>() / distances.len() as f64).sqrt();
+        Ok(Some(LimitReport {
+            limits: limits.limits.iter().map(|l| l.label.clone()).collect(),
+            max_violation: limited.enforcement.dense,
+            unconstrained_violation: limits.violation(&unlimited),
+            shape_change: ShapeChange {
+                rms,
+                max: distances.iter().copied().fold(0.0, f64::max),
+                relative_rms: rms / primitive.reference().extent().max(f64::MIN_POSITIVE),
+            },
+            enforcement: limited.enforcement,
+            unlimited,
+        }))
+    }
+
+    /// One line for a text report.
+    pub fn line(&self) -> String {
+        format!(
+            "limits {}: max violation {:.3e} (position), {:.3e} (velocity) on the dense grid \
+             — without them {:.3e}, {:.3e}; shape change RMS {:.4} ({:.2} % of the extent), \
+             max {:.4}; {} rows enforced, {} active",
+            self.limits.join(" "),
+            self.max_violation.position,
+            self.max_violation.velocity,
+            self.unconstrained_violation.position,
+            self.unconstrained_violation.velocity,
+            self.shape_change.rms,
+            100.0 * self.shape_change.relative_rms,
+            self.shape_change.max,
+            self.enforcement.rows,
+            self.enforcement.active
+        )
+    }
 }

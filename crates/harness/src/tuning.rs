@@ -103,7 +103,12 @@ pub fn tune(
     let best = primitive.adapt(report.best_theta)?;
     let initial = primitive.adapt(report.initial_theta)?;
     let costs = primitive.costs(&best, encoder)?;
-    let judgement = siamese::judge::judge(primitive.reference(), &best, primitive.constraints())?;
+    let judgement = siamese::judge::judge_within(
+        primitive.reference(),
+        &best,
+        primitive.constraints(),
+        primitive.limits(),
+    )?;
     Ok(Tuning {
         report,
         initial,

@@ -21,4 +21,4 @@ pub use optimize::{
     BoConfig, Evaluation, GdConfig, Optimizer, OptimizerKind, TuneReport, bayesian_optimization,
     gradient_descent,
 };
-pub use primitive::{FittedPrimitive, PrimitiveKind};
+pub use primitive::{FittedPrimitive, LIMIT_TOLERANCE, PrimitiveKind};

@@ -246,8 +246,15 @@ pub fn gradient_descent(
             ];
         }
         if !config.line_search {
-            x = clamp([x[0] + step[0], x[1] + step[1]]);
-            (cost, g) = evaluate(x)?;
+            // a step into an infeasible Theta (limits that cannot hold there) ends the descent
+            // at the last feasible point
+            match evaluate(clamp([x[0] + step[0], x[1] + step[1]])) {
+                Ok(next) => {
+                    x = clamp([x[0] + step[0], x[1] + step[1]]);
+                    (cost, g) = next;
+                }
+                Err(_) => break,
+            }
             continue;
         }
         let mut descended = false;
@@ -257,7 +264,11 @@ pub fn gradient_descent(
             if trial == x || predicted >= 0.0 {
                 break;
             }
-            let (c, gt) = evaluate(trial)?;
+            // an infeasible trial (limits that cannot hold there) is a step too long
+            let Ok((c, gt)) = evaluate(trial) else {
+                step = [0.5 * step[0], 0.5 * step[1]];
+                continue;
+            };
             if c <= cost + ARMIJO * predicted {
                 (x, cost, g, descended) = (trial, c, gt, true);
                 break;

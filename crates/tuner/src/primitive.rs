@@ -7,7 +7,10 @@ use lfd_core::kmp::{Kmp, KmpConfig};
 use lfd_core::pose::{
     PoseConstraints, PoseCoordinates, PoseDmp, PoseKmp, PoseTrajectory, PoseWaypoint,
 };
-use lfd_core::{Constraints, ForcingScaling, GpDmp, Theta, ThetaDerivatives, Trajectory, Waypoint};
+use lfd_core::{
+    Constraints, ForcingScaling, GpDmp, Limited, Limits, Theta, ThetaDerivatives, Trajectory,
+    Waypoint,
+};
 use nalgebra::{DMatrix, DVector, Isometry3, Translation3};
 use serde::{Deserialize, Serialize};
 
@@ -73,7 +76,12 @@ pub struct FittedPrimitive {
     covariances: Option<Vec<DMatrix<f64>>>,
     constraints: Constraints,
     pose: Option<PoseCoordinates>,
+    limits: Limits,
 }
+
+/// A limited adaptation may break its limits on the dense grid by at most this share of the
+/// reference's extent before it counts as infeasible (the working set settles far below it).
+pub const LIMIT_TOLERANCE: f64 = 1e-4;
 
 impl FittedPrimitive {
     /// A DMP fitted to `demo` (its forcing term carried to new endpoints by `scaling`), to meet
@@ -110,6 +118,7 @@ impl FittedPrimitive {
             constraints: Constraints::start_end(start.clone(), goal.clone()),
             model: Model::Dmp { dmp, start, goal },
             pose: None,
+            limits: Limits::none(),
         })
     }
 
@@ -153,6 +162,7 @@ impl FittedPrimitive {
                 goal: isometry(&goal),
             },
             pose: Some(coordinates),
+            limits: Limits::none(),
         })
     }
 
@@ -164,6 +174,7 @@ impl FittedPrimitive {
             constraints: kmp.kmp().constraints().clone(),
             pose: Some(*kmp.coordinates()),
             model: Model::Kmp(kmp.kmp().clone()),
+            limits: Limits::none(),
         }
     }
 
@@ -194,6 +205,7 @@ impl FittedPrimitive {
             constraints: kmp.constraints().clone(),
             model: Model::Kmp(kmp),
             pose: None,
+            limits: Limits::none(),
         })
     }
 
@@ -210,8 +222,80 @@ impl FittedPrimitive {
         self.kind().baseline()
     }
 
-    /// The adapted trajectory at `theta`.
+    /// This primitive keeping `limits` (in the frame of its demonstrations) in every
+    /// adaptation: LC-KMP, or the DMP's forcing term changed least in the GP's norm. Limits that
+    /// break a desired point, contradict each other or do not fit the demonstrations are
+    /// refused; pose primitives take none yet.
+    pub fn with_limits(mut self, limits: Limits) -> Result<Self> {
+        if limits.is_empty() {
+            return Ok(self);
+        }
+        if self.pose.is_some() {
+            return Err(TuneError::Invalid(
+                "limits on pose skills are not supported yet: give them on a position skill".into(),
+            ));
+        }
+        let r = &self.reference;
+        limits.validate(r.dim(), r.start_time(), r.end_time(), &self.constraints)?;
+        self.limits = limits;
+        Ok(self)
+    }
+
+    /// The limits every adaptation keeps (empty unless [`FittedPrimitive::with_limits`]).
+    pub fn limits(&self) -> &Limits {
+        &self.limits
+    }
+
+    /// The adaptation at `theta` without its limits.
+    pub fn adapt_unlimited(&self, theta: Theta) -> Result<Trajectory> {
+        self.adapt_free(theta)
+    }
+
+    /// The adaptation at `theta` keeping the limits, with how they were met (and the exact
+    /// `Theta` derivatives if `with_derivatives`). One that still breaks them on the dense
+    /// grid by more than [`LIMIT_TOLERANCE`] of the reference's extent is an error: tuners
+    /// treat it as infeasible.
+    pub fn adapt_limited(&self, theta: Theta, with_derivatives: bool) -> Result<Limited> {
+        let limited = match &self.model {
+            Model::Dmp { dmp, start, goal } => {
+                dmp.adapt_limited(theta, start, goal, &self.limits, with_derivatives)?
+            }
+            Model::Kmp(kmp) => kmp.predict_limited(theta, &self.limits, with_derivatives)?,
+            Model::PoseDmp { .. } => {
+                let (trajectory, derivatives) = if with_derivatives {
+                    let (t, d) = self.adapt_with_derivatives(theta)?;
+                    (t, Some(d))
+                } else {
+                    (self.adapt(theta)?, None)
+                };
+                return Ok(Limited {
+                    trajectory,
+                    derivatives,
+                    enforcement: Default::default(),
+                });
+            }
+        };
+        let tolerance = LIMIT_TOLERANCE * self.reference.extent();
+        let dense = limited.enforcement.dense;
+        let speed = tolerance / self.reference.duration().max(f64::MIN_POSITIVE);
+        if !dense.within(tolerance, speed) {
+            return Err(TuneError::Invalid(format!(
+                "at k_h = {}, lambda = {} the adaptation breaks its limits on the dense grid by                  {:.3e} (position) and {:.3e} (velocity): infeasible",
+                theta.k_h, theta.lambda, dense.position, dense.velocity
+            )));
+        }
+        Ok(limited)
+    }
+
+    /// The adapted trajectory at `theta` (keeping the limits, if any).
     pub fn adapt(&self, theta: Theta) -> Result<Trajectory> {
+        if !self.limits.is_empty() {
+            return Ok(self.adapt_limited(theta, false)?.trajectory);
+        }
+        self.adapt_free(theta)
+    }
+
+    fn adapt_free(&self, theta: Theta) -> Result<Trajectory> {
         Ok(match &self.model {
             Model::Dmp { dmp, start, goal } => dmp.adapt(theta, start, goal)?,
             Model::Kmp(kmp) => kmp.predict(theta)?,
@@ -224,6 +308,13 @@ impl FittedPrimitive {
 
     /// The adapted trajectory and its exact `Theta` derivatives.
     pub fn adapt_with_derivatives(&self, theta: Theta) -> Result<(Trajectory, ThetaDerivatives)> {
+        if !self.limits.is_empty() && self.pose.is_none() {
+            let limited = self.adapt_limited(theta, true)?;
+            let derivatives = limited.derivatives.ok_or_else(|| {
+                TuneError::Invalid("the limited adaptation came without derivatives".into())
+            })?;
+            return Ok((limited.trajectory, derivatives));
+        }
         Ok(match &self.model {
             Model::Dmp { dmp, start, goal } => dmp.adapt_with_derivatives(theta, start, goal)?,
             Model::Kmp(kmp) => kmp.predict_with_derivatives(theta)?,

@@ -205,3 +205,53 @@ fn hostile_optimizer_settings_are_refused() {
         .to_string();
     assert!(message.contains("at most 2000"), "{message}");
 }
+
+/// Tuning under limits: every evaluation is the limited adaptation (the learned cost's exact
+/// gradient holds through the active set), GD and BO both lower the cost, and the best
+/// adaptation keeps the limits on the dense grid.
+#[test]
+fn tuning_under_limits_keeps_them_and_lowers_the_learned_cost() {
+    let enc = shipped_encoder();
+    let demo = letter_demos('A', 10, 0).unwrap().remove(0);
+    let free = readme_a(&demo);
+    let unlimited = free.adapt(Theta::DEFAULT).unwrap();
+    // cut the top fifth of the letter off in the middle of the skill
+    let (lo, hi) = (
+        unlimited.positions().row(1).min(),
+        unlimited.positions().row(1).max(),
+    );
+    let bound = hi - 0.2 * (hi - lo);
+    let limits = lfd_core::Limits::parse_bounds(
+        &format!("y<={bound}@0.3:1.7"),
+        lfd_core::Quantity::Position,
+        2,
+    )
+    .unwrap();
+    assert!(limits.violation(&unlimited).position > 0.05 * demo.extent());
+    let dmp = readme_a(&demo).with_limits(limits.clone()).unwrap();
+    let obj = Objective::new(&dmp, MetricKind::Learned, Some(&enc)).unwrap();
+    check_log_gradient(&obj, Theta::new(20.0, 0.1), 2e-2);
+    let bounds = ThetaBounds::DEFAULT;
+    let gd = tuner::gradient_descent(&obj, &bounds, &GdConfig::default()).unwrap();
+    assert!(
+        gd.best_cost < gd.initial_cost,
+        "GD: {} -> {}",
+        gd.initial_cost,
+        gd.best_cost
+    );
+    let bo = tuner::bayesian_optimization(
+        &obj,
+        &bounds,
+        &BoConfig {
+            evaluations: 30,
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    assert!(bo.best_cost <= bo.history[0].cost);
+    for theta in [gd.best_theta, bo.best_theta] {
+        let best = dmp.adapt(theta).unwrap();
+        let v = limits.violation(&best);
+        assert!(v.position <= 1e-6 * demo.extent(), "{theta:?}: {v:?}");
+    }
+}

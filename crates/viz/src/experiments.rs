@@ -6,7 +6,7 @@ use std::path::Path;
 
 use harness::experiments::{Case, SweepSummary};
 use harness::human_cv::Mistake;
-use lfd_core::{Constraints, Trajectory};
+use lfd_core::{Constraints, Limits, Quantity, Trajectory};
 use plotters::style::RGBColor;
 use tuner::{MetricKind, OptimizerKind, PrimitiveKind, TuneReport};
 
@@ -207,8 +207,18 @@ pub fn tuning(
     demos: &[Trajectory],
     (initial, best): (&Trajectory, &Trajectory),
     constraints: &Constraints,
+    limits: &Limits,
 ) -> Result<()> {
+    let lines = limit_lines(limits, demos.iter().chain([initial, best]))?;
     let mut curves = plot::demo_curves(demos);
+    for (label, line) in &lines {
+        curves.push(Curve {
+            label: label.clone(),
+            trajectory: line,
+            color: RGBColor(90, 90, 90),
+            width: 1,
+        });
+    }
     for (what, theta, trajectory, color, width) in [
         ("initial", report.initial_theta, initial, plot::BASELINE, 2),
         ("best", report.best_theta, best, plot::ADAPTED, 3),
@@ -247,7 +257,49 @@ pub fn adaptation(
     adapted: &Trajectory,
     constraints: &Constraints,
 ) -> Result<()> {
+    adaptation_within(
+        path,
+        title,
+        demos,
+        reference,
+        adapted,
+        constraints,
+        &Limits::none(),
+        None,
+    )
+}
+
+/// [`adaptation`] with the position limits drawn as lines across the figure (2-D; labelled
+/// with their windows) and the adaptation without them (`unlimited`) beside it.
+#[allow(clippy::too_many_arguments)]
+pub fn adaptation_within(
+    path: &Path,
+    title: &str,
+    demos: &[Trajectory],
+    reference: Option<&Trajectory>,
+    adapted: &Trajectory,
+    constraints: &Constraints,
+    limits: &Limits,
+    unlimited: Option<&Trajectory>,
+) -> Result<()> {
+    let lines = limit_lines(limits, demos.iter().chain([adapted]).chain(unlimited))?;
     let mut curves = plot::demo_curves(demos);
+    if let Some(u) = unlimited {
+        curves.push(Curve {
+            label: "without the limits".into(),
+            trajectory: u,
+            color: RGBColor(255, 160, 60),
+            width: 2,
+        });
+    }
+    for (label, line) in &lines {
+        curves.push(Curve {
+            label: label.clone(),
+            trajectory: line,
+            color: RGBColor(90, 90, 90),
+            width: 1,
+        });
+    }
     if let Some(reference) = reference {
         curves.push(Curve {
             label: "GMR reference".into(),
@@ -263,6 +315,49 @@ pub fn adaptation(
         width: 3,
     });
     plot::views(path, title, &curves, &plot::desired_positions(constraints))
+}
+
+/// Each 2-D position limit as a segment across the box of `paths` (widened by a fifth),
+/// labelled as the user wrote it; none in other dimensions.
+fn limit_lines<'a>(
+    limits: &Limits,
+    paths: impl Iterator<Item = &'a Trajectory>,
+) -> Result<Vec<(String, Trajectory)>> {
+    let (mut lo, mut hi) = ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]);
+    let mut dim = 0;
+    for p in paths {
+        dim = p.dim();
+        if dim != 2 {
+            return Ok(Vec::new());
+        }
+        for d in 0..2 {
+            lo[d] = lo[d].min(p.positions().row(d).min());
+            hi[d] = hi[d].max(p.positions().row(d).max());
+        }
+    }
+    if dim != 2 {
+        return Ok(Vec::new());
+    }
+    let pad = 0.2 * (hi[0] - lo[0]).max(hi[1] - lo[1]).max(f64::MIN_POSITIVE);
+    let (lo, hi) = ([lo[0] - pad, lo[1] - pad], [hi[0] + pad, hi[1] + pad]);
+    let mut lines = Vec::new();
+    for l in limits
+        .limits
+        .iter()
+        .filter(|l| l.quantity == Quantity::Position)
+    {
+        let (a, b, c) = (l.normal[0], l.normal[1], l.offset);
+        // a·x + b·y = c across the box, along the axis the normal leans away from
+        let (p, q) = if b.abs() >= a.abs() {
+            ((lo[0], (c - a * lo[0]) / b), (hi[0], (c - a * hi[0]) / b))
+        } else {
+            (((c - b * lo[1]) / a, lo[1]), ((c - b * hi[1]) / a, hi[1]))
+        };
+        let positions = nalgebra::DMatrix::from_column_slice(2, 2, &[p.0, p.1, q.0, q.1]);
+        let line = Trajectory::from_positions(vec![0.0, 1.0], positions)?;
+        lines.push((format!("limit {}", l.label), line));
+    }
+    Ok(lines)
 }
 
 /// One metric's scores at one grade for one primitive, as [`grades`] draws them.
