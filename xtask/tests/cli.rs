@@ -1266,3 +1266,78 @@ fn sim_peg_on_a_user_arm_with_a_gripper_and_a_tool_table() {
         );
     }
 }
+
+/// `adapt` and `tune` with limits: the adaptation keeps them on the dense grid where the
+/// unlimited one breaks them, the report says both and the shape change, the CSV and the
+/// figure are written, and malformed or contradictory limits are refused naming the flag.
+#[test]
+fn adapt_and_tune_keep_limits() {
+    let dir = tempfile::tempdir().unwrap();
+    let (csv, png) = (dir.path().join("k.csv"), dir.path().join("k.png"));
+    let v = json(&[
+        "adapt",
+        "--model",
+        "kmp",
+        "--letter",
+        "G",
+        "--bounds",
+        "x<=6@0.3:1.7",
+        "--halfspace",
+        "0,1>=-4",
+        "--json",
+        "--out",
+        csv.to_str().unwrap(),
+        "--plot",
+        png.to_str().unwrap(),
+    ]);
+    let limits = &v["limits"];
+    let before = limits["unconstrained_violation"]["position"]
+        .as_f64()
+        .unwrap();
+    let after = limits["max_violation"]["position"].as_f64().unwrap();
+    assert!(before > 0.5, "the unlimited G should cross x = 6: {limits}");
+    assert!(after < 1e-6, "{limits}");
+    assert!(limits["shape_change"]["rms"].as_f64().unwrap() > 0.0);
+    let text = std::fs::read_to_string(&csv).unwrap();
+    let xs: Vec<(f64, f64)> = text
+        .lines()
+        .skip(1)
+        .map(|l| {
+            let f: Vec<f64> = l.split(',').map(|v| v.parse().unwrap()).collect();
+            (f[0], f[1])
+        })
+        .collect();
+    assert!(
+        xs.iter()
+            .all(|&(t, x)| !(0.3..=1.7).contains(&t) || x <= 6.0 + 1e-6)
+    );
+    assert!(std::fs::metadata(&png).unwrap().len() > 1000);
+
+    let v = json(&[
+        "tune",
+        "--model",
+        "dmp",
+        "--letter",
+        "A",
+        "--start=-5,-12",
+        "--end=1,-1",
+        "--velocity-bounds",
+        "y<=40",
+        "--iters",
+        "12",
+        "--json",
+    ]);
+    assert!(v["limits"]["max_violation"]["velocity"].as_f64().unwrap() < 1e-6);
+    assert_eq!(v["judge"]["limit_violations"], 0);
+
+    for (flag, value, says) in [
+        ("--bounds", "q>=1", "--bounds"),
+        ("--bounds", "x>=10,x<=4", "cannot both hold"),
+        ("--halfspace", "1>=2", "coefficients"),
+        ("--bounds", "x>=1@2:1", "window"),
+        ("--plane", "1,0=1e400", "finite"),
+    ] {
+        let err = fail(&["adapt", "--model", "kmp", "--letter", "G", flag, value]);
+        assert!(err.contains(says), "{flag} {value}: {err}");
+    }
+}

@@ -22,6 +22,27 @@ fn bench(c: &mut Criterion) {
                 .expect("adapt")
         })
     });
+    // the constrained DMP at the peer's constants: the top sixth of the adaptation's y range
+    // cut off over the middle of the skill
+    let free = dmp.adapt(theta, &s, &g).expect("adapt");
+    let row = free.positions().row(1);
+    let top = row.max() - 0.15 * (row.max() - row.min());
+    let limits = lfd_core::Limits::parse_bounds(
+        &format!("y<={top}@0.3:1.7"),
+        lfd_core::Quantity::Position,
+        2,
+    )
+    .expect("limits");
+    let limited = dmp
+        .adapt_limited(theta, &s, &g, &limits, false)
+        .expect("limited");
+    eprintln!("dmp_adapt_limited: {:?}", limited.enforcement);
+    c.bench_function("dmp_adapt_limited", |b| {
+        b.iter(|| {
+            dmp.adapt_limited(black_box(theta), &s, &g, &limits, false)
+                .expect("limited")
+        })
+    });
     // the default Theta (a low-rank Gram matrix), a mid value (dense) and a narrow kernel
     // (an envelope); `dmp_adapt` itself is the peer's constants
     for (name, theta) in [

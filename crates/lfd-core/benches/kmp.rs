@@ -60,12 +60,45 @@ fn bench(c: &mut Criterion) {
     c.bench_function("kmp_predict_dense", |b| {
         b.iter(|| dense.predict(black_box(theta)).expect("predict"))
     });
+    // LC-KMP at the peer's size and Theta: a lower bound on x and an upper one on y over the
+    // middle of the skill, each cutting a tenth to a sixth of the prediction's range (2 x 1401
+    // candidate rows on the 1 kHz check grid; the working set is printed once)
+    let free = kmp.predict(theta).expect("predict");
+    let limits = lfd_core::Limits::parse_bounds(
+        &format!(
+            "x>={},y<={}@0.3:1.7",
+            axis_cut(&free, 0, 0.15, false),
+            axis_cut(&free, 1, 0.1, true)
+        ),
+        lfd_core::Quantity::Position,
+        2,
+    )
+    .expect("limits");
+    let limited = kmp.predict_limited(theta, &limits, false).expect("limited");
+    eprintln!("kmp_predict_limited: {:?}", limited.enforcement);
+    c.bench_function("kmp_predict_limited", |b| {
+        b.iter(|| {
+            kmp.predict_limited(black_box(theta), &limits, false)
+                .expect("limited")
+        })
+    });
     c.bench_function("kmp_predict_with_derivatives", |b| {
         b.iter(|| {
             kmp.predict_with_derivatives(black_box(theta))
                 .expect("predict")
         })
     });
+}
+
+/// The value `share` of `traj`'s range of axis `axis` in from its top (`top`) or bottom.
+fn axis_cut(traj: &Trajectory, axis: usize, share: f64, top: bool) -> f64 {
+    let row = traj.positions().row(axis);
+    let (lo, hi) = (row.min(), row.max());
+    if top {
+        hi - share * (hi - lo)
+    } else {
+        lo + share * (hi - lo)
+    }
 }
 
 criterion_group! {

@@ -16,8 +16,9 @@
 //! The QP is solved by clarabel (an interior-point solver for convex cone programs, pure Rust,
 //! maintained, with certificates of infeasibility), then polished: the rows it leaves active
 //! are solved as equalities, so they hold to rounding. Rows enter the working set where the
-//! current solution breaks a limit on the dense check grid (each run of violation adds its
-//! worst row), until no check time is broken by more than [`ROW_TOLERANCE`] of the path's size.
+//! current solution breaks a limit on the dense check grid (each local maximum of a limit's
+//! violation along the grid), until no check time is broken by more than [`ROW_TOLERANCE`] of
+//! the path's size.
 //!
 //! `Theta` derivatives hold the active set fixed: `dβ_A = -Q_AA⁺ l_A(dξ0 + Σ β_r dΔ_r)`. Where
 //! the active set changes the cost has a kink; the derivative is then the one of the side the
@@ -237,7 +238,12 @@ pub(crate) fn enforce(
         }
         corrections.extend(primitive.corrections(&added, base_derivatives.is_some())?);
         working.extend(added);
-        let (b, ok) = solve_dual(&working, &corrections, p0, v0, limits, &scale)?;
+        // the rows active so far and the new ones: the first guess of the active set
+        let bmax = beta.iter().fold(0.0_f64, |a, b| a.max(b.abs()));
+        let guess: Vec<bool> = (0..working.len())
+            .map(|r| working[r].equal || beta.get(r).is_none_or(|&b| b > 1e-6 * bmax))
+            .collect();
+        let (b, ok) = solve_dual(&working, &corrections, p0, v0, limits, &scale, &guess)?;
         beta = b;
         polished = ok;
         positions = p0.clone();
@@ -303,10 +309,14 @@ fn solve_dual(
     v0: &DMatrix<f64>,
     limits: &Limits,
     scale: &dyn Fn(&Row) -> f64,
+    guess: &[bool],
 ) -> Result<(Vec<f64>, bool)> {
     let m = rows.len();
     let q = gram(rows, corrections);
     let linear: Vec<f64> = rows.iter().map(|r| r.value(p0, v0) - r.bound).collect();
+    if let Some(beta) = active_set_guess(&q, &linear, rows, guess, scale) {
+        return Ok((beta, true));
+    }
     let inequality: Vec<usize> = (0..m).filter(|&r| !rows[r].equal).collect();
     let qmax = q.amax().max(f64::MIN_POSITIVE);
 
@@ -433,6 +443,61 @@ fn solve_dual(
         }
     }
     Ok((beta, false))
+}
+
+/// The multipliers when `guess` (less rows whose multipliers come out negative, a few times)
+/// is the active set: its rows solved as equalities, accepted only if every multiplier is
+/// non-negative and every working row holds — then they satisfy the QP's optimality conditions
+/// and are its solution. `None` leaves the QP to the interior-point solver.
+fn active_set_guess(
+    q: &DMatrix<f64>,
+    linear: &[f64],
+    rows: &[Row],
+    guess: &[bool],
+    scale: &dyn Fn(&Row) -> f64,
+) -> Option<Vec<f64>> {
+    let m = rows.len();
+    let mut active: Vec<usize> = (0..m).filter(|&r| guess[r]).collect();
+    let tolerance = |s: usize| ROW_TOLERANCE * 1e-3 * scale(&rows[s]);
+    // a row leaves when its multiplier is negative, the most broken one enters when all are
+    // non-negative: a bounded number of such moves before the interior point takes over
+    for _ in 0..2 * m + 4 {
+        let mut beta = vec![0.0; m];
+        if !active.is_empty() {
+            let qa = DMatrix::from_fn(active.len(), active.len(), |i, j| q[(active[i], active[j])]);
+            let rhs = DVector::from_iterator(active.len(), active.iter().map(|&r| -linear[r]));
+            // a singular system (rows that depend on each other) is the interior point's case
+            let x = qa.cholesky()?.solve(&rhs);
+            let bmax = x.amax();
+            let most_negative = active
+                .iter()
+                .enumerate()
+                .filter(|&(k, &r)| !rows[r].equal && x[k] < -1e-12 * bmax)
+                .min_by(|a, b| x[a.0].total_cmp(&x[b.0]))
+                .map(|(k, _)| k);
+            if let Some(k) = most_negative {
+                active.remove(k);
+                continue;
+            }
+            for (k, &r) in active.iter().enumerate() {
+                beta[r] = if rows[r].equal { x[k] } else { x[k].max(0.0) };
+            }
+        }
+        let most_broken = (0..m)
+            .filter(|s| !active.contains(s))
+            .map(|s| {
+                let g = linear[s] + (0..m).map(|r| q[(s, r)] * beta[r]).sum::<f64>();
+                let bad = if rows[s].equal { g.abs() } else { -g };
+                (s, bad - tolerance(s))
+            })
+            .filter(|&(_, excess)| excess > 0.0)
+            .max_by(|a, b| a.1.total_cmp(&b.1));
+        match most_broken {
+            Some((s, _)) => active.push(s),
+            None => return beta.iter().all(|b| b.is_finite()).then_some(beta),
+        }
+    }
+    None
 }
 
 /// The `Theta` derivatives of the limited adaptation with the active set held fixed.
