@@ -31,10 +31,9 @@ use clarabel::solver::{
 use nalgebra::{DMatrix, DVector};
 use serde::{Deserialize, Serialize};
 
-use crate::dmp::{ThetaDerivatives, TrajectoryTangent};
 use crate::error::{LfdError, Result};
 use crate::limits::{Limits, Quantity, Relation, Violation, hermite_weights};
-use crate::trajectory::Trajectory;
+use crate::trajectory::{ThetaDerivatives, Trajectory, TrajectoryTangent};
 
 /// A row enters the working set where a limit is broken by more than this share of the path's
 /// extent (positions) or of its extent per duration (velocities).

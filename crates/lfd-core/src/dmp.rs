@@ -37,6 +37,7 @@ use crate::gp;
 use crate::limits::Limits;
 use crate::linalg::SolveOptions;
 use crate::theta::{Theta, ThetaBounds};
+pub use crate::trajectory::{ThetaDerivatives, TrajectoryTangent};
 use crate::trajectory::{
     Trajectory, central_differences, central_differences_adjoint, evenly_spaced,
 };
@@ -162,24 +163,6 @@ pub struct GpDmp {
     demo: Trajectory,
     /// Which factors the GP's solve may use.
     pub(crate) solve: SolveOptions,
-}
-
-/// Derivative of a trajectory's positions and velocities (`O x N` each) along one parameter.
-#[derive(Clone, Debug, PartialEq)]
-pub struct TrajectoryTangent {
-    /// `d positions / d parameter`.
-    pub positions: DMatrix<f64>,
-    /// `d velocities / d parameter`.
-    pub velocities: DMatrix<f64>,
-}
-
-/// `dmu*/dk_h` and `dmu*/dlambda` at every point.
-#[derive(Clone, Debug, PartialEq)]
-pub struct ThetaDerivatives {
-    /// Along `k_h`.
-    pub k_h: TrajectoryTangent,
-    /// Along `lambda`.
-    pub lambda: TrajectoryTangent,
 }
 
 impl GpDmp {
@@ -502,14 +485,20 @@ impl<'a> DmpRepresenters<'a> {
         let (o, n) = (start.len(), dmp.times.len());
         let free = dmp.rollout(start, goal, |_, _| 0.0);
         let mut response = DMatrix::zeros(n * o, (n - 1) * o);
-        for k in 0..n - 1 {
-            for j in 0..o {
-                let x = dmp.rollout(start, goal, |kk, jj| {
-                    f64::from(u8::from(kk == k && jj == j))
-                });
+        // the rollout's spring, damper and step do not change along the skill, so a unit
+        // forcing value at phase sample k answers as one at sample 0 would, k steps later and
+        // scaled by the phase s_k / s_0: one impulse rollout per axis gives all of B (a
+        // rollout whose response changed along the skill would need one per column)
+        for j in 0..o {
+            let x = dmp.rollout(start, goal, |kk, jj| {
+                f64::from(u8::from(kk == 0 && jj == j))
+            });
+            for k in 0..n - 1 {
+                let scale = dmp.phase[k] / dmp.phase[0];
                 for m in k + 1..n {
                     for d in 0..o {
-                        response[(m * o + d, k * o + j)] = x[(d, m)] - free[(d, m)];
+                        response[(m * o + d, k * o + j)] =
+                            scale * (x[(d, m - k)] - free[(d, m - k)]);
                     }
                 }
             }

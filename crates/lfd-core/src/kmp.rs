@@ -21,13 +21,12 @@ use serde::{Deserialize, Serialize};
 
 use crate::constrained::{Correction, Limited, Representers, Row};
 use crate::constraints::{Constraints, Waypoint};
-use crate::dmp::{ThetaDerivatives, TrajectoryTangent};
 use crate::error::{LfdError, Result};
 use crate::gmr::Reference;
 use crate::limits::Limits;
 use crate::linalg::{KernelSystem, SolveOptions, SolverKind, StructuredSolve};
 use crate::theta::{Theta, ThetaBounds};
-use crate::trajectory::Trajectory;
+use crate::trajectory::{ThetaDerivatives, Trajectory, TrajectoryTangent};
 
 /// How the kernel is extended to velocities.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]

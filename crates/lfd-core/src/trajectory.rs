@@ -470,6 +470,24 @@ impl OrColumns for LfdError {
     }
 }
 
+/// Derivative of a trajectory's positions and velocities (`O x N` each) along one parameter.
+#[derive(Clone, Debug, PartialEq)]
+pub struct TrajectoryTangent {
+    /// `d positions / d parameter`.
+    pub positions: DMatrix<f64>,
+    /// `d velocities / d parameter`.
+    pub velocities: DMatrix<f64>,
+}
+
+/// `dmu*/dk_h` and `dmu*/dlambda` at every point.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ThetaDerivatives {
+    /// Along `k_h`.
+    pub k_h: TrajectoryTangent,
+    /// Along `lambda`.
+    pub lambda: TrajectoryTangent,
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
