@@ -219,6 +219,7 @@ pub fn run_setting<T: Task>(
     let point = |w: &Option<Waypoint>| w.as_ref().map(|w| w.position.clone());
     let (tuning, adapted_in_frame) = match plan {
         Plan::Adapt(optimizer) => {
+            let limits = task.limits(setting, &demos.world)?.to_frame(&frame)?;
             let primitive = match &demos.reference {
                 None => {
                     if point(&constraints.start).is_none() || point(&constraints.end).is_none() {
@@ -232,7 +233,8 @@ pub fn run_setting<T: Task>(
                 Some(reference) => {
                     FittedPrimitive::kmp(reference, &constraints, KmpConfig::default())?
                 }
-            };
+            }
+            .with_limits(limits)?;
             let objective = Objective::new(&primitive, metric, encoder)?;
             let tuning = optimizer.minimise(&objective, &lfd_core::ThetaBounds::DEFAULT)?;
             let adapted = primitive.adapt(tuning.best_theta)?;

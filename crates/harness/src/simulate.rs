@@ -28,7 +28,7 @@ pub trait Scenario: ScenarioFile {
 impl Scenario for PegScenario {
     fn outcome_json(run: &TaskRun<PegOutcome>) -> Value {
         let o = &run.outcome;
-        json!({
+        let mut value = json!({
             "insertion_depth": o.insertion_depth,
             "lateral_error": o.lateral_error,
             "axis_error": o.axis_error,
@@ -38,7 +38,11 @@ impl Scenario for PegScenario {
             "tracking_phases": o.tracking_phases,
             "slowdown": o.slowdown,
             "abort": o.abort,
-        })
+        });
+        if let (Some(hit), Some(map)) = (&o.obstacle_contact, value.as_object_mut()) {
+            map.insert("obstacle_contact".into(), json!(hit));
+        }
+        value
     }
 
     fn table(runs: &[TaskRun<PegOutcome>]) -> String {

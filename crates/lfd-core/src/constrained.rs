@@ -60,6 +60,9 @@ pub(crate) struct Row {
     /// The limit's offset over its normal's length.
     pub bound: f64,
     pub equal: bool,
+    /// A row that holds the correction at zero (`l(ξ) = l(ξ0)`, its bound following `ξ0`)
+    /// rather than a limit of the user's.
+    pub held: bool,
 }
 
 impl Row {
@@ -162,6 +165,7 @@ fn candidate_rows(base: &Trajectory, limits: &Limits) -> Vec<Vec<Row>> {
                         normal: &l.normal / norm,
                         bound: l.offset / norm,
                         equal: l.relation == Relation::Equal,
+                        held: false,
                     }
                 })
                 .collect()
@@ -176,6 +180,7 @@ pub(crate) fn enforce(
     base_derivatives: Option<&ThetaDerivatives>,
     limits: &Limits,
     primitive: &dyn Representers,
+    hold_end: bool,
 ) -> Result<Limited> {
     if limits.is_empty() {
         return Ok(Limited {
@@ -186,9 +191,9 @@ pub(crate) fn enforce(
     }
     let extent = base.extent().max(f64::MIN_POSITIVE);
     let duration = base.duration().max(f64::MIN_POSITIVE);
-    let scale = |r: &Row| match limits.limits[r.limit].quantity {
-        Quantity::Position => extent,
-        Quantity::Velocity => extent / duration,
+    let scale = |r: &Row| match limits.limits.get(r.limit).map(|l| l.quantity) {
+        Some(Quantity::Velocity) => extent / duration,
+        _ => extent,
     };
     let candidates = candidate_rows(base, limits);
     let (p0, v0) = (base.positions(), base.velocities());
@@ -199,8 +204,35 @@ pub(crate) fn enforce(
     let (mut positions, mut velocities) = (p0.clone(), v0.clone());
     let mut rounds = 0;
     let mut polished = true;
+    // with `hold_end`, the last sample's position keeps its value: one held row per axis
+    let n = base.len();
+    let mut pending: Vec<Row> = if hold_end {
+        (0..base.dim())
+            .map(|d| {
+                let mut normal = DVector::zeros(base.dim());
+                normal[d] = 1.0;
+                let row = Row {
+                    limit: usize::MAX,
+                    check: usize::MAX - d,
+                    sample: n - 1,
+                    next: n - 1,
+                    weights: [1.0, 0.0, 0.0, 0.0],
+                    normal,
+                    bound: 0.0,
+                    equal: true,
+                    held: true,
+                };
+                Row {
+                    bound: row.value(p0, v0),
+                    ..row
+                }
+            })
+            .collect()
+    } else {
+        Vec::new()
+    };
     loop {
-        let mut added = Vec::new();
+        let mut added = std::mem::take(&mut pending);
         for rows in &candidates {
             let gaps: Vec<f64> = rows
                 .iter()
@@ -362,9 +394,13 @@ fn solve_dual(
             let mut times: Vec<usize> = Vec::new();
             for (r, v) in x.iter().enumerate() {
                 if v.abs() > 1e-3 * big {
-                    let label = &limits.limits[rows[r].limit].label;
-                    if !names.contains(label) {
-                        names.push(label.clone());
+                    let label = limits
+                        .limits
+                        .get(rows[r].limit)
+                        .map_or("the end, held", |l| l.label.as_str())
+                        .to_string();
+                    if !names.contains(&label) {
+                        names.push(label);
                     }
                     times.push(rows[r].check);
                 }
@@ -531,11 +567,17 @@ fn active_set_derivatives(
             )
         });
         let qa = (&qa + qa.transpose()) * 0.5;
+        // a held row's bound moves with ξ0, so only the corrections' change counts there
         let rhs = DVector::from_iterator(
             active.len(),
-            active
-                .iter()
-                .map(|&r| -rows[r].value(&positions, &velocities)),
+            active.iter().map(|&r| {
+                let moved = rows[r].value(&positions, &velocities);
+                if rows[r].held {
+                    -(moved - rows[r].value(&base.positions, &base.velocities))
+                } else {
+                    -moved
+                }
+            }),
         );
         let dbeta = qa
             .clone()

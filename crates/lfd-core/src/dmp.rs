@@ -370,7 +370,8 @@ impl GpDmp {
     }
 
     /// Adapts to `start` and `goal` keeping `limits` (see [`crate::constrained`]): the forcing
-    /// term changed as little as the GP's prior norm at `theta`'s `k_h` allows, with the exact
+    /// term changed as little as the GP's prior norm at `theta`'s `k_h` allows, the last point
+    /// held where the unconstrained rollout ends, with the exact
     /// `Theta` derivatives if `with_derivatives`. Limits that cannot hold are refused naming
     /// them (a limit the start or goal breaks, or one the forcing term cannot reach).
     pub fn adapt_limited(
@@ -396,10 +397,18 @@ impl GpDmp {
             (self.adapt(theta, start, goal)?, None)
         };
         if limits.is_empty() {
-            return crate::constrained::enforce(&base, derivatives.as_ref(), limits, &NoRows);
+            return crate::constrained::enforce(
+                &base,
+                derivatives.as_ref(),
+                limits,
+                &NoRows,
+                false,
+            );
         }
+        // a change of the forcing late in the skill would move where the rollout ends (the
+        // spring has no time left to pull it back): the correction is held at zero there
         let representers = DmpRepresenters::new(self, theta, start, goal);
-        crate::constrained::enforce(&base, derivatives.as_ref(), limits, &representers)
+        crate::constrained::enforce(&base, derivatives.as_ref(), limits, &representers, true)
     }
 
     pub(crate) fn check_endpoints(&self, start: &DVector<f64>, goal: &DVector<f64>) -> Result<()> {

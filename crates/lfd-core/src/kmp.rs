@@ -491,7 +491,7 @@ impl Kmp {
             table: &table,
             factor: &factor,
         };
-        crate::constrained::enforce(&base, derivatives.as_ref(), limits, &representers)
+        crate::constrained::enforce(&base, derivatives.as_ref(), limits, &representers, false)
     }
 
     /// `Sigma_hat x` (block diagonal, the reference's covariances) for every column of `x`.

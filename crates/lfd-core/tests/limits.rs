@@ -134,8 +134,9 @@ fn dmp_keeps_bounds_with_exact_derivatives() {
         .adapt_limited(theta, &start, &goal, &limits, true)
         .unwrap();
     assert_kept(&limited, &free, &limits);
-    // the start is where it was asked for; the whole path moved only near the bound
+    // the start is where it was asked for, the end where the unconstrained rollout ends
     assert!((limited.trajectory.start() - &start).norm() < 1e-12);
+    assert!((limited.trajectory.end() - free.end()).norm() < 1e-9 * free.extent());
     check_derivatives(
         |t| dmp.adapt_limited(t, &start, &goal, &limits, false).unwrap(),
         theta,

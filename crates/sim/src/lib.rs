@@ -17,6 +17,7 @@ pub mod fields;
 pub mod iiwa14;
 pub mod ik;
 pub mod mesh;
+pub mod obstacle;
 pub mod peg;
 pub mod perturbation;
 pub mod push;

@@ -299,6 +299,8 @@ impl Suite {
                 hole: Some(hole),
                 tilt,
                 tilt_heading,
+                limits: Vec::new(),
+                obstacles: Vec::new(),
             });
         }
         scenario.settings = settings;

@@ -68,6 +68,11 @@ pub trait Task: Clone + Sync {
     /// The desired points of `setting` in world coordinates; via-points are timed on
     /// `reference`, the trajectory the primitive adapts.
     fn constraints(&self, setting: &Self::Setting, reference: &Trajectory) -> Result<Constraints>;
+    /// The limits `setting`'s adaptation keeps, in world coordinates (obstacles the scene
+    /// implies, limits the file gives); `demos` are the world demonstrations. None by default.
+    fn limits(&self, _setting: &Self::Setting, _demos: &[Trajectory]) -> Result<lfd_core::Limits> {
+        Ok(lfd_core::Limits::none())
+    }
     /// The scenario with every episode run under `perturbation`.
     fn perturbed(&self, perturbation: Perturbation) -> Self;
     /// Executes `path` (world) in a fresh scene of `setting`; `observe` sees every step.

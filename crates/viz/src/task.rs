@@ -68,8 +68,25 @@ impl TaskView for PegScenario {
             .collect();
         let goal = hole.axis_point(self.task.insertion);
         let (top, axis) = (hole.top_centre(), hole.axis() * AXIS_ARROW);
+        let mut boxes = vec![table_box(), ("block", centres, halves, rotations)];
+        let obstacles = self.task_for(setting).obstacles;
+        if !obstacles.is_empty() {
+            let poses: Vec<_> = obstacles.iter().map(|o| o.pose(hole.centre)).collect();
+            boxes.push((
+                "obstacles",
+                poses.iter().map(|p| p.translation.vector.into()).collect(),
+                obstacles.iter().map(|o| o.half_extents()).collect(),
+                poses
+                    .iter()
+                    .map(|p| {
+                        let q = p.rotation;
+                        [q.i, q.j, q.k, q.w]
+                    })
+                    .collect(),
+            ));
+        }
         (
-            vec![table_box(), ("block", centres, halves, rotations)],
+            boxes,
             vec![("start", setting.start), ("goal", [goal.x, goal.y, goal.z])],
             vec![("hole_axis", top.coords.into(), axis.into())],
         )

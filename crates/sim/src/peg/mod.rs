@@ -13,7 +13,7 @@ use nalgebra::{DVector, Vector3};
 
 pub use demo::{PegDemoSpec, peg_demo, peg_pose_demo};
 pub use scenario::{PegScenario, PegSetting, PegTolerances};
-pub use scene::{HoleBlock, PegClass, PegOutcome, PegScene, PegTask};
+pub use scene::{HoleBlock, ObstacleHit, PegClass, PegOutcome, PegScene, PegTask};
 
 use crate::controller::SceneFrame;
 use crate::error::Result;
@@ -148,6 +148,11 @@ impl Task for PegScenario {
                 goal.coords.as_slice(),
             ))),
         })
+    }
+
+    /// The pocket's limits and the file's, at the setting's hole.
+    fn limits(&self, setting: &PegSetting, demos: &[Trajectory]) -> Result<lfd_core::Limits> {
+        self.limits_for(setting, demos)
     }
 
     fn perturbed(&self, perturbation: Perturbation) -> Self {

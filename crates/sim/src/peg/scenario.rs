@@ -10,6 +10,7 @@ use super::demo::PegDemoSpec;
 use super::scene::{HoleBlock, PegTask};
 use crate::error::Result;
 use crate::fields::first_not_positive;
+use crate::obstacle::{LimitSpec, Obstacle, Pocket};
 use crate::perturbation::Perturbation;
 use crate::robot::{Rig, RobotSpec, ToolSpec};
 use crate::scenario::{ScenarioFile, arm_error, field_error, scenario_fields, table_error};
@@ -39,6 +40,16 @@ pub struct PegScenario {
     /// Faults every run of the scenario is executed under (none by default).
     #[serde(default, skip_serializing_if = "Perturbation::is_none")]
     pub perturbation: Perturbation,
+    /// Walls around the hole's mouth (`[pocket]`); its limits follow from the geometry.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub pocket: Option<Pocket>,
+    /// Fixed boxes the arm must not touch (`[[obstacles]]`), placed relative to each
+    /// setting's hole.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub obstacles: Vec<Obstacle>,
+    /// Limits every setting's adaptation keeps (`[[limits]]`, in the hole's coordinates).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub limits: Vec<LimitSpec>,
     /// What the adaptation is asked to do.
     pub settings: Vec<PegSetting>,
 }
@@ -58,6 +69,18 @@ pub struct PegTolerances {
     /// Largest angle between the tool's and the hole's axis at the end for a success (degrees).
     #[serde(default = "default_axis_tolerance")]
     pub axis_tolerance: f64,
+    /// Whether the primitive keeps the scene's limits (the pocket's and `[[limits]]`; default
+    /// true). `false` runs it unconstrained among the same obstacles, for comparison.
+    #[serde(default = "enforced", skip_serializing_if = "is_enforced")]
+    pub enforce_limits: bool,
+}
+
+fn enforced() -> bool {
+    true
+}
+
+fn is_enforced(v: &bool) -> bool {
+    *v
 }
 
 fn default_axis_tolerance() -> f64 {
@@ -72,6 +95,7 @@ impl Default for PegTolerances {
             settle: 0.5,
             force_limit: 100.0,
             axis_tolerance: super::scene::AXIS_TOLERANCE,
+            enforce_limits: true,
         }
     }
 }
@@ -93,6 +117,12 @@ pub struct PegSetting {
     /// The direction the hole's axis leans toward (degrees); the demonstration's when absent.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub tilt_heading: Option<f64>,
+    /// Limits of this setting only, besides the scenario's (in its hole's coordinates).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub limits: Vec<LimitSpec>,
+    /// Obstacles of this setting only, besides the scenario's (placed relative to its hole).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub obstacles: Vec<Obstacle>,
 }
 
 impl ScenarioFile for PegScenario {
@@ -144,6 +174,36 @@ impl ScenarioFile for PegScenario {
                 ),
             ));
         }
+        if let Some(pocket) = &self.pocket {
+            pocket
+                .validate("pocket", self.hole.peg_side)
+                .map_err(|m| table_error(path, "pocket", m))?;
+            if self.adapts_poses() {
+                return Err(field_error(
+                    path,
+                    "pocket",
+                    "a pocket stands on an upright hole only; remove the tilt or the pocket",
+                ));
+            }
+        }
+        for (i, o) in self.obstacles.iter().enumerate() {
+            o.validate(&format!("obstacles[{i}]"))
+                .map_err(|m| table_error(path, &format!("obstacles[{i}]"), m))?;
+        }
+        let mouth = self.hole.top_centre();
+        for (i, l) in self.limits.iter().enumerate() {
+            l.to_world([mouth.x, mouth.y, mouth.z])
+                .map_err(|m| table_error(path, &format!("limits[{i}]"), m))?;
+        }
+        if (!self.limits.is_empty() || self.settings.iter().any(|s| !s.limits.is_empty()))
+            && self.adapts_poses()
+        {
+            return Err(field_error(
+                path,
+                "limits",
+                "limits on a tilted hole's pose skill are not supported yet",
+            ));
+        }
         if self.settings.is_empty() {
             return Err(field_error(
                 path,
@@ -178,6 +238,14 @@ impl ScenarioFile for PegScenario {
             self.hole_for(s)
                 .validate(&format!("settings[{i}]"))
                 .map_err(|m| table_error(path, &format!("settings[{i}]"), m))?;
+            for (j, o) in s.obstacles.iter().enumerate() {
+                o.validate(&format!("settings[{i}].obstacles[{j}]"))
+                    .map_err(|m| table_error(path, &format!("settings[{i}].obstacles[{j}]"), m))?;
+            }
+            for (j, l) in s.limits.iter().enumerate() {
+                l.to_world([mouth.x, mouth.y, mouth.z])
+                    .map_err(|m| table_error(path, &format!("settings[{i}].limits[{j}]"), m))?;
+            }
         }
         Ok(())
     }
@@ -259,6 +327,39 @@ impl PegScenario {
         task.force_limit = self.task.force_limit;
         task.axis_tolerance = self.task.axis_tolerance;
         task.perturbation = self.perturbation;
+        let hole = self.hole_for(setting);
+        task.obstacles = self
+            .pocket
+            .iter()
+            .flat_map(|p| p.walls(hole.top()))
+            .chain(self.obstacles.iter().cloned())
+            .chain(setting.obstacles.iter().cloned())
+            .collect();
         task
+    }
+
+    /// The limits `setting`'s adaptation keeps (world coordinates): the pocket's, derived from
+    /// its geometry and the demonstration's timing, then the scenario's and the setting's own.
+    pub fn limits_for(
+        &self,
+        setting: &PegSetting,
+        demos: &[lfd_core::Trajectory],
+    ) -> Result<lfd_core::Limits> {
+        let mut all = lfd_core::Limits::none();
+        if !self.task.enforce_limits {
+            return Ok(all);
+        }
+        let mouth = self.hole_for(setting).top_centre();
+        let mouth = [mouth.x, mouth.y, mouth.z];
+        if let (Some(pocket), Some(demo)) = (&self.pocket, demos.first()) {
+            all = all.and(pocket.limits(mouth, self.hole.peg_side, demo, self.hole.top()));
+        }
+        for spec in self.limits.iter().chain(&setting.limits) {
+            let limits = spec.to_world(mouth).map_err(|m| {
+                crate::SimError::Invalid(format!("limits of {}: {m}", setting.name))
+            })?;
+            all = all.and(limits);
+        }
+        Ok(all)
     }
 }

@@ -13,6 +13,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::controller::{Command, PhaseTracking, Phases, SceneFrame, TipPath, Tracker, follow};
 use crate::error::{InvalidValue, Result};
+use crate::obstacle::Obstacle;
 use crate::perturbation::Perturbation;
 use crate::robot::{Rig, RobotSpec, ToolSpec};
 use crate::tool::peg_down;
@@ -203,6 +204,8 @@ pub struct PegTask {
     pub physics: PhysicsSettings,
     /// Faults the scene runs under (none by default).
     pub perturbation: Perturbation,
+    /// Fixed boxes besides the block (a pocket's walls, bars), placed relative to the hole.
+    pub obstacles: Vec<Obstacle>,
 }
 
 impl PegTask {
@@ -219,6 +222,7 @@ impl PegTask {
             force_limit: 100.0,
             physics: PhysicsSettings::default(),
             perturbation: Perturbation::NONE,
+            obstacles: Vec::new(),
         }
     }
 }
@@ -233,6 +237,9 @@ pub enum PegClass {
     RimContact,
     /// Never reached the hole (ended elsewhere without touching the block).
     Missed,
+    /// The arm or the tool touched an obstacle (a pocket's wall, a bar): a failure whatever
+    /// happened after.
+    ObstacleContact,
     /// Inverse kinematics could not follow the trajectory.
     Unreachable,
     /// The simulation blew up.
@@ -246,6 +253,7 @@ impl PegClass {
             PegClass::Success => "success",
             PegClass::RimContact => "rim_contact",
             PegClass::Missed => "missed",
+            PegClass::ObstacleContact => "obstacle_contact",
             PegClass::Unreachable => "unreachable",
             PegClass::Unstable => "unstable",
         }
@@ -286,6 +294,20 @@ pub struct PegOutcome {
     /// Angle between the tool's axis and the hole's at the end (degrees).
     #[serde(default)]
     pub axis_error: f64,
+    /// The first obstacle the arm or tool touched, if any.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub obstacle_contact: Option<ObstacleHit>,
+}
+
+/// Contact with an obstacle.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ObstacleHit {
+    /// The obstacle first touched.
+    pub name: String,
+    /// Largest contact force with any obstacle over the episode (N).
+    pub max_force: f64,
+    /// When it was first touched, from the path's start (s).
+    pub time: f64,
 }
 
 /// A peg-in-hole scene ready to run a trajectory.
@@ -300,6 +322,8 @@ pub struct PegScene {
     pub tip_link: (String, Isometry3<f64>),
     /// The arm's home posture (IK's null-space target).
     pub posture: DVector<f64>,
+    /// Each obstacle's collider, in the order of [`PegTask::obstacles`].
+    pub obstacles: Vec<ColliderHandle>,
 }
 
 impl PegScene {
@@ -321,6 +345,20 @@ impl PegScene {
                 world.add_fixed_cuboid(pose, *half, groups::OBJECT, task.hole.friction)
             })
             .collect();
+        let hole = task.hole.centre;
+        let obstacles = task
+            .obstacles
+            .iter()
+            .map(|o| {
+                o.validate(&format!("obstacle {}", o.name))?;
+                Ok(world.add_fixed_cuboid(
+                    &o.pose(hole),
+                    o.half_extents(),
+                    groups::OBJECT,
+                    task.hole.friction,
+                ))
+            })
+            .collect::<Result<Vec<_>>>()?;
         task.perturbation.apply(&mut world);
         Ok(Self {
             world,
@@ -328,6 +366,7 @@ impl PegScene {
             block,
             tip_link: tip,
             posture: home,
+            obstacles,
         })
     }
 
@@ -382,6 +421,7 @@ impl PegScene {
             simulated_time: 0.0,
             abort: Some(message),
             axis_error: f64::NAN,
+            obstacle_contact: None,
         };
         if let Err(error) = tracker.place(&mut self.world, &path.pose(path.start_time())) {
             return Ok(unreachable(error.to_string()));
@@ -402,6 +442,18 @@ impl PegScene {
         let mut protective_stop = None;
         let block = self.block.clone();
         let peg_colliders = self.world.arm.tool.clone();
+        let obstacles = self.obstacles.clone();
+        let arm_colliders: Vec<ColliderHandle> = self
+            .world
+            .arm
+            .colliders
+            .values()
+            .flatten()
+            .chain(&peg_colliders)
+            .copied()
+            .collect();
+        let names: Vec<String> = self.task.obstacles.iter().map(|o| o.name.clone()).collect();
+        let mut hit: Option<ObstacleHit> = None;
         // the phases run in order: a target that rises again stays in the later phase
         let reached = std::cell::Cell::new(0);
         let phase_of = |_: f64, target: &Point3<f64>| {
@@ -455,7 +507,23 @@ impl PegScene {
                             .into_iter()
                             .collect(),
                     });
-                    if force > force_limit && protective_stop.is_none() {
+                    let mut obstacle_force: f64 = 0.0;
+                    for (k, o) in obstacles.iter().enumerate() {
+                        let (points, f) =
+                            world.contacts_between(&arm_colliders, std::slice::from_ref(o));
+                        if !points.is_empty() {
+                            obstacle_force = obstacle_force.max(f);
+                            hit.get_or_insert_with(|| ObstacleHit {
+                                name: names[k].clone(),
+                                max_force: 0.0,
+                                time: time - path.start_time(),
+                            });
+                        }
+                    }
+                    if let Some(h) = hit.as_mut() {
+                        h.max_force = h.max_force.max(obstacle_force);
+                    }
+                    if force.max(obstacle_force) > force_limit && protective_stop.is_none() {
                         protective_stop = Some(time - path.start_time());
                     }
                     if protective_stop.is_some() {
@@ -477,7 +545,9 @@ impl PegScene {
         });
         let (class, tracking, abort) = match result {
             Ok(report) => {
-                let class = if inside
+                let class = if hit.is_some() {
+                    PegClass::ObstacleContact
+                } else if inside
                     && insertion_depth >= self.task.success_depth
                     && axis_error <= self.task.axis_tolerance
                 {
@@ -504,6 +574,7 @@ impl PegScene {
             simulated_time: last_time - path.start_time(),
             abort,
             axis_error,
+            obstacle_contact: hit,
         })
     }
 
