@@ -1327,7 +1327,10 @@ fn adapt_and_tune_keep_limits() {
         "12",
         "--json",
     ]);
-    assert!(v["limits"]["max_violation"]["velocity"].as_f64().unwrap() < 1e-6);
+    // the bar at the solver's rows: 1e-6 of the letter's size (about 17) per second of
+    // its duration (2 s)
+    let speed = v["limits"]["max_violation"]["velocity"].as_f64().unwrap();
+    assert!(speed < 1e-6 * 17.0 / 2.0, "{}", v["limits"]);
     assert_eq!(v["judge"]["limit_violations"], 0);
 
     for (flag, value, says) in [

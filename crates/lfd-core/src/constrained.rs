@@ -450,26 +450,25 @@ fn solve_dual(
         .svd(true, true)
         .solve(&rhs, 1e-13 * qa.amax())
         .ok();
+    // the worst broken working row under multipliers `b`, in units of its tolerance
+    let worst = |b: &[f64]| {
+        (0..m)
+            .map(|s| {
+                let g = linear[s] + (0..m).map(|r| q[(s, r)] * b[r]).sum::<f64>();
+                let bad = if rows[s].equal { g.abs() } else { -g };
+                bad / (ROW_TOLERANCE * 1e-3 * scale(&rows[s]))
+            })
+            .fold(0.0_f64, f64::max)
+    };
     if let Some(ba) = polished {
         let mut trial = vec![0.0; m];
         for (k, &r) in active.iter().enumerate() {
-            trial[r] = ba[k];
+            // the equalities' solution, kept a dual point: a multiplier below zero is zero
+            trial[r] = if rows[r].equal { ba[k] } else { ba[k].max(0.0) };
         }
-        let negative = active
-            .iter()
-            .any(|&r| !rows[r].equal && trial[r] < -1e-9 * bmax);
-        let broken = (0..m).any(|s| {
-            let g = linear[s] + (0..m).map(|r| q[(s, r)] * trial[r]).sum::<f64>();
-            let bad = if rows[s].equal { g.abs() } else { -g };
-            bad > ROW_TOLERANCE * 1e-3 * scale(&rows[s])
-        });
-        if !negative && !broken {
-            for &r in &active {
-                if !rows[r].equal {
-                    trial[r] = trial[r].max(0.0);
-                }
-            }
-            return Ok((trial, true));
+        let (after, before) = (worst(&trial), worst(&beta));
+        if trial.iter().all(|b| b.is_finite()) && after <= before {
+            return Ok((trial, after <= 1.0));
         }
     }
     for b in beta.iter_mut() {
