@@ -211,14 +211,7 @@ pub fn tuning(
 ) -> Result<()> {
     let lines = limit_lines(limits, demos.iter().chain([initial, best]))?;
     let mut curves = plot::demo_curves(demos);
-    for (label, line) in &lines {
-        curves.push(Curve {
-            label: label.clone(),
-            trajectory: line,
-            color: RGBColor(90, 90, 90),
-            width: 1,
-        });
-    }
+    curves.extend(limit_curves(&lines));
     for (what, theta, trajectory, color, width) in [
         ("initial", report.initial_theta, initial, plot::BASELINE, 2),
         ("best", report.best_theta, best, plot::ADAPTED, 3),
@@ -292,14 +285,7 @@ pub fn adaptation_within(
             width: 2,
         });
     }
-    for (label, line) in &lines {
-        curves.push(Curve {
-            label: label.clone(),
-            trajectory: line,
-            color: RGBColor(90, 90, 90),
-            width: 1,
-        });
-    }
+    curves.extend(limit_curves(&lines));
     if let Some(reference) = reference {
         curves.push(Curve {
             label: "GMR reference".into(),
@@ -358,6 +344,16 @@ fn limit_lines<'a>(
         lines.push((format!("limit {}", l.label), line));
     }
     Ok(lines)
+}
+
+/// The limits' lines as thin grey curves.
+fn limit_curves(lines: &[(String, Trajectory)]) -> impl Iterator<Item = Curve<'_>> {
+    lines.iter().map(|(label, line)| Curve {
+        label: label.clone(),
+        trajectory: line,
+        color: RGBColor(90, 90, 90),
+        width: 1,
+    })
 }
 
 /// One metric's scores at one grade for one primitive, as [`grades`] draws them.
