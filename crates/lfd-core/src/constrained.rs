@@ -391,7 +391,6 @@ fn solve_dual(
             // cannot all hold
             let big = x.iter().fold(0.0_f64, |a, v| a.max(v.abs()));
             let mut names: Vec<String> = Vec::new();
-            let mut times: Vec<usize> = Vec::new();
             for (r, v) in x.iter().enumerate() {
                 if v.abs() > 1e-3 * big {
                     let label = limits
@@ -402,7 +401,6 @@ fn solve_dual(
                     if !names.contains(&label) {
                         names.push(label);
                     }
-                    times.push(rows[r].check);
                 }
             }
             return Err(LfdError::Invalid(format!(
@@ -430,9 +428,7 @@ fn solve_dual(
         .collect();
     // polish: the rows the interior point leaves active, solved as equalities
     let bmax = beta.iter().fold(0.0_f64, |a, v| a.max(v.abs()));
-    let slack: Vec<f64> = (0..m)
-        .map(|s| linear[s] + (0..m).map(|r| q[(s, r)] * beta[r] * 1.0).sum::<f64>())
-        .collect();
+    let slack = row_gaps(&q, &linear, &beta);
     let active: Vec<usize> = (0..m)
         .filter(|&r| {
             rows[r].equal
@@ -452,11 +448,12 @@ fn solve_dual(
         .ok();
     // the worst broken working row under multipliers `b`, in units of its tolerance
     let worst = |b: &[f64]| {
-        (0..m)
-            .map(|s| {
-                let g = linear[s] + (0..m).map(|r| q[(s, r)] * b[r]).sum::<f64>();
-                let bad = if rows[s].equal { g.abs() } else { -g };
-                bad / (ROW_TOLERANCE * 1e-3 * scale(&rows[s]))
+        row_gaps(&q, &linear, b)
+            .iter()
+            .zip(rows)
+            .map(|(g, row)| {
+                let bad = if row.equal { g.abs() } else { -g };
+                bad / (ROW_TOLERANCE * 1e-3 * scale(row))
             })
             .fold(0.0_f64, f64::max)
     };
@@ -477,6 +474,14 @@ fn solve_dual(
         }
     }
     Ok((beta, false))
+}
+
+/// `l(ξ0) - b + Q β`: every working row's value less its bound under multipliers `beta`.
+fn row_gaps(q: &DMatrix<f64>, linear: &[f64], beta: &[f64]) -> Vec<f64> {
+    let m = linear.len();
+    (0..m)
+        .map(|s| linear[s] + (0..m).map(|r| q[(s, r)] * beta[r]).sum::<f64>())
+        .collect()
 }
 
 /// The multipliers when `guess` (less rows whose multipliers come out negative, a few times)
@@ -517,10 +522,11 @@ fn active_set_guess(
                 beta[r] = if rows[r].equal { x[k] } else { x[k].max(0.0) };
             }
         }
+        let gaps = row_gaps(q, linear, &beta);
         let most_broken = (0..m)
             .filter(|s| !active.contains(s))
             .map(|s| {
-                let g = linear[s] + (0..m).map(|r| q[(s, r)] * beta[r]).sum::<f64>();
+                let g = gaps[s];
                 let bad = if rows[s].equal { g.abs() } else { -g };
                 (s, bad - tolerance(s))
             })

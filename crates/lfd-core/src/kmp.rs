@@ -430,18 +430,10 @@ impl Kmp {
         // `K A^-1 r = r - lambda·Sigma A^-1 r` for the derivatives' solves.
         let out_times = self.output_times();
         let n = self.grid.len();
-        let sigma_times = |x: &Mat<f64>| -> Mat<f64> {
-            Mat::from_fn(size, 1, |r, _| {
-                let (j, p) = (r / w2, r % w2);
-                (0..w2)
-                    .map(|q| self.covariances[j][(p, q)] * x[(j * w2 + q, 0)])
-                    .sum()
-            })
-        };
         // `scale · x` at the output points, one column a point
         let on_grid =
             |x: &Mat<f64>, scale: f64| DMatrix::from_fn(w2, n, |p, g| scale * x[(g * w2 + p, 0)]);
-        let sigma_w = sigma_times(&w);
+        let sigma_w = self.sigma_times(&w);
         let mean = on_grid(&mu, 1.0) - on_grid(&sigma_w, theta.lambda);
         let traj = split(&out_times, &mean, o)?;
         if !with_derivatives {
@@ -455,8 +447,8 @@ impl Kmp {
         factor.solve_in_place(&mut dw_k);
         let mut dw_l = sigma_w.clone();
         factor.solve_in_place(&mut dw_l);
-        let d_k = on_grid(&sigma_times(&dw_k), theta.lambda);
-        let d_l = on_grid(&sigma_times(&dw_l), theta.lambda) - on_grid(&sigma_w, 1.0);
+        let d_k = on_grid(&self.sigma_times(&dw_k), theta.lambda);
+        let d_l = on_grid(&self.sigma_times(&dw_l), theta.lambda) - on_grid(&sigma_w, 1.0);
         let tangent = |d: DMatrix<f64>| TrajectoryTangent {
             positions: d.rows(0, o).into_owned(),
             velocities: d.rows(o, o).into_owned(),

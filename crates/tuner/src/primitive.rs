@@ -246,11 +246,6 @@ impl FittedPrimitive {
         &self.limits
     }
 
-    /// The adaptation at `theta` without its limits.
-    pub fn adapt_unlimited(&self, theta: Theta) -> Result<Trajectory> {
-        self.adapt_free(theta)
-    }
-
     /// The adaptation at `theta` keeping the limits, with how they were met (and the exact
     /// `Theta` derivatives if `with_derivatives`). One that still breaks them on the dense
     /// grid by more than [`LIMIT_TOLERANCE`] of the reference's extent is an error: tuners
@@ -292,10 +287,11 @@ impl FittedPrimitive {
         if !self.limits.is_empty() {
             return Ok(self.adapt_limited(theta, false)?.trajectory);
         }
-        self.adapt_free(theta)
+        self.adapt_unlimited(theta)
     }
 
-    fn adapt_free(&self, theta: Theta) -> Result<Trajectory> {
+    /// The adaptation at `theta` without its limits.
+    pub fn adapt_unlimited(&self, theta: Theta) -> Result<Trajectory> {
         Ok(match &self.model {
             Model::Dmp { dmp, start, goal } => dmp.adapt(theta, start, goal)?,
             Model::Kmp(kmp) => kmp.predict(theta)?,
